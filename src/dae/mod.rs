@@ -1,0 +1,338 @@
+//! The DAE: devices and their variables assembled into one semi-explicit index-1 system
+//!
+//! ```text
+//! dx/dt = f(x, y),   0 = g(x, y),   z = [x; y]
+//! ```
+//!
+//! with a global index map (states first, then algebraics), variable and equation names for
+//! reports, and a sparse Jacobian pattern computed once. Row `i` of the residual is the
+//! equation carried by variable `i` (its derivative for a state, its algebraic equation
+//! otherwise), so the Jacobian's diagonal is structurally present.
+
+use crate::models::Device;
+use crate::source::Span;
+use num_dual::Dual64;
+
+/// Identifies a device in a [`Dae`] (or a [`DaeBuilder`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DeviceId(pub usize);
+
+/// One of a device's own variables, by local index (states first, then algebraics).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct VarRef {
+    /// Owner.
+    pub device: DeviceId,
+    /// Local index among the owner's own variables.
+    pub local: usize,
+}
+
+/// A device in the system.
+#[derive(Debug, Clone)]
+pub struct Slot {
+    /// Instance name (`CHRF_G1`).
+    pub name: String,
+    /// Where it was declared.
+    pub span: Span,
+    /// The model.
+    pub device: Device,
+    /// Global index of each local variable (own states, own algebraics, inputs).
+    pub vars: Vec<usize>,
+    /// First guard index of this device in the system's guard vector.
+    pub guard_offset: usize,
+}
+
+/// Adds devices, then wires inputs, then builds the [`Dae`].
+#[derive(Debug, Default)]
+pub struct DaeBuilder {
+    slots: Vec<(String, Span, Device, Vec<Option<VarRef>>)>,
+}
+
+/// A wiring mistake (a bug in the compiling stage, not a user error).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum BuildError {
+    /// An input was never connected.
+    #[error("input `{input}` of device `{device}` is not connected")]
+    Unconnected {
+        /// Device name.
+        device: String,
+        /// Input name.
+        input: String,
+    },
+    /// A reference names a device or variable that does not exist.
+    #[error("a connection refers to a variable that does not exist")]
+    BadReference,
+}
+
+impl DaeBuilder {
+    /// An empty builder.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a device; its inputs are connected later.
+    pub fn add(&mut self, name: impl Into<String>, span: Span, device: Device) -> DeviceId {
+        let n_in = device.inputs().len();
+        self.slots.push((name.into(), span, device, vec![None; n_in]));
+        DeviceId(self.slots.len() - 1)
+    }
+
+    /// Connects input `input` (local input index) of `to` to the variable `from`.
+    pub fn connect(&mut self, to: DeviceId, input: usize, from: VarRef) -> Result<(), BuildError> {
+        let slot = self.slots.get_mut(to.0).ok_or(BuildError::BadReference)?;
+        let cell = slot.3.get_mut(input).ok_or(BuildError::BadReference)?;
+        *cell = Some(from);
+        Ok(())
+    }
+
+    /// A device's own state by name, for wiring.
+    pub fn var(&self, device: DeviceId, name: &str) -> Result<VarRef, BuildError> {
+        let d = &self.slots.get(device.0).ok_or(BuildError::BadReference)?.2;
+        let local = d.states().iter().chain(d.algebraics()).position(|n| *n == name).ok_or(BuildError::BadReference)?;
+        Ok(VarRef { device, local })
+    }
+
+    /// Numbers the variables (states first, then algebraics, each in device order), resolves
+    /// the inputs and computes the Jacobian pattern.
+    pub fn build(self) -> Result<Dae, BuildError> {
+        let n_states: usize = self.slots.iter().map(|s| s.2.states().len()).sum();
+        let mut next_state = 0;
+        let mut next_alg = n_states;
+        let mut own: Vec<Vec<usize>> = Vec::with_capacity(self.slots.len());
+        let mut names = Vec::new();
+        let mut alg_names = Vec::new();
+        for (name, _, d, _) in &self.slots {
+            let mut idx = Vec::new();
+            for s in d.states() {
+                idx.push(next_state);
+                next_state += 1;
+                names.push(format!("{name}.{}.{s}", d.kind()));
+            }
+            for a in d.algebraics() {
+                idx.push(next_alg);
+                next_alg += 1;
+                alg_names.push(format!("{name}.{}.{a}", d.kind()));
+            }
+            own.push(idx);
+        }
+        names.extend(alg_names);
+        let mut slots = Vec::with_capacity(self.slots.len());
+        let mut guard_offset = 0;
+        for (i, (name, span, device, inputs)) in self.slots.into_iter().enumerate() {
+            let mut vars = own[i].clone();
+            for (k, input) in inputs.iter().enumerate() {
+                let r = input.ok_or_else(|| BuildError::Unconnected {
+                    device: name.clone(),
+                    input: device.inputs()[k].to_string(),
+                })?;
+                let g = own.get(r.device.0).and_then(|o| o.get(r.local)).ok_or(BuildError::BadReference)?;
+                vars.push(*g);
+            }
+            let n_guards = device.n_guards();
+            slots.push(Slot { name, span, device, vars, guard_offset });
+            guard_offset += n_guards;
+        }
+        Ok(Dae::new(slots, n_states, names, guard_offset))
+    }
+}
+
+/// The assembled system.
+#[derive(Debug, Clone)]
+pub struct Dae {
+    /// Devices.
+    pub slots: Vec<Slot>,
+    /// Number of states (the first `n_states` variables).
+    pub n_states: usize,
+    /// Variable names, `DEVICE.model.var`.
+    pub names: Vec<String>,
+    /// Total number of guards.
+    pub n_guards: usize,
+    /// Jacobian pattern `(row, col)`, device by device, column-major within a device.
+    pub pattern: Vec<(usize, usize)>,
+    /// For each variable: the device that owns it and its local index.
+    pub owner: Vec<(usize, usize)>,
+    scratch: Scratch,
+}
+
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    v: Vec<f64>,
+    out: Vec<f64>,
+    vd: Vec<Dual64>,
+    outd: Vec<Dual64>,
+}
+
+impl Dae {
+    fn new(slots: Vec<Slot>, n_states: usize, names: Vec<String>, n_guards: usize) -> Self {
+        let mut pattern = Vec::new();
+        let mut owner = vec![(0, 0); names.len()];
+        let mut max_local = 0;
+        for (s, slot) in slots.iter().enumerate() {
+            let n_own = slot.device.n_own();
+            max_local = max_local.max(slot.vars.len());
+            for k in 0..slot.vars.len() {
+                for i in 0..n_own {
+                    pattern.push((slot.vars[i], slot.vars[k]));
+                }
+            }
+            for i in 0..n_own {
+                owner[slot.vars[i]] = (s, i);
+            }
+        }
+        let scratch = Scratch {
+            v: vec![0.0; max_local],
+            out: vec![0.0; max_local],
+            vd: vec![Dual64::from(0.0); max_local],
+            outd: vec![Dual64::from(0.0); max_local],
+        };
+        Dae { slots, n_states, names, n_guards, pattern, owner, scratch }
+    }
+
+    /// Number of variables.
+    pub fn len(&self) -> usize {
+        self.names.len()
+    }
+
+    /// True for an empty system.
+    pub fn is_empty(&self) -> bool {
+        self.names.is_empty()
+    }
+
+    /// Global index of a device's own variable.
+    pub fn index(&self, r: VarRef) -> Option<usize> {
+        let slot = self.slots.get(r.device.0)?;
+        (r.local < slot.device.n_own()).then(|| slot.vars[r.local])
+    }
+
+    /// Global index of a device's own variable by name.
+    pub fn index_of(&self, device: DeviceId, name: &str) -> Option<usize> {
+        let d = &self.slots.get(device.0)?.device;
+        let local = d.states().iter().chain(d.algebraics()).position(|n| *n == name)?;
+        self.index(VarRef { device, local })
+    }
+
+    /// `out = [f(z); g(z)]`.
+    pub fn residual(&mut self, z: &[f64], out: &mut [f64]) {
+        let Scratch { v, out: lo, .. } = &mut self.scratch;
+        for slot in &self.slots {
+            let n = slot.vars.len();
+            let m = slot.device.n_own();
+            for (k, &g) in slot.vars.iter().enumerate() {
+                v[k] = z[g];
+            }
+            slot.device.residual(&v[..n], &mut lo[..m]);
+            for i in 0..m {
+                out[slot.vars[i]] = lo[i];
+            }
+        }
+    }
+
+    /// Jacobian `∂[f; g]/∂z` at `z`, values in [`Dae::pattern`] order, by forward-mode
+    /// automatic differentiation of each device's residual (one dual direction per local
+    /// variable).
+    pub fn jacobian(&mut self, z: &[f64], values: &mut [f64]) {
+        let Scratch { vd, outd, .. } = &mut self.scratch;
+        let mut p = 0;
+        for slot in &self.slots {
+            let n = slot.vars.len();
+            let m = slot.device.n_own();
+            for (k, &g) in slot.vars.iter().enumerate() {
+                vd[k] = Dual64::from(z[g]);
+            }
+            for k in 0..n {
+                vd[k].eps = 1.0;
+                slot.device.residual(&vd[..n], &mut outd[..m]);
+                vd[k].eps = 0.0;
+                for o in &outd[..m] {
+                    values[p] = o.eps;
+                    p += 1;
+                }
+            }
+        }
+    }
+
+    /// All guards at `z`, device by device.
+    pub fn guards(&mut self, z: &[f64], out: &mut [f64]) {
+        let v = &mut self.scratch.v;
+        for slot in &self.slots {
+            let ng = slot.device.n_guards();
+            if ng == 0 {
+                continue;
+            }
+            for (k, &g) in slot.vars.iter().enumerate() {
+                v[k] = z[g];
+            }
+            slot.device.guards(&v[..slot.vars.len()], &mut out[slot.guard_offset..slot.guard_offset + ng]);
+        }
+    }
+
+    /// The device and local guard index of global guard `k`.
+    pub fn guard_owner(&self, k: usize) -> Option<(usize, usize)> {
+        self.slots
+            .iter()
+            .enumerate()
+            .find(|(_, s)| k >= s.guard_offset && k < s.guard_offset + s.device.n_guards())
+            .map(|(i, s)| (i, k - s.guard_offset))
+    }
+
+    /// Applies guard `k`'s transition; own states the device resets are written back to `z`.
+    /// Returns the device name and the log text.
+    pub fn cross(&mut self, k: usize, z: &mut [f64]) -> Option<(String, String)> {
+        let (s, local) = self.guard_owner(k)?;
+        let v = &mut self.scratch.v;
+        let slot = &mut self.slots[s];
+        for (i, &g) in slot.vars.iter().enumerate() {
+            v[i] = z[g];
+        }
+        let text = slot.device.cross(local, &mut v[..slot.vars.len()]);
+        for i in 0..slot.device.states().len() {
+            z[slot.vars[i]] = v[i];
+        }
+        Some((slot.name.clone(), text))
+    }
+
+    /// Which device and equation row `i` belongs to.
+    pub fn describe_row(&self, i: usize) -> (&Slot, &'static str) {
+        let (s, local) = self.owner[i];
+        let slot = &self.slots[s];
+        (slot, slot.device.equations().get(local).copied().unwrap_or("?"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::fixed_power::FixedPower;
+    use crate::models::isolated_rotor::IsolatedRotor;
+    use crate::source::{FileId, Span};
+
+    #[test]
+    fn wires_and_orders_states_before_algebraics() {
+        let span = Span::new(FileId(0), 0, 0);
+        let mut b = DaeBuilder::new();
+        let pm = b.add("G", span, Device::FixedPower(FixedPower { p0: 0.7 }));
+        let rotor = b.add("G", span, Device::IsolatedRotor(IsolatedRotor { tm: 2.0, kd: 1.0, pl: 0.8 }));
+        let pm_var = b.var(pm, "Pm").expect("Pm exists");
+        b.connect(rotor, 0, pm_var).expect("input 0 exists");
+        let mut dae = b.build().expect("connected");
+        assert_eq!(dae.names, ["G.rotor.dw", "G.constant power.Pm"]);
+        let z = [0.0, 0.7];
+        let mut out = [0.0; 2];
+        dae.residual(&z, &mut out);
+        assert!((out[0] - (0.7 - 0.8) / 2.0).abs() < 1e-15);
+        let mut jac = vec![0.0; dae.pattern.len()];
+        dae.jacobian(&z, &mut jac);
+        // d(Pm − P0)/dPm = 1, d(dω/dt)/dPm = 1/TM at Δω = 0.
+        let at =
+            |r, c| dae.pattern.iter().zip(&jac).filter(|((i, j), _)| (*i, *j) == (r, c)).map(|(_, v)| v).sum::<f64>();
+        assert_eq!(at(1, 1), 1.0);
+        assert!((at(0, 1) - 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn unconnected_input_is_reported() {
+        let span = Span::new(FileId(0), 0, 0);
+        let mut b = DaeBuilder::new();
+        b.add("G", span, Device::IsolatedRotor(IsolatedRotor { tm: 2.0, kd: 1.0, pl: 0.8 }));
+        assert!(matches!(b.build(), Err(BuildError::Unconnected { .. })));
+    }
+}

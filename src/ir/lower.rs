@@ -1,0 +1,954 @@
+//! AST → IR: resolve names, convert units, check ranges, expand cases.
+//!
+//! Lowering never stops at the first problem: it collects every semantic error of the module
+//! and returns them together (a value it could not lower is skipped, so one mistake does not
+//! cause a cascade of follow-on errors).
+
+use super::catalog::{self, Bound, ParamSpec};
+use super::units::{self, Dim};
+use super::*;
+use crate::diagnostic::{Diag, did_you_mean, has_errors};
+use crate::source::Spanned;
+use crate::syntax::Module;
+use crate::syntax::ast::{self, ComponentKind};
+use std::collections::HashMap;
+
+/// Lowers a loaded module. Returns the IR when there is no error, and every diagnostic found
+/// (warnings included) either way.
+pub fn lower(module: &Module) -> (Option<Ir>, Vec<Diag>) {
+    let mut cx = Lowerer::default();
+    let ir = cx.module(module);
+    let ok = !has_errors(&cx.diags);
+    (ok.then_some(ir), cx.diags)
+}
+
+#[derive(Default)]
+struct Lowerer {
+    diags: Vec<Diag>,
+}
+
+/// Name of the case run when a study has none.
+pub const BASE_CASE: &str = "base";
+
+impl Lowerer {
+    fn err(&mut self, d: Diag) {
+        self.diags.push(d);
+    }
+
+    fn module(&mut self, module: &Module) -> Ir {
+        let mut systems = Vec::new();
+        let mut gens = Vec::new();
+        let mut studies = Vec::new();
+        for (file, ast) in &module.files {
+            for item in &ast.items {
+                match item {
+                    ast::Item::Use(_) => {}
+                    ast::Item::System(s) => systems.push(s),
+                    ast::Item::Generator(g) => gens.push(g),
+                    ast::Item::Study(s) => studies.push((s, *file == module.root)),
+                }
+            }
+        }
+        let system = self.system(&systems);
+        let generators = self.generators(&gens);
+        self.unique_names(studies.iter().map(|(s, _)| &s.name), "study");
+        let studies = studies.iter().filter_map(|(s, root)| self.study(s, &generators, *root)).collect();
+        Ir { system, generators, studies }
+    }
+
+    fn system(&mut self, decls: &[&ast::SystemDecl]) -> System {
+        for extra in decls.iter().skip(1) {
+            self.err(
+                Diag::error("freqstudy::duplicate_name", "more than one `system` block")
+                    .label(extra.span, "second `system` block")
+                    .label(decls[0].span, "first one here")
+                    .help("a study module has one system; keep one `system` block"),
+            );
+        }
+        let mut system = System { title: String::new(), f0_hz: 50.0, base_mva: 100.0 };
+        if let Some(d) = decls.first() {
+            system.title = d.title.as_ref().map(|t| t.node.clone()).unwrap_or_default();
+            let vals = self.block(&d.params, catalog::SYSTEM_PARAMS, None, "system");
+            if let Some(v) = vals[0] {
+                system.f0_hz = v.v;
+            }
+            if let Some(v) = vals[1] {
+                system.base_mva = v.v;
+            }
+        }
+        system
+    }
+
+    fn unique_names<'a>(&mut self, names: impl Iterator<Item = &'a ast::Ident>, what: &str) {
+        let mut seen: HashMap<&str, &ast::Ident> = HashMap::new();
+        for n in names {
+            if let Some(first) = seen.get(n.node.as_str()) {
+                self.err(
+                    Diag::error("freqstudy::duplicate_name", format!("{what} `{}` is defined twice", n.node))
+                        .label(n.span, "defined again here")
+                        .label(first.span, "first defined here")
+                        .help(format!("rename one of them; {what} names must be unique")),
+                );
+            } else {
+                seen.insert(&n.node, n);
+            }
+        }
+    }
+
+    fn generators(&mut self, decls: &[&ast::GeneratorDecl]) -> Vec<Generator> {
+        self.unique_names(decls.iter().map(|g| &g.name), "generator");
+        let mut out: Vec<Generator> = Vec::new();
+        for g in decls {
+            if out.iter().any(|o| o.name == g.name.node) {
+                continue;
+            }
+            if let Some(lowered) = self.generator(g) {
+                out.push(lowered);
+            }
+        }
+        out
+    }
+
+    fn generator(&mut self, g: &ast::GeneratorDecl) -> Option<Generator> {
+        let owner = format!("generator {}", g.name.node);
+        let vals = self.block(&g.params, catalog::GENERATOR_PARAMS, None, &owner);
+        let rating = self.require(vals[0], "rating", "rated apparent power", g.name.span, &owner, "7.1375 MVA");
+        let mut governor = None;
+        for c in &g.components {
+            match c.kind.node {
+                ComponentKind::Governor if governor.is_some() => self.err(
+                    Diag::error("freqstudy::duplicate_name", format!("{} has two governors", g.name.node))
+                        .label(c.span, "second governor block")
+                        .help("a unit has at most one governor; remove one block"),
+                ),
+                _ => {
+                    if let Some(params) = self.component(c, rating.map(|r| r.v)) {
+                        governor = Some(Governor { params, span: c.span });
+                    }
+                }
+            }
+        }
+        if let Some(gov) = &governor {
+            self.check_hygov(&gov.params, None);
+        }
+        Some(Generator { name: g.name.node.clone(), rating_mva: rating?.v, governor, span: g.span })
+    }
+
+    /// Lowers a component block of an implemented model; reports the others.
+    fn component(&mut self, c: &ast::Component, rating: Option<f64>) -> Option<Params> {
+        let kind = c.kind.node;
+        let name = c.model.node.as_str();
+        let Some(spec) = catalog::model(kind, name) else {
+            self.unknown_model(c);
+            return None;
+        };
+        let owner = format!("{} {}", kind.keyword(), spec.name);
+        let vals = self.block(&c.params, spec.params, rating, &owner);
+        let missing: Vec<&str> =
+            spec.params.iter().zip(&vals).filter(|(_, v)| v.is_none()).map(|(p, _)| p.name).collect();
+        if !missing.is_empty() {
+            self.err(
+                Diag::error("freqstudy::missing_parameter", format!("{owner} is missing {}", missing.join(", ")))
+                    .label(c.model.span, format!("needs {}", missing.join(", ")))
+                    .help(format!(
+                        "every {} parameter is written out (no hidden defaults); see {}",
+                        spec.name, spec.reference
+                    )),
+            );
+        }
+        let values: Option<Vec<Value>> = vals.into_iter().collect();
+        Some(Params { model: spec.name, values: values? })
+    }
+
+    fn unknown_model(&mut self, c: &ast::Component) {
+        let kind = c.kind.node;
+        let name = c.model.node.as_str();
+        if catalog::PLANNED.iter().any(|(n, k)| *n == name && *k == kind) {
+            self.err(
+                Diag::error(
+                    "freqstudy::not_implemented",
+                    format!("{} model `{name}` is not implemented yet", kind.keyword()),
+                )
+                .label(c.model.span, "not available in this version")
+                .help(implemented_help(kind)),
+            );
+            return;
+        }
+        let all = catalog::MODELS.iter().map(|m| m.name).chain(catalog::PLANNED.iter().map(|(n, _)| *n));
+        let help = match did_you_mean(name, all) {
+            Some(s) => format!("did you mean `{s}`? {}", implemented_help(kind)),
+            None => implemented_help(kind),
+        };
+        self.err(
+            Diag::error("freqstudy::unknown_name", format!("unknown {} model `{name}`", kind.keyword()))
+                .label(c.model.span, "no such model")
+                .help(help),
+        );
+    }
+
+    /// Resolves a parameter block against a table: each written parameter once, with its unit
+    /// converted and its range checked. Returns one slot per table entry.
+    fn block(
+        &mut self,
+        params: &[ast::Param],
+        specs: &[ParamSpec],
+        rating: Option<f64>,
+        owner: &str,
+    ) -> Vec<Option<Value>> {
+        let mut out: Vec<Option<Value>> = vec![None; specs.len()];
+        let mut written: Vec<Option<&ast::Param>> = vec![None; specs.len()];
+        for p in params {
+            let Some(i) = specs.iter().position(|s| s.is_called(&p.name.node)) else {
+                self.unknown_param(p, specs, owner);
+                continue;
+            };
+            if let Some(first) = written[i] {
+                self.err(
+                    Diag::error("freqstudy::duplicate_name", format!("{} is set twice in {owner}", specs[i].name))
+                        .label(p.name.span, "set again here")
+                        .label(first.name.span, "first set here")
+                        .help("keep one of the two lines"),
+                );
+                continue;
+            }
+            written[i] = Some(p);
+            if let Some(v) = self.value(&p.value, &specs[i], rating, owner) {
+                out[i] = Some(v);
+            }
+        }
+        out
+    }
+
+    fn value(&mut self, q: &ast::Quantity, spec: &ParamSpec, rating: Option<f64>, owner: &str) -> Option<Value> {
+        let v = match units::convert(q, spec.dim, rating, spec.name) {
+            Ok(v) => v,
+            Err(d) => {
+                self.err(d);
+                return None;
+            }
+        };
+        if !spec.bound.admits(v) {
+            self.err(out_of_range(q, spec, owner));
+            return None;
+        }
+        Some(Value { v, span: q.span })
+    }
+
+    fn unknown_param(&mut self, p: &ast::Param, specs: &[ParamSpec], owner: &str) {
+        let names = specs.iter().map(|s| s.name).chain(specs.iter().flat_map(|s| s.aliases.iter().copied()));
+        let list = specs.iter().map(|s| s.name).collect::<Vec<_>>().join(", ");
+        let help = match did_you_mean(&p.name.node, names) {
+            Some(s) => format!("did you mean `{s}`? {owner} takes {list}"),
+            None => format!("{owner} takes {list}"),
+        };
+        self.err(
+            Diag::error("freqstudy::unknown_parameter", format!("{owner} has no parameter `{}`", p.name.node))
+                .label(p.name.span, "unknown parameter")
+                .help(help),
+        );
+    }
+
+    fn require(
+        &mut self,
+        v: Option<Value>,
+        name: &str,
+        meaning: &str,
+        at: Span,
+        owner: &str,
+        example: &str,
+    ) -> Option<Value> {
+        if v.is_none() && !self.reported_at(at) {
+            self.err(
+                Diag::error("freqstudy::missing_parameter", format!("{owner} is missing {name}"))
+                    .label(at, format!("needs {name} ({meaning})"))
+                    .help(format!("add `{name} {example}`")),
+            );
+        }
+        v
+    }
+
+    /// True when a diagnostic already points inside `span`'s block (avoids a missing-value
+    /// error on top of the error that made the value unusable).
+    fn reported_at(&self, span: Span) -> bool {
+        self.diags.iter().any(|d| d.labels.first().is_some_and(|l| l.span == span))
+    }
+
+    /// Cross-parameter checks of HYGOV. `case` names the case whose overrides are checked.
+    fn check_hygov(&mut self, p: &Params, case: Option<&str>) {
+        let (Some(gmin), Some(gmax)) = (p.get("Gmin"), p.get("Gmax")) else { return };
+        if gmin.v >= gmax.v {
+            let in_case = case.map(|c| format!(" in case `{c}`")).unwrap_or_default();
+            self.err(
+                Diag::error("freqstudy::out_of_range", format!("Gmin must be below Gmax{in_case}"))
+                    .label(gmin.span, format!("Gmin = {}", gmin.v))
+                    .label(gmax.span, format!("Gmax = {}", gmax.v))
+                    .help("the gate position limits need Gmin < Gmax (pu of full opening)"),
+            );
+        }
+    }
+
+    fn study(&mut self, s: &ast::StudyDecl, gens: &[Generator], in_root: bool) -> Option<Study> {
+        let mut isolated = Vec::new();
+        let mut simulate = Vec::new();
+        let mut events = Vec::new();
+        let mut records = Vec::new();
+        let mut cases = Vec::new();
+        let mut plots = Vec::new();
+        for st in &s.stmts {
+            match st {
+                ast::StudyStmt::Isolated(i) => isolated.push(i),
+                ast::StudyStmt::Simulate(d) => simulate.push(d),
+                ast::StudyStmt::Event(e) => events.push(e),
+                ast::StudyStmt::Record(r) => records.push(r),
+                ast::StudyStmt::Case(c) => cases.push(c),
+                ast::StudyStmt::Plot(p) => plots.push(p),
+            }
+        }
+        let unit = self
+            .one(&isolated, s, "isolated unit", "isolated unit CHRF_G1 { TM 2.87 s  KD 1  load 0.7 pu }")
+            .and_then(|i| self.isolated(i, gens));
+        let timing = self.one(&simulate, s, "simulate", "simulate 40 s step 10 ms").and_then(|d| self.simulate(d));
+        let (unit, (end, step)) = (unit?, timing?);
+        let base_events: Vec<Event> = events.iter().filter_map(|e| self.event(e, &unit, end)).collect();
+        let channels = self.records(&records, s, &unit);
+        self.unique_names(cases.iter().map(|c| &c.name), "case");
+        let cases = self.cases(&cases, s, &unit, &base_events, gens, end);
+        let plots = self.plots(&plots, &channels, &cases, end);
+        Some(Study { name: s.name.node.clone(), end, step, channels, cases, plots, span: s.span, in_root })
+    }
+
+    fn one<'a, T: HasSpan>(&mut self, items: &[&'a T], s: &ast::StudyDecl, what: &str, example: &str) -> Option<&'a T> {
+        if items.is_empty() {
+            self.err(
+                Diag::error(
+                    "freqstudy::missing_statement",
+                    format!("study `{}` has no `{what}` statement", s.name.node),
+                )
+                .label(s.name.span, format!("needs `{what}`"))
+                .help(format!("add a line such as `{example}`")),
+            );
+            return None;
+        }
+        for extra in items.iter().skip(1) {
+            self.err(
+                Diag::error("freqstudy::duplicate_name", format!("study `{}` has more than one `{what}`", s.name.node))
+                    .label(extra.span(), "second one here")
+                    .label(items[0].span(), "first one here")
+                    .help("keep one; differences between runs belong in `case` blocks"),
+            );
+        }
+        Some(items[0])
+    }
+
+    fn find_generator<'g>(&mut self, name: &ast::Ident, gens: &'g [Generator]) -> Option<&'g Generator> {
+        if let Some(g) = gens.iter().find(|g| g.name == name.node) {
+            return Some(g);
+        }
+        let help = match did_you_mean(&name.node, gens.iter().map(|g| g.name.as_str())) {
+            Some(s) => format!("did you mean `{s}`?"),
+            None if gens.is_empty() => "no generator is declared; add `generator NAME { … }`".into(),
+            None => format!("declared generators: {}", names_list(gens.iter().map(|g| g.name.as_str()))),
+        };
+        self.err(
+            Diag::error("freqstudy::unknown_name", format!("unknown generator `{}`", name.node))
+                .label(name.span, "not declared")
+                .help(help),
+        );
+        None
+    }
+
+    fn isolated(&mut self, i: &ast::IsolatedDecl, gens: &[Generator]) -> Option<IsolatedUnit> {
+        let generator = self.find_generator(&i.unit, gens)?.clone();
+        let owner = format!("isolated unit {}", generator.name);
+        let vals = self.block(&i.params, catalog::ISOLATED_PARAMS, Some(generator.rating_mva), &owner);
+        let tm = self.inertia(vals[0], vals[1], i, &owner);
+        let kd = self.require(vals[2], "KD", "load damping", i.unit.span, &owner, "1 pu");
+        let load = self.require(vals[3], "load", "initial load", i.unit.span, &owner, "0.7 pu");
+        Some(IsolatedUnit { generator, tm: tm?, kd: kd?, load: load?, span: i.span })
+    }
+
+    /// TM, or H (TM = 2H); exactly one of the two.
+    fn inertia(&mut self, tm: Option<Value>, h: Option<Value>, i: &ast::IsolatedDecl, owner: &str) -> Option<Value> {
+        match (tm, h) {
+            (Some(t), Some(h)) => {
+                self.err(
+                    Diag::error("freqstudy::conflicting_parameters", format!("{owner} sets both TM and H"))
+                        .label(t.span, "TM here")
+                        .label(h.span, "H here")
+                        .help("TM = 2H; write one of them"),
+                );
+                None
+            }
+            (Some(t), None) => Some(t),
+            (None, Some(h)) => Some(Value { v: 2.0 * h.v, span: h.span }),
+            (None, None) => self.require(None, "TM", "mechanical starting time, or H", i.unit.span, owner, "2.87 s"),
+        }
+    }
+
+    fn simulate(&mut self, d: &ast::SimulateDecl) -> Option<(f64, f64)> {
+        let end = self.time(&d.end, "the end time", Bound::Positive);
+        let step = self.time(&d.step, "the step", Bound::Positive);
+        let (end, step) = (end?, step?);
+        if step > end {
+            self.err(
+                Diag::error("freqstudy::out_of_range", "the step is longer than the run")
+                    .label(d.step.span, format!("step {step} s"))
+                    .label(d.end.span, format!("run {end} s"))
+                    .help("the step is typically 5 or 10 ms"),
+            );
+            return None;
+        }
+        let n = end / step;
+        if n > MAX_STEPS {
+            self.err(
+                Diag::error("freqstudy::too_large", format!("the run would take {n:.0} steps"))
+                    .label(d.span, "too many steps")
+                    .help(format!("at most {MAX_STEPS:.0} steps per run; lengthen the step or shorten the run")),
+            );
+            return None;
+        }
+        Some((end, step))
+    }
+
+    fn time(&mut self, q: &ast::Quantity, what: &str, bound: Bound) -> Option<f64> {
+        let v = match units::convert(q, Dim::Time, None, what) {
+            Ok(v) => v,
+            Err(d) => {
+                self.err(d);
+                return None;
+            }
+        };
+        if !bound.admits(v) {
+            self.err(
+                Diag::error("freqstudy::out_of_range", format!("{what} must be {} s", bound.describe()))
+                    .label(q.span, format!("{} s", v))
+                    .help(format!(
+                        "write {what} as a {} time in s or ms",
+                        if bound == Bound::Positive { "positive" } else { "non-negative" }
+                    )),
+            );
+            return None;
+        }
+        Some(v)
+    }
+
+    fn event(&mut self, e: &ast::EventDecl, unit: &IsolatedUnit, end: f64) -> Option<Event> {
+        let t = self.time(&e.at, "the event time", Bound::NonNegative);
+        let action = match &e.action {
+            ast::Action::LoadStep { delta } => {
+                let spec = ParamSpec { bound: Bound::Any, ..catalog::ISOLATED_PARAMS[3] };
+                self.value(delta, &spec, Some(unit.generator.rating_mva), "load step")
+                    .map(|v| EventAction::LoadStep { delta: v.v })
+            }
+            ast::Action::Set { path, value } => self.set_action(path, value, unit),
+        };
+        let t = t?;
+        if t > end {
+            self.err(
+                Diag::error("freqstudy::event_after_end", format!("event at {t} s is after the end of the run"))
+                    .label(e.at.span, "after the end")
+                    .help(format!("the run ends at {end} s (`simulate`); move the event or lengthen the run")),
+            );
+            return None;
+        }
+        Some(Event { t, action: action?, span: e.span })
+    }
+
+    fn set_action(&mut self, path: &[ast::Ident], value: &ast::Quantity, unit: &IsolatedUnit) -> Option<EventAction> {
+        let gen_name = path.first()?;
+        if gen_name.node != unit.generator.name {
+            let d =
+                Diag::error("freqstudy::unknown_name", format!("`{}` is not the unit of this study", gen_name.node))
+                    .label(gen_name.span, "not in this study")
+                    .help(format!("this study's unit is `{}`", unit.generator.name));
+            self.err(d);
+            return None;
+        }
+        let what = path.get(1);
+        let param = path.get(2);
+        let whole = path.first().map(|a| a.span.to(path[path.len() - 1].span))?;
+        let (Some(what), Some(param), 3) = (what, param, path.len()) else {
+            self.err(bad_path(whole, &unit.generator.name));
+            return None;
+        };
+        match what.node.as_str() {
+            "governor" => self.set_governor(param, value, unit),
+            "unit" => self.set_unit(param, value, unit),
+            _ => {
+                let help = match did_you_mean(&what.node, ["governor", "unit"]) {
+                    Some(s) => format!(
+                        "did you mean `{s}`? paths are `{0}.governor.PARAM` or `{0}.unit.PARAM`",
+                        unit.generator.name
+                    ),
+                    None => format!("paths are `{0}.governor.PARAM` or `{0}.unit.PARAM`", unit.generator.name),
+                };
+                self.err(
+                    Diag::error(
+                        "freqstudy::unknown_name",
+                        format!("`{}` has no part `{}`", unit.generator.name, what.node),
+                    )
+                    .label(what.span, "unknown part")
+                    .help(help),
+                );
+                None
+            }
+        }
+    }
+
+    fn set_governor(&mut self, param: &ast::Ident, value: &ast::Quantity, unit: &IsolatedUnit) -> Option<EventAction> {
+        let Some(gov) = &unit.generator.governor else {
+            self.err(
+                Diag::error("freqstudy::unknown_name", format!("`{}` has no governor", unit.generator.name))
+                    .label(param.span, "nothing to set")
+                    .help("add a `governor` block to the generator"),
+            );
+            return None;
+        };
+        let target = |param: Option<usize>, name: &str| SetTarget::Governor {
+            unit: unit.generator.name.clone(),
+            param,
+            name: name.to_string(),
+        };
+        if param.node == "nref" {
+            let spec = ParamSpec {
+                name: "nref",
+                aliases: &[],
+                dim: Dim::PerUnit,
+                bound: Bound::Any,
+                meaning: "speed reference",
+            };
+            let v = self.value(value, &spec, None, "the governor")?;
+            return Some(EventAction::Set { target: target(None, "nref"), value: v.v });
+        }
+        let specs = catalog::model_params(gov.params.model).unwrap_or(&[]);
+        let Some(i) = specs.iter().position(|s| s.is_called(&param.node)) else {
+            let fake = ast::Param { name: param.clone(), value: value.clone(), span: param.span };
+            self.unknown_param(&fake, specs, &format!("governor {}", gov.params.model));
+            return None;
+        };
+        let v = self.value(value, &specs[i], Some(unit.generator.rating_mva), "the governor")?;
+        Some(EventAction::Set { target: target(Some(i), specs[i].name), value: v.v })
+    }
+
+    fn set_unit(&mut self, param: &ast::Ident, value: &ast::Quantity, unit: &IsolatedUnit) -> Option<EventAction> {
+        let which = match param.node.as_str() {
+            "TM" | "Tm" => Some((UnitParam::Tm, 0)),
+            "KD" | "Kd" => Some((UnitParam::Kd, 2)),
+            "load" => Some((UnitParam::Load, 3)),
+            _ => None,
+        };
+        let Some((p, i)) = which else {
+            let help = match did_you_mean(&param.node, ["TM", "KD", "load"]) {
+                Some(s) => format!("did you mean `{s}`? the unit has TM, KD and load"),
+                None => "the unit has TM, KD and load".into(),
+            };
+            self.err(
+                Diag::error(
+                    "freqstudy::unknown_parameter",
+                    format!("the isolated unit has no settable `{}`", param.node),
+                )
+                .label(param.span, "unknown parameter")
+                .help(help),
+            );
+            return None;
+        };
+        let v = self.value(value, &catalog::ISOLATED_PARAMS[i], Some(unit.generator.rating_mva), "the unit")?;
+        Some(EventAction::Set { target: SetTarget::Unit { unit: unit.generator.name.clone(), param: p }, value: v.v })
+    }
+
+    fn records(&mut self, records: &[&ast::RecordDecl], s: &ast::StudyDecl, unit: &IsolatedUnit) -> Vec<Channel> {
+        if records.is_empty() {
+            self.err(
+                Diag::error("freqstudy::missing_statement", format!("study `{}` records nothing", s.name.node))
+                    .label(s.name.span, "no `record` statement")
+                    .help(format!("add `record speed({0}) pm({0})`", unit.generator.name)),
+            );
+        }
+        let mut out: Vec<(Channel, Span)> = Vec::new();
+        for c in records.iter().flat_map(|r| &r.channels) {
+            for ch in self.channel(c, unit) {
+                if let Some((_, first)) = out.iter().find(|(o, _)| o.name == ch.name) {
+                    let first = *first;
+                    self.err(
+                        Diag::error("freqstudy::duplicate_name", format!("`{}` is recorded twice", ch.name))
+                            .label(c.span, "recorded again here")
+                            .label(first, "first recorded here")
+                            .help("record each channel once"),
+                    );
+                } else {
+                    out.push((ch, c.span));
+                }
+            }
+        }
+        out.into_iter().map(|(c, _)| c).collect()
+    }
+
+    /// Expands one written channel (its target may be a pattern) against the study's devices.
+    fn channel(&mut self, c: &ast::ChannelRef, unit: &IsolatedUnit) -> Vec<Channel> {
+        let Some(kind) = self.channel_kind(&c.kind) else { return Vec::new() };
+        let devices = [unit.generator.name.as_str()];
+        let matched: Vec<&str> = devices.iter().copied().filter(|d| glob_match(&c.target.node, d)).collect();
+        if matched.is_empty() {
+            let help = match did_you_mean(&c.target.node, devices) {
+                Some(s) => format!("did you mean `{s}`?"),
+                None => format!("this study's unit is `{}`", unit.generator.name),
+            };
+            self.err(
+                Diag::error("freqstudy::unknown_name", format!("no device of this study matches `{}`", c.target.node))
+                    .label(c.target.span, "matches nothing")
+                    .help(help),
+            );
+        }
+        matched
+            .into_iter()
+            .map(|d| Channel { name: format!("{}({d})", kind.keyword()), kind, device: d.to_string() })
+            .collect()
+    }
+
+    fn channel_kind(&mut self, k: &ast::Ident) -> Option<ChannelKind> {
+        if let Some(kind) = ChannelKind::ALL.iter().find(|c| c.keyword() == k.node) {
+            return Some(*kind);
+        }
+        let network = ["frequency", "voltage", "angle", "pe", "efd", "shed"];
+        if network.contains(&k.node.as_str()) {
+            self.err(
+                Diag::error("freqstudy::not_implemented", format!("channel `{}` needs a network", k.node))
+                    .label(k.span, "not available for an isolated unit")
+                    .help("an isolated-unit study has no buses; record speed, pm, gate or flow"),
+            );
+            return None;
+        }
+        let names = ChannelKind::ALL.iter().map(|c| c.keyword());
+        let help = match did_you_mean(&k.node, names) {
+            Some(s) => format!("did you mean `{s}`? channels are speed, pm, gate, flow"),
+            None => "channels are speed, pm, gate, flow".into(),
+        };
+        self.err(
+            Diag::error("freqstudy::unknown_name", format!("unknown channel `{}`", k.node))
+                .label(k.span, "no such channel")
+                .help(help),
+        );
+        None
+    }
+
+    fn cases(
+        &mut self,
+        decls: &[&ast::CaseDecl],
+        s: &ast::StudyDecl,
+        unit: &IsolatedUnit,
+        base_events: &[Event],
+        gens: &[Generator],
+        end: f64,
+    ) -> Vec<Case> {
+        if decls.is_empty() {
+            return vec![Case {
+                name: BASE_CASE.into(),
+                label: BASE_CASE.into(),
+                unit: unit.clone(),
+                events: sorted(base_events.to_vec()),
+                span: s.span,
+            }];
+        }
+        let mut seen = Vec::new();
+        let mut out = Vec::new();
+        for c in decls {
+            if seen.contains(&c.name.node) {
+                continue;
+            }
+            seen.push(c.name.node.clone());
+            if let Some(case) = self.case(c, unit, base_events, gens, end) {
+                out.push(case);
+            }
+        }
+        out
+    }
+
+    fn case(
+        &mut self,
+        c: &ast::CaseDecl,
+        base: &IsolatedUnit,
+        base_events: &[Event],
+        gens: &[Generator],
+        end: f64,
+    ) -> Option<Case> {
+        let mut unit = base.clone();
+        let mut events = base_events.to_vec();
+        let errors_before = self.error_count();
+        for st in &c.stmts {
+            match st {
+                ast::CaseStmt::Governor { pattern, params, .. } => {
+                    self.override_governor(&mut unit, pattern, params, gens)
+                }
+                ast::CaseStmt::Isolated(i) => self.override_unit(&mut unit, i),
+                ast::CaseStmt::Event(e) => events.extend(self.event(e, &unit, end)),
+            }
+        }
+        if let Some(g) = &unit.generator.governor {
+            if g.params != base.generator.governor.as_ref()?.params {
+                self.check_hygov(&g.params, Some(&c.name.node));
+            }
+        }
+        if self.error_count() > errors_before {
+            return None;
+        }
+        Some(Case {
+            name: c.name.node.clone(),
+            label: c.label.as_ref().map(|l| l.node.clone()).unwrap_or_else(|| c.name.node.clone()),
+            unit,
+            events: sorted(events),
+            span: c.span,
+        })
+    }
+
+    fn error_count(&self) -> usize {
+        self.diags.iter().filter(|d| d.is_error()).count()
+    }
+
+    fn override_governor(
+        &mut self,
+        unit: &mut IsolatedUnit,
+        pattern: &Spanned<String>,
+        params: &[ast::Param],
+        gens: &[Generator],
+    ) {
+        let matches: Vec<&str> =
+            gens.iter().map(|g| g.name.as_str()).filter(|n| glob_match(&pattern.node, n)).collect();
+        if !matches.contains(&unit.generator.name.as_str()) {
+            let (message, help) = if matches.is_empty() {
+                let help = match did_you_mean(&pattern.node, gens.iter().map(|g| g.name.as_str())) {
+                    Some(s) => format!("did you mean `{s}`?"),
+                    None => format!("this study's unit is `{}`", unit.generator.name),
+                };
+                (format!("no generator matches `{}`", pattern.node), help)
+            } else {
+                (
+                    format!("`{}` matches only generators outside this study", pattern.node),
+                    format!(
+                        "it matches {}; this study's unit is `{}`",
+                        names_list(matches.iter().copied()),
+                        unit.generator.name
+                    ),
+                )
+            };
+            self.err(
+                Diag::error("freqstudy::unknown_name", message).label(pattern.span, "overrides nothing").help(help),
+            );
+            return;
+        }
+        let rating = unit.generator.rating_mva;
+        let name = unit.generator.name.clone();
+        let Some(gov) = &mut unit.generator.governor else {
+            self.err(
+                Diag::error("freqstudy::unknown_name", format!("`{name}` has no governor to override"))
+                    .label(pattern.span, "no governor")
+                    .help("add a `governor` block to the generator"),
+            );
+            return;
+        };
+        let specs = catalog::model_params(gov.params.model).unwrap_or(&[]);
+        let owner = format!("governor {}", gov.params.model);
+        let vals = self.block(params, specs, Some(rating), &owner);
+        for (slot, v) in gov.params.values.iter_mut().zip(vals) {
+            if let Some(v) = v {
+                *slot = v;
+            }
+        }
+    }
+
+    fn override_unit(&mut self, unit: &mut IsolatedUnit, i: &ast::IsolatedDecl) {
+        if i.unit.node != unit.generator.name {
+            self.err(
+                Diag::error("freqstudy::unknown_name", format!("`{}` is not the unit of this study", i.unit.node))
+                    .label(i.unit.span, "not this study's unit")
+                    .help(format!(
+                        "a case overrides the base unit `{}`; the unit itself cannot change",
+                        unit.generator.name
+                    )),
+            );
+            return;
+        }
+        let owner = format!("isolated unit {}", unit.generator.name);
+        let vals = self.block(&i.params, catalog::ISOLATED_PARAMS, Some(unit.generator.rating_mva), &owner);
+        match (vals[0], vals[1]) {
+            (Some(_), Some(_)) => {
+                self.inertia(vals[0], vals[1], i, &owner);
+            }
+            (Some(t), None) => unit.tm = t,
+            (None, Some(h)) => unit.tm = Value { v: 2.0 * h.v, span: h.span },
+            (None, None) => {}
+        }
+        if let Some(v) = vals[2] {
+            unit.kd = v;
+        }
+        if let Some(v) = vals[3] {
+            unit.load = v;
+        }
+    }
+
+    fn plots(&mut self, decls: &[&ast::PlotDecl], channels: &[Channel], cases: &[Case], end: f64) -> Vec<Plot> {
+        self.unique_names(decls.iter().map(|p| &p.name), "plot");
+        let mut out: Vec<Plot> = Vec::new();
+        for p in decls {
+            if out.iter().any(|o| o.name == p.name.node) {
+                continue;
+            }
+            if let Some(plot) = self.plot(p, channels, cases, end) {
+                out.push(plot);
+            }
+        }
+        out
+    }
+
+    fn plot(&mut self, p: &ast::PlotDecl, channels: &[Channel], cases: &[Case], end: f64) -> Option<Plot> {
+        let mut idx = Vec::new();
+        for c in &p.channels {
+            let kind = c.kind.node.as_str();
+            let found: Vec<usize> = channels
+                .iter()
+                .enumerate()
+                .filter(|(_, ch)| ch.kind.keyword() == kind && glob_match(&c.target.node, &ch.device))
+                .map(|(i, _)| i)
+                .collect();
+            if found.is_empty() {
+                let written = format!("{kind}({})", c.target.node);
+                let help = match did_you_mean(&written, channels.iter().map(|c| c.name.as_str())) {
+                    Some(s) => {
+                        format!("did you mean `{s}`? plots draw recorded channels; add it to `record` otherwise")
+                    }
+                    None => "plots draw recorded channels; add it to `record`".into(),
+                };
+                self.err(
+                    Diag::error("freqstudy::unknown_name", format!("`{written}` is not recorded"))
+                        .label(c.span, "not a recorded channel")
+                        .help(help),
+                );
+            }
+            idx.extend(found);
+        }
+        let case_idx = match &p.cases {
+            None => (0..cases.len()).collect(),
+            Some(names) => names.iter().filter_map(|n| self.find_case(n, cases)).collect(),
+        };
+        let range = match &p.range {
+            None => None,
+            Some((a, b)) => {
+                let a = self.time(a, "the plot's start", Bound::NonNegative);
+                let b = self.time(b, "the plot's end", Bound::Positive);
+                match (a, b) {
+                    (Some(a), Some(b)) if a < b && b <= end => Some((a, b)),
+                    (Some(_), Some(_)) => {
+                        self.err(
+                            Diag::error("freqstudy::out_of_range", "the plot's time range is empty or past the end")
+                                .label(p.span, "here")
+                                .help(format!("write `from T0 to T1` with 0 <= T0 < T1 <= {end} s")),
+                        );
+                        return None;
+                    }
+                    _ => return None,
+                }
+            }
+        };
+        Some(Plot { name: p.name.node.clone(), title: p.title.node.clone(), channels: idx, cases: case_idx, range })
+    }
+
+    fn find_case(&mut self, n: &ast::Ident, cases: &[Case]) -> Option<usize> {
+        if let Some(i) = cases.iter().position(|c| c.name == n.node) {
+            return Some(i);
+        }
+        let help = match did_you_mean(&n.node, cases.iter().map(|c| c.name.as_str())) {
+            Some(s) => format!("did you mean `{s}`?"),
+            None => format!("cases: {}", names_list(cases.iter().map(|c| c.name.as_str()))),
+        };
+        self.err(
+            Diag::error("freqstudy::unknown_name", format!("unknown case `{}`", n.node))
+                .label(n.span, "no such case")
+                .help(help),
+        );
+        None
+    }
+}
+
+/// Longest run accepted without an explicit override (steps per case).
+pub const MAX_STEPS: f64 = 1.0e7;
+
+trait HasSpan {
+    fn span(&self) -> Span;
+}
+
+impl HasSpan for ast::IsolatedDecl {
+    fn span(&self) -> Span {
+        self.span
+    }
+}
+
+impl HasSpan for ast::SimulateDecl {
+    fn span(&self) -> Span {
+        self.span
+    }
+}
+
+fn sorted(mut events: Vec<Event>) -> Vec<Event> {
+    events.sort_by(|a, b| a.t.total_cmp(&b.t));
+    events
+}
+
+fn names_list<'a>(names: impl Iterator<Item = &'a str>) -> String {
+    names.map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+}
+
+fn implemented_help(kind: ComponentKind) -> String {
+    let have: Vec<&str> = catalog::MODELS.iter().filter(|m| m.kind == kind).map(|m| m.name).collect();
+    if have.is_empty() {
+        format!("no {} model is implemented in this version; the isolated-unit form needs none", kind.keyword())
+    } else {
+        format!("{} models implemented: {}", kind.keyword(), have.join(", "))
+    }
+}
+
+fn out_of_range(q: &ast::Quantity, spec: &ParamSpec, owner: &str) -> Diag {
+    let unit = spec.dim.ir_unit();
+    let why = match spec.bound {
+        Bound::Positive if spec.dim == Dim::Time => {
+            "; PSS/E's \"0 = bypass\" is not accepted for this model's time constants"
+        }
+        Bound::Positive => "; the model divides by it",
+        _ => "",
+    };
+    Diag::error("freqstudy::out_of_range", format!("{} must be {} {unit}", spec.name, spec.bound.describe()))
+        .label(q.span, format!("{} = {}", spec.name, q.text))
+        .help(format!("{} is the {} of {owner}{why}", spec.name, spec.meaning))
+}
+
+fn bad_path(span: Span, unit: &str) -> Diag {
+    Diag::error("freqstudy::unknown_name", "a `set` path has three parts")
+        .label(span, "not a parameter path")
+        .help(format!("write `{unit}.governor.PARAM`, `{unit}.governor.nref` or `{unit}.unit.load`"))
+}
+
+/// Glob match with `*` (any run) and `?` (one character).
+pub fn glob_match(pattern: &str, name: &str) -> bool {
+    fn go(p: &[u8], n: &[u8]) -> bool {
+        match (p.first(), n.first()) {
+            (None, None) => true,
+            (Some(b'*'), _) => go(&p[1..], n) || (!n.is_empty() && go(p, &n[1..])),
+            (Some(b'?'), Some(_)) => go(&p[1..], &n[1..]),
+            (Some(a), Some(b)) if a == b => go(&p[1..], &n[1..]),
+            _ => false,
+        }
+    }
+    go(pattern.as_bytes(), name.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::glob_match;
+
+    #[test]
+    fn globs() {
+        assert!(glob_match("CHRF_*", "CHRF_G1"));
+        assert!(glob_match("CHRF_G?", "CHRF_G1"));
+        assert!(!glob_match("CHRF_G?", "CHRF_G10"));
+        assert!(glob_match("*", "X"));
+        assert!(!glob_match("CTCL_*", "CHRF_G1"));
+    }
+}

@@ -1,0 +1,261 @@
+//! The IR: names resolved, units converted, parameters checked, cases expanded.
+//!
+//! Plain data, serialisable, and the only input of everything downstream; the parser is never
+//! called from below this layer. Values are in seconds, Hz, MVA, and per unit on the device's
+//! rating (docs/architecture.md, "Numerical conventions"). Each value keeps the span it was
+//! written at, so later stages (initialisation, the solver) can point at the line responsible.
+
+pub mod catalog;
+mod lower;
+pub mod units;
+
+use crate::source::Span;
+use serde::Serialize;
+
+pub use lower::{BASE_CASE, glob_match, lower};
+
+/// A lowered module: every study with its cases expanded.
+#[derive(Debug, Clone, Serialize)]
+pub struct Ir {
+    /// System data.
+    pub system: System,
+    /// Generators, in declaration order.
+    pub generators: Vec<Generator>,
+    /// Studies, in declaration order.
+    pub studies: Vec<Study>,
+}
+
+/// `system "title" { frequency …  base … }`
+#[derive(Debug, Clone, Serialize)]
+pub struct System {
+    /// Title, empty when none.
+    pub title: String,
+    /// Nominal frequency, Hz.
+    pub f0_hz: f64,
+    /// System base, MVA.
+    pub base_mva: f64,
+}
+
+/// A parameter value and where it was written.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Value {
+    /// In IR units.
+    pub v: f64,
+    /// The text that set it (the override, for a case that overrides it).
+    pub span: Span,
+}
+
+/// The parameters of one model instance, in the catalogue's order.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Params {
+    /// Model name (`hygov`).
+    pub model: &'static str,
+    /// One value per catalogue parameter.
+    pub values: Vec<Value>,
+}
+
+impl Params {
+    /// The value of parameter `name` (canonical name).
+    pub fn get(&self, name: &str) -> Option<Value> {
+        let spec = catalog::model_params(self.model)?;
+        spec.iter().position(|p| p.name == name).map(|i| self.values[i])
+    }
+
+    /// Position of parameter `name` (canonical or alias).
+    pub fn index(&self, name: &str) -> Option<usize> {
+        catalog::model_params(self.model)?.iter().position(|p| p.is_called(name))
+    }
+}
+
+/// A generator's governor.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Governor {
+    /// Model and parameters.
+    pub params: Params,
+    /// The `governor MODEL { … }` block.
+    pub span: Span,
+}
+
+/// `generator NAME { … }`
+#[derive(Debug, Clone, Serialize)]
+pub struct Generator {
+    /// Name.
+    pub name: String,
+    /// Rated apparent power, MVA (the unit's base).
+    pub rating_mva: f64,
+    /// Governor, if any (constant mechanical power without one).
+    pub governor: Option<Governor>,
+    /// The declaration.
+    pub span: Span,
+}
+
+/// One unit feeding its own load (seed section IV.B), with the values of one case.
+#[derive(Debug, Clone, Serialize)]
+pub struct IsolatedUnit {
+    /// The generator, with the case's governor overrides applied.
+    pub generator: Generator,
+    /// Mechanical starting time TM = 2H, s.
+    pub tm: Value,
+    /// Load damping, pu power per pu speed.
+    pub kd: Value,
+    /// Initial load, pu of rating.
+    pub load: Value,
+    /// The `isolated unit` statement.
+    pub span: Span,
+}
+
+/// A timed event.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Event {
+    /// Time, s.
+    pub t: f64,
+    /// What happens.
+    pub action: EventAction,
+    /// The `at …` statement.
+    pub span: Span,
+}
+
+/// What an event does.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum EventAction {
+    /// Change the unit's load by `delta` (pu of rating).
+    LoadStep {
+        /// Signed change, pu.
+        delta: f64,
+    },
+    /// Set a parameter.
+    Set {
+        /// What is set.
+        target: SetTarget,
+        /// New value, IR units.
+        value: f64,
+    },
+}
+
+/// The parameter an `at T set PATH = VALUE` event changes.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum SetTarget {
+    /// A governor parameter, by catalogue index, or the speed reference `nref`.
+    Governor {
+        /// Generator name.
+        unit: String,
+        /// Catalogue index of the parameter; `None` for `nref`.
+        param: Option<usize>,
+        /// The parameter's name as in the catalogue (or `nref`).
+        name: String,
+    },
+    /// A parameter of the isolated unit.
+    Unit {
+        /// Generator name.
+        unit: String,
+        /// Which one.
+        param: UnitParam,
+    },
+}
+
+/// Settable parameters of the isolated unit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum UnitParam {
+    /// Mechanical starting time.
+    Tm,
+    /// Load damping.
+    Kd,
+    /// Load.
+    Load,
+}
+
+/// What a channel measures (docs/language.md, "Channels"; meanings fixed for all studies).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum ChannelKind {
+    /// Speed deviation Δω, pu.
+    Speed,
+    /// Mechanical power, pu of the unit's rating.
+    Pm,
+    /// Gate opening g, pu.
+    Gate,
+    /// Turbine flow q, pu.
+    Flow,
+}
+
+impl ChannelKind {
+    /// Spelling in the language.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            ChannelKind::Speed => "speed",
+            ChannelKind::Pm => "pm",
+            ChannelKind::Gate => "gate",
+            ChannelKind::Flow => "flow",
+        }
+    }
+
+    /// Unit of the values, for plot axes and tables.
+    pub fn unit(self) -> &'static str {
+        "pu"
+    }
+
+    /// All kinds available in this version.
+    pub const ALL: [ChannelKind; 4] = [ChannelKind::Speed, ChannelKind::Pm, ChannelKind::Gate, ChannelKind::Flow];
+}
+
+/// One recorded channel, e.g. `speed(CHRF_G1)`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Channel {
+    /// Column name: as written, with patterns expanded (`speed(CHRF_G1)`).
+    pub name: String,
+    /// What it measures.
+    pub kind: ChannelKind,
+    /// Device name.
+    pub device: String,
+}
+
+/// `plot NAME "title" …`
+#[derive(Debug, Clone, Serialize)]
+pub struct Plot {
+    /// File stem of the SVG.
+    pub name: String,
+    /// Title.
+    pub title: String,
+    /// Indices into the study's channels.
+    pub channels: Vec<usize>,
+    /// Indices into the study's cases.
+    pub cases: Vec<usize>,
+    /// Time axis range, s (whole run when absent).
+    pub range: Option<(f64, f64)>,
+}
+
+/// One case of a study, fully resolved: the base with the case's overrides applied.
+#[derive(Debug, Clone, Serialize)]
+pub struct Case {
+    /// Name (`base` when the study has no cases).
+    pub name: String,
+    /// Label for plots and tables (the name when none is written).
+    pub label: String,
+    /// The unit with this case's values.
+    pub unit: IsolatedUnit,
+    /// Events in time order (base events, then the case's, stable for equal times).
+    pub events: Vec<Event>,
+    /// The `case` statement (the study for `base`).
+    pub span: Span,
+}
+
+/// `study NAME { … }`
+#[derive(Debug, Clone, Serialize)]
+pub struct Study {
+    /// Name (directory of its outputs).
+    pub name: String,
+    /// End time, s.
+    pub end: f64,
+    /// Integration and output step, s.
+    pub step: f64,
+    /// Recorded channels, in the order written.
+    pub channels: Vec<Channel>,
+    /// Cases; one named `base` when none is written.
+    pub cases: Vec<Case>,
+    /// Plots.
+    pub plots: Vec<Plot>,
+    /// The declaration.
+    pub span: Span,
+    /// Declared in the file named on the command line (studies of included files are checked
+    /// but not run).
+    pub in_root: bool,
+}

@@ -1,0 +1,114 @@
+//! Units: every dimensional number carries one, converted here into the IR's units
+//! (seconds, per unit on the device's rating, Hz, MVA). docs/language.md lists them.
+
+use crate::diagnostic::{Diag, did_you_mean};
+use crate::syntax::ast::Quantity;
+use serde::Serialize;
+
+/// What a number measures, and so which units it accepts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Dim {
+    /// A time: `s`, `ms`. A unit is required.
+    Time,
+    /// A dimensionless per-unit ratio (droop, gain, gate): bare, `pu` or `%`.
+    PerUnit,
+    /// A rate in pu per second (gate velocity): `pu/s`, `%/s`. A unit is required.
+    Rate,
+    /// Active power on the device's rating: `pu`, `%` or `MW` (divided by the rating in MVA).
+    Power,
+    /// Apparent power: `MVA`.
+    ApparentPower,
+    /// Frequency: `Hz`.
+    Frequency,
+}
+
+/// Every unit the language knows, for "did you mean" help.
+pub const KNOWN_UNITS: &[&str] = &["s", "ms", "pu", "%", "pu/s", "%/s", "MW", "Mvar", "MVA", "kV", "Hz"];
+
+impl Dim {
+    /// Units accepted, in the order shown to users.
+    pub fn units(self) -> &'static [&'static str] {
+        match self {
+            Dim::Time => &["s", "ms"],
+            Dim::PerUnit => &["pu", "%"],
+            Dim::Rate => &["pu/s", "%/s"],
+            Dim::Power => &["pu", "%", "MW"],
+            Dim::ApparentPower => &["MVA"],
+            Dim::Frequency => &["Hz"],
+        }
+    }
+
+    /// A bare number is accepted (dimensionless quantities only).
+    pub fn bare_ok(self) -> bool {
+        matches!(self, Dim::PerUnit)
+    }
+
+    /// The unit the IR stores, for messages.
+    pub fn ir_unit(self) -> &'static str {
+        match self {
+            Dim::Time => "s",
+            Dim::PerUnit | Dim::Power => "pu",
+            Dim::Rate => "pu/s",
+            Dim::ApparentPower => "MVA",
+            Dim::Frequency => "Hz",
+        }
+    }
+
+    /// What the quantity is, for messages.
+    pub fn noun(self) -> &'static str {
+        match self {
+            Dim::Time => "a time",
+            Dim::PerUnit => "a per-unit value",
+            Dim::Rate => "a rate",
+            Dim::Power => "a power",
+            Dim::ApparentPower => "an apparent power",
+            Dim::Frequency => "a frequency",
+        }
+    }
+}
+
+/// Converts a written quantity. `rating_mva` is the base for `MW` on a device's rating.
+/// `what` names the thing being set, for the message ("Tw", "the end time").
+pub fn convert(q: &Quantity, dim: Dim, rating_mva: Option<f64>, what: &str) -> Result<f64, Diag> {
+    let Some(unit) = &q.unit else {
+        if dim.bare_ok() {
+            return Ok(q.value);
+        }
+        return Err(Diag::error("freqstudy::missing_unit", format!("{what} needs a unit"))
+            .label(q.span, format!("{} without a unit", q.text))
+            .help(format!("{what} is {}: write `{} {}`", dim.noun(), q.text, dim.units()[0])));
+    };
+    let u = unit.node.as_str();
+    let factor = match (dim, u) {
+        (Dim::Time, "s") | (Dim::PerUnit, "pu") | (Dim::Rate, "pu/s") | (Dim::Power, "pu") => 1.0,
+        (Dim::ApparentPower, "MVA") | (Dim::Frequency, "Hz") => 1.0,
+        (Dim::Time, "ms") => 1e-3,
+        (Dim::PerUnit, "%") | (Dim::Rate, "%/s") | (Dim::Power, "%") => 1e-2,
+        (Dim::Power, "MW") => match rating_mva {
+            Some(r) => 1.0 / r,
+            None => return Err(wrong_unit(q, dim, what)),
+        },
+        _ => return Err(wrong_unit(q, dim, what)),
+    };
+    Ok(q.value * factor)
+}
+
+fn wrong_unit(q: &Quantity, dim: Dim, what: &str) -> Diag {
+    let Some(unit) = &q.unit else {
+        return Diag::error("freqstudy::missing_unit", format!("{what} needs a unit"));
+    };
+    let accepted = dim.units().iter().map(|u| format!("`{u}`")).collect::<Vec<_>>().join(", ");
+    if KNOWN_UNITS.contains(&unit.node.as_str()) {
+        Diag::error("freqstudy::wrong_unit", format!("{what} is {}, not in `{}`", dim.noun(), unit.node))
+            .label(unit.span, format!("`{}` is not a unit of {}", unit.node, dim.noun()))
+            .help(format!("use one of {accepted}"))
+    } else {
+        let help = match did_you_mean(&unit.node, KNOWN_UNITS.iter().copied()) {
+            Some(s) => format!("did you mean `{s}`? {what} accepts {accepted}"),
+            None => format!("{what} accepts {accepted}"),
+        };
+        Diag::error("freqstudy::unknown_unit", format!("unknown unit `{}`", unit.node))
+            .label(unit.span, "not a unit freqstudy knows")
+            .help(help)
+    }
+}

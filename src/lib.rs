@@ -1,0 +1,16 @@
+//! freqstudy: primary frequency control studies of isolated power grids.
+//!
+//! The pipeline runs one way (docs/architecture.md):
+//! [`syntax`] (text → AST) → [`ir`] (resolved, per-unit, validated) → [`models`] + [`dae`]
+//! (the hybrid DAE) → [`solver`] (implicit trapezoid) → [`study`] (drivers, metrics) →
+//! [`report`] (CSV, summary, SVG).
+
+pub mod dae;
+pub mod diagnostic;
+pub mod ir;
+pub mod models;
+pub mod report;
+pub mod solver;
+pub mod source;
+pub mod study;
+pub mod syntax;

@@ -1,0 +1,157 @@
+//! The `freqstudy` command line. It only parses arguments and calls the library.
+
+use clap::{Parser, Subcommand};
+use freqstudy::diagnostic::{Diag, Severity};
+use freqstudy::report;
+use freqstudy::source::SourceMap;
+use freqstudy::study::{self, CaseError, Selection, metrics};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "freqstudy", version, about = "Primary frequency control studies of isolated power grids")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Parse and validate study files (and initialise every case); print diagnostics only.
+    Check {
+        /// Study files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// Run a study file's studies: traces (CSV), summary, plots (SVG).
+    Run {
+        /// Study file.
+        file: PathBuf,
+        /// Run only this study.
+        #[arg(long)]
+        study: Option<String>,
+        /// Run only this case.
+        #[arg(long)]
+        case: Option<String>,
+        /// Output directory.
+        #[arg(short, long, default_value = "out")]
+        out: PathBuf,
+    },
+}
+
+/// Exit status for bad input.
+const EXIT_INPUT: u8 = 1;
+/// Exit status when a case failed to simulate.
+const EXIT_RUN: u8 = 2;
+/// Exit status when outputs could not be written.
+const EXIT_IO: u8 = 3;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Check { files } => check(&files),
+        Command::Run { file, study, case, out } => run(&file, Selection { study, case }, &out),
+    }
+}
+
+fn print_diags(diags: &[Diag], sources: &SourceMap) {
+    let color = std::io::stderr().is_terminal();
+    for d in diags {
+        eprint!("{}", d.render_terminal(sources, color));
+    }
+}
+
+fn check(files: &[PathBuf]) -> ExitCode {
+    let mut failed = false;
+    for f in files {
+        let c = study::check(f);
+        print_diags(&c.diags, &c.sources);
+        let errors = c.diags.iter().filter(|d| d.severity == Severity::Error).count();
+        if let Some(ir) = &c.ir {
+            let cases: usize = ir.studies.iter().map(|s| s.cases.len()).sum();
+            println!("{}: ok ({} studies, {cases} cases)", f.display(), ir.studies.len());
+        } else {
+            eprintln!("{}: {errors} error{}", f.display(), if errors == 1 { "" } else { "s" });
+            failed = true;
+        }
+    }
+    if failed { ExitCode::from(EXIT_INPUT) } else { ExitCode::SUCCESS }
+}
+
+fn run(file: &Path, sel: Selection, out: &Path) -> ExitCode {
+    let c = study::check(file);
+    print_diags(&c.diags, &c.sources);
+    let Some(ir) = c.ir else {
+        return ExitCode::from(EXIT_INPUT);
+    };
+    let total: usize = ir.studies.iter().filter(|s| s.in_root).map(|s| s.cases.len()).sum();
+    let bar = progress_bar(total);
+    let runs = match study::run(&ir, &sel, &|n| bar.inc(n as u64)) {
+        Ok(r) => r,
+        Err(d) => {
+            bar.finish_and_clear();
+            print_diags(&[d], &c.sources);
+            return ExitCode::from(EXIT_INPUT);
+        }
+    };
+    bar.finish_and_clear();
+    let mut status = ExitCode::SUCCESS;
+    for r in &runs {
+        let st = &ir.studies[r.study];
+        for cr in &r.cases {
+            if let Err(CaseError::Solve(f)) = &cr.result {
+                print_diags(&[study::failure_diag(st, &st.cases[cr.case], f)], &c.sources);
+                status = ExitCode::from(EXIT_RUN);
+            }
+        }
+        match report::write_study(out, st, r) {
+            Ok(w) => {
+                print_table(st, r);
+                println!("wrote {} files to {}", w.files.len(), out.join(&st.name).display());
+                if !w.failed.is_empty() {
+                    eprintln!("failed cases: {}", w.failed.join(", "));
+                }
+            }
+            Err(e) => {
+                eprintln!("error: cannot write outputs of study `{}` under {}: {e}", st.name, out.display());
+                return ExitCode::from(EXIT_IO);
+            }
+        }
+    }
+    status
+}
+
+fn progress_bar(total: usize) -> indicatif::ProgressBar {
+    if total < 2 || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(total as u64);
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{spinner} cases {pos}/{len} {wide_bar} {elapsed}") {
+        bar.set_style(style);
+    }
+    bar
+}
+
+fn print_table(st: &freqstudy::ir::Study, r: &study::StudyRun) {
+    println!("study {} — {} s, step {} ms", st.name, st.end, st.step * 1e3);
+    println!(
+        "{:<16} {:<20} {:>12} {:>8} {:>12} {:>12} {:>9}",
+        "case", "channel", "nadir", "at s", "final", "overshoot", "settle s"
+    );
+    for cr in &r.cases {
+        let case = &st.cases[cr.case];
+        let Ok(o) = &cr.result else {
+            println!("{:<16} failed", case.name);
+            continue;
+        };
+        for (j, ch) in st.channels.iter().enumerate() {
+            if let Some(s) = metrics::summarize(&o.trace.t, &o.trace.column(j), study::disturbance_time(case)) {
+                println!(
+                    "{:<16} {:<20} {:>12.6} {:>8.2} {:>12.6} {:>12.6} {:>9.2}",
+                    case.name, ch.name, s.nadir, s.t_nadir, s.final_value, s.overshoot, s.settling_time
+                );
+            }
+        }
+    }
+}

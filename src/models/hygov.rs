@@ -1,0 +1,367 @@
+//! PSS/E HYGOV: hydro turbine and governor (docs/models.md §1.2).
+//!
+//! States `e` (filtered error), `c` (desired gate, the PI output), `g` (gate), `q` (flow);
+//! algebraic `Pm`; input `Δω`.
+//!
+//! ```text
+//! u_f   = nref − Δω − R·c                      (eq. 1: droop feedback from c)
+//! de/dt = (u_f − e)/Tf                         (eq. 2)
+//! v     = (e + Tr·de/dt)/(r·Tr)                (eq. 3: derivative of the PI (1+sTr)/(r Tr s))
+//! dc/dt = clamp(v, ±VELM), non-windup c ∈ [Gmin, Gmax]   (eq. 4)
+//! dg/dt = (c − g)/Tg                           (eq. 5)
+//! h     = (q/g)²                               (eq. 6)
+//! dq/dt = (1 − h)/Tw                           (eq. 7)
+//! Pm    = At·h·(q − qNL) − Dturb·g·Δω          (eq. 8)
+//! ```
+//!
+//! The rate limit and the position limits on `c` are hybrid modes, not clipping: in a
+//! rate-limited mode `dc/dt = ±VELM` exactly; at a position limit `dc/dt = 0` with `c` on the
+//! bound. The solver switches mode where a guard crosses zero, located inside the step.
+
+use super::{Model, Scalar, c};
+
+/// HYGOV parameters, PSS/E DYR order (all on the unit's rating).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HygovParams {
+    /// Permanent droop R, pu.
+    pub r_perm: f64,
+    /// Temporary droop r, pu.
+    pub r_temp: f64,
+    /// Governor (dashpot reset) time constant Tr, s.
+    pub tr: f64,
+    /// Filter time constant Tf, s.
+    pub tf: f64,
+    /// Gate servo time constant Tg, s.
+    pub tg: f64,
+    /// Gate velocity limit VELM, pu/s.
+    pub velm: f64,
+    /// Maximum gate opening, pu.
+    pub gmax: f64,
+    /// Minimum gate opening, pu.
+    pub gmin: f64,
+    /// Water time constant Tw, s.
+    pub tw: f64,
+    /// Turbine gain At, pu.
+    pub at: f64,
+    /// Turbine damping Dturb, pu.
+    pub dturb: f64,
+    /// No-load flow qNL, pu.
+    pub qnl: f64,
+}
+
+impl HygovParams {
+    /// From values in catalogue order (`ir::catalog::HYGOV_PARAMS`).
+    pub fn from_slice(v: &[f64]) -> Option<Self> {
+        let &[r_perm, r_temp, tr, tf, tg, velm, gmax, gmin, tw, at, dturb, qnl] = v else {
+            return None;
+        };
+        Some(HygovParams { r_perm, r_temp, tr, tf, tg, velm, gmax, gmin, tw, at, dturb, qnl })
+    }
+}
+
+/// Where the gate command `c` is (models.md §0.3: rate limit plus non-windup position limit).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GateMode {
+    /// `dc/dt = v`.
+    Free,
+    /// `dc/dt = +VELM` (opening at the velocity limit).
+    RateUp,
+    /// `dc/dt = −VELM` (closing at the velocity limit).
+    RateDown,
+    /// `c = Gmax`, `dc/dt = 0`.
+    AtMax,
+    /// `c = Gmin`, `dc/dt = 0`.
+    AtMin,
+}
+
+/// A HYGOV instance.
+#[derive(Debug, Clone)]
+pub struct Hygov {
+    /// Parameters.
+    pub p: HygovParams,
+    /// Speed/load reference, set at initialisation (`nref = R·c0`).
+    pub nref: f64,
+    /// Limiter mode.
+    pub mode: GateMode,
+}
+
+/// Initial state of a HYGOV for a mechanical power `pm0` at `Δω = 0`, `h = 1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HygovInit {
+    /// `[e, c, g, q]`.
+    pub states: [f64; 4],
+    /// Speed reference.
+    pub nref: f64,
+}
+
+/// Why a HYGOV cannot start at the requested power.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum HygovInitError {
+    /// `c0 = Pm0/At + qNL` lies outside `[Gmin, Gmax]`.
+    GateOutsideLimits {
+        /// The gate the power needs.
+        c0: f64,
+    },
+}
+
+/// Index of `nref` in [`Model::set`] (after the 12 catalogue parameters).
+pub const NREF: usize = 12;
+
+impl Hygov {
+    /// Initialises for mechanical power `pm0` (models.md §1.2, "Initialisation"):
+    /// `q0 = Pm0/At + qNL; g0 = q0; c0 = g0; e0 = 0; nref = R·c0`.
+    pub fn init(p: HygovParams, pm0: f64) -> Result<(Hygov, HygovInit), HygovInitError> {
+        let q0 = pm0 / p.at + p.qnl;
+        let c0 = q0;
+        if !(p.gmin..=p.gmax).contains(&c0) {
+            return Err(HygovInitError::GateOutsideLimits { c0 });
+        }
+        let nref = p.r_perm * c0;
+        let gov = Hygov { p, nref, mode: GateMode::Free };
+        Ok((gov, HygovInit { states: [0.0, c0, c0, q0], nref }))
+    }
+
+    /// The free rate of the gate command, `v` of eq. 3, from `e`, `c`, `Δω`.
+    #[inline]
+    fn pi_rate<T: Scalar>(&self, e: T, cmd: T, dw: T) -> T {
+        let p = &self.p;
+        let uf = c::<T>(self.nref) - dw - cmd * p.r_perm;
+        let de = (uf - e) / p.tf;
+        (e + de * p.tr) / (p.r_temp * p.tr)
+    }
+}
+
+/// Smallest gate used in `h = (q/g)²` (models.md §1.2, implementation notes).
+const G_FLOOR: f64 = 1e-6;
+
+impl Model for Hygov {
+    fn kind(&self) -> &'static str {
+        "hygov"
+    }
+
+    fn states(&self) -> &'static [&'static str] {
+        &["e", "c", "g", "q"]
+    }
+
+    fn algebraics(&self) -> &'static [&'static str] {
+        &["Pm"]
+    }
+
+    fn inputs(&self) -> &'static [&'static str] {
+        &["dw"]
+    }
+
+    fn equations(&self) -> &'static [&'static str] {
+        &[
+            "de/dt = (u_f − e)/Tf (speed error filter, models.md §1.2 eq. 2)",
+            "dc/dt = clamp(v, ±VELM) (gate command, eq. 3–4)",
+            "dg/dt = (c − g)/Tg (gate servo, eq. 5)",
+            "dq/dt = (1 − h)/Tw (water column, eq. 7)",
+            "0 = Pm − At·h·(q − qNL) + Dturb·g·Δω (turbine power, eq. 8)",
+        ]
+    }
+
+    fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        let p = &self.p;
+        let (e, cmd, g, q, pm, dw) = (v[0], v[1], v[2], v[3], v[4], v[5]);
+        let uf = c::<T>(self.nref) - dw - cmd * p.r_perm;
+        let de = (uf - e) / p.tf;
+        let dc = match self.mode {
+            GateMode::Free => self.pi_rate(e, cmd, dw),
+            GateMode::RateUp => c(p.velm),
+            GateMode::RateDown => c(-p.velm),
+            GateMode::AtMax | GateMode::AtMin => c(0.0),
+        };
+        let g_safe = if g.re() < G_FLOOR { c(G_FLOOR) } else { g };
+        let ratio = q / g_safe;
+        let h = ratio * ratio;
+        out[0] = de;
+        out[1] = dc;
+        out[2] = (cmd - g) / p.tg;
+        out[3] = (c::<T>(1.0) - h) / p.tw;
+        out[4] = pm - (h * (q - p.qnl) * p.at - g * dw * p.dturb);
+    }
+
+    fn n_guards(&self) -> usize {
+        4
+    }
+
+    /// Guards (positive while the mode holds), models.md §0.3 and §11.2:
+    /// Free: `VELM − v`, `v + VELM`, `Gmax − c`, `c − Gmin`; RateUp: `v − VELM`, `Gmax − c`;
+    /// RateDown: `−VELM − v`, `c − Gmin`; AtMax: `v`; AtMin: `−v`.
+    fn guards(&self, v: &[f64], out: &mut [f64]) {
+        let p = &self.p;
+        let rate = self.pi_rate(v[0], v[1], v[5]);
+        let cmd = v[1];
+        let inf = f64::INFINITY;
+        let g = match self.mode {
+            GateMode::Free => [p.velm - rate, rate + p.velm, p.gmax - cmd, cmd - p.gmin],
+            GateMode::RateUp => [rate - p.velm, p.gmax - cmd, inf, inf],
+            GateMode::RateDown => [-p.velm - rate, cmd - p.gmin, inf, inf],
+            GateMode::AtMax => [rate, inf, inf, inf],
+            GateMode::AtMin => [-rate, inf, inf, inf],
+        };
+        out[..4].copy_from_slice(&g);
+    }
+
+    fn cross(&mut self, k: usize, v: &mut [f64]) -> String {
+        use GateMode::*;
+        let from = self.mode;
+        let to = match (from, k) {
+            (Free, 0) => RateUp,
+            (Free, 1) => RateDown,
+            (Free, 2) | (RateUp, 1) => AtMax,
+            (Free, 3) | (RateDown, 1) => AtMin,
+            _ => Free,
+        };
+        // On reaching a position limit, put c exactly on it: the crossing was located to the
+        // solver's time tolerance, so this moves c by at most VELM times that tolerance.
+        match to {
+            AtMax => v[1] = self.p.gmax,
+            AtMin => v[1] = self.p.gmin,
+            _ => {}
+        }
+        self.mode = to;
+        format!("gate command {} → {}", mode_name(from), mode_name(to))
+    }
+
+    fn mode(&self) -> &'static str {
+        mode_name(self.mode)
+    }
+
+    fn set(&mut self, param: usize, value: f64) -> bool {
+        let p = &mut self.p;
+        let slot = match param {
+            0 => &mut p.r_perm,
+            1 => &mut p.r_temp,
+            2 => &mut p.tr,
+            3 => &mut p.tf,
+            4 => &mut p.tg,
+            5 => &mut p.velm,
+            6 => &mut p.gmax,
+            7 => &mut p.gmin,
+            8 => &mut p.tw,
+            9 => &mut p.at,
+            10 => &mut p.dturb,
+            11 => &mut p.qnl,
+            NREF => &mut self.nref,
+            _ => return false,
+        };
+        *slot = value;
+        true
+    }
+
+    fn get(&self, param: usize) -> Option<f64> {
+        let p = &self.p;
+        Some(match param {
+            0 => p.r_perm,
+            1 => p.r_temp,
+            2 => p.tr,
+            3 => p.tf,
+            4 => p.tg,
+            5 => p.velm,
+            6 => p.gmax,
+            7 => p.gmin,
+            8 => p.tw,
+            9 => p.at,
+            10 => p.dturb,
+            11 => p.qnl,
+            NREF => self.nref,
+            _ => return None,
+        })
+    }
+}
+
+fn mode_name(m: GateMode) -> &'static str {
+    match m {
+        GateMode::Free => "free",
+        GateMode::RateUp => "opening at +VELM",
+        GateMode::RateDown => "closing at −VELM",
+        GateMode::AtMax => "at Gmax",
+        GateMode::AtMin => "at Gmin",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::{Device, testing::jacobian_mismatch};
+
+    /// Seed Table V with Tw 0.89 s, qNL 0.07, r 0.85, Tr 1.1 s.
+    pub fn seed() -> HygovParams {
+        HygovParams {
+            r_perm: 0.05,
+            r_temp: 0.85,
+            tr: 1.1,
+            tf: 0.05,
+            tg: 0.2,
+            velm: 0.0333,
+            gmax: 1.0,
+            gmin: 0.07,
+            tw: 0.89,
+            at: 0.86,
+            dturb: 2.0,
+            qnl: 0.07,
+        }
+    }
+
+    #[test]
+    fn initialisation_is_a_steady_state() {
+        let (gov, init) = Hygov::init(seed(), 0.7).expect("inside limits");
+        let [e, cmd, g, q] = init.states;
+        assert!((q - (0.7 / 0.86 + 0.07)).abs() < 1e-15);
+        // Pm from eq. 8 at the initial point, and every derivative zero.
+        let v = [e, cmd, g, q, 0.7, 0.0];
+        let mut out = [f64::NAN; 5];
+        gov.residual(&v, &mut out);
+        for (i, r) in out.iter().enumerate() {
+            assert!(r.abs() < 1e-14, "equation {i}: {r}");
+        }
+    }
+
+    #[test]
+    fn initial_gate_outside_limits_is_refused() {
+        let err = Hygov::init(seed(), 0.95).expect_err("c0 = 0.95/0.86 + 0.07 > Gmax");
+        let HygovInitError::GateOutsideLimits { c0 } = err;
+        assert!((c0 - (0.95 / 0.86 + 0.07)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences_in_every_mode() {
+        let (gov, _) = Hygov::init(seed(), 0.7).expect("inside limits");
+        // An arbitrary point away from equilibrium, with every term active.
+        let v = [0.013, 0.91, 0.87, 0.84, 0.71, -0.012];
+        for mode in [GateMode::Free, GateMode::RateUp, GateMode::RateDown, GateMode::AtMax, GateMode::AtMin] {
+            let d = Device::Hygov(Hygov { mode, ..gov.clone() });
+            let err = jacobian_mismatch(&d, &v);
+            assert!(err < 1e-7, "{mode:?}: {err}");
+        }
+    }
+
+    #[test]
+    fn rate_is_the_pi_derivative() {
+        // v = (e + Tr de/dt)/(r Tr) with de/dt = (u_f − e)/Tf: check one point by hand.
+        let (gov, _) = Hygov::init(seed(), 0.7).expect("inside limits");
+        let (e, cmd, dw) = (0.01, 0.9, -0.02);
+        let uf = gov.nref - dw - 0.05 * cmd;
+        let de = (uf - e) / 0.05;
+        let want = (e + 1.1 * de) / (0.85 * 1.1);
+        let mut out = [0.0; 5];
+        gov.residual(&[e, cmd, 0.9, 0.9, 0.0, dw], &mut out);
+        assert!((out[1] - want).abs() < 1e-12);
+        assert!((out[0] - de).abs() < 1e-12);
+    }
+
+    #[test]
+    fn guards_switch_to_the_right_modes() {
+        let (mut gov, _) = Hygov::init(seed(), 0.7).expect("inside limits");
+        let mut v = [0.0, 0.9999, 0.9, 0.9, 0.7, 0.0];
+        assert_eq!(gov.cross(0, &mut v), "gate command free → opening at +VELM");
+        assert_eq!(gov.mode, GateMode::RateUp);
+        gov.cross(1, &mut v);
+        assert_eq!(gov.mode, GateMode::AtMax);
+        assert_eq!(v[1], 1.0, "c snapped onto Gmax");
+        gov.cross(0, &mut v);
+        assert_eq!(gov.mode, GateMode::Free);
+    }
+}

@@ -1,0 +1,179 @@
+//! Dynamic models, one file each (docs/models.md holds the equations).
+//!
+//! Each model implements [`Model`]: it names its states, algebraic variables and inputs, and
+//! writes its residual **once**, generic over the scalar type. The solver evaluates it with
+//! `f64`; the Jacobian comes from the same code evaluated with dual numbers (forward-mode
+//! automatic differentiation), so the two can never disagree. Limits are hybrid: a model has a
+//! discrete mode, and *guards* — signed functions that stay positive while the mode is valid;
+//! the solver locates a guard's zero inside the step and calls [`Model::cross`].
+//!
+//! Local variable layout, the same for every model: `[own states…, own algebraics…, inputs…]`.
+//! The residual writes one equation per own variable: `dx/dt` for a state, `0 = g` for an
+//! algebraic.
+
+pub mod fixed_power;
+pub mod hygov;
+pub mod isolated_rotor;
+
+use num_dual::DualNum;
+
+/// Scalars the residuals are written over: `f64` and dual numbers.
+pub trait Scalar: DualNum<Primitive = f64> + Copy {}
+impl<T: DualNum<Primitive = f64> + Copy> Scalar for T {}
+
+/// Converts a constant into the scalar type.
+#[inline]
+pub fn c<T: Scalar>(v: f64) -> T {
+    T::from(v)
+}
+
+/// A dynamic model.
+pub trait Model {
+    /// Model name as in the language (`hygov`).
+    fn kind(&self) -> &'static str;
+    /// Own state names, in local order.
+    fn states(&self) -> &'static [&'static str];
+    /// Own algebraic variable names, in local order.
+    fn algebraics(&self) -> &'static [&'static str];
+    /// Input names, in local order (variables owned by other devices).
+    fn inputs(&self) -> &'static [&'static str];
+    /// One line per own variable saying which equation it carries (for failure reports).
+    fn equations(&self) -> &'static [&'static str];
+    /// The residual: `out[i] = dx_i/dt` for own states, `out[j] = g_j` for own algebraics.
+    fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]);
+    /// Number of guard functions (fixed for the model, whatever its mode).
+    fn n_guards(&self) -> usize {
+        0
+    }
+    /// Guards of the current mode; `out[k] > 0` while the mode stays valid. Unused slots are
+    /// `+∞`.
+    fn guards(&self, _v: &[f64], _out: &mut [f64]) {}
+    /// Guard `k` reached zero: switch mode. May reset own states in `v` (e.g. snap a state onto
+    /// the limit it reached). Returns a short description for the event log.
+    fn cross(&mut self, _k: usize, _v: &mut [f64]) -> String {
+        String::new()
+    }
+    /// The current mode, for logs and failure reports.
+    fn mode(&self) -> &'static str {
+        "normal"
+    }
+    /// Sets a parameter by index (the model's documented order); returns false when the
+    /// index does not exist.
+    fn set(&mut self, param: usize, value: f64) -> bool;
+    /// Reads a parameter by index.
+    fn get(&self, param: usize) -> Option<f64>;
+}
+
+/// Every model the DAE can hold. An enum rather than a trait object: the residual is generic
+/// over the scalar, which a trait object cannot be.
+#[derive(Debug, Clone)]
+pub enum Device {
+    /// Rotor of a unit feeding its own load.
+    IsolatedRotor(isolated_rotor::IsolatedRotor),
+    /// PSS/E HYGOV.
+    Hygov(hygov::Hygov),
+    /// Constant mechanical power (a unit without governor).
+    FixedPower(fixed_power::FixedPower),
+}
+
+macro_rules! dispatch {
+    ($self:expr, $d:ident => $e:expr) => {
+        match $self {
+            Device::IsolatedRotor($d) => $e,
+            Device::Hygov($d) => $e,
+            Device::FixedPower($d) => $e,
+        }
+    };
+}
+
+impl Device {
+    /// See [`Model::kind`].
+    pub fn kind(&self) -> &'static str {
+        dispatch!(self, d => d.kind())
+    }
+    /// See [`Model::states`].
+    pub fn states(&self) -> &'static [&'static str] {
+        dispatch!(self, d => d.states())
+    }
+    /// See [`Model::algebraics`].
+    pub fn algebraics(&self) -> &'static [&'static str] {
+        dispatch!(self, d => d.algebraics())
+    }
+    /// See [`Model::inputs`].
+    pub fn inputs(&self) -> &'static [&'static str] {
+        dispatch!(self, d => d.inputs())
+    }
+    /// See [`Model::equations`].
+    pub fn equations(&self) -> &'static [&'static str] {
+        dispatch!(self, d => d.equations())
+    }
+    /// See [`Model::residual`].
+    #[inline]
+    pub fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        dispatch!(self, d => d.residual(v, out))
+    }
+    /// See [`Model::n_guards`].
+    pub fn n_guards(&self) -> usize {
+        dispatch!(self, d => d.n_guards())
+    }
+    /// See [`Model::guards`].
+    pub fn guards(&self, v: &[f64], out: &mut [f64]) {
+        dispatch!(self, d => d.guards(v, out))
+    }
+    /// See [`Model::cross`].
+    pub fn cross(&mut self, k: usize, v: &mut [f64]) -> String {
+        dispatch!(self, d => d.cross(k, v))
+    }
+    /// See [`Model::mode`].
+    pub fn mode(&self) -> &'static str {
+        dispatch!(self, d => d.mode())
+    }
+    /// See [`Model::set`].
+    pub fn set(&mut self, param: usize, value: f64) -> bool {
+        dispatch!(self, d => d.set(param, value))
+    }
+    /// See [`Model::get`].
+    pub fn get(&self, param: usize) -> Option<f64> {
+        dispatch!(self, d => d.get(param))
+    }
+    /// Number of own variables (states + algebraics).
+    pub fn n_own(&self) -> usize {
+        self.states().len() + self.algebraics().len()
+    }
+    /// Length of the local vector.
+    pub fn n_local(&self) -> usize {
+        self.n_own() + self.inputs().len()
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod testing {
+    //! Shared checks for every model: the dual-number Jacobian against central differences.
+
+    use super::Device;
+    use num_dual::Dual64;
+
+    /// Max |J_ad − J_fd| / (1 + |J_fd|) at `v`.
+    pub fn jacobian_mismatch(d: &Device, v: &[f64]) -> f64 {
+        let n = d.n_local();
+        let m = d.n_own();
+        let mut worst: f64 = 0.0;
+        for k in 0..n {
+            let vd: Vec<Dual64> = (0..n).map(|j| Dual64::new(v[j], if j == k { 1.0 } else { 0.0 })).collect();
+            let mut outd = vec![Dual64::from(0.0); m];
+            d.residual(&vd, &mut outd);
+            let h = 1e-6 * (1.0 + v[k].abs());
+            let (mut vp, mut vm) = (v.to_vec(), v.to_vec());
+            vp[k] += h;
+            vm[k] -= h;
+            let (mut fp, mut fm) = (vec![0.0; m], vec![0.0; m]);
+            d.residual(&vp, &mut fp);
+            d.residual(&vm, &mut fm);
+            for i in 0..m {
+                let fd = (fp[i] - fm[i]) / (2.0 * h);
+                worst = worst.max((outd[i].eps - fd).abs() / (1.0 + fd.abs()));
+            }
+        }
+        worst
+    }
+}

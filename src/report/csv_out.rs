@@ -1,0 +1,101 @@
+//! CSV text: traces and summaries. Numbers are written with a fixed number of significant
+//! digits (not the shortest round-trip form), so files are byte-identical across runs and
+//! platforms and diffs of golden files stay small.
+
+use crate::ir::Study;
+use crate::solver::Trace;
+use crate::study::metrics::Summary;
+
+/// Significant digits of values in CSV files.
+pub const DIGITS: usize = 10;
+
+/// A value with [`DIGITS`] significant digits, scientific notation (`-2.945123456e-2`).
+pub fn value(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    if !v.is_finite() {
+        return if v.is_nan() {
+            "NaN".into()
+        } else if v > 0.0 {
+            "inf".into()
+        } else {
+            "-inf".into()
+        };
+    }
+    format!("{:.*e}", DIGITS - 1, v)
+}
+
+/// A time in seconds: nine decimals with trailing zeros removed (`1.01`, `40`).
+pub fn time(t: f64) -> String {
+    let s = format!("{t:.9}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.to_string() }
+}
+
+/// Escapes a CSV field when needed.
+fn field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_string() }
+}
+
+/// The trace as CSV: `t` then one column per recorded channel, named as written.
+pub fn trace_csv(study: &Study, trace: &Trace) -> String {
+    let mut out = String::from("t");
+    for c in &study.channels {
+        out.push(',');
+        out.push_str(&field(&c.name));
+    }
+    out.push('\n');
+    let w = trace.vars.len();
+    for (i, t) in trace.t.iter().enumerate() {
+        out.push_str(&time(*t));
+        for v in &trace.values[i * w..(i + 1) * w] {
+            out.push(',');
+            out.push_str(&value(*v));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Column names of `summary.csv` (docs/metrics.md defines each).
+pub const SUMMARY_HEADER: &str = "case,channel,initial,nadir,t_nadir,zenith,t_zenith,final,overshoot,settling_time";
+
+/// One row per case and channel.
+pub fn summary_csv(rows: &[(String, String, Summary)]) -> String {
+    let mut out = String::from(SUMMARY_HEADER);
+    out.push('\n');
+    for (case, channel, s) in rows {
+        let cells = [
+            field(case),
+            field(channel),
+            value(s.initial),
+            value(s.nadir),
+            time(s.t_nadir),
+            value(s.zenith),
+            time(s.t_zenith),
+            value(s.final_value),
+            value(s.overshoot),
+            time(s.settling_time),
+        ];
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_fixed_width_and_stable() {
+        assert_eq!(value(-0.0294512345678), "-2.945123457e-2");
+        assert_eq!(value(0.0), "0");
+        assert_eq!(value(1.0), "1.000000000e0");
+        assert_eq!(time(0.07), "0.07");
+        assert_eq!(time(7.0 * 0.01), "0.07");
+        assert_eq!(time(40.0), "40");
+        assert_eq!(time(1e-10), "0");
+    }
+}

@@ -1,0 +1,83 @@
+//! Outputs: trace CSVs, the summary table, SVG plots. Every file is written atomically
+//! (a temporary file in the same directory, then a rename), so an interrupted run never
+//! leaves a half-written file in place of a good one.
+
+pub mod csv_out;
+pub mod plot;
+
+use crate::ir::Study;
+use crate::study::{CaseError, StudyRun, disturbance_time, metrics};
+use std::io;
+use std::path::{Path, PathBuf};
+
+/// Writes `bytes` to `path` through a temporary file and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    let dir = path.parent().unwrap_or_else(|| Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let result = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Removes a file if it exists.
+fn remove_stale(path: &Path) -> io::Result<()> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != io::ErrorKind::NotFound => Err(e),
+        _ => Ok(()),
+    }
+}
+
+/// What was written for one study.
+#[derive(Debug, Clone, Default)]
+pub struct Written {
+    /// Files written, in order.
+    pub files: Vec<PathBuf>,
+    /// Cases that failed (their partial traces are in `<case>.failed.csv`).
+    pub failed: Vec<String>,
+}
+
+/// Writes a study's outputs under `dir/<study>/`: one CSV per case (`<case>.failed.csv` for a
+/// case that failed, the trace up to the failure), `summary.csv`, and one SVG per plot.
+pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> io::Result<Written> {
+    let base = dir.join(&study.name);
+    let mut w = Written::default();
+    let mut rows = Vec::new();
+    for cr in &run.cases {
+        let case = &study.cases[cr.case];
+        let good = base.join(format!("{}.csv", case.name));
+        let failed = base.join(format!("{}.failed.csv", case.name));
+        match &cr.result {
+            Ok(o) => {
+                write_atomic(&good, csv_out::trace_csv(study, &o.trace).as_bytes())?;
+                remove_stale(&failed)?;
+                w.files.push(good);
+                for (j, ch) in study.channels.iter().enumerate() {
+                    if let Some(s) = metrics::summarize(&o.trace.t, &o.trace.column(j), disturbance_time(case)) {
+                        rows.push((case.name.clone(), ch.name.clone(), s));
+                    }
+                }
+            }
+            Err(CaseError::Solve(f)) => {
+                write_atomic(&failed, csv_out::trace_csv(study, &f.trace).as_bytes())?;
+                remove_stale(&good)?;
+                w.files.push(failed);
+                w.failed.push(case.name.clone());
+            }
+            Err(CaseError::Compile(_)) => w.failed.push(case.name.clone()),
+        }
+    }
+    let summary = base.join("summary.csv");
+    write_atomic(&summary, csv_out::summary_csv(&rows).as_bytes())?;
+    w.files.push(summary);
+    for p in &study.plots {
+        let svg = plot::render(study, p, run);
+        let path = base.join(format!("{}.svg", p.name));
+        write_atomic(&path, svg.as_bytes())?;
+        w.files.push(path);
+    }
+    Ok(w)
+}

@@ -1,0 +1,117 @@
+//! SVG plots (plotters, SVG backend only: no fonts or system libraries needed).
+
+use crate::ir::{Plot, Study};
+use crate::study::StudyRun;
+use plotters::prelude::*;
+
+/// Colours for successive lines, chosen to stay distinguishable (Tableau 10).
+const PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+];
+
+struct Line {
+    label: String,
+    points: Vec<(f64, f64)>,
+}
+
+/// Renders one `plot` statement of a study as an SVG document.
+pub fn render(study: &Study, plot: &Plot, run: &StudyRun) -> String {
+    let (t0, t1) = plot.range.unwrap_or((0.0, study.end));
+    let lines = collect(study, plot, run, t0, t1);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 540)).into_drawing_area();
+        if draw(&root, study, plot, &lines, (t0, t1)).is_err() {
+            // Drawing into a String only fails on a plotters bug; the file then says so.
+            drop(root);
+            return format!(
+                "<svg xmlns=\"http://www.w3.org/2000/svg\"><text x=\"10\" y=\"20\">plot {} could not be drawn</text></svg>\n",
+                plot.name
+            );
+        }
+    }
+    svg
+}
+
+fn collect(study: &Study, plot: &Plot, run: &StudyRun, t0: f64, t1: f64) -> Vec<Line> {
+    let mut lines = Vec::new();
+    for &ci in &plot.cases {
+        let Some(cr) = run.cases.iter().find(|c| c.case == ci) else { continue };
+        let Ok(o) = &cr.result else { continue };
+        for &ch in &plot.channels {
+            let col = o.trace.column(ch);
+            let points =
+                o.trace.t.iter().zip(col).filter(|(t, _)| **t >= t0 && **t <= t1).map(|(t, v)| (*t, v)).collect();
+            let case = &study.cases[ci];
+            let label = if plot.channels.len() == 1 {
+                case.label.clone()
+            } else {
+                format!("{} — {}", case.label, study.channels[ch].name)
+            };
+            lines.push(Line { label, points });
+        }
+    }
+    lines
+}
+
+fn y_range(lines: &[Line]) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (_, y) in lines.iter().flat_map(|l| &l.points) {
+        lo = lo.min(*y);
+        hi = hi.max(*y);
+    }
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.06).max(1e-6 * (1.0 + hi.abs()));
+    (lo - pad, hi + pad)
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    study: &Study,
+    plot: &Plot,
+    lines: &[Line],
+    (t0, t1): (f64, f64),
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    root.fill(&WHITE)?;
+    let (y0, y1) = y_range(lines);
+    let units: Vec<String> = plot.channels.iter().map(|&c| study.channels[c].name.clone()).collect();
+    let unit = plot.channels.first().map_or("pu", |&c| study.channels[c].kind.unit());
+    let mut chart = ChartBuilder::on(root)
+        .caption(&plot.title, ("sans-serif", 20))
+        .margin(16)
+        .x_label_area_size(42)
+        .y_label_area_size(78)
+        .build_cartesian_2d(t0..t1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc(format!("{} ({unit})", units.join(", ")))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+    for (i, l) in lines.iter().enumerate() {
+        let color = PALETTE[i % PALETTE.len()];
+        chart
+            .draw_series(LineSeries::new(l.points.iter().copied(), color.stroke_width(2)))?
+            .label(l.label.clone())
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .draw()?;
+    root.present()?;
+    Ok(())
+}

@@ -1,0 +1,153 @@
+//! Sparse LU, the only place faer's sparse API is used (faer breaks its API between minor
+//! versions; keep it behind this wall).
+//!
+//! The pattern is analysed once (fill-reducing column order and elimination structure); every
+//! refactorisation is numeric only, with fresh partial pivoting, into buffers sized once.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::lu::{LuRef, NumericLu, SymbolicLu, factorize_symbolic_lu};
+use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
+use faer::{Conj, MatMut, Par};
+
+/// Why a factorisation failed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LinalgError {
+    /// The pattern could not be analysed (a bug upstream: rows or columns out of range).
+    #[error("sparse pattern rejected: {0}")]
+    Pattern(String),
+    /// A pivot was zero or not finite.
+    #[error("the Jacobian is singular")]
+    Singular,
+}
+
+/// A square sparse matrix with a fixed pattern and its LU factors.
+pub struct SparseLu {
+    n: usize,
+    matrix: SparseColMat<usize, f64>,
+    /// CSC slot of each triplet.
+    slots: Vec<usize>,
+    symbolic: SymbolicLu<usize>,
+    numeric: NumericLu<usize, f64>,
+    factor_buf: MemBuffer,
+    solve_buf: MemBuffer,
+    factored: bool,
+}
+
+impl std::fmt::Debug for SparseLu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SparseLu").field("n", &self.n).field("factored", &self.factored).finish()
+    }
+}
+
+impl SparseLu {
+    /// Analyses an `n × n` pattern given as `(row, col)` triplets; duplicates are summed when
+    /// values are supplied in the same order.
+    pub fn new(n: usize, pattern: &[(usize, usize)]) -> Result<Self, LinalgError> {
+        let pairs: Vec<Pair<usize, usize>> = pattern.iter().map(|&(row, col)| Pair { row, col }).collect();
+        let (sym, order) = SymbolicSparseColMat::<usize>::try_new_from_indices(n, n, &pairs)
+            .map_err(|e| LinalgError::Pattern(format!("{e:?}")))?;
+        let symbolic = factorize_symbolic_lu(sym.as_ref(), Default::default())
+            .map_err(|e| LinalgError::Pattern(format!("{e:?}")))?;
+        let par = Par::Seq;
+        let factor_buf = MemBuffer::new(symbolic.factorize_numeric_lu_scratch::<f64>(par, Default::default()));
+        let solve_buf = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
+        let zeros = vec![0.0; pattern.len()];
+        let matrix =
+            SparseColMat::new_from_argsort(sym, &order, &zeros).map_err(|e| LinalgError::Pattern(format!("{e:?}")))?;
+        let slots = csc_slots(n, pattern, &matrix)?;
+        Ok(SparseLu { n, matrix, slots, symbolic, numeric: NumericLu::new(), factor_buf, solve_buf, factored: false })
+    }
+
+    /// Dimension.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Refactors with new values, in the pattern's triplet order.
+    pub fn factor(&mut self, values: &[f64]) -> Result<(), LinalgError> {
+        self.factored = false;
+        let val = self.matrix.val_mut();
+        val.fill(0.0);
+        for (&slot, &v) in self.slots.iter().zip(values) {
+            val[slot] += v;
+        }
+        self.symbolic
+            .factorize_numeric_lu(
+                &mut self.numeric,
+                self.matrix.as_ref(),
+                Par::Seq,
+                MemStack::new(&mut self.factor_buf),
+                Default::default(),
+            )
+            .map_err(|_| LinalgError::Singular)?;
+        self.factored = true;
+        Ok(())
+    }
+
+    /// Solves `A x = b` in place. Fails when the factors are missing or the result is not
+    /// finite (a numerically singular matrix).
+    pub fn solve(&mut self, b: &mut [f64]) -> Result<(), LinalgError> {
+        if !self.factored {
+            return Err(LinalgError::Singular);
+        }
+        let lu = LuRef::new_unchecked(&self.symbolic, &self.numeric);
+        let rhs = MatMut::from_column_major_slice_mut(b, self.n, 1);
+        lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.solve_buf));
+        if b.iter().all(|v| v.is_finite()) { Ok(()) } else { Err(LinalgError::Singular) }
+    }
+}
+
+/// For each triplet, its slot in the CSC value array (columns in order, rows sorted within a
+/// column, duplicates merged), checked against the structure faer built.
+fn csc_slots(n: usize, pattern: &[(usize, usize)], m: &SparseColMat<usize, f64>) -> Result<Vec<usize>, LinalgError> {
+    let mut sorted: Vec<(usize, usize)> = pattern.iter().map(|&(r, c)| (c, r)).collect();
+    sorted.sort_unstable();
+    sorted.dedup();
+    let sym = m.symbolic();
+    let rows: Vec<usize> = sorted.iter().map(|&(_, r)| r).collect();
+    let mut col_ptr = vec![0usize; n + 1];
+    for &(c, _) in &sorted {
+        col_ptr[c + 1] += 1;
+    }
+    for j in 0..n {
+        col_ptr[j + 1] += col_ptr[j];
+    }
+    if sym.row_idx() != rows.as_slice() || sym.col_ptr() != col_ptr.as_slice() {
+        return Err(LinalgError::Pattern("unexpected CSC layout".into()));
+    }
+    Ok(pattern
+        .iter()
+        .map(|&(r, c)| col_ptr[c] + rows[col_ptr[c]..col_ptr[c + 1]].partition_point(|&x| x < r))
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solves_and_refactors_on_a_fixed_pattern() {
+        let pattern = [(0, 0), (1, 1), (2, 2), (0, 2), (2, 0), (1, 0), (0, 0)];
+        let mut lu = SparseLu::new(3, &pattern).expect("valid pattern");
+        for k in 0..3 {
+            let h = 0.01 * k as f64;
+            // (0,0) appears twice: 1.5 + 0.5 + h.
+            let vals = [1.5 + h, 3.0, 4.0, 1.0, 1.0, -h, 0.5];
+            lu.factor(&vals).expect("nonsingular");
+            let mut x = [1.0, 2.0, 3.0];
+            lu.solve(&mut x).expect("finite");
+            let a = [[2.0 + h, 0.0, 1.0], [-h, 3.0, 0.0], [1.0, 0.0, 4.0]];
+            for i in 0..3 {
+                let ax: f64 = (0..3).map(|j| a[i][j] * x[j]).sum();
+                assert!((ax - (i + 1) as f64).abs() < 1e-13);
+            }
+        }
+    }
+
+    #[test]
+    fn singular_matrix_is_an_error() {
+        let mut lu = SparseLu::new(2, &[(0, 0), (1, 0), (0, 1), (1, 1)]).expect("valid pattern");
+        let r = lu.factor(&[1.0, 2.0, 2.0, 4.0]).and_then(|_| lu.solve(&mut [1.0, 1.0]));
+        assert_eq!(r, Err(LinalgError::Singular));
+    }
+}

@@ -1,0 +1,690 @@
+//! Implicit trapezoidal rule with Newton on the full DAE (docs/models.md §11.1), with
+//!
+//! * a fixed step that lands exactly on output points and scheduled event times;
+//! * hybrid limits: after each step the devices' guards are checked; when one crossed zero
+//!   inside the step, the crossing time is located (Illinois regula falsi on the step length,
+//!   each trial a full implicit step), the step is cut there, the device switches mode, and
+//!   integration restarts from the crossing (§11.2);
+//! * algebraic re-initialisation after every discontinuity (an event or a mode switch), done
+//!   as a Newton solve with `h = 0`, which holds the states and solves `0 = g`;
+//! * a Jacobian refactorised only when needed: at a new step length, after a discontinuity, or
+//!   when Newton contracts slowly (ANDES practice); the symbolic LU is done once.
+//!
+//! Failures are values, never panics: the time, the equation row, the residual and the last
+//! good trace go back to the caller, which names the device and the source line.
+
+use super::linalg::{LinalgError, SparseLu};
+use crate::dae::Dae;
+
+/// Solver settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// End time, s.
+    pub end: f64,
+    /// Step (and output interval), s.
+    pub step: f64,
+    /// Newton tolerance on the residual's ∞-norm (pu).
+    pub tol: f64,
+    /// Newton iterations per solve.
+    pub max_iter: usize,
+    /// How many times a failed step may be halved.
+    pub max_halvings: usize,
+    /// Limit crossings allowed in one output step before the run is called chattering.
+    pub max_crossings_per_step: usize,
+    /// Accuracy of a located crossing, s.
+    pub time_tol: f64,
+    /// Guards more negative than this count as crossed.
+    pub guard_tol: f64,
+    /// Largest `|dx/dt|` accepted at the initial point.
+    pub steady_tol: f64,
+}
+
+impl Options {
+    /// Defaults for a run of `end` seconds at step `step`.
+    pub fn new(end: f64, step: f64) -> Self {
+        Options {
+            end,
+            step,
+            tol: 1e-10,
+            max_iter: 12,
+            max_halvings: 6,
+            max_crossings_per_step: 40,
+            time_tol: 1e-9,
+            guard_tol: 1e-10,
+            steady_tol: 1e-6,
+        }
+    }
+}
+
+/// A change applied by an event.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Action {
+    /// Set parameter `param` of device `device` to `value`.
+    Set {
+        /// Device index in the DAE.
+        device: usize,
+        /// Parameter index (the model's order).
+        param: usize,
+        /// New value.
+        value: f64,
+    },
+    /// Add `delta` to parameter `param` of device `device`.
+    Add {
+        /// Device index in the DAE.
+        device: usize,
+        /// Parameter index.
+        param: usize,
+        /// Change.
+        delta: f64,
+    },
+}
+
+/// Actions at one time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scheduled {
+    /// Time, s.
+    pub t: f64,
+    /// What happens, in order.
+    pub actions: Vec<Action>,
+    /// Description for the log.
+    pub label: String,
+}
+
+/// Values of selected variables over time. At an event time there are two rows: before and
+/// after (PSS/E practice).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trace {
+    /// Recorded variable indices.
+    pub vars: Vec<usize>,
+    /// Times, s.
+    pub t: Vec<f64>,
+    /// Row-major values, `t.len() × vars.len()`.
+    pub values: Vec<f64>,
+}
+
+impl Trace {
+    fn new(vars: &[usize]) -> Self {
+        Trace { vars: vars.to_vec(), ..Trace::default() }
+    }
+
+    fn push(&mut self, t: f64, z: &[f64]) {
+        self.t.push(t);
+        self.values.extend(self.vars.iter().map(|&i| z[i]));
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// True when nothing is recorded.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// Column `j` (the `j`-th recorded variable).
+    pub fn column(&self, j: usize) -> Vec<f64> {
+        let w = self.vars.len();
+        (0..self.t.len()).map(|i| self.values[i * w + j]).collect()
+    }
+}
+
+/// One entry of the run's event log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogEntry {
+    /// Time, s.
+    pub t: f64,
+    /// Device, or empty for a scheduled event.
+    pub device: String,
+    /// What happened.
+    pub text: String,
+}
+
+/// Counters of one run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Accepted steps (including the partial steps to crossings and events).
+    pub steps: usize,
+    /// Newton iterations.
+    pub iterations: usize,
+    /// Numeric LU factorisations.
+    pub factorisations: usize,
+    /// Limit crossings handled.
+    pub crossings: usize,
+    /// Trial steps made to locate crossings.
+    pub location_trials: usize,
+    /// Steps halved after a Newton failure.
+    pub halvings: usize,
+}
+
+/// A finished run.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The recorded trace.
+    pub trace: Trace,
+    /// Events and mode switches, in time order.
+    pub log: Vec<LogEntry>,
+    /// Counters.
+    pub stats: Stats,
+}
+
+/// Why a run stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FailureKind {
+    /// Newton did not converge, even on the smallest step.
+    NewtonDiverged {
+        /// Residual ∞-norm at the last iterate.
+        residual: f64,
+    },
+    /// A residual became NaN or infinite.
+    NotFinite,
+    /// The Newton matrix is singular.
+    Singular,
+    /// Limit crossings kept following each other without time advancing.
+    Chattering {
+        /// Crossings in the step.
+        crossings: usize,
+    },
+    /// The initial point is not a steady state.
+    NotSteady {
+        /// The offending derivative.
+        derivative: f64,
+    },
+}
+
+/// A failed run: where, why, and what was computed up to then.
+#[derive(Debug, Clone)]
+pub struct Failure {
+    /// Time the failing step started at, s.
+    pub t: f64,
+    /// Step length that failed, s.
+    pub h: f64,
+    /// Why.
+    pub kind: FailureKind,
+    /// The worst equation row (a variable index), where known.
+    pub row: Option<usize>,
+    /// The last accepted values of all variables.
+    pub last_good: Vec<f64>,
+    /// The trace up to the failure.
+    pub trace: Trace,
+    /// The log up to the failure.
+    pub log: Vec<LogEntry>,
+}
+
+/// Runs a simulation from `z0` to `opts.end`, applying `schedule` (sorted by time) and
+/// recording the variables `record`.
+pub fn simulate(
+    dae: &mut Dae,
+    z0: &[f64],
+    schedule: &[Scheduled],
+    record: &[usize],
+    opts: Options,
+) -> Result<Outcome, Box<Failure>> {
+    let mut run = Run::new(dae, z0, record, opts).map_err(Box::new)?;
+    match run.all(schedule) {
+        Ok(()) => Ok(Outcome { trace: run.trace, log: run.log, stats: run.stats }),
+        Err(e) => Err(Box::new(run.failure(e))),
+    }
+}
+
+/// A step-level error before it becomes a [`Failure`].
+#[derive(Debug, Clone, PartialEq)]
+struct Fault {
+    t: f64,
+    h: f64,
+    kind: FailureKind,
+    row: Option<usize>,
+}
+
+struct Run<'a> {
+    dae: &'a mut Dae,
+    opts: Options,
+    n: usize,
+    nx: usize,
+    lu: SparseLu,
+    /// Jacobian values of the DAE, in its pattern order.
+    jac: Vec<f64>,
+    /// Newton matrix values: the DAE pattern, then one diagonal entry per row.
+    mat: Vec<f64>,
+    /// Step length the current factors were built for.
+    factored_h: Option<f64>,
+    t: f64,
+    /// Accepted point and the one before it.
+    zn: Vec<f64>,
+    zprev: Vec<f64>,
+    hprev: f64,
+    have_prev: bool,
+    /// `f(zn)`.
+    fn_: Vec<f64>,
+    /// Guards at `zn`.
+    gn: Vec<f64>,
+    /// Newton iterate, its residual, `[f; g]` at it, the update.
+    z: Vec<f64>,
+    res: Vec<f64>,
+    fz: Vec<f64>,
+    dz: Vec<f64>,
+    /// Scratch for crossing location.
+    zfull: Vec<f64>,
+    zcross: Vec<f64>,
+    gtrial: Vec<f64>,
+    gcross: Vec<f64>,
+    /// Guards at the lower end of the location bracket.
+    glow: Vec<f64>,
+    trace: Trace,
+    log: Vec<LogEntry>,
+    stats: Stats,
+}
+
+impl<'a> Run<'a> {
+    fn new(dae: &'a mut Dae, z0: &[f64], record: &[usize], opts: Options) -> Result<Self, Failure> {
+        let n = dae.len();
+        let nx = dae.n_states;
+        let mut pattern = dae.pattern.clone();
+        pattern.extend((0..n).map(|i| (i, i)));
+        let fail = |kind| Failure {
+            t: 0.0,
+            h: 0.0,
+            kind,
+            row: None,
+            last_good: z0.to_vec(),
+            trace: Trace::new(record),
+            log: Vec::new(),
+        };
+        let lu = SparseLu::new(n, &pattern).map_err(|_| fail(FailureKind::Singular))?;
+        let ng = dae.n_guards;
+        let np = dae.pattern.len();
+        let mut run = Run {
+            dae,
+            opts,
+            n,
+            nx,
+            lu,
+            jac: vec![0.0; np],
+            mat: vec![0.0; np + n],
+            factored_h: None,
+            t: 0.0,
+            zn: z0.to_vec(),
+            zprev: z0.to_vec(),
+            hprev: 0.0,
+            have_prev: false,
+            fn_: vec![0.0; nx],
+            gn: vec![0.0; ng],
+            z: z0.to_vec(),
+            res: vec![0.0; n],
+            fz: vec![0.0; n],
+            dz: vec![0.0; n],
+            zfull: vec![0.0; n],
+            zcross: vec![0.0; n],
+            gtrial: vec![0.0; ng],
+            gcross: vec![0.0; ng],
+            glow: vec![0.0; ng],
+            trace: Trace::new(record),
+            log: Vec::new(),
+            stats: Stats::default(),
+        };
+        run.check_steady().map_err(|e| run.failure(e))?;
+        Ok(run)
+    }
+
+    fn failure(&mut self, e: Fault) -> Failure {
+        Failure {
+            t: e.t,
+            h: e.h,
+            kind: e.kind,
+            row: e.row,
+            last_good: self.zn.clone(),
+            trace: std::mem::take(&mut self.trace),
+            log: std::mem::take(&mut self.log),
+        }
+    }
+
+    fn fault(&self, h: f64, kind: FailureKind, row: Option<usize>) -> Fault {
+        Fault { t: self.t, h, kind, row }
+    }
+
+    /// models.md §0.4 step 5: the initial point must be a steady state.
+    fn check_steady(&mut self) -> Result<(), Fault> {
+        self.dae.residual(&self.zn, &mut self.fz);
+        let (row, worst) = argmax_abs(&self.fz);
+        if !worst.is_finite() {
+            return Err(self.fault(0.0, FailureKind::NotFinite, Some(row)));
+        }
+        let (xrow, xworst) = argmax_abs(&self.fz[..self.nx]);
+        if xworst > self.opts.steady_tol {
+            return Err(self.fault(0.0, FailureKind::NotSteady { derivative: self.fz[xrow] }, Some(xrow)));
+        }
+        Ok(())
+    }
+
+    fn all(&mut self, schedule: &[Scheduled]) -> Result<(), Fault> {
+        self.settle_modes()?;
+        self.discontinuity()?;
+        self.record();
+        let step = self.opts.step;
+        let n_steps = ((self.opts.end / step) - 1e-9).ceil().max(0.0) as usize;
+        let mut next = 0;
+        next = self.events_at(0.0, schedule, next, true)?;
+        for k in 1..=n_steps {
+            let t_grid = (k as f64 * step).min(self.opts.end);
+            while let Some(ev) = schedule.get(next) {
+                if ev.t >= t_grid - 1e-9 * step {
+                    break;
+                }
+                self.advance_to(ev.t)?;
+                next = self.events_at(ev.t, schedule, next, false)?;
+            }
+            self.advance_to(t_grid)?;
+            self.record();
+            next = self.events_at(t_grid, schedule, next, true)?;
+        }
+        Ok(())
+    }
+
+    /// Applies the events scheduled at `t` (within a tolerance of the step). `recorded` says
+    /// whether the pre-event row is already in the trace.
+    fn events_at(&mut self, t: f64, schedule: &[Scheduled], mut next: usize, recorded: bool) -> Result<usize, Fault> {
+        let tol = 1e-9 * self.opts.step;
+        let first = next;
+        while let Some(ev) = schedule.get(next) {
+            if (ev.t - t).abs() > tol {
+                break;
+            }
+            if next == first && !recorded {
+                self.record();
+            }
+            for a in &ev.actions {
+                self.apply(*a);
+            }
+            self.log.push(LogEntry { t, device: String::new(), text: ev.label.clone() });
+            next += 1;
+        }
+        if next > first {
+            self.settle_modes()?;
+            self.discontinuity()?;
+            self.record();
+        }
+        Ok(next)
+    }
+
+    fn apply(&mut self, a: Action) {
+        let (device, param, value) = match a {
+            Action::Set { device, param, value } => (device, param, value),
+            Action::Add { device, param, delta } => {
+                let old = self.dae.slots.get(device).and_then(|s| s.device.get(param)).unwrap_or(0.0);
+                (device, param, old + delta)
+            }
+        };
+        if let Some(slot) = self.dae.slots.get_mut(device) {
+            slot.device.set(param, value);
+        }
+    }
+
+    fn record(&mut self) {
+        self.trace.push(self.t, &self.zn);
+    }
+
+    /// After a discontinuity: re-solve the algebraic variables with the states held, refresh
+    /// `f(zn)` and the guards, and forget the predictor history.
+    fn discontinuity(&mut self) -> Result<(), Fault> {
+        self.factored_h = None;
+        self.z.copy_from_slice(&self.zn);
+        self.newton(0.0)?;
+        self.zn.copy_from_slice(&self.z);
+        self.dae.residual(&self.zn, &mut self.fz);
+        self.fn_.copy_from_slice(&self.fz[..self.nx]);
+        self.dae.guards(&self.zn, &mut self.gn);
+        self.have_prev = false;
+        self.factored_h = None;
+        Ok(())
+    }
+
+    /// Switches every device whose guard is already negative at `zn` (cascades are bounded).
+    fn settle_modes(&mut self) -> Result<(), Fault> {
+        for _ in 0..self.opts.max_crossings_per_step {
+            self.dae.guards(&self.zn, &mut self.gn);
+            let Some(k) = self.gn.iter().position(|g| *g < -self.opts.guard_tol) else {
+                return Ok(());
+            };
+            self.cross(k);
+        }
+        let crossings = self.opts.max_crossings_per_step;
+        Err(self.fault(0.0, FailureKind::Chattering { crossings }, None))
+    }
+
+    fn cross(&mut self, k: usize) {
+        if let Some((device, text)) = self.dae.cross(k, &mut self.zn) {
+            self.log.push(LogEntry { t: self.t, device, text });
+        }
+        self.stats.crossings += 1;
+    }
+
+    /// Integrates from `self.t` to `target`, handling crossings and step halving.
+    fn advance_to(&mut self, target: f64) -> Result<(), Fault> {
+        let mut halvings = 0;
+        let mut crossings = 0;
+        let tiny = 1e-12 * self.opts.step.max(1.0);
+        while target - self.t > tiny {
+            let h_max = self.opts.step / f64::powi(2.0, halvings as i32);
+            let remaining = target - self.t;
+            // Do not leave a sliver shorter than a thousandth of a step behind.
+            let h = if remaining <= h_max * 1.001 { remaining } else { h_max };
+            self.predict(h);
+            if let Err(f) = self.newton(h) {
+                if halvings >= self.opts.max_halvings || f.kind == FailureKind::NotFinite && halvings >= 2 {
+                    return Err(f);
+                }
+                halvings += 1;
+                self.stats.halvings += 1;
+                self.factored_h = None;
+                continue;
+            }
+            self.zfull.copy_from_slice(&self.z);
+            self.dae.guards(&self.zfull, &mut self.gtrial);
+            let crossed = self.gtrial.iter().zip(&self.gn).any(|(g1, _)| *g1 < -self.opts.guard_tol);
+            if !crossed {
+                self.accept(h);
+                continue;
+            }
+            crossings += 1;
+            if crossings > self.opts.max_crossings_per_step {
+                return Err(self.fault(h, FailureKind::Chattering { crossings }, None));
+            }
+            self.locate_and_switch(h)?;
+        }
+        self.t = target;
+        Ok(())
+    }
+
+    /// Initial Newton iterate: linear extrapolation of the last two points, or an explicit
+    /// Euler step for the states after a discontinuity.
+    fn predict(&mut self, h: f64) {
+        if self.have_prev && self.hprev > 0.0 {
+            let r = h / self.hprev;
+            for i in 0..self.n {
+                self.z[i] = self.zn[i] + (self.zn[i] - self.zprev[i]) * r;
+            }
+        } else {
+            self.z.copy_from_slice(&self.zn);
+            for i in 0..self.nx {
+                self.z[i] += h * self.fn_[i];
+            }
+        }
+    }
+
+    /// Takes the Newton iterate `z` (converged for step `h`) as the new accepted point.
+    fn accept(&mut self, h: f64) {
+        std::mem::swap(&mut self.zprev, &mut self.zn);
+        self.zn.copy_from_slice(&self.z);
+        self.fn_.copy_from_slice(&self.fz[..self.nx]);
+        std::mem::swap(&mut self.gn, &mut self.gtrial);
+        self.hprev = h;
+        self.have_prev = true;
+        self.t += h;
+        self.stats.steps += 1;
+    }
+
+    /// A guard crossed zero inside a step of length `h` (`zfull`, `gtrial` hold the end
+    /// point). Finds the earliest crossing, takes the step to it, switches the device(s).
+    fn locate_and_switch(&mut self, h: f64) -> Result<(), Fault> {
+        let tol = self.opts.guard_tol;
+        // Target: the guard whose linear estimate crosses first.
+        let estimate = |g0: f64, g1: f64| if g0 <= 0.0 { 0.0 } else { g0 / (g0 - g1) };
+        let first = |g0: &[f64], g1: &[f64]| {
+            (0..g1.len())
+                .filter(|&k| g1[k] < -tol)
+                .min_by(|&a, &b| estimate(g0[a], g1[a]).total_cmp(&estimate(g0[b], g1[b])))
+        };
+        let Some(mut k) = first(&self.gn, &self.gtrial) else { return Ok(()) };
+        if self.gn[k] <= tol {
+            // The guard was already at zero when the step began: the switch happens now.
+            self.cross(k);
+            self.settle_modes()?;
+            return self.discontinuity();
+        }
+        let (mut a, mut ga) = (0.0, self.gn[k]);
+        let (mut b, mut gb) = (h, self.gtrial[k]);
+        self.zcross.copy_from_slice(&self.zfull);
+        self.gcross.copy_from_slice(&self.gtrial);
+        self.glow.copy_from_slice(&self.gn);
+        let mut side = 0i8;
+        while b - a > self.opts.time_tol {
+            let mut s = b - gb * (b - a) / (gb - ga);
+            if !(s > a && s < b) {
+                s = 0.5 * (a + b);
+            }
+            self.stats.location_trials += 1;
+            for i in 0..self.n {
+                self.z[i] = self.zn[i] + (self.zfull[i] - self.zn[i]) * (s / h);
+            }
+            self.newton(s)?;
+            self.dae.guards(&self.z, &mut self.gtrial);
+            // Another guard may cross even earlier: switch the target to it.
+            if let Some(j) = first(&self.glow, &self.gtrial).filter(|&j| j != k) {
+                k = j;
+                ga = self.glow[k].max(0.0);
+            }
+            let gs = self.gtrial[k];
+            if gs < 0.0 {
+                (b, gb) = (s, gs);
+                self.zcross.copy_from_slice(&self.z);
+                self.gcross.copy_from_slice(&self.gtrial);
+                if side == -1 {
+                    ga *= 0.5; // Illinois: halve the stale end's weight
+                }
+                side = -1;
+            } else {
+                (a, ga) = (s, gs);
+                self.glow.copy_from_slice(&self.gtrial);
+                if side == 1 {
+                    gb *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        // Accept the point just past the crossing and switch every guard negative there.
+        self.newton_point_accepted(b);
+        for j in 0..self.gcross.len() {
+            if self.gcross[j] < -tol || j == k {
+                self.cross(j);
+            }
+        }
+        self.settle_modes()?;
+        self.discontinuity()
+    }
+
+    /// Accepts the crossing point stored in `zcross` after a step of length `b`.
+    fn newton_point_accepted(&mut self, b: f64) {
+        std::mem::swap(&mut self.zprev, &mut self.zn);
+        self.zn.copy_from_slice(&self.zcross);
+        self.t += b;
+        self.stats.steps += 1;
+    }
+
+    /// Solves the trapezoidal step of length `h` from `zn` for `z` (starting at the current
+    /// `z`). `h = 0` re-solves the algebraic variables with the states held.
+    fn newton(&mut self, h: f64) -> Result<(), Fault> {
+        let mut fresh = false;
+        if self.factored_h.is_none_or(|fh| (fh - h).abs() > 1e-9 * h.max(1e-12)) {
+            self.factor(h)?;
+            fresh = true;
+        }
+        let mut prev = f64::INFINITY;
+        for _ in 0..self.opts.max_iter {
+            let norm = self.step_residual(h);
+            if !norm.is_finite() {
+                let row = self.res.iter().position(|r| !r.is_finite());
+                return Err(self.fault(h, FailureKind::NotFinite, row));
+            }
+            if norm <= self.opts.tol {
+                return Ok(());
+            }
+            if norm > 0.1 * prev && !fresh {
+                // Slow contraction: the Jacobian is stale.
+                self.factor(h)?;
+                fresh = true;
+            }
+            prev = norm;
+            self.dz.copy_from_slice(&self.res);
+            self.lu.solve(&mut self.dz).map_err(|_| self.fault(h, FailureKind::Singular, None))?;
+            for (z, d) in self.z.iter_mut().zip(&self.dz) {
+                *z -= d;
+            }
+            self.stats.iterations += 1;
+        }
+        let norm = self.step_residual(h);
+        let (row, _) = argmax_abs(&self.res);
+        self.factored_h = None;
+        Err(self.fault(h, FailureKind::NewtonDiverged { residual: norm }, Some(row)))
+    }
+
+    /// Residual of the trapezoidal step at `z`; returns its ∞-norm. Leaves `[f; g](z)` in
+    /// `fz`.
+    fn step_residual(&mut self, h: f64) -> f64 {
+        self.dae.residual(&self.z, &mut self.fz);
+        let half = 0.5 * h;
+        let mut norm: f64 = 0.0;
+        for i in 0..self.n {
+            let r = if i < self.nx { self.z[i] - self.zn[i] - half * (self.fz[i] + self.fn_[i]) } else { self.fz[i] };
+            self.res[i] = r;
+            norm = if r.is_nan() { f64::NAN } else { norm.max(r.abs()) };
+        }
+        norm
+    }
+
+    /// Builds and factors the Newton matrix `[I − h/2 f_z ; g_z]` at `z`.
+    fn factor(&mut self, h: f64) -> Result<(), Fault> {
+        self.dae.jacobian(&self.z, &mut self.jac);
+        let half = 0.5 * h;
+        let np = self.jac.len();
+        for (p, &(row, _)) in self.dae.pattern.iter().enumerate() {
+            self.mat[p] = if row < self.nx { -half * self.jac[p] } else { self.jac[p] };
+        }
+        for i in 0..self.n {
+            self.mat[np + i] = if i < self.nx { 1.0 } else { 0.0 };
+        }
+        self.stats.factorisations += 1;
+        match self.lu.factor(&self.mat) {
+            Ok(()) => {
+                self.factored_h = Some(h);
+                Ok(())
+            }
+            Err(LinalgError::Singular | LinalgError::Pattern(_)) => {
+                self.factored_h = None;
+                Err(self.fault(h, FailureKind::Singular, None))
+            }
+        }
+    }
+}
+
+fn argmax_abs(v: &[f64]) -> (usize, f64) {
+    let mut best = (0, 0.0f64);
+    for (i, x) in v.iter().enumerate() {
+        if x.is_nan() {
+            return (i, f64::NAN);
+        }
+        if x.abs() > best.1 {
+            best = (i, x.abs());
+        }
+    }
+    best
+}

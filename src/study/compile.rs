@@ -1,0 +1,140 @@
+//! IR case → DAE: devices, wiring, initial values, the event schedule, the recorded
+//! variables. Initialisation follows models.md §0.4: the operating point fixes the mechanical
+//! power, each device sets its states from it, and a state outside its limits is an error
+//! that points at the values responsible.
+
+use crate::dae::{Dae, DaeBuilder, DeviceId};
+use crate::diagnostic::Diag;
+use crate::ir::{self, ChannelKind, EventAction, SetTarget, UnitParam};
+use crate::models::Device;
+use crate::models::fixed_power::FixedPower;
+use crate::models::hygov::{self, Hygov, HygovInitError, HygovParams};
+use crate::models::isolated_rotor::{self, IsolatedRotor};
+use crate::solver::{Action, Options, Scheduled};
+
+/// A case ready to integrate.
+#[derive(Debug, Clone)]
+pub struct Compiled {
+    /// The system.
+    pub dae: Dae,
+    /// Initial values of all variables.
+    pub z0: Vec<f64>,
+    /// Events, by time.
+    pub schedule: Vec<Scheduled>,
+    /// Variable index of each study channel, in the study's order.
+    pub channels: Vec<usize>,
+    /// Solver settings.
+    pub options: Options,
+}
+
+/// Where the unit's devices sit in the DAE.
+struct UnitDevices {
+    rotor: DeviceId,
+    governor: DeviceId,
+    has_governor: bool,
+}
+
+/// Compiles one case of a study.
+pub fn compile(study: &ir::Study, case: &ir::Case) -> Result<Compiled, Diag> {
+    let unit = &case.unit;
+    let pl0 = unit.load.v;
+    let mut b = DaeBuilder::new();
+    let name = unit.generator.name.clone();
+    let rotor = IsolatedRotor { tm: unit.tm.v, kd: unit.kd.v, pl: pl0 };
+    let rotor_id = b.add(&name, unit.span, Device::IsolatedRotor(rotor));
+    // At Δω = 0 the rotor is in equilibrium when Pm0 = PL0.
+    let pm0 = pl0;
+    let (gov_device, gov_states, has_governor, gov_span) = match &unit.generator.governor {
+        Some(g) => {
+            let values: Vec<f64> = g.params.values.iter().map(|v| v.v).collect();
+            let p = HygovParams::from_slice(&values).ok_or_else(|| internal("HYGOV parameter count"))?;
+            let (gov, init) = Hygov::init(p, pm0).map_err(|e| init_error(e, case, g))?;
+            (Device::Hygov(gov), init.states.to_vec(), true, g.span)
+        }
+        None => (Device::FixedPower(FixedPower { p0: pm0 }), Vec::new(), false, unit.generator.span),
+    };
+    let gov_id = b.add(&name, gov_span, gov_device);
+    let pm = b.var(gov_id, "Pm").map_err(|e| internal(&e.to_string()))?;
+    b.connect(rotor_id, 0, pm).map_err(|e| internal(&e.to_string()))?;
+    if has_governor {
+        let dw = b.var(rotor_id, "dw").map_err(|e| internal(&e.to_string()))?;
+        b.connect(gov_id, 0, dw).map_err(|e| internal(&e.to_string()))?;
+    }
+    let dae = b.build().map_err(|e| internal(&e.to_string()))?;
+    let ids = UnitDevices { rotor: rotor_id, governor: gov_id, has_governor };
+    let mut z0 = vec![0.0; dae.len()];
+    for (k, v) in gov_states.iter().enumerate() {
+        let i = dae.index(crate::dae::VarRef { device: gov_id, local: k }).ok_or_else(|| internal("state"))?;
+        z0[i] = *v;
+    }
+    let pm_index = dae.index_of(gov_id, "Pm").ok_or_else(|| internal("Pm"))?;
+    z0[pm_index] = pm0;
+    let channels = study.channels.iter().map(|c| channel_index(&dae, &ids, c)).collect::<Result<Vec<_>, _>>()?;
+    let schedule = case.events.iter().map(|e| schedule_entry(e, &ids)).collect::<Result<Vec<_>, _>>()?;
+    Ok(Compiled { dae, z0, schedule, channels, options: Options::new(study.end, study.step) })
+}
+
+fn channel_index(dae: &Dae, ids: &UnitDevices, c: &ir::Channel) -> Result<usize, Diag> {
+    let (device, var) = match c.kind {
+        ChannelKind::Speed => (ids.rotor, "dw"),
+        ChannelKind::Pm => (ids.governor, "Pm"),
+        ChannelKind::Gate => (ids.governor, "g"),
+        ChannelKind::Flow => (ids.governor, "q"),
+    };
+    dae.index_of(device, var).ok_or_else(|| {
+        Diag::error("freqstudy::not_available", format!("`{}` is not available for this unit", c.name))
+            .help("gate and flow exist only for a unit with a hydro governor")
+    })
+}
+
+fn schedule_entry(e: &ir::Event, ids: &UnitDevices) -> Result<Scheduled, Diag> {
+    let rotor = ids.rotor.0;
+    let (action, label) = match &e.action {
+        EventAction::LoadStep { delta } => (
+            Action::Add { device: rotor, param: isolated_rotor::param::PL, delta: *delta },
+            format!("load step {delta:+} pu"),
+        ),
+        EventAction::Set { target: SetTarget::Unit { unit, param }, value } => {
+            let p = match param {
+                UnitParam::Tm => isolated_rotor::param::TM,
+                UnitParam::Kd => isolated_rotor::param::KD,
+                UnitParam::Load => isolated_rotor::param::PL,
+            };
+            (Action::Set { device: rotor, param: p, value: *value }, format!("set {unit}.unit.{param:?} = {value}"))
+        }
+        EventAction::Set { target: SetTarget::Governor { unit, param, name }, value } => {
+            if !ids.has_governor {
+                return Err(internal("governor event without governor"));
+            }
+            let p = param.unwrap_or(hygov::NREF);
+            (
+                Action::Set { device: ids.governor.0, param: p, value: *value },
+                format!("set {unit}.governor.{name} = {value}"),
+            )
+        }
+    };
+    Ok(Scheduled { t: e.t, actions: vec![action], label })
+}
+
+fn init_error(e: HygovInitError, case: &ir::Case, gov: &ir::Governor) -> Diag {
+    let HygovInitError::GateOutsideLimits { c0 } = e;
+    let at = |n: &str| gov.params.get(n);
+    let (gmin, gmax) = (at("Gmin"), at("Gmax"));
+    let (lo, hi) = (gmin.map_or(f64::NAN, |v| v.v), gmax.map_or(f64::NAN, |v| v.v));
+    let limit = if c0 > hi { gmax } else { gmin };
+    let in_case = if case.name == crate::ir::BASE_CASE { String::new() } else { format!(" (case `{}`)", case.name) };
+    let mut d = Diag::error(
+        "freqstudy::init_outside_limits",
+        format!("the initial operating point puts the HYGOV gate outside its limits{in_case}"),
+    )
+    .label(case.unit.load.span, format!("this load needs c0 = load/At + qNL = {c0:.4}"));
+    if let Some(l) = limit {
+        d = d.label(l.span, format!("outside [Gmin, Gmax] = [{lo}, {hi}]"));
+    }
+    d.help("lower the initial load, or change At, qNL or the gate limits (models.md §1.2, initialisation)")
+}
+
+fn internal(what: &str) -> Diag {
+    Diag::error("freqstudy::internal", format!("internal error while compiling the study: {what}"))
+        .help("this is a bug in freqstudy; please report it with the study file")
+}

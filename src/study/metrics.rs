@@ -1,0 +1,142 @@
+//! Summary metrics of a trace (definitions in docs/metrics.md, repeated here):
+//!
+//! * `initial` — the first sample; `final` — the last sample.
+//! * `nadir`/`zenith` — the minimum/maximum sample, with the time of its first occurrence.
+//! * peak deviation — the sample farthest from `final` (first occurrence), `D = |x_p − final|`.
+//! * `overshoot` — how far the trace goes past `final` after the peak, in the direction it
+//!   recovers: `max(0, max_{t ≥ t_p} s·(x − final))`, `s = sign(final − x_p)`. For a speed dip
+//!   this is the rise above the settled speed (the seed's "small overshoot between 6 and 8 s").
+//! * `settling_time` — time from the disturbance (the first event; 0 without events) until the
+//!   trace enters, for the last time, the band `|x − final| ≤ 2 % · D`; the crossing is
+//!   interpolated linearly between samples. Zero when the trace never leaves the band.
+//!
+//! `final` is the value at the end of the run, so a run must be long enough for the trace to
+//! settle for these numbers to mean what they say.
+
+use serde::Serialize;
+
+/// Width of the settling band, as a fraction of the peak deviation.
+pub const SETTLING_BAND: f64 = 0.02;
+
+/// Metrics of one channel in one case.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Summary {
+    /// First sample.
+    pub initial: f64,
+    /// Minimum.
+    pub nadir: f64,
+    /// Time of the minimum, s.
+    pub t_nadir: f64,
+    /// Maximum.
+    pub zenith: f64,
+    /// Time of the maximum, s.
+    pub t_zenith: f64,
+    /// Last sample.
+    pub final_value: f64,
+    /// Excursion past the final value after the peak, ≥ 0.
+    pub overshoot: f64,
+    /// Time from the disturbance to the last entry into the 2 % band, s.
+    pub settling_time: f64,
+}
+
+/// Computes the metrics of `x(t)`; `t_disturbance` is the time settling is measured from.
+/// Returns `None` for an empty trace.
+pub fn summarize(t: &[f64], x: &[f64], t_disturbance: f64) -> Option<Summary> {
+    let n = t.len().min(x.len());
+    if n == 0 {
+        return None;
+    }
+    let (t, x) = (&t[..n], &x[..n]);
+    let first_extreme = |better: fn(f64, f64) -> bool| {
+        let mut k = 0;
+        for i in 1..n {
+            if better(x[i], x[k]) {
+                k = i;
+            }
+        }
+        k
+    };
+    let i_min = first_extreme(|a, b| a < b);
+    let i_max = first_extreme(|a, b| a > b);
+    let final_value = x[n - 1];
+    let dev = |i: usize| (x[i] - final_value).abs();
+    let mut p = 0;
+    for i in 1..n {
+        if dev(i) > dev(p) {
+            p = i;
+        }
+    }
+    let peak = dev(p);
+    let sign = (final_value - x[p]).signum();
+    let overshoot = if peak > 0.0 { x[p..].iter().map(|v| sign * (v - final_value)).fold(0.0, f64::max) } else { 0.0 };
+    let settling_time =
+        settling(t, x, final_value, SETTLING_BAND * peak).map_or(0.0, |ts| (ts - t_disturbance).max(0.0));
+    Some(Summary {
+        initial: x[0],
+        nadir: x[i_min],
+        t_nadir: t[i_min],
+        zenith: x[i_max],
+        t_zenith: t[i_max],
+        final_value,
+        overshoot,
+        settling_time,
+    })
+}
+
+/// The time the trace last enters `|x − final| ≤ band`, or `None` when it never leaves it.
+fn settling(t: &[f64], x: &[f64], final_value: f64, band: f64) -> Option<f64> {
+    let out = |i: usize| (x[i] - final_value).abs() > band;
+    let last_out = (0..x.len()).rev().find(|&i| out(i))?;
+    let Some(next) = (last_out + 1..x.len()).next() else {
+        return Some(t[last_out]);
+    };
+    // Interpolate where |x − final| falls to the band between the two samples.
+    let (d0, d1) = ((x[last_out] - final_value).abs(), (x[next] - final_value).abs());
+    let frac = if d0 > d1 { (d0 - band) / (d0 - d1) } else { 1.0 };
+    Some(t[last_out] + frac.clamp(0.0, 1.0) * (t[next] - t[last_out]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn damped_dip_with_overshoot() {
+        // x = −a·e^{−t}·cos(t) + f(1 − e^{−t}) sampled finely; analytic checks below.
+        let t: Vec<f64> = (0..=40_000).map(|i| i as f64 * 1e-3).collect();
+        let x: Vec<f64> = t.iter().map(|&t| -(-t).exp() * (2.0 * t).sin() * 0.02).collect();
+        let s = summarize(&t, &x, 0.0).expect("non-empty");
+        // Minimum of −0.02·e^{−t} sin 2t at tan 2t = 2 → t = atan(2)/2.
+        let tn = 2f64.atan() / 2.0;
+        assert!((s.t_nadir - tn).abs() < 1e-3);
+        assert!((s.nadir + 0.02 * (-tn).exp() * (2.0 * tn).sin()).abs() < 1e-9);
+        // The next extremum (a maximum, above final = 0) half a period later.
+        let tz = tn + std::f64::consts::FRAC_PI_2;
+        assert!((s.overshoot - 0.02 * (-tz).exp() * (2.0 * tz).sin()).abs() < 1e-8);
+        assert!(s.final_value.abs() < 1e-18);
+        // Settled once the envelope-bounded trace stays within 2 % of the peak deviation.
+        let band = 0.02 * s.nadir.abs();
+        let last_out = t.iter().zip(&x).filter(|(_, v)| v.abs() > band).map(|(t, _)| *t).fold(0.0, f64::max);
+        assert!((s.settling_time - last_out).abs() < 2e-3);
+    }
+
+    #[test]
+    fn constant_trace_is_settled() {
+        let s = summarize(&[0.0, 1.0, 2.0], &[0.7, 0.7, 0.7], 1.0).expect("non-empty");
+        assert_eq!((s.overshoot, s.settling_time), (0.0, 0.0));
+        assert_eq!((s.nadir, s.zenith), (0.7, 0.7));
+    }
+
+    #[test]
+    fn monotone_rise_has_no_overshoot() {
+        let t: Vec<f64> = (0..=1000).map(|i| i as f64 * 0.01).collect();
+        let x: Vec<f64> = t.iter().map(|t| 1.0 - (-t).exp()).collect();
+        let s = summarize(&t, &x, 0.0).expect("non-empty");
+        assert_eq!(s.overshoot, 0.0);
+        // Band 2 % of the peak deviation xf = 1 − e^{−10}: e^{−t} − e^{−10} = 0.02·xf, i.e.
+        // t = −ln(0.02·xf + e^{−10}) ≈ ln 50 ≈ 3.91 s.
+        let xf = 1.0 - (-10f64).exp();
+        let want = -(0.02 * xf + (1.0 - xf)).ln();
+        assert!((s.settling_time - want).abs() < 1e-3, "{} vs {want}", s.settling_time);
+    }
+}

@@ -1,0 +1,266 @@
+//! The abstract syntax tree: what the user wrote, with spans, before any meaning is given.
+//! Names are not resolved and units are not converted here; that is `ir::lower`'s job.
+
+use crate::source::{Span, Spanned};
+use serde::Serialize;
+
+/// A name as written.
+pub type Ident = Spanned<String>;
+
+/// A number with its optional unit, as written.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Quantity {
+    /// The number's value.
+    pub value: f64,
+    /// The number as written (for messages and formatting).
+    pub text: String,
+    /// The unit as written, if any.
+    pub unit: Option<Spanned<String>>,
+    /// The whole quantity.
+    pub span: Span,
+}
+
+/// `NAME VALUE` inside a block.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Param {
+    /// Parameter name.
+    pub name: Ident,
+    /// Its value.
+    pub value: Quantity,
+    /// The whole pair.
+    pub span: Span,
+}
+
+/// One parsed file.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct File {
+    /// Top-level items in source order.
+    pub items: Vec<Item>,
+}
+
+/// A top-level item.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum Item {
+    /// `use "file.study"`
+    Use(Use),
+    /// `system "title" { ... }`
+    System(SystemDecl),
+    /// `generator NAME { ... }`
+    Generator(GeneratorDecl),
+    /// `study NAME { ... }`
+    Study(StudyDecl),
+}
+
+/// `use "file.study"`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Use {
+    /// The path as written, relative to the using file.
+    pub path: Spanned<String>,
+    /// The whole statement.
+    pub span: Span,
+}
+
+/// `system "title" { frequency 50 Hz  base 100 MVA }`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SystemDecl {
+    /// Optional title.
+    pub title: Option<Spanned<String>>,
+    /// Parameters.
+    pub params: Vec<Param>,
+    /// The whole item.
+    pub span: Span,
+}
+
+/// `generator NAME { rating …  governor hygov { … } }`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GeneratorDecl {
+    /// Generator name.
+    pub name: Ident,
+    /// Its own parameters (`rating`).
+    pub params: Vec<Param>,
+    /// Machine, exciter and governor blocks.
+    pub components: Vec<Component>,
+    /// The whole item.
+    pub span: Span,
+}
+
+/// Which part of a generator a component block describes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum ComponentKind {
+    /// `governor MODEL { … }`
+    Governor,
+    /// `machine MODEL { … }`
+    Machine,
+    /// `exciter MODEL { … }`
+    Exciter,
+}
+
+impl ComponentKind {
+    /// The keyword.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            ComponentKind::Governor => "governor",
+            ComponentKind::Machine => "machine",
+            ComponentKind::Exciter => "exciter",
+        }
+    }
+}
+
+/// `governor hygov { R 0.05  … }`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Component {
+    /// Governor, machine or exciter.
+    pub kind: Spanned<ComponentKind>,
+    /// Model name (`hygov`).
+    pub model: Ident,
+    /// Parameters.
+    pub params: Vec<Param>,
+    /// The whole block.
+    pub span: Span,
+}
+
+/// `study NAME { … }`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StudyDecl {
+    /// Study name.
+    pub name: Ident,
+    /// Statements in source order.
+    pub stmts: Vec<StudyStmt>,
+    /// The whole item.
+    pub span: Span,
+}
+
+/// A statement in a study.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum StudyStmt {
+    /// `isolated unit NAME { TM …  KD …  load … }`
+    Isolated(IsolatedDecl),
+    /// `simulate END step H`
+    Simulate(SimulateDecl),
+    /// `at T …`
+    Event(EventDecl),
+    /// `record CHANNEL…`
+    Record(RecordDecl),
+    /// `case NAME "label" { … }`
+    Case(CaseDecl),
+    /// `plot NAME "title" CHANNEL… [cases …] [from … to …]`
+    Plot(PlotDecl),
+}
+
+/// `isolated unit NAME { … }`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct IsolatedDecl {
+    /// The generator that feeds the load.
+    pub unit: Ident,
+    /// `TM`/`H`, `KD`, `load`.
+    pub params: Vec<Param>,
+    /// The whole statement.
+    pub span: Span,
+}
+
+/// `simulate END step H`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimulateDecl {
+    /// End time.
+    pub end: Quantity,
+    /// Integration (and output) step.
+    pub step: Quantity,
+    /// The whole statement.
+    pub span: Span,
+}
+
+/// `at T ACTION`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EventDecl {
+    /// When.
+    pub at: Quantity,
+    /// What.
+    pub action: Action,
+    /// The whole statement.
+    pub span: Span,
+}
+
+/// What an event does.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum Action {
+    /// `load step ±ΔP`
+    LoadStep {
+        /// Signed change.
+        delta: Quantity,
+    },
+    /// `set PATH = VALUE`
+    Set {
+        /// Dotted path, e.g. `CHRF_G1.governor.nref`.
+        path: Vec<Ident>,
+        /// New value.
+        value: Quantity,
+    },
+}
+
+/// `record CHANNEL…`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RecordDecl {
+    /// Channels in order.
+    pub channels: Vec<ChannelRef>,
+    /// The whole statement.
+    pub span: Span,
+}
+
+/// `speed(CHRF_G1)`, `pm(CHRF_G*)`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChannelRef {
+    /// `speed`, `pm`, …
+    pub kind: Ident,
+    /// Device name or pattern.
+    pub target: Spanned<String>,
+    /// The whole channel.
+    pub span: Span,
+}
+
+/// `case NAME "label" { overrides }`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CaseDecl {
+    /// Case name (file name of its CSV).
+    pub name: Ident,
+    /// Optional label for plots and tables.
+    pub label: Option<Spanned<String>>,
+    /// What differs from the base.
+    pub stmts: Vec<CaseStmt>,
+    /// The whole case.
+    pub span: Span,
+}
+
+/// One override in a case.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum CaseStmt {
+    /// `governor PATTERN { params }`
+    Governor {
+        /// Generator name or pattern (`CHRF_*`).
+        pattern: Spanned<String>,
+        /// Overridden parameters.
+        params: Vec<Param>,
+        /// The whole statement.
+        span: Span,
+    },
+    /// `isolated unit NAME { params }`
+    Isolated(IsolatedDecl),
+    /// An extra event, added to the base timeline.
+    Event(EventDecl),
+}
+
+/// `plot NAME "title" CHANNEL… [cases A B] [from T0 to T1]`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlotDecl {
+    /// File name of the SVG.
+    pub name: Ident,
+    /// Title drawn above the chart.
+    pub title: Spanned<String>,
+    /// Channels drawn.
+    pub channels: Vec<ChannelRef>,
+    /// Cases drawn (all when absent).
+    pub cases: Option<Vec<Ident>>,
+    /// Time axis range (the whole run when absent).
+    pub range: Option<(Quantity, Quantity)>,
+    /// The whole statement.
+    pub span: Span,
+}

@@ -1,0 +1,155 @@
+//! Syntax: `.study` text to AST, and the loader that follows `use` includes.
+//!
+//! [`parse`] is the parser's only public surface; pest stays inside `parser.rs`, so the parser
+//! can be replaced without touching later stages. [`load`] reads a file and everything it
+//! `use`s (paths relative to the using file), each file once, refusing cycles.
+
+pub mod ast;
+mod parser;
+
+use crate::diagnostic::Diag;
+use crate::source::{FileId, SourceMap, Span};
+use std::path::{Path, PathBuf};
+
+pub use parser::parse;
+
+/// Largest study file read (larger files are refused before parsing).
+pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
+
+/// A root file and its includes, parsed, in load order (includes before the file using them).
+#[derive(Debug, Clone)]
+pub struct Module {
+    /// Parsed files.
+    pub files: Vec<(FileId, ast::File)>,
+    /// The file named on the command line.
+    pub root: FileId,
+}
+
+/// Reads and parses `path` and all its includes.
+pub fn load(path: &Path, sources: &mut SourceMap) -> Result<Module, Vec<Diag>> {
+    let mut loader = Loader { sources, files: Vec::new(), stack: Vec::new(), diags: Vec::new() };
+    let root = loader.load_root(path);
+    match root {
+        Some(root) if loader.diags.is_empty() => Ok(Module { files: loader.files, root }),
+        _ => Err(loader.diags),
+    }
+}
+
+/// Parses text that is not on disk (tests, documentation examples). Includes resolve relative
+/// to `dir`.
+pub fn load_str(name: &str, text: &str, dir: &Path, sources: &mut SourceMap) -> Result<Module, Vec<Diag>> {
+    let mut loader = Loader { sources, files: Vec::new(), stack: Vec::new(), diags: Vec::new() };
+    let id = loader.sources.add(name, dir.join(name), text);
+    loader.parse_file(id);
+    if loader.diags.is_empty() { Ok(Module { files: loader.files, root: id }) } else { Err(loader.diags) }
+}
+
+struct Loader<'a> {
+    sources: &'a mut SourceMap,
+    files: Vec<(FileId, ast::File)>,
+    /// Files being loaded, outermost first, with the `use` span that brought each in.
+    stack: Vec<(PathBuf, Option<Span>)>,
+    diags: Vec<Diag>,
+}
+
+impl Loader<'_> {
+    fn load_root(&mut self, path: &Path) -> Option<FileId> {
+        let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+        let text = match read_text(path) {
+            Ok(t) => t,
+            Err(why) => {
+                self.diags.push(
+                    Diag::error("freqstudy::file_unreadable", format!("cannot read `{}`: {why}", path.display()))
+                        .help("check the path; study files are plain UTF-8 text"),
+                );
+                return None;
+            }
+        };
+        let id = self.sources.add(path.display().to_string(), &canonical, text);
+        self.stack.push((canonical, None));
+        self.parse_file(id);
+        self.stack.pop();
+        Some(id)
+    }
+
+    fn parse_file(&mut self, id: FileId) {
+        let text = self.sources.file(id).text.clone();
+        let file = match parse(id, &text) {
+            Ok(f) => f,
+            Err(d) => {
+                self.diags.push(d);
+                return;
+            }
+        };
+        let dir = self.sources.file(id).path.parent().map(Path::to_path_buf).unwrap_or_default();
+        for item in &file.items {
+            if let ast::Item::Use(u) = item {
+                self.include(&dir, u);
+            }
+        }
+        self.files.push((id, file));
+    }
+
+    fn include(&mut self, dir: &Path, u: &ast::Use) {
+        let written = dir.join(&u.path.node);
+        let canonical = match written.canonicalize() {
+            Ok(c) => c,
+            Err(_) => {
+                self.diags.push(
+                    Diag::error("freqstudy::include_missing", format!("included file `{}` not found", u.path.node))
+                        .label(u.path.span, format!("looked for {}", written.display()))
+                        .help("paths in `use` are relative to the file that contains the `use`"),
+                );
+                return;
+            }
+        };
+        if let Some(pos) = self.stack.iter().position(|(p, _)| *p == canonical) {
+            let chain: Vec<String> = self.stack[pos..]
+                .iter()
+                .map(|(p, _)| file_name(p))
+                .chain(std::iter::once(file_name(&canonical)))
+                .collect();
+            self.diags.push(
+                Diag::error("freqstudy::include_cycle", "include cycle")
+                    .label(u.span, format!("this `use` closes the cycle {}", chain.join(" → ")))
+                    .help("a file may not include itself, directly or through others; move the shared part into a third file"),
+            );
+            return;
+        }
+        if self.sources.find(&canonical).is_some() {
+            return; // already loaded through another path: included once
+        }
+        let text = match read_text(&canonical) {
+            Ok(t) => t,
+            Err(why) => {
+                self.diags.push(
+                    Diag::error("freqstudy::include_missing", format!("cannot read included file `{}`", u.path.node))
+                        .label(u.path.span, why)
+                        .help("check the path and that the file is UTF-8 text"),
+                );
+                return;
+            }
+        };
+        let shown = written.display().to_string();
+        let id = self.sources.add(shown, &canonical, text);
+        self.stack.push((canonical, Some(u.span)));
+        self.parse_file(id);
+        self.stack.pop();
+    }
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+fn read_text(path: &Path) -> Result<String, String> {
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    if meta.is_dir() {
+        return Err("is a directory".into());
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(format!("the file is {} bytes; study files are limited to {} bytes", meta.len(), MAX_FILE_BYTES));
+    }
+    let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
+    String::from_utf8(bytes).map_err(|_| "the file is not UTF-8 text".to_string())
+}

@@ -1,0 +1,393 @@
+//! pest pairs to AST. pest appears nowhere else in the crate.
+
+use super::ast::*;
+use crate::diagnostic::Diag;
+use crate::source::{FileId, Span, Spanned};
+use pest::Parser as _;
+use pest::iterators::Pair;
+
+#[derive(pest_derive::Parser)]
+#[grammar = "../grammar/study.pest"]
+struct StudyParser;
+
+/// Parses one file's text.
+pub fn parse(file: FileId, text: &str) -> Result<File, Diag> {
+    let mut pairs = StudyParser::parse(Rule::file, text).map_err(|e| syntax_error(file, text, e))?;
+    let root = pairs.next().ok_or_else(|| Diag::error("freqstudy::syntax", "empty parse"))?;
+    let cx = Cx { file };
+    let items = root.into_inner().filter(|p| p.as_rule() != Rule::EOI).map(|p| cx.item(p)).collect();
+    Ok(File { items })
+}
+
+struct Cx {
+    file: FileId,
+}
+
+impl Cx {
+    fn span(&self, p: &Pair<Rule>) -> Span {
+        let s = p.as_span();
+        Span::new(self.file, s.start(), s.end())
+    }
+
+    fn ident(&self, p: Pair<Rule>) -> Ident {
+        Spanned::new(p.as_str().to_string(), self.span(&p))
+    }
+
+    fn item(&self, p: Pair<Rule>) -> Item {
+        match p.as_rule() {
+            Rule::use_stmt => Item::Use(self.use_stmt(p)),
+            Rule::system => Item::System(self.system(p)),
+            Rule::generator => Item::Generator(self.generator(p)),
+            _ => Item::Study(self.study(p)),
+        }
+    }
+
+    fn use_stmt(&self, p: Pair<Rule>) -> Use {
+        let span = self.span(&p);
+        let s = p.into_inner().find(|q| q.as_rule() == Rule::string);
+        Use { path: s.map(|s| self.string(s)).unwrap_or_else(|| Spanned::new(String::new(), span)), span }
+    }
+
+    fn string(&self, p: Pair<Rule>) -> Spanned<String> {
+        let span = self.span(&p);
+        let inner = p.into_inner().next().map(|q| q.as_str()).unwrap_or("");
+        Spanned::new(inner.replace("\\\"", "\"").replace("\\\\", "\\"), span)
+    }
+
+    fn system(&self, p: Pair<Rule>) -> SystemDecl {
+        let span = self.span(&p);
+        let mut title = None;
+        let mut params = Vec::new();
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::string => title = Some(self.string(q)),
+                Rule::block => params = self.block(q),
+                _ => {}
+            }
+        }
+        SystemDecl { title, params, span }
+    }
+
+    fn block(&self, p: Pair<Rule>) -> Vec<Param> {
+        p.into_inner().filter(|q| q.as_rule() == Rule::param).map(|q| self.param(q)).collect()
+    }
+
+    fn param(&self, p: Pair<Rule>) -> Param {
+        let span = self.span(&p);
+        let mut it = p.into_inner();
+        let name = it.next().map(|q| self.ident(q));
+        let value = it.next().map(|q| self.quantity(q));
+        Param {
+            name: name.unwrap_or_else(|| Spanned::new(String::new(), span)),
+            value: value.unwrap_or_else(|| self.empty_quantity(span)),
+            span,
+        }
+    }
+
+    fn empty_quantity(&self, span: Span) -> Quantity {
+        Quantity { value: f64::NAN, text: String::new(), unit: None, span }
+    }
+
+    fn quantity(&self, p: Pair<Rule>) -> Quantity {
+        let span = self.span(&p);
+        let mut value = f64::NAN;
+        let mut text = String::new();
+        let mut unit = None;
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::number => {
+                    text = q.as_str().to_string();
+                    // The grammar only admits valid decimal literals; NaN marks the impossible.
+                    value = text.parse::<f64>().unwrap_or(f64::NAN);
+                }
+                Rule::unit => unit = Some(self.ident(q)),
+                _ => {}
+            }
+        }
+        Quantity { value, text, unit, span }
+    }
+
+    fn generator(&self, p: Pair<Rule>) -> GeneratorDecl {
+        let span = self.span(&p);
+        let mut name = None;
+        let mut params = Vec::new();
+        let mut components = Vec::new();
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::name => name = Some(self.ident(q)),
+                Rule::param => params.push(self.param(q)),
+                Rule::component => components.push(self.component(q)),
+                _ => {}
+            }
+        }
+        GeneratorDecl { name: name.unwrap_or_else(|| Spanned::new(String::new(), span)), params, components, span }
+    }
+
+    fn component(&self, p: Pair<Rule>) -> Component {
+        let span = self.span(&p);
+        let mut kind = Spanned::new(ComponentKind::Governor, span);
+        let mut model = Spanned::new(String::new(), span);
+        let mut params = Vec::new();
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::component_kind => {
+                    let k = match q.as_str() {
+                        "machine" => ComponentKind::Machine,
+                        "exciter" => ComponentKind::Exciter,
+                        _ => ComponentKind::Governor,
+                    };
+                    kind = Spanned::new(k, self.span(&q));
+                }
+                Rule::model_name => model = self.ident(q),
+                Rule::block => params = self.block(q),
+                _ => {}
+            }
+        }
+        Component { kind, model, params, span }
+    }
+
+    fn study(&self, p: Pair<Rule>) -> StudyDecl {
+        let span = self.span(&p);
+        let mut name = Spanned::new(String::new(), span);
+        let mut stmts = Vec::new();
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::name => name = self.ident(q),
+                Rule::isolated => stmts.push(StudyStmt::Isolated(self.isolated(q))),
+                Rule::simulate => stmts.push(StudyStmt::Simulate(self.simulate(q))),
+                Rule::event => stmts.push(StudyStmt::Event(self.event(q))),
+                Rule::record => stmts.push(StudyStmt::Record(self.record(q))),
+                Rule::case => stmts.push(StudyStmt::Case(self.case(q))),
+                Rule::plot => stmts.push(StudyStmt::Plot(self.plot(q))),
+                _ => {}
+            }
+        }
+        StudyDecl { name, stmts, span }
+    }
+
+    fn isolated(&self, p: Pair<Rule>) -> IsolatedDecl {
+        let span = self.span(&p);
+        let mut unit = Spanned::new(String::new(), span);
+        let mut params = Vec::new();
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::name => unit = self.ident(q),
+                Rule::block => params = self.block(q),
+                _ => {}
+            }
+        }
+        IsolatedDecl { unit, params, span }
+    }
+
+    fn simulate(&self, p: Pair<Rule>) -> SimulateDecl {
+        let span = self.span(&p);
+        let mut q = p.into_inner().filter(|q| q.as_rule() == Rule::quantity).map(|q| self.quantity(q));
+        let end = q.next().unwrap_or_else(|| self.empty_quantity(span));
+        let step = q.next().unwrap_or_else(|| self.empty_quantity(span));
+        SimulateDecl { end, step, span }
+    }
+
+    fn event(&self, p: Pair<Rule>) -> EventDecl {
+        let span = self.span(&p);
+        let mut at = self.empty_quantity(span);
+        let mut action = Action::LoadStep { delta: self.empty_quantity(span) };
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::quantity => at = self.quantity(q),
+                Rule::load_step => {
+                    let delta = q
+                        .into_inner()
+                        .find(|r| r.as_rule() == Rule::quantity)
+                        .map(|r| self.quantity(r))
+                        .unwrap_or_else(|| self.empty_quantity(span));
+                    action = Action::LoadStep { delta };
+                }
+                Rule::set_action => action = self.set_action(q, span),
+                _ => {}
+            }
+        }
+        EventDecl { at, action, span }
+    }
+
+    fn set_action(&self, p: Pair<Rule>, span: Span) -> Action {
+        let mut path = Vec::new();
+        let mut value = self.empty_quantity(span);
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::path => path = q.into_inner().map(|w| self.ident(w)).collect(),
+                Rule::quantity => value = self.quantity(q),
+                _ => {}
+            }
+        }
+        Action::Set { path, value }
+    }
+
+    fn record(&self, p: Pair<Rule>) -> RecordDecl {
+        let span = self.span(&p);
+        let channels = p.into_inner().filter(|q| q.as_rule() == Rule::channel).map(|q| self.channel(q)).collect();
+        RecordDecl { channels, span }
+    }
+
+    fn channel(&self, p: Pair<Rule>) -> ChannelRef {
+        let span = self.span(&p);
+        let mut it = p.into_inner();
+        let kind = it.next().map(|q| self.ident(q));
+        let target = it.next().map(|q| self.ident(q));
+        ChannelRef {
+            kind: kind.unwrap_or_else(|| Spanned::new(String::new(), span)),
+            target: target.unwrap_or_else(|| Spanned::new(String::new(), span)),
+            span,
+        }
+    }
+
+    fn case(&self, p: Pair<Rule>) -> CaseDecl {
+        let span = self.span(&p);
+        let mut name = Spanned::new(String::new(), span);
+        let mut label = None;
+        let mut stmts = Vec::new();
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::name => name = self.ident(q),
+                Rule::string => label = Some(self.string(q)),
+                Rule::governor_set => stmts.push(self.governor_set(q)),
+                Rule::isolated => stmts.push(CaseStmt::Isolated(self.isolated(q))),
+                Rule::event => stmts.push(CaseStmt::Event(self.event(q))),
+                _ => {}
+            }
+        }
+        CaseDecl { name, label, stmts, span }
+    }
+
+    fn governor_set(&self, p: Pair<Rule>) -> CaseStmt {
+        let span = self.span(&p);
+        let mut pattern = Spanned::new(String::new(), span);
+        let mut params = Vec::new();
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::pattern => pattern = self.ident(q),
+                Rule::block => params = self.block(q),
+                _ => {}
+            }
+        }
+        CaseStmt::Governor { pattern, params, span }
+    }
+
+    fn plot(&self, p: Pair<Rule>) -> PlotDecl {
+        let span = self.span(&p);
+        let mut name = Spanned::new(String::new(), span);
+        let mut title = Spanned::new(String::new(), span);
+        let mut channels = Vec::new();
+        let mut cases = None;
+        let mut range = None;
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::name => name = self.ident(q),
+                Rule::string => title = self.string(q),
+                Rule::channel => channels.push(self.channel(q)),
+                Rule::plot_cases => {
+                    cases = Some(q.into_inner().filter(|r| r.as_rule() == Rule::name).map(|r| self.ident(r)).collect())
+                }
+                Rule::plot_range => {
+                    let mut it = q.into_inner().filter(|r| r.as_rule() == Rule::quantity);
+                    let a = it.next().map(|r| self.quantity(r));
+                    let b = it.next().map(|r| self.quantity(r));
+                    if let (Some(a), Some(b)) = (a, b) {
+                        range = Some((a, b));
+                    }
+                }
+                _ => {}
+            }
+        }
+        PlotDecl { name, title, channels, cases, range, span }
+    }
+}
+
+/// Maps a pest error to a diagnostic, with grammar rules named as a reader would name them.
+fn syntax_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Diag {
+    let e = e.renamed_rules(|r| rule_phrase(*r).to_string());
+    let (start, end) = match e.location {
+        pest::error::InputLocation::Pos(p) => (p, p),
+        pest::error::InputLocation::Span((s, t)) => (s, t),
+    };
+    // Point at the whole offending token, not just its first byte.
+    let end = if end > start { end } else { token_end(text, start) };
+    let message = e.variant.message().into_owned();
+    Diag::error("freqstudy::syntax", "syntax error")
+        .label(Span::new(file, start, end), message)
+        .help(syntax_help(text, start))
+}
+
+fn token_end(text: &str, start: usize) -> usize {
+    let rest = &text[start..];
+    let len = rest
+        .char_indices()
+        .find(|(_, c)| c.is_whitespace() || matches!(c, '{' | '}' | '(' | ')' | '"'))
+        .map_or(rest.len(), |(i, _)| i);
+    let len = if len == 0 { rest.chars().next().map_or(0, char::len_utf8) } else { len };
+    start + len
+}
+
+/// A hint that depends on what was found where the parser stopped.
+fn syntax_help(text: &str, pos: usize) -> String {
+    let found = &text[pos..token_end(text, pos)];
+    if found.is_empty() {
+        "the file ends here: is a closing `}` missing?".into()
+    } else if found.starts_with('}') {
+        "a block closes here; check the statement just before it".into()
+    } else {
+        "see docs/language.md for the statements a study file may contain".into()
+    }
+}
+
+fn rule_phrase(r: Rule) -> &'static str {
+    match r {
+        Rule::EOI => "end of file",
+        Rule::item | Rule::use_stmt | Rule::system | Rule::generator | Rule::study => {
+            "`use`, `system`, `generator` or `study`"
+        }
+        Rule::generator_entry | Rule::component => "a parameter or a `governor`/`machine`/`exciter` block",
+        Rule::component_kind => "`governor`, `machine` or `exciter`",
+        Rule::model_name => "a model name such as `hygov`",
+        Rule::study_stmt | Rule::isolated | Rule::simulate | Rule::event | Rule::record | Rule::case | Rule::plot => {
+            "a study statement (`isolated unit`, `simulate`, `at`, `record`, `case`, `plot`)"
+        }
+        Rule::action | Rule::load_step | Rule::set_action => "an action (`load step …` or `set PATH = VALUE`)",
+        Rule::path => "a dotted path such as `CHRF_G1.governor.nref`",
+        Rule::channel => "a channel such as `speed(CHRF_G1)`",
+        Rule::channel_kind => "a channel name (`speed`, `pm`, `gate`, `flow`)",
+        Rule::pattern => "a device name or pattern",
+        Rule::case_stmt | Rule::governor_set => "an override (`governor NAME { … }`, `isolated unit …`, `at …`)",
+        Rule::plot_cases => "`cases NAME…`",
+        Rule::plot_range => "`from T0 to T1`",
+        Rule::block => "`{`",
+        Rule::param => "a parameter (`NAME VALUE`)",
+        Rule::quantity | Rule::number => "a number",
+        Rule::unit | Rule::unit_word => "a unit",
+        Rule::string | Rule::string_inner => "a quoted string",
+        Rule::name => "a name",
+        Rule::word => "a parameter name",
+        Rule::keyword => "a keyword",
+        Rule::kw_use => "`use`",
+        Rule::kw_system => "`system`",
+        Rule::kw_generator => "`generator`",
+        Rule::kw_governor => "`governor`",
+        Rule::kw_machine => "`machine`",
+        Rule::kw_exciter => "`exciter`",
+        Rule::kw_study => "`study`",
+        Rule::kw_isolated => "`isolated`",
+        Rule::kw_unit => "`unit`",
+        Rule::kw_simulate => "`simulate`",
+        Rule::kw_step => "`step`",
+        Rule::kw_at => "`at`",
+        Rule::kw_load => "`load`",
+        Rule::kw_set => "`set`",
+        Rule::kw_record => "`record`",
+        Rule::kw_case => "`case`",
+        Rule::kw_cases => "`cases`",
+        Rule::kw_plot => "`plot`",
+        Rule::kw_from => "`from`",
+        Rule::kw_to => "`to`",
+        Rule::file => "a study file",
+        Rule::WHITESPACE | Rule::COMMENT => "whitespace",
+    }
+}
