@@ -100,8 +100,8 @@ fn run(file: &Path, sel: Selection, out: &Path) -> ExitCode {
     for r in &runs {
         let st = &ir.studies[r.study];
         for cr in &r.cases {
-            if let Err(CaseError::Solve(f)) = &cr.result {
-                print_diags(&[study::failure_diag(st, &st.cases[cr.case], f)], &c.sources);
+            if let Err(CaseError::Solve(f, report)) = &cr.result {
+                print_diags(&[study::failure_diag(st, &st.cases[cr.case], f, report)], &c.sources);
                 status = ExitCode::from(EXIT_RUN);
             }
         }

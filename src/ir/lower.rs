@@ -25,6 +25,9 @@ pub fn lower(module: &Module) -> (Option<Ir>, Vec<Diag>) {
 #[derive(Default)]
 struct Lowerer {
     diags: Vec<Diag>,
+    /// Generators whose declaration had an error: later references to their parts are not
+    /// reported again.
+    broken: Vec<String>,
 }
 
 /// Name of the case run when a study has none.
@@ -110,6 +113,15 @@ impl Lowerer {
     }
 
     fn generator(&mut self, g: &ast::GeneratorDecl) -> Option<Generator> {
+        let before = self.error_count();
+        let lowered = self.generator_parts(g);
+        if self.error_count() > before {
+            self.broken.push(g.name.node.clone());
+        }
+        lowered
+    }
+
+    fn generator_parts(&mut self, g: &ast::GeneratorDecl) -> Option<Generator> {
         let owner = format!("generator {}", g.name.node);
         let vals = self.block(&g.params, catalog::GENERATOR_PARAMS, None, &owner);
         let rating = self.require(vals[0], "rating", "rated apparent power", g.name.span, &owner, "7.1375 MVA");
@@ -143,9 +155,8 @@ impl Lowerer {
             return None;
         };
         let owner = format!("{} {}", kind.keyword(), spec.name);
-        let vals = self.block(&c.params, spec.params, rating, &owner);
-        let missing: Vec<&str> =
-            spec.params.iter().zip(&vals).filter(|(_, v)| v.is_none()).map(|(p, _)| p.name).collect();
+        let (vals, written) = self.block_written(&c.params, spec.params, rating, &owner);
+        let missing: Vec<&str> = spec.params.iter().zip(&written).filter(|(_, w)| !**w).map(|(p, _)| p.name).collect();
         if !missing.is_empty() {
             self.err(
                 Diag::error("freqstudy::missing_parameter", format!("{owner} is missing {}", missing.join(", ")))
@@ -195,11 +206,27 @@ impl Lowerer {
         rating: Option<f64>,
         owner: &str,
     ) -> Vec<Option<Value>> {
+        self.block_written(params, specs, rating, owner).0
+    }
+
+    /// [`Self::block`], also saying which parameters were written (valid or not), so that an
+    /// invalid value is not reported a second time as missing.
+    fn block_written(
+        &mut self,
+        params: &[ast::Param],
+        specs: &[ParamSpec],
+        rating: Option<f64>,
+        owner: &str,
+    ) -> (Vec<Option<Value>>, Vec<bool>) {
         let mut out: Vec<Option<Value>> = vec![None; specs.len()];
+        let mut typo = vec![false; specs.len()];
         let mut written: Vec<Option<&ast::Param>> = vec![None; specs.len()];
         for p in params {
             let Some(i) = specs.iter().position(|s| s.is_called(&p.name.node)) else {
-                self.unknown_param(p, specs, owner);
+                // A misspelt parameter is not also reported as missing.
+                if let Some(meant) = self.unknown_param(p, specs, owner) {
+                    typo[meant] = true;
+                }
                 continue;
             };
             if let Some(first) = written[i] {
@@ -216,7 +243,7 @@ impl Lowerer {
                 out[i] = Some(v);
             }
         }
-        out
+        (out, written.iter().zip(typo).map(|(w, t)| w.is_some() || t).collect())
     }
 
     fn value(&mut self, q: &ast::Quantity, spec: &ParamSpec, rating: Option<f64>, owner: &str) -> Option<Value> {
@@ -234,10 +261,12 @@ impl Lowerer {
         Some(Value { v, span: q.span })
     }
 
-    fn unknown_param(&mut self, p: &ast::Param, specs: &[ParamSpec], owner: &str) {
+    /// Reports an unknown parameter; returns the index of the parameter it probably meant.
+    fn unknown_param(&mut self, p: &ast::Param, specs: &[ParamSpec], owner: &str) -> Option<usize> {
         let names = specs.iter().map(|s| s.name).chain(specs.iter().flat_map(|s| s.aliases.iter().copied()));
         let list = specs.iter().map(|s| s.name).collect::<Vec<_>>().join(", ");
-        let help = match did_you_mean(&p.name.node, names) {
+        let meant = did_you_mean(&p.name.node, names);
+        let help = match meant {
             Some(s) => format!("did you mean `{s}`? {owner} takes {list}"),
             None => format!("{owner} takes {list}"),
         };
@@ -246,6 +275,7 @@ impl Lowerer {
                 .label(p.name.span, "unknown parameter")
                 .help(help),
         );
+        meant.and_then(|m| specs.iter().position(|s| s.is_called(m)))
     }
 
     fn require(
@@ -307,13 +337,19 @@ impl Lowerer {
         let unit = self
             .one(&isolated, s, "isolated unit", "isolated unit CHRF_G1 { TM 2.87 s  KD 1  load 0.7 pu }")
             .and_then(|i| self.isolated(i, gens));
-        let timing = self.one(&simulate, s, "simulate", "simulate 40 s step 10 ms").and_then(|d| self.simulate(d));
-        let (unit, (end, step)) = (unit?, timing?);
+        let (end, step) =
+            self.one(&simulate, s, "simulate", "simulate 40 s step 10 ms").map_or((None, None), |d| self.simulate(d));
+        // Without a unit nothing else can be resolved; without valid timing the rest is still
+        // checked (events against no end time), so that one pass reports every error.
+        let unit = unit?;
+        let end_known = end;
+        let end = end.unwrap_or(f64::INFINITY);
         let base_events: Vec<Event> = events.iter().filter_map(|e| self.event(e, &unit, end)).collect();
         let channels = self.records(&records, s, &unit);
         self.unique_names(cases.iter().map(|c| &c.name), "case");
         let cases = self.cases(&cases, s, &unit, &base_events, gens, end);
         let plots = self.plots(&plots, &channels, &cases, end);
+        let (end, step) = (end_known?, step?);
         Some(Study { name: s.name.node.clone(), end, step, channels, cases, plots, span: s.span, in_root })
     }
 
@@ -385,10 +421,12 @@ impl Lowerer {
         }
     }
 
-    fn simulate(&mut self, d: &ast::SimulateDecl) -> Option<(f64, f64)> {
+    /// The end time and the step. The end time comes back alone when only the step is wrong,
+    /// so that events can still be checked against it.
+    fn simulate(&mut self, d: &ast::SimulateDecl) -> (Option<f64>, Option<f64>) {
         let end = self.time(&d.end, "the end time", Bound::Positive);
         let step = self.time(&d.step, "the step", Bound::Positive);
-        let (end, step) = (end?, step?);
+        let (Some(end), Some(step)) = (end, step) else { return (end, None) };
         if step > end {
             self.err(
                 Diag::error("freqstudy::out_of_range", "the step is longer than the run")
@@ -396,7 +434,7 @@ impl Lowerer {
                     .label(d.end.span, format!("run {end} s"))
                     .help("the step is typically 5 or 10 ms"),
             );
-            return None;
+            return (Some(end), None);
         }
         let n = end / step;
         if n > MAX_STEPS {
@@ -405,9 +443,9 @@ impl Lowerer {
                     .label(d.span, "too many steps")
                     .help(format!("at most {MAX_STEPS:.0} steps per run; lengthen the step or shorten the run")),
             );
-            return None;
+            return (Some(end), None);
         }
-        Some((end, step))
+        (Some(end), Some(step))
     }
 
     fn time(&mut self, q: &ast::Quantity, what: &str, bound: Bound) -> Option<f64> {
@@ -497,6 +535,9 @@ impl Lowerer {
 
     fn set_governor(&mut self, param: &ast::Ident, value: &ast::Quantity, unit: &IsolatedUnit) -> Option<EventAction> {
         let Some(gov) = &unit.generator.governor else {
+            if self.broken.contains(&unit.generator.name) {
+                return None;
+            }
             self.err(
                 Diag::error("freqstudy::unknown_name", format!("`{}` has no governor", unit.generator.name))
                     .label(param.span, "nothing to set")
@@ -683,10 +724,10 @@ impl Lowerer {
                 ast::CaseStmt::Event(e) => events.extend(self.event(e, &unit, end)),
             }
         }
-        if let Some(g) = &unit.generator.governor {
-            if g.params != base.generator.governor.as_ref()?.params {
-                self.check_hygov(&g.params, Some(&c.name.node));
-            }
+        if let (Some(g), Some(b)) = (&unit.generator.governor, &base.generator.governor)
+            && g.params != b.params
+        {
+            self.check_hygov(&g.params, Some(&c.name.node));
         }
         if self.error_count() > errors_before {
             return None;
@@ -738,6 +779,9 @@ impl Lowerer {
         let rating = unit.generator.rating_mva;
         let name = unit.generator.name.clone();
         let Some(gov) = &mut unit.generator.governor else {
+            if self.broken.contains(&name) {
+                return;
+            }
             self.err(
                 Diag::error("freqstudy::unknown_name", format!("`{name}` has no governor to override"))
                     .label(pattern.span, "no governor")

@@ -84,9 +84,9 @@ mod tests {
     #[test]
     fn torque_form() {
         let r = IsolatedRotor { tm: 2.87, kd: 1.0, pl: 0.8 };
-        let mut out = [0.0];
-        r.residual(&[-0.01, 0.75], &mut out);
-        let want = ((0.75 - 0.8) / 0.99 + 0.01) / 2.87;
+        let mut out = [0.0f64];
+        r.residual(&[-0.01f64, 0.75], &mut out);
+        let want: f64 = ((0.75 - 0.8) / 0.99 + 0.01) / 2.87;
         assert!((out[0] - want).abs() < 1e-15);
     }
 

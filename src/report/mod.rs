@@ -61,7 +61,7 @@ pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> io::Result<Writ
                     }
                 }
             }
-            Err(CaseError::Solve(f)) => {
+            Err(CaseError::Solve(f, _)) => {
                 write_atomic(&failed, csv_out::trace_csv(study, &f.trace).as_bytes())?;
                 remove_stale(&good)?;
                 w.files.push(failed);

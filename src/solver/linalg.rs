@@ -137,8 +137,8 @@ mod tests {
             let mut x = [1.0, 2.0, 3.0];
             lu.solve(&mut x).expect("finite");
             let a = [[2.0 + h, 0.0, 1.0], [-h, 3.0, 0.0], [1.0, 0.0, 4.0]];
-            for i in 0..3 {
-                let ax: f64 = (0..3).map(|j| a[i][j] * x[j]).sum();
+            for (i, row) in a.iter().enumerate() {
+                let ax: f64 = row.iter().zip(&x).map(|(a, x)| a * x).sum();
                 assert!((ax - (i + 1) as f64).abs() < 1e-13);
             }
         }

@@ -220,7 +220,7 @@ pub fn simulate(
     record: &[usize],
     opts: Options,
 ) -> Result<Outcome, Box<Failure>> {
-    let mut run = Run::new(dae, z0, record, opts).map_err(Box::new)?;
+    let mut run = Run::new(dae, z0, record, opts)?;
     match run.all(schedule) {
         Ok(()) => Ok(Outcome { trace: run.trace, log: run.log, stats: run.stats }),
         Err(e) => Err(Box::new(run.failure(e))),
@@ -276,19 +276,21 @@ struct Run<'a> {
 }
 
 impl<'a> Run<'a> {
-    fn new(dae: &'a mut Dae, z0: &[f64], record: &[usize], opts: Options) -> Result<Self, Failure> {
+    fn new(dae: &'a mut Dae, z0: &[f64], record: &[usize], opts: Options) -> Result<Self, Box<Failure>> {
         let n = dae.len();
         let nx = dae.n_states;
         let mut pattern = dae.pattern.clone();
         pattern.extend((0..n).map(|i| (i, i)));
-        let fail = |kind| Failure {
-            t: 0.0,
-            h: 0.0,
-            kind,
-            row: None,
-            last_good: z0.to_vec(),
-            trace: Trace::new(record),
-            log: Vec::new(),
+        let fail = |kind| {
+            Box::new(Failure {
+                t: 0.0,
+                h: 0.0,
+                kind,
+                row: None,
+                last_good: z0.to_vec(),
+                trace: Trace::new(record),
+                log: Vec::new(),
+            })
         };
         let lu = SparseLu::new(n, &pattern).map_err(|_| fail(FailureKind::Singular))?;
         let ng = dae.n_guards;
@@ -322,7 +324,7 @@ impl<'a> Run<'a> {
             log: Vec::new(),
             stats: Stats::default(),
         };
-        run.check_steady().map_err(|e| run.failure(e))?;
+        run.check_steady().map_err(|e| Box::new(run.failure(e)))?;
         Ok(run)
     }
 

@@ -109,10 +109,11 @@ mod tests {
         // Minimum of −0.02·e^{−t} sin 2t at tan 2t = 2 → t = atan(2)/2.
         let tn = 2f64.atan() / 2.0;
         assert!((s.t_nadir - tn).abs() < 1e-3);
-        assert!((s.nadir + 0.02 * (-tn).exp() * (2.0 * tn).sin()).abs() < 1e-9);
+        // Sampling at 1 ms misses the true extremum by at most |x''|·(0.5 ms)²/2 ≈ 1e-8.
+        assert!((s.nadir + 0.02 * (-tn).exp() * (2.0 * tn).sin()).abs() < 2e-8);
         // The next extremum (a maximum, above final = 0) half a period later.
         let tz = tn + std::f64::consts::FRAC_PI_2;
-        assert!((s.overshoot - 0.02 * (-tz).exp() * (2.0 * tz).sin()).abs() < 1e-8);
+        assert!((s.overshoot + 0.02 * (-tz).exp() * (2.0 * tz).sin()).abs() < 2e-8);
         assert!(s.final_value.abs() < 1e-18);
         // Settled once the envelope-bounded trace stays within 2 % of the peak deviation.
         let band = 0.02 * s.nadir.abs();

@@ -98,27 +98,22 @@ pub fn run(ir: &Ir, sel: &Selection, progress: &(dyn Fn(usize) + Sync)) -> Resul
         .filter(|(_, s)| s.in_root && sel.study.as_ref().is_none_or(|n| *n == s.name))
         .map(|(i, _)| i)
         .collect();
-    if let Some(n) = &sel.study {
-        if studies.is_empty() {
-            let names: Vec<&str> = ir.studies.iter().filter(|s| s.in_root).map(|s| s.name.as_str()).collect();
-            return Err(Diag::error("freqstudy::unknown_name", format!("no study named `{n}`"))
-                .help(format!("studies in this file: {}", names.join(", "))));
-        }
+    if let Some(n) = &sel.study
+        && studies.is_empty()
+    {
+        let names: Vec<&str> = ir.studies.iter().filter(|s| s.in_root).map(|s| s.name.as_str()).collect();
+        return Err(unknown_selection(format!("no study named `{n}`"), n, &names, "studies in this file"));
     }
     let mut out = Vec::new();
     for i in studies {
         let study = &ir.studies[i];
         let cases: Vec<usize> =
             (0..study.cases.len()).filter(|&c| sel.case.as_ref().is_none_or(|n| *n == study.cases[c].name)).collect();
-        if let Some(n) = &sel.case {
-            if cases.is_empty() {
-                let names: Vec<&str> = study.cases.iter().map(|c| c.name.as_str()).collect();
-                return Err(Diag::error(
-                    "freqstudy::unknown_name",
-                    format!("study `{}` has no case `{n}`", study.name),
-                )
-                .help(format!("its cases: {}", names.join(", "))));
-            }
+        if let Some(n) = &sel.case
+            && cases.is_empty()
+        {
+            let names: Vec<&str> = study.cases.iter().map(|c| c.name.as_str()).collect();
+            return Err(unknown_selection(format!("study `{}` has no case `{n}`", study.name), n, &names, "its cases"));
         }
         let runs = cases
             .par_iter()
@@ -133,30 +128,79 @@ pub fn run(ir: &Ir, sel: &Selection, progress: &(dyn Fn(usize) + Sync)) -> Resul
     Ok(out)
 }
 
+fn unknown_selection(message: String, name: &str, names: &[&str], what: &str) -> Diag {
+    let help = match crate::diagnostic::did_you_mean(name, names.iter().copied()) {
+        Some(s) => format!("did you mean `{s}`? {what}: {}", names.join(", ")),
+        None => format!("{what}: {}", names.join(", ")),
+    };
+    Diag::error("freqstudy::unknown_name", message).help(help)
+}
+
 /// Why a case produced no result.
 #[derive(Debug, Clone)]
 pub enum CaseError {
     /// The case could not be compiled (caught by `check` already; kept for direct callers).
     Compile(Diag),
     /// The solver stopped.
-    Solve(Box<Failure>),
+    Solve(Box<Failure>, FailureReport),
 }
 
-/// Compiles and integrates one case. A solver failure's log ends with a line naming the
-/// equation, the device and the last good values.
+/// Compiles and integrates one case.
 pub fn run_case(study: &ir::Study, case: &ir::Case) -> Result<Outcome, CaseError> {
     let Compiled { mut dae, z0, schedule, channels, options } = compile(study, case).map_err(CaseError::Compile)?;
-    solver::simulate(&mut dae, &z0, &schedule, &channels, options).map_err(|mut f| {
-        f.log.push(solver::LogEntry { t: f.t, device: String::new(), text: describe_failure(&dae, &f) });
-        CaseError::Solve(f)
+    solver::simulate(&mut dae, &z0, &schedule, &channels, options).map_err(|f| {
+        let report = FailureReport::new(&dae, &f);
+        CaseError::Solve(f, report)
     })
 }
 
-/// A failure as a diagnostic: time, equation, device, the source line of the device.
-pub fn failure_diag(study: &ir::Study, case: &ir::Case, f: &Failure) -> Diag {
-    let message = format!("case `{}` of study `{}` failed at t = {:.6} s", case.name, study.name, f.t);
-    let text = f.log.last().map(|l| l.text.clone()).unwrap_or_default();
-    let span = compile(study, case).ok().and_then(|c| f.row.map(|r| c.dae.describe_row(r).0.span)).unwrap_or(case.span);
+/// A solver failure in words: what went wrong, in which equation of which device, and the
+/// device's last good values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FailureReport {
+    /// What went wrong.
+    pub what: String,
+    /// `equation` of `DEVICE (model, mode …)`, when the failing equation is known.
+    pub location: Option<String>,
+    /// Where the device was declared.
+    pub span: Option<crate::source::Span>,
+    /// `name = value` of the device's variables at the last accepted step.
+    pub last_good: Vec<String>,
+}
+
+impl FailureReport {
+    /// Describes `f` using the names in `dae`.
+    pub fn new(dae: &crate::dae::Dae, f: &Failure) -> Self {
+        let what = match &f.kind {
+            FailureKind::NewtonDiverged { residual } => {
+                format!("Newton did not converge (residual {residual:.3e} after halving the step to {:.3e} s)", f.h)
+            }
+            FailureKind::NotFinite => "a residual became NaN or infinite".into(),
+            FailureKind::Singular => "the Jacobian is singular".into(),
+            FailureKind::Chattering { crossings } => {
+                format!("{crossings} limit switches followed each other without time advancing (chattering)")
+            }
+            FailureKind::NotSteady { derivative } => {
+                format!("the initial point is not a steady state (derivative {derivative:.3e})")
+            }
+        };
+        let Some(row) = f.row.filter(|&r| r < dae.len()) else {
+            return FailureReport { what, location: None, span: None, last_good: Vec::new() };
+        };
+        let (slot, equation) = dae.describe_row(row);
+        let location = format!("`{equation}` of {} ({}, mode {})", slot.name, slot.device.kind(), slot.device.mode());
+        let last_good = slot
+            .vars
+            .iter()
+            .filter_map(|&i| f.last_good.get(i).map(|v| format!("{} = {v:.6}", dae.names[i])))
+            .collect();
+        FailureReport { what, location: Some(location), span: Some(slot.span), last_good }
+    }
+}
+
+/// A failure as a diagnostic: the time, what happened, the equation and the device, pointing
+/// at the device's declaration.
+pub fn failure_diag(study: &ir::Study, case: &ir::Case, f: &Failure, r: &FailureReport) -> Diag {
     let code = match f.kind {
         FailureKind::NewtonDiverged { .. } => "freqstudy::solver_newton",
         FailureKind::NotFinite => "freqstudy::solver_not_finite",
@@ -164,41 +208,14 @@ pub fn failure_diag(study: &ir::Study, case: &ir::Case, f: &Failure) -> Diag {
         FailureKind::Chattering { .. } => "freqstudy::solver_chattering",
         FailureKind::NotSteady { .. } => "freqstudy::init_not_steady",
     };
-    Diag::error(code, message)
-        .label(span, text)
-        .help("the trace up to the failure is in <case>.failed.csv; a smaller step or a check of the device's parameters usually helps")
-}
-
-/// One line naming the failure, the equation and the device, with the last good values.
-pub fn describe_failure(dae: &crate::dae::Dae, f: &Failure) -> String {
-    let what = match &f.kind {
-        FailureKind::NewtonDiverged { residual } => {
-            format!("Newton did not converge (residual {residual:.3e}, step {:.3e} s)", f.h)
-        }
-        FailureKind::NotFinite => "a residual became NaN or infinite".into(),
-        FailureKind::Singular => "the Jacobian is singular".into(),
-        FailureKind::Chattering { crossings } => {
-            format!("{crossings} limit switches without time advancing (chattering)")
-        }
-        FailureKind::NotSteady { derivative } => {
-            format!("the initial point is not steady (derivative {derivative:.3e})")
-        }
-    };
-    let Some(row) = f.row.filter(|&r| r < dae.len()) else { return what };
-    let (slot, equation) = dae.describe_row(row);
-    let last: Vec<String> = slot
-        .vars
-        .iter()
-        .take(slot.device.n_local())
-        .filter_map(|&i| f.last_good.get(i).map(|v| format!("{} = {v:.6}", dae.names[i])))
-        .collect();
-    format!(
-        "{what} in `{equation}` of {} ({}, mode {}); last good values: {}",
-        slot.name,
-        slot.device.kind(),
-        slot.device.mode(),
-        last.join(", ")
-    )
+    let message = format!("case `{}` of study `{}` failed at t = {:.6} s: {}", case.name, study.name, f.t, r.what);
+    let label = r.location.as_ref().map_or_else(|| "in this case".to_string(), |l| format!("in {l}"));
+    let last =
+        if r.last_good.is_empty() { String::new() } else { format!("last good values: {}; ", r.last_good.join(", ")) };
+    Diag::error(code, message).label(r.span.unwrap_or(case.span), label).help(format!(
+        "{last}the trace up to the failure is in {}.failed.csv; check the device's parameters and the disturbance, or try a smaller step",
+        case.name
+    ))
 }
 
 /// The first event's time (settling is measured from it), 0 when there is none.

@@ -82,22 +82,24 @@ impl Loader<'_> {
             }
         };
         let dir = self.sources.file(id).path.parent().map(Path::to_path_buf).unwrap_or_default();
+        // Names shown in diagnostics stay relative to what the user typed.
+        let shown_dir = Path::new(&self.sources.file(id).name).parent().map(Path::to_path_buf).unwrap_or_default();
         for item in &file.items {
             if let ast::Item::Use(u) = item {
-                self.include(&dir, u);
+                self.include(&dir, &shown_dir, u);
             }
         }
         self.files.push((id, file));
     }
 
-    fn include(&mut self, dir: &Path, u: &ast::Use) {
+    fn include(&mut self, dir: &Path, shown_dir: &Path, u: &ast::Use) {
         let written = dir.join(&u.path.node);
         let canonical = match written.canonicalize() {
             Ok(c) => c,
             Err(_) => {
                 self.diags.push(
                     Diag::error("freqstudy::include_missing", format!("included file `{}` not found", u.path.node))
-                        .label(u.path.span, format!("looked for {}", written.display()))
+                        .label(u.path.span, format!("looked for {}", shown_dir.join(&u.path.node).display()))
                         .help("paths in `use` are relative to the file that contains the `use`"),
                 );
                 return;
@@ -130,7 +132,7 @@ impl Loader<'_> {
                 return;
             }
         };
-        let shown = written.display().to_string();
+        let shown = shown_dir.join(&u.path.node).display().to_string();
         let id = self.sources.add(shown, &canonical, text);
         self.stack.push((canonical, Some(u.span)));
         self.parse_file(id);

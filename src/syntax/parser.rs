@@ -89,7 +89,12 @@ impl Cx {
     }
 
     fn quantity(&self, p: Pair<Rule>) -> Quantity {
-        let span = self.span(&p);
+        // pest's span of a non-atomic rule includes whitespace skipped while trying the
+        // optional unit; the quantity is the number through its unit, nothing after.
+        let mut span = self.span(&p);
+        if let Some(last) = p.clone().into_inner().last() {
+            span.end = self.span(&last).end;
+        }
         let mut value = f64::NAN;
         let mut text = String::new();
         let mut unit = None;
@@ -309,12 +314,21 @@ fn syntax_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Diag {
         pest::error::InputLocation::Pos(p) => (p, p),
         pest::error::InputLocation::Span((s, t)) => (s, t),
     };
-    // Point at the whole offending token, not just its first byte.
-    let end = if end > start { end } else { token_end(text, start) };
     let message = e.variant.message().into_owned();
-    Diag::error("freqstudy::syntax", "syntax error")
+    let help = syntax_help(text, start);
+    // Point at the whole offending token; at the end of the file, at the last character.
+    let content_end = text.trim_end().len();
+    let (start, end) = if start >= content_end && content_end > 0 {
+        let last = text[..content_end].char_indices().last().map_or(0, |(i, _)| i);
+        (last, content_end)
+    } else if end > start {
+        (start, end)
+    } else {
+        (start, token_end(text, start))
+    };
+    Diag::error("freqstudy::syntax", format!("syntax error: {message}"))
         .label(Span::new(file, start, end), message)
-        .help(syntax_help(text, start))
+        .help(help)
 }
 
 fn token_end(text: &str, start: usize) -> usize {
@@ -330,7 +344,9 @@ fn token_end(text: &str, start: usize) -> usize {
 /// A hint that depends on what was found where the parser stopped.
 fn syntax_help(text: &str, pos: usize) -> String {
     let found = &text[pos..token_end(text, pos)];
-    if found.is_empty() {
+    if KEYWORDS.contains(&found) {
+        format!("`{found}` is a keyword of the language and cannot be used as a name; choose another, e.g. `{found}_1`")
+    } else if found.is_empty() {
         "the file ends here: is a closing `}` missing?".into()
     } else if found.starts_with('}') {
         "a block closes here; check the statement just before it".into()
@@ -338,6 +354,30 @@ fn syntax_help(text: &str, pos: usize) -> String {
         "see docs/language.md for the statements a study file may contain".into()
     }
 }
+
+/// The grammar's keywords (grammar/study.pest, `keyword`).
+const KEYWORDS: &[&str] = &[
+    "generator",
+    "governor",
+    "machine",
+    "exciter",
+    "isolated",
+    "simulate",
+    "record",
+    "system",
+    "study",
+    "cases",
+    "case",
+    "plot",
+    "unit",
+    "step",
+    "load",
+    "from",
+    "use",
+    "set",
+    "at",
+    "to",
+];
 
 fn rule_phrase(r: Rule) -> &'static str {
     match r {

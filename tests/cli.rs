@@ -1,0 +1,130 @@
+//! The command line as users meet it: exit codes, what is written and what is not.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn freqstudy(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_freqstudy"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("binary runs")
+}
+
+fn files_under(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                out.extend(files_under(&p));
+            } else {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn bad_inputs() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/diagnostics"))
+        .expect("corpus")
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "study"))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn bad_input_exits_non_zero_and_writes_nothing() {
+    let out = tempfile::tempdir().expect("tempdir");
+    for f in bad_inputs() {
+        let f = f.to_string_lossy().into_owned();
+        let check = freqstudy(&["check", &f]);
+        assert_eq!(check.status.code(), Some(1), "check {f}");
+        let stderr = String::from_utf8_lossy(&check.stderr);
+        assert!(stderr.contains("freqstudy::"), "{f}: no diagnostic code in\n{stderr}");
+        assert!(!stderr.contains("panicked"), "{f} panicked");
+        let dir = out.path().to_string_lossy().into_owned();
+        let run = freqstudy(&["run", &f, "-o", &dir]);
+        assert_eq!(run.status.code(), Some(1), "run {f}");
+        assert!(files_under(out.path()).is_empty(), "{f} wrote {:?}", files_under(out.path()));
+    }
+}
+
+#[test]
+fn every_shipped_scenario_checks() {
+    for dir in ["scenarios/hygov"] {
+        for e in std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join(dir)).expect("scenarios").flatten() {
+            let p = e.path().to_string_lossy().into_owned();
+            let c = freqstudy(&["check", &p]);
+            assert!(c.status.success(), "{p}:\n{}", String::from_utf8_lossy(&c.stderr));
+        }
+    }
+}
+
+#[test]
+fn fig13_writes_six_traces_a_summary_and_two_plots() {
+    let out = tempfile::tempdir().expect("tempdir");
+    let dir = out.path().to_string_lossy().into_owned();
+    let r = freqstudy(&["run", "scenarios/hygov/fig13.study", "-o", &dir]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let names: Vec<String> = files_under(&out.path().join("fig13"))
+        .iter()
+        .map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default())
+        .collect();
+    let want = [
+        "fig13_speed.svg",
+        "fig14_power.svg",
+        "rt060_tr12.csv",
+        "rt085_tr11.csv",
+        "rt090_tr11.csv",
+        "rt090_tr12.csv",
+        "rt100_tr12.csv",
+        "rt110_tr10.csv",
+        "summary.csv",
+    ];
+    assert_eq!(names, want);
+    let csv = std::fs::read_to_string(out.path().join("fig13/rt085_tr11.csv")).expect("csv");
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("t,speed(CHRF_G1),pm(CHRF_G1),gate(CHRF_G1)"));
+    // 4001 grid points from 0 to 40 s, plus the row after the load step at 1 s.
+    assert_eq!(csv.lines().count(), 1 + 4001 + 1);
+    assert_eq!(csv.lines().filter(|l| l.starts_with("1,")).count(), 2);
+    let summary = std::fs::read_to_string(out.path().join("fig13/summary.csv")).expect("summary");
+    assert_eq!(summary.lines().count(), 1 + 6 * 3);
+    let svg = std::fs::read_to_string(out.path().join("fig13/fig13_speed.svg")).expect("svg");
+    assert!(svg.starts_with("<svg") && svg.contains("r = 0.85, Tr = 1.1 s"));
+}
+
+#[test]
+fn a_solver_failure_is_reported_and_its_trace_kept_apart() {
+    let out = tempfile::tempdir().expect("tempdir");
+    let dir = out.path().to_string_lossy().into_owned();
+    // A good result of the same case from an earlier run must not survive under the good name.
+    std::fs::create_dir_all(out.path().join("collapse")).expect("dir");
+    std::fs::write(out.path().join("collapse/base.csv"), "stale").expect("stale file");
+    let r = freqstudy(&["run", "tests/solver_faults/collapse.study", "-o", &dir]);
+    assert_eq!(r.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(stderr.contains("freqstudy::solver_newton"), "{stderr}");
+    assert!(stderr.contains("failed at t = 1.6"), "time named: {stderr}");
+    assert!(stderr.contains("TM·dΔω/dt"), "equation named: {stderr}");
+    assert!(stderr.contains("of CHRF_G1 (rotor"), "device named: {stderr}");
+    assert!(stderr.contains("last good values"), "{stderr}");
+    assert!(!out.path().join("collapse/base.csv").exists());
+    let failed = std::fs::read_to_string(out.path().join("collapse/base.failed.csv")).expect("failed trace kept");
+    let last = failed.lines().last().expect("rows");
+    let t: f64 = last.split(',').next().and_then(|t| t.parse().ok()).expect("time");
+    assert!(t > 1.6 && t < 1.7, "trace kept up to the failure, last row at {t}");
+}
+
+#[test]
+fn unknown_study_or_case_is_a_diagnostic() {
+    let r = freqstudy(&["run", "scenarios/hygov/fig13.study", "--case", "rt085_tr12", "-o", "/nonexistent/never"]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("has no case `rt085_tr12`"));
+}

@@ -1,0 +1,219 @@
+//! Tests that fail if the physics or the numerics are wrong (issue: the spine, item 8).
+//! Each compares against a result derived by hand, not against a stored output.
+
+mod common;
+
+use common::*;
+use freqstudy::study::{self, metrics};
+
+const VELM: f64 = 0.0333;
+
+#[test]
+fn initialisation_gives_zero_derivatives_and_a_flat_run() {
+    let ir = ir_of(&unit_study(20.0, 10.0, ""));
+    let st = &ir.studies[0];
+    let c = study::compile(st, &st.cases[0]).expect("compiles");
+    let mut dae = c.dae.clone();
+    let mut f = vec![f64::NAN; dae.len()];
+    dae.residual(&c.z0, &mut f);
+    let worst = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(worst < 1e-14, "max |dx/dt|, |g| at t = 0: {worst:e}");
+    // With no event the run must stay exactly where it started.
+    let (out, names) = run_all_vars(st, 0);
+    for (j, name) in names.iter().enumerate() {
+        let col = out.trace.column(j);
+        let drift = col.iter().fold(0.0f64, |m, v| m.max((v - col[0]).abs()));
+        assert!(drift < 1e-12, "{name} drifted by {drift:e}");
+    }
+}
+
+#[test]
+fn final_state_equals_the_analytic_droop_solution() {
+    let ir = ir_of(&unit_study(150.0, 10.0, "at 1 s load step +0.1 pu"));
+    let (out, names) = run_all_vars(&ir.studies[0], 0);
+    let (dw, c) = droop_steady_state(0.7, 0.8, 0.05, 0.86, 0.07, 2.0, 1.0);
+    let last = |n: &str| *var(&out.trace, &names, n).last().expect("non-empty");
+    assert!((last("G.rotor.dw") - dw).abs() < 1e-9, "Δω {} vs {dw}", last("G.rotor.dw"));
+    for state in ["G.hygov.c", "G.hygov.g", "G.hygov.q"] {
+        assert!((last(state) - c).abs() < 1e-9, "{state} {} vs {c}", last(state));
+    }
+    // Power balance: Pm = PL + KD·Δω(1 + Δω).
+    assert!((last("G.hygov.Pm") - (0.8 + dw * (1.0 + dw))).abs() < 1e-9);
+    // Droop: Δω = −R·Δc, about −0.0050 pu for this unit.
+    assert!((dw - (-0.05 * (c - (0.7 / 0.86 + 0.07)))).abs() < 1e-15);
+    assert!((-0.0051..-0.0048).contains(&dw), "{dw}");
+}
+
+/// |Δc| over every recorded step, divided by the step.
+fn max_rate(t: &[f64], c: &[f64]) -> f64 {
+    (1..t.len()).filter(|&i| t[i] > t[i - 1]).map(|i| ((c[i] - c[i - 1]) / (t[i] - t[i - 1])).abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn rate_limit_is_never_exceeded_and_is_reached() {
+    let ir = ir_of(&unit_study(40.0, 10.0, "at 1 s load step +0.1 pu"));
+    let (out, names) = run_all_vars(&ir.studies[0], 0);
+    let c = var(&out.trace, &names, "G.hygov.c");
+    let g = var(&out.trace, &names, "G.hygov.g");
+    let rate = max_rate(&out.trace.t, &c);
+    assert!(rate <= VELM * (1.0 + 1e-9), "dc/dt reached {rate} > VELM");
+    assert!(rate >= VELM * (1.0 - 1e-9), "the test must drive c onto the rate limit (max {rate})");
+    assert!(max_rate(&out.trace.t, &g) <= VELM, "the gate follows c through a lag");
+    assert!(out.log.iter().any(|l| l.text.contains("opening at +VELM")));
+}
+
+#[test]
+fn tiny_velm_holds_the_gate_command_on_its_rate_exactly() {
+    let body = "at 1 s load step +0.1 pu\n case slow { governor G { VELM 0.002 pu/s } }";
+    let ir = ir_of(&unit_study(40.0, 10.0, body));
+    let (out, names) = run_all_vars(&ir.studies[0], 0);
+    let t = &out.trace.t;
+    let c = var(&out.trace, &names, "G.hygov.c");
+    let switch = out.log.iter().find(|l| l.text.contains("opening at +VELM")).expect("rate limit engaged").t;
+    // From the switch on, c is a straight line of slope 0.002 pu/s until the limit releases.
+    let release = out.log.iter().find(|l| l.text.contains("→ free")).map_or(40.0, |l| l.t);
+    assert!(release - switch > 20.0, "the slow gate stays rate-limited for most of the run");
+    let i0 = t.iter().position(|x| *x > switch).expect("samples after the switch");
+    for i in i0..t.len() {
+        if t[i] < release {
+            let c_line = c[i0] + 0.002 * (t[i] - t[i0]);
+            assert!((c[i] - c_line).abs() < 1e-12, "t {}: c {} vs line {}", t[i], c[i], c_line);
+        }
+    }
+}
+
+#[test]
+fn position_limit_holds_when_forced_and_releases() {
+    // +0.25 pu needs c = 0.95/0.86 + 0.07 ≈ 1.17 > Gmax: the gate must stop at Gmax and the
+    // speed settle where the power at full gate balances the load. At 100 s the load drops
+    // back; c must leave the limit and return to the droop solution.
+    let body = "at 1 s load step +0.25 pu\n at 100 s load step -0.25 pu";
+    let ir = ir_of(&unit_study(220.0, 10.0, body));
+    let (out, names) = run_all_vars(&ir.studies[0], 0);
+    let t = &out.trace.t;
+    let c = var(&out.trace, &names, "G.hygov.c");
+    let g = var(&out.trace, &names, "G.hygov.g");
+    let dw = var(&out.trace, &names, "G.rotor.dw");
+    let cmax = c.iter().fold(f64::MIN, |m, v| m.max(*v));
+    assert!(cmax <= 1.0 + 1e-12, "c exceeded Gmax: {cmax}");
+    assert!(g.iter().all(|v| *v <= 1.0 + 1e-12), "g exceeded Gmax");
+    let at_99 = t.iter().position(|x| (*x - 99.0).abs() < 1e-9).expect("sample at 99 s");
+    assert_eq!(c[at_99], 1.0, "c sits exactly on Gmax");
+    let dw_lim = limited_steady_state(0.95, 1.0, 0.86, 0.07, 2.0, 1.0);
+    assert!((dw[at_99] - dw_lim).abs() < 1e-7, "Δω at Gmax {} vs analytic {dw_lim}", dw[at_99]);
+    assert!(out.log.iter().any(|l| l.text.contains("→ at Gmax")));
+    assert!(out.log.iter().any(|l| l.text.contains("at Gmax → free")), "the limit releases");
+    // Back at the initial load, the droop brings everything back to the start.
+    let end = *dw.last().expect("non-empty");
+    assert!(end.abs() < 1e-7, "Δω returns to 0, got {end}");
+    assert!((c.last().expect("non-empty") - (0.7 / 0.86 + 0.07)).abs() < 1e-7);
+}
+
+fn speed_nadir(step_ms: f64) -> (f64, f64) {
+    let ir = ir_of(&unit_study(40.0, step_ms, "at 1 s load step +0.1 pu"));
+    let st = &ir.studies[0];
+    let out = study::run_case(st, &st.cases[0]).expect("runs");
+    let s = metrics::summarize(&out.trace.t, &out.trace.column(0), 1.0).expect("non-empty");
+    (s.nadir, s.t_nadir)
+}
+
+#[test]
+fn halving_the_step_moves_the_nadir_by_less_than_1e_5_pu() {
+    let (n10, _) = speed_nadir(10.0);
+    let (n5, _) = speed_nadir(5.0);
+    let (n2, _) = speed_nadir(2.5);
+    assert!((n10 - n5).abs() < 1e-5, "10 ms {n10} vs 5 ms {n5}");
+    // Second order: the change shrinks about fourfold with each halving.
+    let ratio = (n10 - n5).abs() / (n5 - n2).abs().max(1e-300);
+    assert!(ratio > 2.5, "convergence ratio {ratio}");
+}
+
+fn switch_times(step_ms: f64) -> Vec<f64> {
+    let ir = ir_of(&unit_study(10.0, step_ms, "at 1 s load step +0.1 pu"));
+    let st = &ir.studies[0];
+    let out = study::run_case(st, &st.cases[0]).expect("runs");
+    out.log.iter().filter(|l| !l.device.is_empty()).map(|l| l.t).collect()
+}
+
+#[test]
+fn limit_crossings_are_located_inside_the_step() {
+    // Switches taken on step boundaries would sit on the step grid, and halving the step
+    // would move them by up to a step, not converge. Located crossings are off the grid and
+    // converge at the integrator's second order: each halving divides the change by ≈ 4.
+    let runs: Vec<Vec<f64>> = [10.0, 5.0, 2.5, 1.25].iter().map(|h| switch_times(*h)).collect();
+    assert_eq!(runs[0].len(), 2, "opening at +VELM, then free again: {:?}", runs[0]);
+    for k in 0..2 {
+        let t: Vec<f64> = runs.iter().map(|r| r[k]).collect();
+        let (d1, d2, d3) = ((t[0] - t[1]).abs(), (t[1] - t[2]).abs(), (t[2] - t[3]).abs());
+        assert!(d1 < 1e-3, "switch {k}: 10 ms vs 5 ms differ by {d1} s (a tenth of a step allowed)");
+        assert!(d1 / d2 > 3.0 && d2 / d3 > 3.0, "switch {k}: not second order: {t:?}");
+        let off_grid = (t[0] * 100.0 - (t[0] * 100.0).round()).abs();
+        assert!(off_grid > 1e-3, "switch time {} sits on the 10 ms grid", t[0]);
+    }
+}
+
+#[test]
+fn events_off_the_grid_are_hit_exactly_with_rows_before_and_after() {
+    let ir = ir_of(&unit_study(3.0, 10.0, "at 1.003 s load step +0.1 pu"));
+    let st = &ir.studies[0];
+    let out = study::run_case(st, &st.cases[0]).expect("runs");
+    let rows: Vec<usize> = (0..out.trace.len()).filter(|&i| out.trace.t[i] == 1.003).collect();
+    assert_eq!(rows.len(), 2, "one row before and one after the event");
+    // The grid resumes: 1.01 s is recorded.
+    assert!(out.trace.t.iter().any(|t| (t - 1.01).abs() < 1e-12));
+    assert_eq!(out.trace.t.last().copied(), Some(3.0));
+}
+
+#[test]
+fn dae_jacobian_matches_finite_differences() {
+    let ir = ir_of(&unit_study(10.0, 10.0, ""));
+    let st = &ir.studies[0];
+    let c = study::compile(st, &st.cases[0]).expect("compiles");
+    let mut dae = c.dae;
+    // A point away from equilibrium.
+    let z: Vec<f64> =
+        c.z0.iter()
+            .enumerate()
+            .map(|(i, v)| v + 0.01 * (i as f64 + 1.0) * if i % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
+    let mut jac = vec![0.0; dae.pattern.len()];
+    dae.jacobian(&z, &mut jac);
+    let n = dae.len();
+    let mut dense = vec![0.0; n * n];
+    for (p, &(r, col)) in dae.pattern.iter().enumerate() {
+        dense[r * n + col] += jac[p];
+    }
+    let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+    for col in 0..n {
+        let h = 1e-6;
+        let (mut zp, mut zm) = (z.clone(), z.clone());
+        zp[col] += h;
+        zm[col] -= h;
+        dae.residual(&zp, &mut fp);
+        dae.residual(&zm, &mut fm);
+        for r in 0..n {
+            let fd = (fp[r] - fm[r]) / (2.0 * h);
+            assert!(
+                (dense[r * n + col] - fd).abs() < 1e-6 * (1.0 + fd.abs()),
+                "J[{r},{col}] {} vs {fd}",
+                dense[r * n + col]
+            );
+        }
+    }
+}
+
+#[test]
+fn same_input_same_numbers_on_one_and_two_threads() {
+    let text = std::fs::read_to_string("scenarios/hygov/fig13.study").expect("scenario");
+    let c = study::check_str("fig13.study", &text, std::path::Path::new("scenarios/hygov"));
+    let ir = c.ir.expect("checks");
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+        pool.install(|| study::run(&ir, &Default::default(), &|_| {}).expect("runs"))
+    };
+    let (one, two) = (run(1), run(2));
+    for (a, b) in one[0].cases.iter().zip(&two[0].cases) {
+        let (Ok(a), Ok(b)) = (&a.result, &b.result) else { panic!("a case failed") };
+        assert_eq!(a.trace, b.trace);
+    }
+}
