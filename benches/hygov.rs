@@ -1,1 +1,43 @@
-fn main() {}
+//! Benchmarks of the spine (docs/performance.md): one fig13 case, and the whole table6 file,
+//! integration only (parsing and checking happen once, outside the timed loop). One thread.
+
+use freqstudy::ir::Ir;
+use freqstudy::study;
+use std::path::Path;
+
+fn main() {
+    divan::main();
+}
+
+fn load(path: &str) -> Ir {
+    let c = study::check(Path::new(path));
+    c.ir.unwrap_or_else(|| panic!("{path} does not check"))
+}
+
+/// One case of fig13 (r 0.85, Tr 1.1 s): 40 s at 10 ms, two limit crossings.
+#[divan::bench]
+fn fig13_one_case(b: divan::Bencher) {
+    let ir = load("scenarios/hygov/fig13.study");
+    let st = &ir.studies[0];
+    let case = &st.cases[0];
+    b.bench(|| study::run_case(st, divan::black_box(case)).map(|o| o.trace.len()).unwrap_or(0));
+}
+
+/// All 22 cases of table6, one after the other on one core.
+#[divan::bench]
+fn table6_all_cases(b: divan::Bencher) {
+    let ir = load("scenarios/hygov/table6.study");
+    let st = &ir.studies[0];
+    b.bench(|| {
+        st.cases
+            .iter()
+            .map(|c| study::run_case(st, divan::black_box(c)).map(|o| o.trace.len()).unwrap_or(0))
+            .sum::<usize>()
+    });
+}
+
+/// The front end alone: parse, lower and initialise fig13 (the part `check` does).
+#[divan::bench]
+fn fig13_check(b: divan::Bencher) {
+    b.bench(|| study::check(divan::black_box(Path::new("scenarios/hygov/fig13.study"))).diags.len());
+}

@@ -147,9 +147,14 @@ fn print_table(st: &freqstudy::ir::Study, r: &study::StudyRun) {
         };
         for (j, ch) in st.channels.iter().enumerate() {
             if let Some(s) = metrics::summarize(&o.trace.t, &o.trace.column(j), study::disturbance_time(case)) {
+                let settle = if s.settling_time.is_nan() {
+                    "not settled".to_string()
+                } else {
+                    format!("{:.2}", s.settling_time)
+                };
                 println!(
-                    "{:<16} {:<20} {:>12.6} {:>8.2} {:>12.6} {:>12.6} {:>9.2}",
-                    case.name, ch.name, s.nadir, s.t_nadir, s.final_value, s.overshoot, s.settling_time
+                    "{:<22} {:<18} {:>10.6} {:>6.2} {:>10.6} {:>10.6} {:>11}",
+                    case.name, ch.name, s.nadir, s.t_nadir, s.final_value, s.overshoot, settle
                 );
             }
         }

@@ -76,7 +76,7 @@ pub fn summary_csv(rows: &[(String, String, Summary)]) -> String {
             time(s.t_zenith),
             value(s.final_value),
             value(s.overshoot),
-            time(s.settling_time),
+            if s.settling_time.is_nan() { "NaN".into() } else { time(s.settling_time) },
         ];
         out.push_str(&cells.join(","));
         out.push('\n');

@@ -76,6 +76,26 @@ fn y_range(lines: &[Line]) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// The corner whose legend-sized box covers the fewest data points.
+fn legend_corner(lines: &[Line], (t0, t1): (f64, f64), (y0, y1): (f64, f64)) -> SeriesLabelPosition {
+    let w = 0.5 * (t1 - t0);
+    let h = (0.06 + 0.045 * lines.len() as f64).min(0.6) * (y1 - y0);
+    let corners = [
+        (SeriesLabelPosition::LowerRight, t1 - w, y0),
+        (SeriesLabelPosition::UpperRight, t1 - w, y1 - h),
+        (SeriesLabelPosition::LowerLeft, t0, y0),
+        (SeriesLabelPosition::UpperLeft, t0, y1 - h),
+    ];
+    let covered = |x: f64, y: f64| {
+        lines.iter().flat_map(|l| &l.points).filter(|(t, v)| *t >= x && *t <= x + w && *v >= y && *v <= y + h).count()
+    };
+    corners
+        .into_iter()
+        .map(|(pos, x, y)| (covered(x, y), pos))
+        .min_by_key(|(n, _)| *n)
+        .map_or(SeriesLabelPosition::LowerRight, |(_, pos)| pos)
+}
+
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     study: &Study,
@@ -108,7 +128,7 @@ fn draw<DB: DrawingBackend>(
     }
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
+        .position(legend_corner(lines, (t0, t1), (y0, y1)))
         .background_style(WHITE.mix(0.85))
         .border_style(RGBColor(180, 180, 180))
         .draw()?;

@@ -9,14 +9,21 @@
 //! * `settling_time` — time from the disturbance (the first event; 0 without events) until the
 //!   trace enters, for the last time, the band `|x − final| ≤ 2 % · D`; the crossing is
 //!   interpolated linearly between samples. Zero when the trace never leaves the band.
+//!   **Not settled** (NaN) when the trace is still outside the band somewhere in the last
+//!   20 % of the time between the disturbance and the end: `final` is then not a settled
+//!   value and a settling time measured against it would mislead.
 //!
 //! `final` is the value at the end of the run, so a run must be long enough for the trace to
-//! settle for these numbers to mean what they say.
+//! settle for `final`, `overshoot` and `settling_time` to mean what they say.
 
 use serde::Serialize;
 
 /// Width of the settling band, as a fraction of the peak deviation.
 pub const SETTLING_BAND: f64 = 0.02;
+
+/// The trace must stay in the band over this last fraction of the time after the disturbance
+/// for the run to count as settled.
+pub const SETTLED_TAIL: f64 = 0.2;
 
 /// Metrics of one channel in one case.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -35,7 +42,8 @@ pub struct Summary {
     pub final_value: f64,
     /// Excursion past the final value after the peak, ≥ 0.
     pub overshoot: f64,
-    /// Time from the disturbance to the last entry into the 2 % band, s.
+    /// Time from the disturbance to the last entry into the 2 % band, s; NaN when the trace
+    /// has not settled by the end of the run.
     pub settling_time: f64,
 }
 
@@ -69,8 +77,11 @@ pub fn summarize(t: &[f64], x: &[f64], t_disturbance: f64) -> Option<Summary> {
     let peak = dev(p);
     let sign = (final_value - x[p]).signum();
     let overshoot = if peak > 0.0 { x[p..].iter().map(|v| sign * (v - final_value)).fold(0.0, f64::max) } else { 0.0 };
-    let settling_time =
-        settling(t, x, final_value, SETTLING_BAND * peak).map_or(0.0, |ts| (ts - t_disturbance).max(0.0));
+    let settling_time = match settling(t, x, final_value, SETTLING_BAND * peak) {
+        None => 0.0,
+        Some(ts) if ts > t[n - 1] - SETTLED_TAIL * (t[n - 1] - t_disturbance) => f64::NAN,
+        Some(ts) => (ts - t_disturbance).max(0.0),
+    };
     Some(Summary {
         initial: x[0],
         nadir: x[i_min],
@@ -119,6 +130,15 @@ mod tests {
         let band = 0.02 * s.nadir.abs();
         let last_out = t.iter().zip(&x).filter(|(_, v)| v.abs() > band).map(|(t, _)| *t).fold(0.0, f64::max);
         assert!((s.settling_time - last_out).abs() < 2e-3);
+    }
+
+    #[test]
+    fn a_trace_still_moving_at_the_end_is_not_settled() {
+        // A slow exponential cut off after one time constant.
+        let t: Vec<f64> = (0..=100).map(|i| i as f64 * 0.1).collect();
+        let x: Vec<f64> = t.iter().map(|t| (-t / 10.0).exp()).collect();
+        let s = summarize(&t, &x, 0.0).expect("non-empty");
+        assert!(s.settling_time.is_nan());
     }
 
     #[test]
