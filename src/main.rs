@@ -4,7 +4,7 @@ use clap::{Parser, Subcommand};
 use freqstudy::diagnostic::{Diag, Severity};
 use freqstudy::report;
 use freqstudy::source::SourceMap;
-use freqstudy::study::{self, CaseError, Selection, metrics};
+use freqstudy::study::{self, CaseError, Selection};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -57,9 +57,8 @@ fn main() -> ExitCode {
 
 fn print_diags(diags: &[Diag], sources: &SourceMap) {
     let color = std::io::stderr().is_terminal();
-    for d in diags {
-        eprint!("{}", d.render_terminal(sources, color));
-    }
+    let text: String = diags.iter().map(|d| d.render_terminal(sources, color)).collect();
+    err(&text);
 }
 
 fn check(files: &[PathBuf]) -> ExitCode {
@@ -70,16 +69,16 @@ fn check(files: &[PathBuf]) -> ExitCode {
         let errors = c.diags.iter().filter(|d| d.severity == Severity::Error).count();
         if let Some(ir) = &c.ir {
             let cases: usize = ir.studies.iter().map(|s| s.cases.len()).sum();
-            println!("{}: ok ({} studies, {cases} cases)", f.display(), ir.studies.len());
+            out(&format!("{}: ok ({} studies, {cases} cases)\n", f.display(), ir.studies.len()));
         } else {
-            eprintln!("{}: {errors} error{}", f.display(), if errors == 1 { "" } else { "s" });
+            err(&format!("{}: {errors} error{}\n", f.display(), if errors == 1 { "" } else { "s" }));
             failed = true;
         }
     }
     if failed { ExitCode::from(EXIT_INPUT) } else { ExitCode::SUCCESS }
 }
 
-fn run(file: &Path, sel: Selection, out: &Path) -> ExitCode {
+fn run(file: &Path, sel: Selection, dir: &Path) -> ExitCode {
     let c = study::check(file);
     print_diags(&c.diags, &c.sources);
     let Some(ir) = c.ir else {
@@ -105,16 +104,16 @@ fn run(file: &Path, sel: Selection, out: &Path) -> ExitCode {
                 status = ExitCode::from(EXIT_RUN);
             }
         }
-        match report::write_study(out, st, r) {
+        match report::write_study(dir, st, r) {
             Ok(w) => {
-                print_table(st, r);
-                println!("wrote {} files to {}", w.files.len(), out.join(&st.name).display());
+                out(&report::summary_table(st, r));
+                out(&format!("wrote {} files to {}\n", w.files.len(), dir.join(&st.name).display()));
                 if !w.failed.is_empty() {
-                    eprintln!("failed cases: {}", w.failed.join(", "));
+                    err(&format!("failed cases: {}\n", w.failed.join(", ")));
                 }
             }
             Err(e) => {
-                eprintln!("error: cannot write outputs of study `{}` under {}: {e}", st.name, out.display());
+                err(&format!("error: cannot write outputs of study `{}` under {}: {e}\n", st.name, dir.display()));
                 return ExitCode::from(EXIT_IO);
             }
         }
@@ -133,30 +132,19 @@ fn progress_bar(total: usize) -> indicatif::ProgressBar {
     bar
 }
 
-fn print_table(st: &freqstudy::ir::Study, r: &study::StudyRun) {
-    println!("study {} — {} s, step {} ms", st.name, st.end, st.step * 1e3);
-    println!(
-        "{:<16} {:<20} {:>12} {:>8} {:>12} {:>12} {:>9}",
-        "case", "channel", "nadir", "at s", "final", "overshoot", "settle s"
-    );
-    for cr in &r.cases {
-        let case = &st.cases[cr.case];
-        let Ok(o) = &cr.result else {
-            println!("{:<16} failed", case.name);
-            continue;
-        };
-        for (j, ch) in st.channels.iter().enumerate() {
-            if let Some(s) = metrics::summarize(&o.trace.t, &o.trace.column(j), study::disturbance_time(case)) {
-                let settle = if s.settling_time.is_nan() {
-                    "not settled".to_string()
-                } else {
-                    format!("{:.2}", s.settling_time)
-                };
-                println!(
-                    "{:<22} {:<18} {:>10.6} {:>6.2} {:>10.6} {:>10.6} {:>11}",
-                    case.name, ch.name, s.nadir, s.t_nadir, s.final_value, s.overshoot, settle
-                );
-            }
-        }
+/// Prints to stderr, ignoring a closed stream.
+fn err(text: &str) {
+    use std::io::Write;
+    let _ = std::io::stderr().lock().write_all(text.as_bytes());
+}
+
+/// Prints to stdout; a closed pipe (`| head`) ends the output quietly instead of panicking.
+fn out(text: &str) {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = stdout.write_all(text.as_bytes()).and_then(|()| stdout.flush())
+        && e.kind() != std::io::ErrorKind::BrokenPipe
+    {
+        err(&format!("error: cannot write to stdout: {e}\n"));
     }
 }

@@ -81,3 +81,33 @@ pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> io::Result<Writ
     }
     Ok(w)
 }
+
+/// The summary as a text table, one line per case and channel (what `run` prints).
+pub fn summary_table(study: &Study, run: &StudyRun) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(s, "study {} — {} s, step {} ms", study.name, study.end, study.step * 1e3);
+    let _ = writeln!(
+        s,
+        "{:<22} {:<18} {:>10} {:>6} {:>10} {:>10} {:>11}",
+        "case", "channel", "nadir", "at s", "final", "overshoot", "settle s"
+    );
+    for cr in &run.cases {
+        let case = &study.cases[cr.case];
+        let Ok(o) = &cr.result else {
+            let _ = writeln!(s, "{:<22} failed", case.name);
+            continue;
+        };
+        for (j, ch) in study.channels.iter().enumerate() {
+            let Some(m) = metrics::summarize(&o.trace.t, &o.trace.column(j), disturbance_time(case)) else { continue };
+            let settle =
+                if m.settling_time.is_nan() { "not settled".to_string() } else { format!("{:.2}", m.settling_time) };
+            let _ = writeln!(
+                s,
+                "{:<22} {:<18} {:>10.6} {:>6.2} {:>10.6} {:>10.6} {:>11}",
+                case.name, ch.name, m.nadir, m.t_nadir, m.final_value, m.overshoot, settle
+            );
+        }
+    }
+    s
+}
