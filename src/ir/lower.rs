@@ -341,7 +341,7 @@ impl Lowerer {
             self.one(&simulate, s, "simulate", "simulate 40 s step 10 ms").map_or((None, None), |d| self.simulate(d));
         // Without a unit nothing else can be resolved; without valid timing the rest is still
         // checked (events against no end time), so that one pass reports every error.
-        let unit = unit?;
+        let (unit, unit_ok) = unit?;
         let end_known = end;
         let end = end.unwrap_or(f64::INFINITY);
         let base_events: Vec<Event> = events.iter().filter_map(|e| self.event(e, &unit, end)).collect();
@@ -350,6 +350,9 @@ impl Lowerer {
         let cases = self.cases(&cases, s, &unit, &base_events, gens, end);
         let plots = self.plots(&plots, &channels, &cases, end);
         let (end, step) = (end_known?, step?);
+        if !unit_ok {
+            return None;
+        }
         Some(Study { name: s.name.node.clone(), end, step, channels, cases, plots, span: s.span, in_root })
     }
 
@@ -393,14 +396,36 @@ impl Lowerer {
         None
     }
 
-    fn isolated(&mut self, i: &ast::IsolatedDecl, gens: &[Generator]) -> Option<IsolatedUnit> {
+    /// The unit, and whether all its parameters are valid. A unit whose generator exists but
+    /// whose parameters are wrong still comes back (invalid values as NaN), so that the rest
+    /// of the study can be checked in the same pass.
+    fn isolated(&mut self, i: &ast::IsolatedDecl, gens: &[Generator]) -> Option<(IsolatedUnit, bool)> {
         let generator = self.find_generator(&i.unit, gens)?.clone();
         let owner = format!("isolated unit {}", generator.name);
-        let vals = self.block(&i.params, catalog::ISOLATED_PARAMS, Some(generator.rating_mva), &owner);
-        let tm = self.inertia(vals[0], vals[1], i, &owner);
-        let kd = self.require(vals[2], "KD", "load damping", i.unit.span, &owner, "1 pu");
-        let load = self.require(vals[3], "load", "initial load", i.unit.span, &owner, "0.7 pu");
-        Some(IsolatedUnit { generator, tm: tm?, kd: kd?, load: load?, span: i.span })
+        let (vals, written) =
+            self.block_written(&i.params, catalog::ISOLATED_PARAMS, Some(generator.rating_mva), &owner);
+        let tm = if written[0] || written[1] {
+            if vals[0].is_some() || vals[1].is_some() { self.inertia(vals[0], vals[1], i, &owner) } else { None }
+        } else {
+            self.inertia(None, None, i, &owner)
+        };
+        let kd =
+            if written[2] { vals[2] } else { self.require(None, "KD", "load damping", i.unit.span, &owner, "1 pu") };
+        let load = if written[3] {
+            vals[3]
+        } else {
+            self.require(None, "load", "initial load", i.unit.span, &owner, "0.7 pu")
+        };
+        let ok = tm.is_some() && kd.is_some() && load.is_some();
+        let nan = Value { v: f64::NAN, span: i.span };
+        let unit = IsolatedUnit {
+            generator,
+            tm: tm.unwrap_or(nan),
+            kd: kd.unwrap_or(nan),
+            load: load.unwrap_or(nan),
+            span: i.span,
+        };
+        Some((unit, ok))
     }
 
     /// TM, or H (TM = 2H); exactly one of the two.
@@ -474,7 +499,7 @@ impl Lowerer {
         let t = self.time(&e.at, "the event time", Bound::NonNegative);
         let action = match &e.action {
             ast::Action::LoadStep { delta } => {
-                let spec = ParamSpec { bound: Bound::Any, ..catalog::ISOLATED_PARAMS[3] };
+                let spec = ParamSpec { name: "the load step", bound: Bound::Any, ..catalog::ISOLATED_PARAMS[3] };
                 self.value(delta, &spec, Some(unit.generator.rating_mva), "load step")
                     .map(|v| EventAction::LoadStep { delta: v.v })
             }
@@ -563,8 +588,20 @@ impl Lowerer {
         }
         let specs = catalog::model_params(gov.params.model).unwrap_or(&[]);
         let Some(i) = specs.iter().position(|s| s.is_called(&param.node)) else {
-            let fake = ast::Param { name: param.clone(), value: value.clone(), span: param.span };
-            self.unknown_param(&fake, specs, &format!("governor {}", gov.params.model));
+            let names = specs.iter().map(|s| s.name).chain(["nref"]);
+            let list = names.clone().collect::<Vec<_>>().join(", ");
+            let help = match did_you_mean(&param.node, names) {
+                Some(s) => format!("did you mean `{s}`? a governor event sets one of {list}"),
+                None => format!("a governor event sets one of {list}"),
+            };
+            self.err(
+                Diag::error(
+                    "freqstudy::unknown_parameter",
+                    format!("governor {} has no parameter `{}`", gov.params.model, param.node),
+                )
+                .label(param.span, "unknown parameter")
+                .help(help),
+            );
             return None;
         };
         let v = self.value(value, &specs[i], Some(unit.generator.rating_mva), "the governor")?;
@@ -627,6 +664,15 @@ impl Lowerer {
     /// Expands one written channel (its target may be a pattern) against the study's devices.
     fn channel(&mut self, c: &ast::ChannelRef, unit: &IsolatedUnit) -> Vec<Channel> {
         let Some(kind) = self.channel_kind(&c.kind) else { return Vec::new() };
+        let hydro_only = matches!(kind, ChannelKind::Gate | ChannelKind::Flow);
+        if hydro_only && unit.generator.governor.is_none() && !self.broken.contains(&unit.generator.name) {
+            self.err(
+                Diag::error("freqstudy::not_available", format!("`{}` needs a hydro governor", c.kind.node))
+                    .label(c.span, format!("{} has no governor", unit.generator.name))
+                    .help("gate and flow exist only for a unit with a `governor hygov` block; record speed or pm"),
+            );
+            return Vec::new();
+        }
         let devices = [unit.generator.name.as_str()];
         let matched: Vec<&str> = devices.iter().copied().filter(|d| glob_match(&c.target.node, d)).collect();
         if matched.is_empty() {
