@@ -314,10 +314,11 @@ def compare(name, unit, sol, outdir):
     ys = np.array([sol(tt) for tt in t])
     ref_sp, ref_pm, ref_g = ys[:, IW], np.array([Unit.pm(y) for y in ys]), ys[:, IG]
     res = {}
+    early = t <= 10.0
     for key, x, xr in [("speed", sp, ref_sp), ("pm", pm, ref_pm), ("gate", gt, ref_g)]:
         d = np.abs(x - xr)
         k = int(np.argmax(d))
-        res[key] = (d[k], t[k])
+        res[key] = (d[k], t[k], d[early].max(), d[~early].max())
     k = int(np.argmin(sp))
     res["nadir_grid"] = (t[k], sp[k])
     res["nadir_parab"] = parabolic_extremum(t, sp, k)
@@ -373,8 +374,9 @@ def main():
             c = compare(name, unit, sol, od)
             print(f"  -- vs freqstudy {od}  ({c['n_rows']} rows, output step {c['dt'] * 1e3:.3g} ms)")
             for key in ("speed", "pm", "gate"):
-                d, tk = c[key]
-                print(f"     max|d {key:5}| = {d:.3e}  (at t = {tk:.3f} s)")
+                d, tk, d_early, d_late = c[key]
+                print(f"     max|d {key:5}| = {d:.3e}  (at t = {tk:.3f} s);  "
+                      f"over t <= 10 s {d_early:.3e}, over t > 10 s {d_late:.3e}")
             tg, xg = c["nadir_grid"]
             tp, xp = c["nadir_parab"]
             print(f"     nadir: grid {xg:.9f} at {tg:.3f} s; parabolic {xp:.9f} at {tp:.4f} s;  "
