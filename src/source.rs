@@ -98,20 +98,6 @@ impl SourceMap {
         self.files.iter().position(|f| f.path == path).map(|i| FileId(i as u32))
     }
 
-    /// The text a span covers.
-    pub fn slice(&self, span: Span) -> &str {
-        &self.file(span.file).text[span.start as usize..span.end as usize]
-    }
-
-    /// 1-based line and column of a span's start.
-    pub fn line_col(&self, span: Span) -> (usize, usize) {
-        let text = &self.file(span.file).text;
-        let before = &text[..span.start as usize];
-        let line = before.matches('\n').count() + 1;
-        let col = before.len() - before.rfind('\n').map_or(0, |p| p + 1) + 1;
-        (line, col)
-    }
-
     /// Number of files.
     pub fn len(&self) -> usize {
         self.files.len()

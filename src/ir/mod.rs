@@ -60,11 +60,6 @@ impl Params {
         let spec = catalog::model_params(self.model)?;
         spec.iter().position(|p| p.name == name).map(|i| self.values[i])
     }
-
-    /// Position of parameter `name` (canonical or alias).
-    pub fn index(&self, name: &str) -> Option<usize> {
-        catalog::model_params(self.model)?.iter().position(|p| p.is_called(name))
-    }
 }
 
 /// A generator's governor.
