@@ -217,3 +217,47 @@ fn same_input_same_numbers_on_one_and_two_threads() {
         assert_eq!(a.trace, b.trace);
     }
 }
+
+/// Speed of fig13's (1.00, 1.2 s) case at 10, 12, …, 30 s, with step `h_ms` and the state
+/// rows' Newton tolerance `deriv_tol` (pu/s; `None` for the default).
+fn tail_speed(h_ms: f64, deriv_tol: Option<f64>) -> Vec<f64> {
+    let body = "at 1 s load step +0.1 pu\n case c { governor G { r 1.0  Tr 1.2 s } }";
+    let ir = ir_of(&unit_study(30.0, h_ms, body));
+    let st = &ir.studies[0];
+    let c = study::compile(st, &st.cases[0]).expect("compiles");
+    let mut opts = c.options;
+    if let Some(d) = deriv_tol {
+        opts.deriv_tol = d;
+        opts.tol = 1e-13;
+    }
+    let mut dae = c.dae;
+    let out = freqstudy::solver::simulate(&mut dae, &c.z0, &c.schedule, &c.channels, opts).expect("runs");
+    let speed = out.trace.column(0);
+    (5..=15)
+        .map(|k| {
+            let t = 2.0 * k as f64;
+            let i = out.trace.t.iter().position(|x| (x - t).abs() < 1e-9).expect("sample");
+            speed[i]
+        })
+        .collect()
+}
+
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn newton_tolerance_does_not_set_an_error_floor_at_small_steps() {
+    // In the slow tail of the response (10–30 s) a 1 ms run must be closer to the converged
+    // answer than a 10 ms run. With an absolute Newton tolerance on the state rows (1e-10,
+    // whatever the step) it is not: the iterations leave a derivative error of tol/h that
+    // outweighs the smaller truncation error. The test shows both.
+    let reference = tail_speed(0.5, Some(1e-13));
+    let e10 = max_diff(&tail_speed(10.0, None), &reference);
+    let e1 = max_diff(&tail_speed(1.0, None), &reference);
+    eprintln!("tail errors: 10 ms {e10:e}, 1 ms {e1:e}");
+    assert!(e1 < e10, "1 ms tail error {e1:e} not below 10 ms {e10:e}");
+    let e1_absolute = max_diff(&tail_speed(1.0, Some(1e-10 / 1e-3)), &reference);
+    eprintln!("1 ms with an absolute tolerance: {e1_absolute:e}");
+    assert!(e1_absolute > e10, "the absolute tolerance should show its floor ({e1_absolute:e} vs {e10:e})");
+}

@@ -23,8 +23,13 @@ pub struct Options {
     pub end: f64,
     /// Step (and output interval), s.
     pub step: f64,
-    /// Newton tolerance on the residual's ∞-norm (pu).
+    /// Newton tolerance on the algebraic rows, pu.
     pub tol: f64,
+    /// Newton tolerance on the state rows as an error in the step's mean derivative, pu/s:
+    /// a state row converges when `|F_x| ≤ deriv_tol·h`. Scaling with `h` keeps the error the
+    /// iterations leave behind from accumulating as the step shrinks (an absolute tolerance
+    /// would allow `tol/h` of derivative error).
+    pub deriv_tol: f64,
     /// Newton iterations per solve.
     pub max_iter: usize,
     /// How many times a failed step may be halved.
@@ -46,6 +51,7 @@ impl Options {
             end,
             step,
             tol: 1e-10,
+            deriv_tol: 1e-8,
             max_iter: 12,
             max_halvings: 6,
             max_crossings_per_step: 40,
@@ -617,7 +623,7 @@ impl<'a> Run<'a> {
                 let row = self.res.iter().position(|r| !r.is_finite());
                 return Err(self.fault(h, FailureKind::NotFinite, row));
             }
-            if norm <= self.opts.tol {
+            if norm <= 1.0 {
                 return Ok(());
             }
             if norm > 0.1 * prev && !fresh {
@@ -633,22 +639,28 @@ impl<'a> Run<'a> {
             }
             self.stats.iterations += 1;
         }
-        let norm = self.step_residual(h);
-        let (row, _) = argmax_abs(&self.res);
+        self.step_residual(h);
+        let (row, residual) = argmax_abs(&self.res);
         self.factored_h = None;
-        Err(self.fault(h, FailureKind::NewtonDiverged { residual: norm }, Some(row)))
+        Err(self.fault(h, FailureKind::NewtonDiverged { residual }, Some(row)))
     }
 
-    /// Residual of the trapezoidal step at `z`; returns its ∞-norm. Leaves `[f; g](z)` in
-    /// `fz`.
+    /// Residual of the trapezoidal step at `z`; returns its ∞-norm in units of the tolerance
+    /// (converged at ≤ 1). Leaves `[f; g](z)` in `fz`.
     fn step_residual(&mut self, h: f64) -> f64 {
         self.dae.residual(&self.z, &mut self.fz);
         let half = 0.5 * h;
+        // With h = 0 the state rows are x = x_n, met exactly after one update.
+        let state_tol = (self.opts.deriv_tol * h).max(1e-15);
         let mut norm: f64 = 0.0;
         for i in 0..self.n {
-            let r = if i < self.nx { self.z[i] - self.zn[i] - half * (self.fz[i] + self.fn_[i]) } else { self.fz[i] };
+            let (r, tol) = if i < self.nx {
+                (self.z[i] - self.zn[i] - half * (self.fz[i] + self.fn_[i]), state_tol)
+            } else {
+                (self.fz[i], self.opts.tol)
+            };
             self.res[i] = r;
-            norm = if r.is_nan() { f64::NAN } else { norm.max(r.abs()) };
+            norm = if r.is_nan() { f64::NAN } else { norm.max(r.abs() / tol) };
         }
         norm
     }

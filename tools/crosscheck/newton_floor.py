@@ -11,7 +11,8 @@ With TOL = 1e-10 (freqstudy's convergence test) the 1 ms step gives tail errors 
 Usage: python newton_floor.py CASE STEP_S TOL      e.g.  rt060_tr12 0.001 1e-10
 """
 import sys, numpy as np
-sys.path.insert(0, '/work/main/tools/crosscheck')
+import os
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import hygov_reference as H
 name, h, tol, t0 = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), 10.0
 r, tr = {c[0]: c[1:] for c in H.CASES}[name]
