@@ -2,12 +2,13 @@
 //!
 //! The pipeline runs one way (docs/architecture.md):
 //! [`syntax`] (text → AST) → [`ir`] (resolved, per-unit, validated) → [`models`] + [`dae`]
-//! (the hybrid DAE) → [`solver`] (implicit trapezoid) → [`study`] (drivers, metrics) →
-//! [`report`] (CSV, summary, SVG).
+//! (the hybrid DAE) → [`solver`] (implicit trapezoid) and [`linear`] (eigenvalues) →
+//! [`study`] (drivers, metrics) → [`report`] (CSV, summary, SVG).
 
 pub mod dae;
 pub mod diagnostic;
 pub mod ir;
+pub mod linear;
 pub mod models;
 pub mod report;
 pub mod solver;

@@ -68,6 +68,8 @@ pub struct ModelSpec {
     pub kind: ComponentKind,
     /// Parameters in PSS/E DYR order.
     pub params: &'static [ParamSpec],
+    /// Parameters that may be left out (all others are required).
+    pub optional: &'static [&'static str],
     /// Section of docs/models.md.
     pub reference: &'static str,
 }
@@ -98,18 +100,38 @@ pub const HYGOV_PARAMS: &[ParamSpec] = &[
     p("qNL", &["QNL"], Dim::PerUnit, Bound::NonNegative, "no-load flow"),
 ];
 
+/// `hydro_linear` parameters, in the seed's notation (models.md, "hydro_linear"). `TG` selects
+/// the PI + servo-lag form (§2.1), `ks` the mechanical-hydraulic loop (§2.2); exactly one.
+pub const HYDRO_LINEAR_PARAMS: &[ParamSpec] = &[
+    p("TW", &["Tw"], Dim::Time, Bound::Positive, "effective water starting time"),
+    p("TG", &["Tg"], Dim::Time, Bound::Positive, "gate servo time constant (form §2.1)"),
+    p("RP", &["Rp", "R"], Dim::PerUnit, Bound::Positive, "permanent droop"),
+    p("RT", &["Rt", "r"], Dim::PerUnit, Bound::NonNegative, "temporary droop"),
+    p("TR", &["Tr"], Dim::Time, Bound::Positive, "dashpot reset time"),
+    p("ks", &["Ks", "KS"], Dim::InverseTime, Bound::Positive, "servo gain of the loop form (§2.2)"),
+];
+
 /// Models available in this version.
-pub const MODELS: &[ModelSpec] = &[ModelSpec {
-    name: "hygov",
-    kind: ComponentKind::Governor,
-    params: HYGOV_PARAMS,
-    reference: "docs/models.md §1.2",
-}];
+pub const MODELS: &[ModelSpec] = &[
+    ModelSpec {
+        name: "hygov",
+        kind: ComponentKind::Governor,
+        params: HYGOV_PARAMS,
+        optional: &[],
+        reference: "docs/models.md, HYGOV",
+    },
+    ModelSpec {
+        name: "hydro_linear",
+        kind: ComponentKind::Governor,
+        params: HYDRO_LINEAR_PARAMS,
+        optional: &["TG", "ks"],
+        reference: "docs/models.md, hydro_linear",
+    },
+];
 
 /// Models of the reference documentation that later versions add; naming one gives a clear
 /// "not implemented" error instead of an unknown-name error.
 pub const PLANNED: &[(&str, ComponentKind)] = &[
-    ("hydro_linear", ComponentKind::Governor),
     ("degov", ComponentKind::Governor),
     ("degov1", ComponentKind::Governor),
     ("tgov1", ComponentKind::Governor),

@@ -141,7 +141,7 @@ impl Lowerer {
             }
         }
         if let Some(gov) = &governor {
-            self.check_hygov(&gov.params, None);
+            self.check_governor(gov, None);
         }
         Some(Generator { name: g.name.node.clone(), rating_mva: rating?.v, governor, span: g.span })
     }
@@ -156,7 +156,13 @@ impl Lowerer {
         };
         let owner = format!("{} {}", kind.keyword(), spec.name);
         let (vals, written) = self.block_written(&c.params, spec.params, rating, &owner);
-        let missing: Vec<&str> = spec.params.iter().zip(&written).filter(|(_, w)| !**w).map(|(p, _)| p.name).collect();
+        let missing: Vec<&str> = spec
+            .params
+            .iter()
+            .zip(&written)
+            .filter(|(p, w)| !**w && !spec.optional.contains(&p.name))
+            .map(|(p, _)| p.name)
+            .collect();
         if !missing.is_empty() {
             self.err(
                 Diag::error("freqstudy::missing_parameter", format!("{owner} is missing {}", missing.join(", ")))
@@ -167,8 +173,12 @@ impl Lowerer {
                     )),
             );
         }
-        let values: Option<Vec<Value>> = vals.into_iter().collect();
-        Some(Params { model: spec.name, values: values? })
+        // A parameter written with an error has no value: the block cannot be used (the
+        // error is reported); an optional parameter not written is simply absent.
+        if !missing.is_empty() || vals.iter().zip(&written).any(|(v, w)| *w && v.is_none()) {
+            return None;
+        }
+        Some(Params { model: spec.name, values: vals })
     }
 
     fn unknown_model(&mut self, c: &ast::Component) {
@@ -304,16 +314,37 @@ impl Lowerer {
     }
 
     /// Cross-parameter checks of HYGOV. `case` names the case whose overrides are checked.
-    fn check_hygov(&mut self, p: &Params, case: Option<&str>) {
-        let (Some(gmin), Some(gmax)) = (p.get("Gmin"), p.get("Gmax")) else { return };
-        if gmin.v >= gmax.v {
-            let in_case = case.map(|c| format!(" in case `{c}`")).unwrap_or_default();
+    /// Cross-parameter checks of a governor. `case` names the case whose overrides are checked.
+    fn check_governor(&mut self, g: &Governor, case: Option<&str>) {
+        let p = &g.params;
+        let in_case = case.map(|c| format!(" in case `{c}`")).unwrap_or_default();
+        if let (Some(gmin), Some(gmax)) = (p.get("Gmin"), p.get("Gmax"))
+            && gmin.v >= gmax.v
+        {
             self.err(
                 Diag::error("freqstudy::out_of_range", format!("Gmin must be below Gmax{in_case}"))
                     .label(gmin.span, format!("Gmin = {}", gmin.v))
                     .label(gmax.span, format!("Gmax = {}", gmax.v))
                     .help("the gate position limits need Gmin < Gmax (pu of full opening)"),
             );
+        }
+        if p.model == "hydro_linear" {
+            let d = match (p.get("TG"), p.get("ks")) {
+                (Some(tg), Some(ks)) => Diag::error(
+                    "freqstudy::conflicting_parameters",
+                    format!("hydro_linear takes TG or ks, not both{in_case}"),
+                )
+                .label(tg.span, "TG: the PI + servo-lag form (§2.1)")
+                .label(ks.span, "ks: the mechanical-hydraulic loop (§2.2)"),
+                (None, None) => {
+                    Diag::error("freqstudy::missing_parameter", format!("hydro_linear needs TG or ks{in_case}"))
+                        .label(g.span, "no TG and no ks")
+                }
+                _ => return,
+            };
+            self.err(d.help(
+                "write `TG 0.2 s` for the linearised HYGOV form (models.md §2.1), or `ks 5 /s` for the loop form with that servo gain (§2.2)",
+            ));
         }
     }
 
@@ -664,12 +695,18 @@ impl Lowerer {
     /// Expands one written channel (its target may be a pattern) against the study's devices.
     fn channel(&mut self, c: &ast::ChannelRef, unit: &IsolatedUnit) -> Vec<Channel> {
         let Some(kind) = self.channel_kind(&c.kind) else { return Vec::new() };
-        let hydro_only = matches!(kind, ChannelKind::Gate | ChannelKind::Flow);
-        if hydro_only && unit.generator.governor.is_none() && !self.broken.contains(&unit.generator.name) {
+        let model = unit.generator.governor.as_ref().map(|g| g.params.model);
+        let available = match kind {
+            ChannelKind::Speed | ChannelKind::Pm => true,
+            ChannelKind::Gate => matches!(model, Some("hygov" | "hydro_linear")),
+            ChannelKind::Flow => model == Some("hygov"),
+        };
+        if !available && !self.broken.contains(&unit.generator.name) {
+            let has = model.map_or_else(|| "has no governor".to_string(), |m| format!("has a {m} governor"));
             self.err(
-                Diag::error("freqstudy::not_available", format!("`{}` needs a hydro governor", c.kind.node))
-                    .label(c.span, format!("{} has no governor", unit.generator.name))
-                    .help("gate and flow exist only for a unit with a `governor hygov` block; record speed or pm"),
+                Diag::error("freqstudy::not_available", format!("`{}` is not available for this unit", c.kind.node))
+                    .label(c.span, format!("{} {has}", unit.generator.name))
+                    .help("gate needs a hydro governor (hygov, hydro_linear), flow the nonlinear hygov; record speed or pm"),
             );
             return Vec::new();
         }
@@ -773,7 +810,7 @@ impl Lowerer {
         if let (Some(g), Some(b)) = (&unit.generator.governor, &base.generator.governor)
             && g.params != b.params
         {
-            self.check_hygov(&g.params, Some(&c.name.node));
+            self.check_governor(g, Some(&c.name.node));
         }
         if self.error_count() > errors_before {
             return None;
@@ -839,7 +876,7 @@ impl Lowerer {
         let owner = format!("governor {}", gov.params.model);
         let vals = self.block(params, specs, Some(rating), &owner);
         for (slot, v) in gov.params.values.iter_mut().zip(vals) {
-            if let Some(v) = v {
+            if v.is_some() {
                 *slot = v;
             }
         }

@@ -50,15 +50,15 @@ pub struct Value {
 pub struct Params {
     /// Model name (`hygov`).
     pub model: &'static str,
-    /// One value per catalogue parameter.
-    pub values: Vec<Value>,
+    /// One value per catalogue parameter; `None` only for an optional parameter not written.
+    pub values: Vec<Option<Value>>,
 }
 
 impl Params {
     /// The value of parameter `name` (canonical name).
     pub fn get(&self, name: &str) -> Option<Value> {
         let spec = catalog::model_params(self.model)?;
-        spec.iter().position(|p| p.name == name).map(|i| self.values[i])
+        spec.iter().position(|p| p.name == name).and_then(|i| self.values[i])
     }
 }
 

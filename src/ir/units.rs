@@ -20,10 +20,12 @@ pub enum Dim {
     ApparentPower,
     /// Frequency: `Hz`.
     Frequency,
+    /// A gain per second (a servo gain): `/s`.
+    InverseTime,
 }
 
 /// Every unit the language knows, for "did you mean" help.
-pub const KNOWN_UNITS: &[&str] = &["s", "ms", "pu", "%", "pu/s", "%/s", "MW", "Mvar", "MVA", "kV", "Hz"];
+pub const KNOWN_UNITS: &[&str] = &["s", "ms", "pu", "%", "pu/s", "%/s", "/s", "MW", "Mvar", "MVA", "kV", "Hz"];
 
 impl Dim {
     /// Units accepted, in the order shown to users.
@@ -35,6 +37,7 @@ impl Dim {
             Dim::Power => &["pu", "%", "MW"],
             Dim::ApparentPower => &["MVA"],
             Dim::Frequency => &["Hz"],
+            Dim::InverseTime => &["/s"],
         }
     }
 
@@ -51,6 +54,7 @@ impl Dim {
             Dim::Rate => "pu/s",
             Dim::ApparentPower => "MVA",
             Dim::Frequency => "Hz",
+            Dim::InverseTime => "/s",
         }
     }
 
@@ -63,6 +67,7 @@ impl Dim {
             Dim::Power => "a power",
             Dim::ApparentPower => "an apparent power",
             Dim::Frequency => "a frequency",
+            Dim::InverseTime => "a gain per second",
         }
     }
 }
@@ -81,7 +86,7 @@ pub fn convert(q: &Quantity, dim: Dim, rating_mva: Option<f64>, what: &str) -> R
     let u = unit.node.as_str();
     let factor = match (dim, u) {
         (Dim::Time, "s") | (Dim::PerUnit, "pu") | (Dim::Rate, "pu/s") | (Dim::Power, "pu") => 1.0,
-        (Dim::ApparentPower, "MVA") | (Dim::Frequency, "Hz") => 1.0,
+        (Dim::ApparentPower, "MVA") | (Dim::Frequency, "Hz") | (Dim::InverseTime, "/s") => 1.0,
         (Dim::Time, "ms") => 1e-3,
         (Dim::PerUnit, "%") | (Dim::Rate, "%/s") | (Dim::Power, "%") => 1e-2,
         (Dim::Power, "MW") => match rating_mva {

@@ -104,7 +104,8 @@ pub enum HygovInitError {
     },
 }
 
-/// Index of `nref` in [`Model::set`] (after the 12 catalogue parameters).
+/// Index of `nref` in [`Model::set`]: right after the 12 catalogue parameters (the convention
+/// of every governor model).
 pub const NREF: usize = 12;
 
 impl Hygov {

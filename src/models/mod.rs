@@ -12,6 +12,7 @@
 //! algebraic.
 
 pub mod fixed_power;
+pub mod hydro_linear;
 pub mod hygov;
 pub mod isolated_rotor;
 
@@ -74,6 +75,8 @@ pub enum Device {
     Hygov(hygov::Hygov),
     /// Constant mechanical power (a unit without governor).
     FixedPower(fixed_power::FixedPower),
+    /// Kundur's linear hydro governor and turbine.
+    HydroLinear(hydro_linear::HydroLinear),
 }
 
 macro_rules! dispatch {
@@ -82,6 +85,7 @@ macro_rules! dispatch {
             Device::IsolatedRotor($d) => $e,
             Device::Hygov($d) => $e,
             Device::FixedPower($d) => $e,
+            Device::HydroLinear($d) => $e,
         }
     };
 }

@@ -5,10 +5,12 @@
 
 use crate::dae::{Dae, DaeBuilder, DeviceId};
 use crate::diagnostic::Diag;
+use crate::ir::catalog;
 use crate::ir::{self, ChannelKind, EventAction, SetTarget, UnitParam};
 use crate::models::Device;
 use crate::models::fixed_power::FixedPower;
-use crate::models::hygov::{self, Hygov, HygovInitError, HygovParams};
+use crate::models::hydro_linear::{Form, HydroLinear};
+use crate::models::hygov::{Hygov, HygovInitError, HygovParams};
 use crate::models::isolated_rotor::{self, IsolatedRotor};
 use crate::solver::{Action, Options, Scheduled};
 
@@ -25,6 +27,8 @@ pub struct Compiled {
     pub channels: Vec<usize>,
     /// Solver settings.
     pub options: Options,
+    /// What the case uses, in words (model forms), for run reports.
+    pub notes: Vec<String>,
 }
 
 /// Where the unit's devices sit in the DAE.
@@ -32,6 +36,9 @@ struct UnitDevices {
     rotor: DeviceId,
     governor: DeviceId,
     has_governor: bool,
+    /// Parameter index of the governor's reference: models number their parameters in
+    /// catalogue order and put `nref` right after them.
+    nref: usize,
 }
 
 /// Compiles one case of a study.
@@ -44,15 +51,18 @@ pub fn compile(study: &ir::Study, case: &ir::Case) -> Result<Compiled, Diag> {
     let rotor_id = b.add(&name, unit.span, Device::IsolatedRotor(rotor));
     // At Δω = 0 the rotor is in equilibrium when Pm0 = PL0.
     let pm0 = pl0;
-    let (gov_device, gov_states, has_governor, gov_span) = match &unit.generator.governor {
-        Some(g) => {
-            let values: Vec<f64> = g.params.values.iter().map(|v| v.v).collect();
-            let p = HygovParams::from_slice(&values).ok_or_else(|| internal("HYGOV parameter count"))?;
-            let (gov, init) = Hygov::init(p, pm0).map_err(|e| init_error(e, case, g))?;
-            (Device::Hygov(gov), init.states.to_vec(), true, g.span)
-        }
-        None => (Device::FixedPower(FixedPower { p0: pm0 }), Vec::new(), false, unit.generator.span),
+    let gov = match &unit.generator.governor {
+        Some(g) => governor(g, pm0, case)?,
+        None => Governor {
+            device: Device::FixedPower(FixedPower { p0: pm0 }),
+            states: Vec::new(),
+            algebraics: vec![pm0],
+            span: unit.generator.span,
+            note: format!("{name}: no governor, constant mechanical power"),
+        },
     };
+    let (gov_device, gov_states, has_governor, gov_span) =
+        (gov.device, gov.states, unit.generator.governor.is_some(), gov.span);
     let gov_id = b.add(&name, gov_span, gov_device);
     let pm = b.var(gov_id, "Pm").map_err(|e| internal(&e.to_string()))?;
     b.connect(rotor_id, 0, pm).map_err(|e| internal(&e.to_string()))?;
@@ -61,17 +71,74 @@ pub fn compile(study: &ir::Study, case: &ir::Case) -> Result<Compiled, Diag> {
         b.connect(gov_id, 0, dw).map_err(|e| internal(&e.to_string()))?;
     }
     let dae = b.build().map_err(|e| internal(&e.to_string()))?;
-    let ids = UnitDevices { rotor: rotor_id, governor: gov_id, has_governor };
+    let nref =
+        unit.generator.governor.as_ref().and_then(|g| catalog::model_params(g.params.model)).map_or(0, <[_]>::len);
+    let ids = UnitDevices { rotor: rotor_id, governor: gov_id, has_governor, nref };
     let mut z0 = vec![0.0; dae.len()];
-    for (k, v) in gov_states.iter().enumerate() {
+    for (k, v) in gov_states.iter().chain(&gov.algebraics).enumerate() {
         let i = dae.index(crate::dae::VarRef { device: gov_id, local: k }).ok_or_else(|| internal("state"))?;
         z0[i] = *v;
     }
-    let pm_index = dae.index_of(gov_id, "Pm").ok_or_else(|| internal("Pm"))?;
-    z0[pm_index] = pm0;
     let channels = study.channels.iter().map(|c| channel_index(&dae, &ids, c)).collect::<Result<Vec<_>, _>>()?;
     let schedule = case.events.iter().map(|e| schedule_entry(e, &ids)).collect::<Result<Vec<_>, _>>()?;
-    Ok(Compiled { dae, z0, schedule, channels, options: Options::new(study.end, study.step) })
+    Ok(Compiled { dae, z0, schedule, channels, options: Options::new(study.end, study.step), notes: vec![gov.note] })
+}
+
+/// A governor device with its initial values.
+struct Governor {
+    device: Device,
+    /// Initial states, in the model's order.
+    states: Vec<f64>,
+    /// Initial algebraic values, in the model's order.
+    algebraics: Vec<f64>,
+    span: crate::source::Span,
+    /// What the run uses, in words (printed by `run` and `eig`).
+    note: String,
+}
+
+/// Builds and initialises the governor for mechanical power `pm0`.
+fn governor(g: &ir::Governor, pm0: f64, case: &ir::Case) -> Result<Governor, Diag> {
+    let name = &case.unit.generator.name;
+    let value = |p: &str| g.params.get(p).map(|v| v.v);
+    let need = |p: &str| value(p).ok_or_else(|| internal(&format!("{} without {p}", g.params.model)));
+    match g.params.model {
+        "hygov" => {
+            let values: Vec<f64> = catalog::HYGOV_PARAMS.iter().map(|p| need(p.name)).collect::<Result<_, _>>()?;
+            let p = HygovParams::from_slice(&values).ok_or_else(|| internal("HYGOV parameter count"))?;
+            let (gov, init) = Hygov::init(p, pm0).map_err(|e| init_error(e, case, g))?;
+            Ok(Governor {
+                device: Device::Hygov(gov),
+                states: init.states.to_vec(),
+                algebraics: vec![pm0],
+                span: g.span,
+                note: format!("{name}: hygov"),
+            })
+        }
+        "hydro_linear" => {
+            let form = match (value("TG"), value("ks")) {
+                (Some(tg), None) => Form::PiServo { tg },
+                (None, Some(ks)) => Form::Loop { ks },
+                _ => return Err(internal("hydro_linear needs exactly one of TG and ks")),
+            };
+            let gov = HydroLinear {
+                tw: need("TW")?,
+                rp: need("RP")?,
+                rt: need("RT")?,
+                tr: need("TR")?,
+                form,
+                p0: pm0,
+                du: 0.0,
+            };
+            Ok(Governor {
+                note: format!("{name}: hydro_linear, {}", gov.describe()),
+                device: Device::HydroLinear(gov),
+                states: vec![0.0; 3],
+                algebraics: vec![pm0, pm0],
+                span: g.span,
+            })
+        }
+        other => Err(internal(&format!("no device for governor model {other}"))),
+    }
 }
 
 fn channel_index(dae: &Dae, ids: &UnitDevices, c: &ir::Channel) -> Result<usize, Diag> {
@@ -106,7 +173,7 @@ fn schedule_entry(e: &ir::Event, ids: &UnitDevices) -> Result<Scheduled, Diag> {
             if !ids.has_governor {
                 return Err(internal("governor event without governor"));
             }
-            let p = param.unwrap_or(hygov::NREF);
+            let p = param.unwrap_or(ids.nref);
             (
                 Action::Set { device: ids.governor.0, param: p, value: *value },
                 format!("set {unit}.governor.{name} = {value}"),

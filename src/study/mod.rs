@@ -91,30 +91,9 @@ pub struct Selection {
 /// Runs the selected studies of the root file. Cases run in parallel; results come back in
 /// the study's order whatever the thread count.
 pub fn run(ir: &Ir, sel: &Selection, progress: &(dyn Fn(usize) + Sync)) -> Result<Vec<StudyRun>, Diag> {
-    let studies: Vec<usize> = ir
-        .studies
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.in_root && sel.study.as_ref().is_none_or(|n| *n == s.name))
-        .map(|(i, _)| i)
-        .collect();
-    if let Some(n) = &sel.study
-        && studies.is_empty()
-    {
-        let names: Vec<&str> = ir.studies.iter().filter(|s| s.in_root).map(|s| s.name.as_str()).collect();
-        return Err(unknown_selection(format!("no study named `{n}`"), n, &names, "studies in this file"));
-    }
     let mut out = Vec::new();
-    for i in studies {
+    for (i, cases) in select(ir, sel)? {
         let study = &ir.studies[i];
-        let cases: Vec<usize> =
-            (0..study.cases.len()).filter(|&c| sel.case.as_ref().is_none_or(|n| *n == study.cases[c].name)).collect();
-        if let Some(n) = &sel.case
-            && cases.is_empty()
-        {
-            let names: Vec<&str> = study.cases.iter().map(|c| c.name.as_str()).collect();
-            return Err(unknown_selection(format!("study `{}` has no case `{n}`", study.name), n, &names, "its cases"));
-        }
         let runs = cases
             .par_iter()
             .map(|&c| {
@@ -147,7 +126,7 @@ pub enum CaseError {
 
 /// Compiles and integrates one case.
 pub fn run_case(study: &ir::Study, case: &ir::Case) -> Result<Outcome, CaseError> {
-    let Compiled { mut dae, z0, schedule, channels, options } = compile(study, case).map_err(CaseError::Compile)?;
+    let Compiled { mut dae, z0, schedule, channels, options, .. } = compile(study, case).map_err(CaseError::Compile)?;
     solver::simulate(&mut dae, &z0, &schedule, &channels, options).map_err(|f| {
         let report = FailureReport::new(&dae, &f);
         CaseError::Solve(f, report)
@@ -221,4 +200,63 @@ pub fn failure_diag(study: &ir::Study, case: &ir::Case, f: &Failure, r: &Failure
 /// The first event's time (settling is measured from it), 0 when there is none.
 pub fn disturbance_time(case: &ir::Case) -> f64 {
     case.events.first().map_or(0.0, |e| e.t)
+}
+
+/// The linear analysis of one case at its initial operating point.
+#[derive(Debug, Clone)]
+pub struct Eig {
+    /// Index into the study's cases.
+    pub case: usize,
+    /// The reduced state matrix.
+    pub matrix: crate::linear::StateMatrix,
+    /// Its modes, least damped first.
+    pub modes: Vec<crate::linear::Mode>,
+    /// What the case uses, in words (model forms).
+    pub notes: Vec<String>,
+}
+
+/// Linearises one case at its initial point and computes its modes.
+pub fn eig_case(study: &ir::Study, index: usize) -> Result<Eig, Diag> {
+    let case = &study.cases[index];
+    let Compiled { mut dae, z0, notes, .. } = compile(study, case)?;
+    let fail = |e: crate::linear::LinearError| {
+        Diag::error("freqstudy::linear_failed", format!("case `{}`: {e}", case.name))
+            .label(case.span, "in this case")
+            .help("check the parameters of the case's models at the initial operating point")
+    };
+    let matrix = crate::linear::state_matrix(&mut dae, &z0).map_err(fail)?;
+    let modes = crate::linear::modes(&matrix).map_err(fail)?;
+    Ok(Eig { case: index, matrix, modes, notes })
+}
+
+/// The selected cases of the selected studies of the root file, as `(study index, case
+/// indices)`; the same selection rules as [`run`].
+pub fn select(ir: &Ir, sel: &Selection) -> Result<Vec<(usize, Vec<usize>)>, Diag> {
+    let studies: Vec<usize> = ir
+        .studies
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.in_root && sel.study.as_ref().is_none_or(|n| *n == s.name))
+        .map(|(i, _)| i)
+        .collect();
+    if let Some(n) = &sel.study
+        && studies.is_empty()
+    {
+        let names: Vec<&str> = ir.studies.iter().filter(|s| s.in_root).map(|s| s.name.as_str()).collect();
+        return Err(unknown_selection(format!("no study named `{n}`"), n, &names, "studies in this file"));
+    }
+    let mut out = Vec::new();
+    for i in studies {
+        let study = &ir.studies[i];
+        let cases: Vec<usize> =
+            (0..study.cases.len()).filter(|&c| sel.case.as_ref().is_none_or(|n| *n == study.cases[c].name)).collect();
+        if let Some(n) = &sel.case
+            && cases.is_empty()
+        {
+            let names: Vec<&str> = study.cases.iter().map(|c| c.name.as_str()).collect();
+            return Err(unknown_selection(format!("study `{}` has no case `{n}`", study.name), n, &names, "its cases"));
+        }
+        out.push((i, cases));
+    }
+    Ok(out)
 }

@@ -1,0 +1,205 @@
+//! Linear analysis: the state matrix of a compiled study at its initial operating point, its
+//! eigenvalues and the modes an engineer reads from them.
+//!
+//! The Jacobian is the solver's (automatic differentiation of every model's residual), so the
+//! linear model is exactly the nonlinear one linearised; the algebraic variables are
+//! eliminated, `A = f_x − f_y·g_y⁻¹·g_x` (PSID and ANDES do the same), and the dense
+//! eigenproblem of `A` is solved with faer. Limit modes are those at the operating point.
+
+use crate::dae::Dae;
+use faer::Mat;
+use faer::linalg::solvers::{DenseSolveCore, Solve};
+use serde::Serialize;
+
+/// Why a linearisation failed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LinearError {
+    /// `g_y` is singular: the algebraic variables are not determined by the states.
+    #[error("the algebraic Jacobian g_y is singular: the algebraic equations do not fix the algebraic variables")]
+    SingularAlgebraic,
+    /// The eigenvalue iteration failed.
+    #[error("the eigenvalue computation did not converge: {0}")]
+    Eigen(String),
+    /// The Jacobian holds NaN or infinity.
+    #[error("the Jacobian at the operating point is not finite")]
+    NotFinite,
+}
+
+/// The reduced state matrix.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateMatrix {
+    /// Row-major `n × n`, `n` = number of states.
+    pub a: Vec<f64>,
+    /// State names, `DEVICE.model.state`.
+    pub states: Vec<String>,
+}
+
+impl StateMatrix {
+    /// Number of states.
+    pub fn n(&self) -> usize {
+        self.states.len()
+    }
+
+    /// Entry `(i, j)`.
+    pub fn at(&self, i: usize, j: usize) -> f64 {
+        self.a[i * self.n() + j]
+    }
+}
+
+/// Linearises `dae` at `z` and eliminates the algebraic variables.
+pub fn state_matrix(dae: &mut Dae, z: &[f64]) -> Result<StateMatrix, LinearError> {
+    let n = dae.len();
+    let nx = dae.n_states;
+    let ny = n - nx;
+    let mut values = vec![0.0; dae.pattern.len()];
+    dae.jacobian(z, &mut values);
+    if values.iter().any(|v| !v.is_finite()) {
+        return Err(LinearError::NotFinite);
+    }
+    let mut j = Mat::<f64>::zeros(n, n);
+    for (&(r, c), v) in dae.pattern.iter().zip(&values) {
+        j[(r, c)] += v;
+    }
+    let fx = j.submatrix(0, 0, nx, nx).to_owned();
+    let a = if ny == 0 {
+        fx
+    } else {
+        let fy = j.submatrix(0, nx, nx, ny);
+        let gx = j.submatrix(nx, 0, ny, nx);
+        let gy = j.submatrix(nx, nx, ny, ny).to_owned();
+        let lu = gy.partial_piv_lu();
+        let x = lu.solve(gx);
+        if x.col_iter().flat_map(|c| c.iter().copied().collect::<Vec<_>>()).any(|v| !v.is_finite()) {
+            return Err(LinearError::SingularAlgebraic);
+        }
+        &fx - fy * &x
+    };
+    let states = dae.names[..nx].to_vec();
+    Ok(StateMatrix { a: (0..nx * nx).map(|k| a[(k / nx, k % nx)]).collect(), states })
+}
+
+/// One eigenvalue and what it means.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Mode {
+    /// Real part σ, 1/s.
+    pub re: f64,
+    /// Imaginary part ω, rad/s.
+    pub im: f64,
+    /// Frequency `|ω|/2π`, Hz.
+    pub frequency_hz: f64,
+    /// Damping ratio `ζ = −σ/|λ|` (1 for a stable real mode, −1 for an unstable one, 0 at the
+    /// origin).
+    pub damping: f64,
+    /// Time constant `−1/σ` of the mode (of its envelope when oscillatory), s; infinite when
+    /// `σ = 0`, negative when unstable.
+    pub time_constant: f64,
+    /// Participation factor of each state (`|u_ki·w_ik|`, normalised to sum 1), in state order.
+    pub participation: Vec<f64>,
+}
+
+impl Mode {
+    fn new(re: f64, im: f64, participation: Vec<f64>) -> Self {
+        let mag = re.hypot(im);
+        let damping = if mag == 0.0 { 0.0 } else { -re / mag };
+        Mode {
+            re,
+            im,
+            frequency_hz: im.abs() / std::f64::consts::TAU,
+            damping,
+            time_constant: if re == 0.0 { f64::INFINITY } else { -1.0 / re },
+            participation,
+        }
+    }
+}
+
+/// The eigenvalues of `a` only, sorted as [`modes`] sorts them (cheaper: no eigenvectors).
+pub fn eigenvalues(a: &StateMatrix) -> Result<Vec<(f64, f64)>, LinearError> {
+    let n = a.n();
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let m = Mat::from_fn(n, n, |i, j| a.at(i, j));
+    let mut ev: Vec<(f64, f64)> =
+        m.eigenvalues().map_err(|e| LinearError::Eigen(format!("{e:?}")))?.iter().map(|c| (c.re, c.im)).collect();
+    ev.sort_by(order);
+    Ok(ev)
+}
+
+/// All modes of `a` with participation factors, sorted by real part (least damped first), then
+/// by imaginary part (positive first), so conjugate pairs sit together.
+pub fn modes(a: &StateMatrix) -> Result<Vec<Mode>, LinearError> {
+    let n = a.n();
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let m = Mat::from_fn(n, n, |i, j| a.at(i, j));
+    let eig = m.eigen().map_err(|e| LinearError::Eigen(format!("{e:?}")))?;
+    let (u, s) = (eig.U(), eig.S().column_vector());
+    let w = u.partial_piv_lu().inverse(); // rows of U⁻¹ are the left eigenvectors
+    let mut out: Vec<Mode> = (0..n)
+        .map(|i| {
+            let p: Vec<f64> = (0..n).map(|k| (u[(k, i)] * w[(i, k)]).norm()).collect();
+            let sum: f64 = p.iter().sum();
+            let p = if sum > 0.0 && sum.is_finite() { p.iter().map(|v| v / sum).collect() } else { p };
+            Mode::new(s[i].re, s[i].im, p)
+        })
+        .collect();
+    out.sort_by(|a, b| order(&(a.re, a.im), &(b.re, b.im)));
+    Ok(out)
+}
+
+/// Least damped first (largest real part), then positive imaginary part first. Real parts
+/// within 1e-12 of each other count as equal, so conjugate pairs stay together.
+fn order(a: &(f64, f64), b: &(f64, f64)) -> std::cmp::Ordering {
+    if (a.0 - b.0).abs() <= 1e-12 * (1.0 + a.0.abs()) { b.1.total_cmp(&a.1) } else { b.0.total_cmp(&a.0) }
+}
+
+/// The smallest damping ratio over all modes (1 when every mode is real and stable; negative
+/// when any mode is unstable). NaN for a system without states.
+pub fn min_damping(eigenvalues: &[(f64, f64)]) -> f64 {
+    eigenvalues
+        .iter()
+        .map(|&(re, im)| {
+            let mag = re.hypot(im);
+            if mag == 0.0 { 0.0 } else { -re / mag }
+        })
+        .fold(f64::NAN, f64::min)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn matrix(rows: &[&[f64]]) -> StateMatrix {
+        let n = rows.len();
+        StateMatrix {
+            a: rows.iter().flat_map(|r| r.iter().copied()).collect(),
+            states: (0..n).map(|i| format!("x{i}")).collect(),
+        }
+    }
+
+    #[test]
+    fn damped_oscillator() {
+        // x'' + 2ζω x' + ω² x = 0 with ω = 3, ζ = 0.2: λ = −0.6 ± j·3·√(1 − 0.04).
+        let a = matrix(&[&[0.0, 1.0], &[-9.0, -1.2]]);
+        let m = modes(&a).expect("eigen");
+        assert_eq!(m.len(), 2);
+        assert!((m[0].re + 0.6).abs() < 1e-12);
+        assert!((m[0].im - 3.0 * 0.96f64.sqrt()).abs() < 1e-12);
+        assert!(m[0].im > 0.0 && m[1].im < 0.0, "conjugates together, positive first");
+        assert!((m[0].damping - 0.2).abs() < 1e-12);
+        assert!((m[0].frequency_hz - 3.0 * 0.96f64.sqrt() / std::f64::consts::TAU).abs() < 1e-12);
+        assert!((m[0].time_constant - 1.0 / 0.6).abs() < 1e-12);
+        assert!((m[0].participation.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        assert!((min_damping(&eigenvalues(&a).expect("eigen")) - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn participation_of_decoupled_states_is_one_to_one() {
+        let a = matrix(&[&[-1.0, 0.0], &[0.0, -5.0]]);
+        let m = modes(&a).expect("eigen");
+        assert_eq!((m[0].re, m[1].re), (-1.0, -5.0));
+        assert!((m[0].participation[0] - 1.0).abs() < 1e-12 && m[0].participation[1].abs() < 1e-12);
+        assert_eq!(m[0].damping, 1.0);
+    }
+}

@@ -1,0 +1,149 @@
+//! Linear analysis checked against closed forms (issue: linear analysis, item 7).
+
+mod common;
+
+use common::ir_of;
+use freqstudy::study;
+
+/// A one-unit study with a `hydro_linear` governor (`gov` holds its parameters).
+fn linear_unit(tm: f64, kd: f64, gov: &str) -> String {
+    format!(
+        "generator G {{ rating 10 MVA  governor hydro_linear {{ {gov} }} }}\n\
+         study s {{ isolated unit G {{ TM {tm} s  KD {kd}  load 0.7 pu }}  simulate 10 s step 10 ms  record speed(G) }}\n"
+    )
+}
+
+fn eigen_of(text: &str) -> Vec<(f64, f64)> {
+    let ir = ir_of(text);
+    let e = study::eig_case(&ir.studies[0], 0).expect("linearises");
+    e.modes.iter().map(|m| (m.re, m.im)).collect()
+}
+
+/// Product of polynomials given by ascending coefficients.
+fn mul(a: &[f64], b: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; a.len() + b.len() - 1];
+    for (i, x) in a.iter().enumerate() {
+        for (j, y) in b.iter().enumerate() {
+            out[i + j] += x * y;
+        }
+    }
+    out
+}
+
+fn add(a: &[f64], b: &[f64]) -> Vec<f64> {
+    (0..a.len().max(b.len())).map(|i| a.get(i).unwrap_or(&0.0) + b.get(i).unwrap_or(&0.0)).collect()
+}
+
+/// |p(λ)| relative to Σ|a_k||λ|^k: zero (to round-off) exactly at a root.
+fn relative_residual(p: &[f64], (re, im): (f64, f64)) -> f64 {
+    let (mut vr, mut vi, mut scale) = (0.0, 0.0, 0.0);
+    let (mut pr, mut pi) = (1.0, 0.0);
+    for a in p {
+        vr += a * pr;
+        vi += a * pi;
+        scale += a.abs() * pr.hypot(pi);
+        (pr, pi) = (pr * re - pi * im, pr * im + pi * re);
+    }
+    vr.hypot(vi) / scale
+}
+
+/// Characteristic polynomial of form §2.1 (derived in docs/models.md, "hydro_linear"):
+/// (TM s + KD)(RP + (RP + RT)TR s)(1 + TG s)(1 + TW s/2) + (1 + TR s)(1 − TW s).
+fn char_pi(tw: f64, tm: f64, kd: f64, tg: f64, rp: f64, rt: f64, tr: f64) -> Vec<f64> {
+    let lhs = mul(&mul(&mul(&[kd, tm], &[rp, (rp + rt) * tr]), &[1.0, tg]), &[1.0, 0.5 * tw]);
+    add(&lhs, &mul(&[1.0, tr], &[1.0, -tw]))
+}
+
+/// Characteristic polynomial of form §2.2:
+/// (TM s + KD)(1 + TW s/2)[(s + Ks RP)(1 + TR s) + Ks RT TR s] + Ks (1 + TR s)(1 − TW s).
+fn char_loop(tw: f64, tm: f64, kd: f64, ks: f64, rp: f64, rt: f64, tr: f64) -> Vec<f64> {
+    let servo = add(&mul(&[ks * rp, 1.0], &[1.0, tr]), &[0.0, ks * rt * tr]);
+    let lhs = mul(&mul(&[kd, tm], &[1.0, 0.5 * tw]), &servo);
+    add(&lhs, &mul(&[ks], &mul(&[1.0, tr], &[1.0, -tw])))
+}
+
+#[test]
+fn pi_form_eigenvalues_are_the_roots_of_its_characteristic_polynomial() {
+    for (rt, tr) in [(0.38, 5.0), (0.7167, 9.0), (1.0, 5.0), (0.2, 1.0), (1.5, 10.0)] {
+        let ev = eigen_of(&linear_unit(6.0, 1.0, &format!("TW 2 s  TG 0.2 s  RP 0.05  RT {rt}  TR {tr} s")));
+        assert_eq!(ev.len(), 4);
+        let p = char_pi(2.0, 6.0, 1.0, 0.2, 0.05, rt, tr);
+        for l in &ev {
+            assert!(relative_residual(&p, *l) < 1e-12, "RT {rt}, TR {tr}: {l:?} is not a root");
+        }
+        // The product of the roots is a0/a4 (degree 4).
+        let prod = ev.iter().fold((1.0, 0.0), |(ar, ai), (br, bi)| (ar * br - ai * bi, ar * bi + ai * br));
+        assert!((prod.0 - p[0] / p[4]).abs() < 1e-9 * (p[0] / p[4]).abs() && prod.1.abs() < 1e-9);
+    }
+}
+
+#[test]
+fn loop_form_eigenvalues_are_the_roots_of_its_characteristic_polynomial() {
+    for ks in [5.0, 100.0] {
+        for (rt, tr) in [(0.38, 5.0), (0.7167, 9.0), (1.0, 5.0)] {
+            let gov = format!("TW 2 s  ks {ks} /s  RP 0.05  RT {rt}  TR {tr} s");
+            let ev = eigen_of(&linear_unit(6.0, 1.0, &gov));
+            let p = char_loop(2.0, 6.0, 1.0, ks, 0.05, rt, tr);
+            for l in &ev {
+                assert!(relative_residual(&p, *l) < 1e-12, "Ks {ks}, RT {rt}, TR {tr}: {l:?} is not a root");
+            }
+        }
+    }
+}
+
+fn close(ev: &[(f64, f64)], want: &[(f64, f64)]) -> bool {
+    want.iter().all(|w| ev.iter().any(|e| (e.0 - w.0).abs() < 6e-5 && (e.1 - w.1).abs() < 6e-5))
+}
+
+#[test]
+fn regression_eigenvalues_of_the_reference_table() {
+    // Reference models.md §2.3 (TW 2, TM 6, KD 1, TG 0.2, RP 0.05), four decimals.
+    let cases: [(f64, f64, &str, &[(f64, f64)]); 9] = [
+        (0.38, 5.0, "TG 0.2 s", &[(-0.0575, 0.5699), (-0.0575, -0.5699), (-0.2116, 0.0), (-5.8633, 0.0)]),
+        (0.7167, 9.0, "TG 0.2 s", &[(-0.0889, 0.0), (-0.2778, 0.4251), (-0.2778, -0.4251), (-5.5294, 0.0)]),
+        (1.0, 5.0, "TG 0.2 s", &[(-0.2407, 0.2109), (-0.2407, -0.2109), (-0.3018, 0.0), (-5.3930, 0.0)]),
+        (0.38, 5.0, "ks 100 /s", &[(-0.0965, 0.6047), (-0.2123, 0.0), (-43.9614, 0.0)]),
+        (0.7167, 9.0, "ks 100 /s", &[(-0.0885, 0.0), (-0.3224, 0.4250), (-77.2144, 0.0)]),
+        (1.0, 5.0, "ks 100 /s", &[(-0.2524, 0.1755), (-0.3509, 0.0), (-105.5109, 0.0)]),
+        (0.38, 5.0, "ks 5 /s", &[(-0.0520, 0.5050), (-0.2122, 0.0), (-3.2005, 0.0)]),
+        (0.7167, 9.0, "ks 5 /s", &[(-0.0883, 0.0), (-0.2725, 0.4142), (-4.4780, 0.0)]),
+        (1.0, 5.0, "ks 5 /s", &[(-0.2366, 0.1889), (-0.3283, 0.0), (-5.8151, 0.0)]),
+    ];
+    for (rt, tr, servo, want) in cases {
+        let ev = eigen_of(&linear_unit(6.0, 1.0, &format!("TW 2 s  {servo}  RP 0.05  RT {rt}  TR {tr} s")));
+        assert!(close(&ev, want), "RT {rt}, TR {tr}, {servo}: {ev:?}");
+    }
+}
+
+#[test]
+fn linearised_hygov_has_the_eigenvalues_of_the_pi_form() {
+    // HYGOV with At = 1, qNL = 0, Dturb = 0 and a small Tf is the §2.1 model, with the
+    // effective water time g0·Tw (models.md §1.4): at 0.5 pu, Tw = 4 s gives TW = 2 s. Its
+    // fifth eigenvalue is the filter's: on its fast time scale dc/dt ≈ (de/dt)/r, so the droop
+    // feedback R·c adds to the filter's own −1/Tf and the mode sits near −(1 + R/r)/Tf. The
+    // other four differ from §2.1's by an amount that shrinks in proportion to Tf.
+    let reference = eigen_of(&linear_unit(6.0, 1.0, "TW 2 s  TG 0.2 s  RP 0.05  RT 0.38  TR 5 s"));
+    let hygov = |tf: f64| {
+        let gov = format!(
+            "R 0.05  r 0.38  Tr 5 s  Tf {tf} s  Tg 0.2 s  VELM 1 pu/s  Gmax 1  Gmin 0  Tw 4 s  At 1  Dturb 0  qNL 0"
+        );
+        let text = format!(
+            "generator G {{ rating 10 MVA  governor hygov {{ {gov} }} }}\n\
+             study s {{ isolated unit G {{ TM 6 s  KD 1  load 0.5 pu }}  simulate 10 s step 10 ms  record speed(G) }}\n"
+        );
+        let ev = eigen_of(&text);
+        assert_eq!(ev.len(), 5);
+        let fast = ev.iter().map(|e| e.0).fold(f64::INFINITY, f64::min);
+        let want = -(1.0 + 0.05 / 0.38) / tf;
+        assert!((fast / want - 1.0).abs() < 0.01, "filter eigenvalue {fast} for Tf {tf}, expected ≈ {want}");
+        reference
+            .iter()
+            .map(|r| ev.iter().map(|e| (e.0 - r.0).hypot(e.1 - r.1)).fold(f64::INFINITY, f64::min))
+            .fold(0.0, f64::max)
+    };
+    let (coarse, fine) = (hygov(1e-3), hygov(1e-4));
+    eprintln!("largest eigenvalue difference to §2.1: Tf 1e-3: {coarse:e}, Tf 1e-4: {fine:e}");
+    // First order in Tf: about 3.8·Tf here (the servo eigenvalue −5.86 moves most).
+    assert!(fine < 5e-4, "Tf 1e-4: eigenvalues differ by {fine}");
+    assert!(coarse / fine > 8.0, "difference does not shrink with Tf: {coarse} → {fine}");
+}
