@@ -38,6 +38,20 @@ enum Command {
         #[arg(short, long, default_value = "out")]
         out: PathBuf,
     },
+    /// Linearise each case at its initial operating point: eigenvalues, damping, participation.
+    Eig {
+        /// Study file.
+        file: PathBuf,
+        /// Only this study.
+        #[arg(long)]
+        study: Option<String>,
+        /// Only this case.
+        #[arg(long)]
+        case: Option<String>,
+        /// Output directory (`DIR/<study>/eig.csv`).
+        #[arg(short, long, default_value = "out")]
+        out: PathBuf,
+    },
 }
 
 /// Exit status for bad input.
@@ -52,6 +66,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Check { files } => check(&files),
         Command::Run { file, study, case, out } => run(&file, Selection { study, case }, &out),
+        Command::Eig { file, study, case, out } => eig(&file, Selection { study, case }, &out),
     }
 }
 
@@ -119,6 +134,43 @@ fn run(file: &Path, sel: Selection, dir: &Path) -> ExitCode {
         }
     }
     status
+}
+
+fn eig(file: &Path, sel: Selection, dir: &Path) -> ExitCode {
+    let c = study::check(file);
+    print_diags(&c.diags, &c.sources);
+    let Some(ir) = c.ir else {
+        return ExitCode::from(EXIT_INPUT);
+    };
+    let selected = match study::select(&ir, &sel) {
+        Ok(s) => s,
+        Err(d) => {
+            print_diags(&[d], &c.sources);
+            return ExitCode::from(EXIT_INPUT);
+        }
+    };
+    // Analyse everything first: a failure writes nothing.
+    let mut results = Vec::new();
+    for (i, cases) in selected {
+        let st = &ir.studies[i];
+        match cases.iter().map(|&k| study::eig_case(st, k)).collect::<Result<Vec<_>, _>>() {
+            Ok(eigs) => results.push((st, eigs)),
+            Err(d) => {
+                print_diags(&[d], &c.sources);
+                return ExitCode::from(EXIT_RUN);
+            }
+        }
+    }
+    for (st, eigs) in &results {
+        out(&report::eig::eig_table(st, eigs));
+        let path = dir.join(&st.name).join("eig.csv");
+        if let Err(e) = report::write_atomic(&path, report::eig::eig_csv(st, eigs).as_bytes()) {
+            err(&format!("error: cannot write {}: {e}\n", path.display()));
+            return ExitCode::from(EXIT_IO);
+        }
+        out(&format!("wrote {}\n", path.display()));
+    }
+    ExitCode::SUCCESS
 }
 
 fn progress_bar(total: usize) -> indicatif::ProgressBar {

@@ -95,10 +95,13 @@ fn close(ev: &[(f64, f64)], want: &[(f64, f64)]) -> bool {
     want.iter().all(|w| ev.iter().any(|e| (e.0 - w.0).abs() < 6e-5 && (e.1 - w.1).abs() < 6e-5))
 }
 
+/// (RT, TR s, servo parameter, expected eigenvalues).
+type Reference = (f64, f64, &'static str, &'static [(f64, f64)]);
+
 #[test]
 fn regression_eigenvalues_of_the_reference_table() {
     // Reference models.md §2.3 (TW 2, TM 6, KD 1, TG 0.2, RP 0.05), four decimals.
-    let cases: [(f64, f64, &str, &[(f64, f64)]); 9] = [
+    let cases: [Reference; 9] = [
         (0.38, 5.0, "TG 0.2 s", &[(-0.0575, 0.5699), (-0.0575, -0.5699), (-0.2116, 0.0), (-5.8633, 0.0)]),
         (0.7167, 9.0, "TG 0.2 s", &[(-0.0889, 0.0), (-0.2778, 0.4251), (-0.2778, -0.4251), (-5.5294, 0.0)]),
         (1.0, 5.0, "TG 0.2 s", &[(-0.2407, 0.2109), (-0.2407, -0.2109), (-0.3018, 0.0), (-5.3930, 0.0)]),

@@ -4,6 +4,7 @@
 //! and returns them together (a value it could not lower is skipped, so one mistake does not
 //! cause a cascade of follow-on errors).
 
+use super::builtins;
 use super::catalog::{self, Bound, ParamSpec};
 use super::units::{self, Dim};
 use super::*;
@@ -134,8 +135,8 @@ impl Lowerer {
                         .help("a unit has at most one governor; remove one block"),
                 ),
                 _ => {
-                    if let Some(params) = self.component(c, rating.map(|r| r.v)) {
-                        governor = Some(Governor { params, span: c.span });
+                    if let Some((params, formulas)) = self.component(c, rating.map(|r| r.v)) {
+                        governor = Some(Governor { params, formulas, span: c.span });
                     }
                 }
             }
@@ -147,7 +148,7 @@ impl Lowerer {
     }
 
     /// Lowers a component block of an implemented model; reports the others.
-    fn component(&mut self, c: &ast::Component, rating: Option<f64>) -> Option<Params> {
+    fn component(&mut self, c: &ast::Component, rating: Option<f64>) -> Option<(Params, Vec<Formula>)> {
         let kind = c.kind.node;
         let name = c.model.node.as_str();
         let Some(spec) = catalog::model(kind, name) else {
@@ -155,7 +156,7 @@ impl Lowerer {
             return None;
         };
         let owner = format!("{} {}", kind.keyword(), spec.name);
-        let (vals, written) = self.block_written(&c.params, spec.params, rating, &owner);
+        let Block { values: vals, written, formulas } = self.block_full(&c.params, spec.params, rating, &owner, true);
         let missing: Vec<&str> = spec
             .params
             .iter()
@@ -174,11 +175,13 @@ impl Lowerer {
             );
         }
         // A parameter written with an error has no value: the block cannot be used (the
-        // error is reported); an optional parameter not written is simply absent.
-        if !missing.is_empty() || vals.iter().zip(&written).any(|(v, w)| *w && v.is_none()) {
+        // error is reported); an optional parameter not written is simply absent; one set by
+        // a function is evaluated per case.
+        let by_formula = |i: usize| formulas.iter().any(|f| f.param == i);
+        if !missing.is_empty() || (0..vals.len()).any(|i| written[i] && vals[i].is_none() && !by_formula(i)) {
             return None;
         }
-        Some(Params { model: spec.name, values: vals })
+        Some((Params { model: spec.name, values: vals }, formulas))
     }
 
     fn unknown_model(&mut self, c: &ast::Component) {
@@ -216,7 +219,7 @@ impl Lowerer {
         rating: Option<f64>,
         owner: &str,
     ) -> Vec<Option<Value>> {
-        self.block_written(params, specs, rating, owner).0
+        self.block_full(params, specs, rating, owner, false).values
     }
 
     /// [`Self::block`], also saying which parameters were written (valid or not), so that an
@@ -228,32 +231,192 @@ impl Lowerer {
         rating: Option<f64>,
         owner: &str,
     ) -> (Vec<Option<Value>>, Vec<bool>) {
-        let mut out: Vec<Option<Value>> = vec![None; specs.len()];
-        let mut typo = vec![false; specs.len()];
-        let mut written: Vec<Option<&ast::Param>> = vec![None; specs.len()];
+        let b = self.block_full(params, specs, rating, owner, false);
+        (b.values, b.written)
+    }
+
+    /// Resolves a parameter block against a table: each written parameter once, its unit
+    /// converted and its range checked, or, where `formulas` is allowed, kept as a built-in
+    /// function call to evaluate per case.
+    fn block_full(
+        &mut self,
+        params: &[ast::Param],
+        specs: &[ParamSpec],
+        rating: Option<f64>,
+        owner: &str,
+        formulas: bool,
+    ) -> Block {
+        let mut b = Block { values: vec![None; specs.len()], written: vec![false; specs.len()], formulas: Vec::new() };
+        let mut first: Vec<Option<&ast::Param>> = vec![None; specs.len()];
         for p in params {
             let Some(i) = specs.iter().position(|s| s.is_called(&p.name.node)) else {
                 // A misspelt parameter is not also reported as missing.
                 if let Some(meant) = self.unknown_param(p, specs, owner) {
-                    typo[meant] = true;
+                    b.written[meant] = true;
                 }
                 continue;
             };
-            if let Some(first) = written[i] {
+            if let Some(f) = first[i] {
                 self.err(
                     Diag::error("freqstudy::duplicate_name", format!("{} is set twice in {owner}", specs[i].name))
                         .label(p.name.span, "set again here")
-                        .label(first.name.span, "first set here")
+                        .label(f.name.span, "first set here")
                         .help("keep one of the two lines"),
                 );
                 continue;
             }
-            written[i] = Some(p);
-            if let Some(v) = self.value(&p.value, &specs[i], rating, owner) {
-                out[i] = Some(v);
+            first[i] = Some(p);
+            b.written[i] = true;
+            match &p.value {
+                ast::ParamValue::Number(q) => b.values[i] = self.value(q, &specs[i], rating, owner),
+                ast::ParamValue::Call(c) if formulas => b.formulas.extend(self.formula(c, i, specs, rating)),
+                ast::ParamValue::Call(c) => self.err(
+                    Diag::error("freqstudy::not_available", format!("functions cannot set parameters of {owner}"))
+                        .label(c.span, "a function call")
+                        .help("built-in functions set governor parameters; write a number here"),
+                ),
             }
         }
-        (out, written.iter().zip(typo).map(|(w, t)| w.is_some() || t).collect())
+        b
+    }
+
+    /// Checks a built-in call that sets parameter `param` of a governor with parameter table
+    /// `specs`: the function exists, its arguments have the right number and kind.
+    fn formula(&mut self, c: &ast::Call, param: usize, specs: &[ParamSpec], rating: Option<f64>) -> Option<Formula> {
+        let Some(sig) = builtins::lookup(&c.function.node) else {
+            let help = match did_you_mean(&c.function.node, builtins::BUILTINS.iter().map(|b| b.name)) {
+                Some(s) => format!("did you mean `{s}`? built-in functions: {}", builtin_list()),
+                None => format!("built-in functions: {}", builtin_list()),
+            };
+            self.err(
+                Diag::error("freqstudy::unknown_name", format!("unknown function `{}`", c.function.node))
+                    .label(c.function.span, "no such function")
+                    .help(help),
+            );
+            return None;
+        };
+        let target = &specs[param];
+        if sig.result != target.dim {
+            self.err(
+                Diag::error(
+                    "freqstudy::wrong_unit",
+                    format!("`{}` gives {}, but {} is {}", sig.name, sig.result.noun(), target.name, target.dim.noun()),
+                )
+                .label(c.span, sig.doc)
+                .help("`kundur_tr` sets a reset time (Tr), `kundur_rt` a temporary droop (r)"),
+            );
+            return None;
+        }
+        if c.args.len() != sig.args.len() {
+            let names: Vec<&str> = sig.args.iter().map(|(n, _)| *n).collect();
+            self.err(
+                Diag::error(
+                    "freqstudy::wrong_arguments",
+                    format!("`{}` takes {} argument(s), not {}", sig.name, sig.args.len(), c.args.len()),
+                )
+                .label(c.span, format!("{}({})", sig.name, names.join(", ")))
+                .help(sig.doc),
+            );
+            return None;
+        }
+        let mut args = Vec::new();
+        for (a, &(arg_name, dim)) in c.args.iter().zip(sig.args) {
+            let arg = match a {
+                ast::CallArg::Number(q) => {
+                    let spec = ParamSpec { name: arg_name, aliases: &[], dim, bound: Bound::Any, meaning: "argument" };
+                    FormulaArg::Value(self.value(q, &spec, rating, sig.name)?.v)
+                }
+                ast::CallArg::Name(n) => FormulaArg::Param(self.formula_arg(n, dim, specs, sig.name)?),
+            };
+            args.push(arg);
+        }
+        Some(Formula { param, builtin: sig.builtin, args, span: c.span })
+    }
+
+    /// Resolves a parameter name used as a function argument (a governor parameter, or `TM`,
+    /// `H`, `KD`, `load` of the unit) and checks its kind. Returns the canonical name.
+    fn formula_arg(&mut self, n: &ast::Ident, dim: Dim, specs: &[ParamSpec], function: &str) -> Option<String> {
+        let found = specs.iter().chain(catalog::ISOLATED_PARAMS).find(|s| s.is_called(&n.node));
+        let Some(spec) = found else {
+            let all = specs.iter().chain(catalog::ISOLATED_PARAMS);
+            let names = all.clone().map(|s| s.name).chain(all.flat_map(|s| s.aliases.iter().copied()));
+            let help = match did_you_mean(&n.node, names) {
+                Some(s) => {
+                    format!("did you mean `{s}`? arguments name a governor parameter or TM, H, KD, load of the unit")
+                }
+                None => "arguments name a governor parameter or TM, H, KD, load of the unit".to_string(),
+            };
+            self.err(
+                Diag::error("freqstudy::unknown_name", format!("`{}` is not a parameter of this unit", n.node))
+                    .label(n.span, "unknown parameter")
+                    .help(help),
+            );
+            return None;
+        };
+        if spec.dim != dim {
+            self.err(
+                Diag::error(
+                    "freqstudy::wrong_unit",
+                    format!("`{function}` needs {} here, but {} is {}", dim.noun(), spec.name, spec.dim.noun()),
+                )
+                .label(n.span, spec.meaning)
+                .help(format!("pass {} (for example the water time constant Tw, or TM)", dim.noun())),
+            );
+            return None;
+        }
+        Some(spec.name.to_string())
+    }
+
+    /// Evaluates the unit's governor formulas with the case's values, checks the results'
+    /// ranges, and stores them as ordinary parameter values. False when one is out of range.
+    fn evaluate_formulas(&mut self, unit: &mut IsolatedUnit, case: &str) -> bool {
+        let (tm, kd, load) = (unit.tm.v, unit.kd.v, unit.load.v);
+        let Some(gov) = &mut unit.generator.governor else { return true };
+        let specs = catalog::model_params(gov.params.model).unwrap_or(&[]);
+        let formulas = std::mem::take(&mut gov.formulas);
+        let mut ok = true;
+        for f in &formulas {
+            let args: Vec<f64> = f
+                .args
+                .iter()
+                .map(|a| match a {
+                    FormulaArg::Value(v) => *v,
+                    FormulaArg::Param(name) => match name.as_str() {
+                        "TM" => tm,
+                        "H" => tm / 2.0,
+                        "KD" => kd,
+                        "load" => load,
+                        other => gov.params.get(other).map_or(f64::NAN, |v| v.v),
+                    },
+                })
+                .collect();
+            let v = f.builtin.eval(&args);
+            let spec = &specs[f.param];
+            if !spec.bound.admits(v) {
+                let why = if args.iter().any(|a| a.is_nan()) {
+                    "an argument is itself set by a function; give it a number".to_string()
+                } else {
+                    format!("{} is the {}; adjust the arguments or write a number", spec.name, spec.meaning)
+                };
+                self.err(
+                    Diag::error(
+                        "freqstudy::out_of_range",
+                        format!(
+                            "{} must be {} {} in case `{case}`",
+                            spec.name,
+                            spec.bound.describe(),
+                            spec.dim.ir_unit()
+                        ),
+                    )
+                    .label(f.span, format!("gives {v:.4}"))
+                    .help(why),
+                );
+                ok = false;
+                continue;
+            }
+            gov.params.values[f.param] = Some(Value { v, span: f.span });
+        }
+        ok
     }
 
     fn value(&mut self, q: &ast::Quantity, spec: &ParamSpec, rating: Option<f64>, owner: &str) -> Option<Value> {
@@ -765,10 +928,14 @@ impl Lowerer {
         end: f64,
     ) -> Vec<Case> {
         if decls.is_empty() {
+            let mut unit = unit.clone();
+            if !self.evaluate_formulas(&mut unit, BASE_CASE) {
+                return Vec::new();
+            }
             return vec![Case {
                 name: BASE_CASE.into(),
                 label: BASE_CASE.into(),
-                unit: unit.clone(),
+                unit,
                 events: sorted(base_events.to_vec()),
                 span: s.span,
             }];
@@ -807,6 +974,7 @@ impl Lowerer {
                 ast::CaseStmt::Event(e) => events.extend(self.event(e, &unit, end)),
             }
         }
+        self.evaluate_formulas(&mut unit, &c.name.node);
         if let (Some(g), Some(b)) = (&unit.generator.governor, &base.generator.governor)
             && g.params != b.params
         {
@@ -874,11 +1042,17 @@ impl Lowerer {
         };
         let specs = catalog::model_params(gov.params.model).unwrap_or(&[]);
         let owner = format!("governor {}", gov.params.model);
-        let vals = self.block(params, specs, Some(rating), &owner);
-        for (slot, v) in gov.params.values.iter_mut().zip(vals) {
+        let b = self.block_full(params, specs, Some(rating), &owner, true);
+        for (i, v) in b.values.into_iter().enumerate() {
             if v.is_some() {
-                *slot = v;
+                // A number replaces the base's value or function.
+                gov.params.values[i] = v;
+                gov.formulas.retain(|f| f.param != i);
             }
+        }
+        for f in b.formulas {
+            gov.formulas.retain(|g| g.param != f.param);
+            gov.formulas.push(f);
         }
     }
 
@@ -993,6 +1167,24 @@ impl Lowerer {
         );
         None
     }
+}
+
+/// A resolved parameter block.
+struct Block {
+    /// One slot per table entry: the value, when written as a valid number.
+    values: Vec<Option<Value>>,
+    /// Which entries were written (valid or not, misspellings included).
+    written: Vec<bool>,
+    /// Entries set by a function.
+    formulas: Vec<Formula>,
+}
+
+fn builtin_list() -> String {
+    builtins::BUILTINS
+        .iter()
+        .map(|b| format!("{}({})", b.name, b.args.iter().map(|a| a.0).collect::<Vec<_>>().join(", ")))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Longest run accepted without an explicit override (steps per case).

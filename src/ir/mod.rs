@@ -5,6 +5,7 @@
 //! rating (docs/architecture.md, "Numerical conventions"). Each value keeps the span it was
 //! written at, so later stages (initialisation, the solver) can point at the line responsible.
 
+pub mod builtins;
 pub mod catalog;
 mod lower;
 pub mod units;
@@ -67,8 +68,33 @@ impl Params {
 pub struct Governor {
     /// Model and parameters.
     pub params: Params,
+    /// Parameters set by a built-in function, evaluated per case (their arguments may be
+    /// parameters of the case's unit). Empty in a lowered case: every formula is evaluated.
+    pub formulas: Vec<Formula>,
     /// The `governor MODEL { … }` block.
     pub span: Span,
+}
+
+/// `PARAM FUNCTION(ARG, …)`, waiting for the case it is evaluated in.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Formula {
+    /// Catalogue index of the parameter it sets.
+    pub param: usize,
+    /// The function.
+    pub builtin: builtins::Builtin,
+    /// Arguments, in IR units or as parameter names.
+    pub args: Vec<FormulaArg>,
+    /// The call as written.
+    pub span: Span,
+}
+
+/// An argument of a [`Formula`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum FormulaArg {
+    /// A number, converted to IR units.
+    Value(f64),
+    /// A parameter of the governor or of the isolated unit (`Tw`, `TM`).
+    Param(String),
 }
 
 /// `generator NAME { … }`

@@ -34,7 +34,7 @@ pub fn time(t: f64) -> String {
 }
 
 /// Escapes a CSV field when needed.
-fn field(s: &str) -> String {
+pub fn field(s: &str) -> String {
     if s.contains([',', '"', '\n']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_string() }
 }
 

@@ -3,6 +3,7 @@
 //! leaves a half-written file in place of a good one.
 
 pub mod csv_out;
+pub mod eig;
 pub mod plot;
 
 use crate::ir::Study;

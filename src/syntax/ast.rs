@@ -26,9 +26,48 @@ pub struct Param {
     /// Parameter name.
     pub name: Ident,
     /// Its value.
-    pub value: Quantity,
+    pub value: ParamValue,
     /// The whole pair.
     pub span: Span,
+}
+
+/// What a parameter is set to.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum ParamValue {
+    /// A number with its unit.
+    Number(Quantity),
+    /// A built-in function, `kundur_tr(Tw)`.
+    Call(Call),
+}
+
+impl ParamValue {
+    /// Where the value was written.
+    pub fn span(&self) -> Span {
+        match self {
+            ParamValue::Number(q) => q.span,
+            ParamValue::Call(c) => c.span,
+        }
+    }
+}
+
+/// `NAME(ARG, …)`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Call {
+    /// Function name.
+    pub function: Ident,
+    /// Arguments.
+    pub args: Vec<CallArg>,
+    /// The whole call.
+    pub span: Span,
+}
+
+/// An argument of a call.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum CallArg {
+    /// A number with its unit.
+    Number(Quantity),
+    /// The name of a parameter of the same unit (`Tw`, `TM`).
+    Name(Ident),
 }
 
 /// One parsed file.

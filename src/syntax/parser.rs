@@ -76,12 +76,30 @@ impl Cx {
         let span = self.span(&p);
         let mut it = p.into_inner();
         let name = it.next().map(|q| self.ident(q));
-        let value = it.next().map(|q| self.quantity(q));
+        let value = it.next().map(|q| match q.as_rule() {
+            Rule::call => ParamValue::Call(self.call(q)),
+            _ => ParamValue::Number(self.quantity(q)),
+        });
         Param {
             name: name.unwrap_or_else(|| Spanned::new(String::new(), span)),
-            value: value.unwrap_or_else(|| self.empty_quantity(span)),
+            value: value.unwrap_or_else(|| ParamValue::Number(self.empty_quantity(span))),
             span,
         }
+    }
+
+    fn call(&self, p: Pair<Rule>) -> Call {
+        let span = self.span(&p);
+        let mut it = p.into_inner();
+        let function = it.next().map_or_else(|| Spanned::new(String::new(), span), |q| self.ident(q));
+        let args = it
+            .filter(|q| q.as_rule() == Rule::call_arg)
+            .filter_map(|q| q.into_inner().next())
+            .map(|a| match a.as_rule() {
+                Rule::quantity => CallArg::Number(self.quantity(a)),
+                _ => CallArg::Name(self.ident(a)),
+            })
+            .collect();
+        Call { function, args, span }
     }
 
     fn empty_quantity(&self, span: Span) -> Quantity {
@@ -401,6 +419,8 @@ fn rule_phrase(r: Rule) -> &'static str {
         Rule::plot_range => "`from T0 to T1`",
         Rule::block => "`{`",
         Rule::param => "a parameter (`NAME VALUE`)",
+        Rule::call => "a function call such as `kundur_tr(Tw)`",
+        Rule::call_arg => "a number or a parameter name",
         Rule::quantity | Rule::number => "a number",
         Rule::unit | Rule::unit_word => "a unit",
         Rule::string | Rule::string_inner => "a quoted string",
