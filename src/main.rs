@@ -38,6 +38,17 @@ enum Command {
         #[arg(short, long, default_value = "out")]
         out: PathBuf,
     },
+    /// Run the file's sweeps: a metric at every point of a parameter grid, CSV and plots.
+    Sweep {
+        /// Study file.
+        file: PathBuf,
+        /// Only this sweep.
+        #[arg(long)]
+        sweep: Option<String>,
+        /// Output directory (`DIR/<sweep>/sweep.csv`, one SVG per plot).
+        #[arg(short, long, default_value = "out")]
+        out: PathBuf,
+    },
     /// Linearise each case at its initial operating point: eigenvalues, damping, participation.
     Eig {
         /// Study file.
@@ -67,6 +78,7 @@ fn main() -> ExitCode {
         Command::Check { files } => check(&files),
         Command::Run { file, study, case, out } => run(&file, Selection { study, case }, &out),
         Command::Eig { file, study, case, out } => eig(&file, Selection { study, case }, &out),
+        Command::Sweep { file, sweep: name, out } => sweep(&file, name.as_deref(), &out),
     }
 }
 
@@ -171,6 +183,49 @@ fn eig(file: &Path, sel: Selection, dir: &Path) -> ExitCode {
         out(&format!("wrote {}\n", path.display()));
     }
     ExitCode::SUCCESS
+}
+
+fn sweep(file: &Path, only: Option<&str>, dir: &Path) -> ExitCode {
+    let c = study::check(file);
+    print_diags(&c.diags, &c.sources);
+    let Some(ir) = c.ir else {
+        return ExitCode::from(EXIT_INPUT);
+    };
+    let chosen: Vec<usize> =
+        (0..ir.sweeps.len()).filter(|&i| ir.sweeps[i].in_root && only.is_none_or(|n| n == ir.sweeps[i].name)).collect();
+    if chosen.is_empty() {
+        let names: Vec<&str> = ir.sweeps.iter().filter(|s| s.in_root).map(|s| s.name.as_str()).collect();
+        err(&format!(
+            "error: no sweep to run{}; sweeps in this file: {}\n",
+            only.map(|n| format!(" named `{n}`")).unwrap_or_default(),
+            if names.is_empty() { "none".to_string() } else { names.join(", ") }
+        ));
+        return ExitCode::from(EXIT_INPUT);
+    }
+    let mut status = ExitCode::SUCCESS;
+    for i in chosen {
+        let s = &ir.sweeps[i];
+        let total: usize = s.vars.iter().map(|v| v.values.len()).product();
+        let bar = progress_bar(total);
+        let started = std::time::Instant::now();
+        let r = study::sweep::run_sweep(&ir, i, &|n| bar.inc(n as u64));
+        bar.finish_and_clear();
+        let elapsed = started.elapsed().as_secs_f64();
+        out(&format!("sweep {}: {total} points in {elapsed:.2} s\n", s.name));
+        if let (n @ 1.., Some(why)) = &r.failed {
+            err(&format!(
+                "warning: {n} of {total} points could not be evaluated (first: {why}); their metrics are NaN\n"
+            ));
+        }
+        match report::sweep::write_sweep(dir, &ir, &r) {
+            Ok(files) => out(&format!("wrote {} files to {}\n", files.len(), dir.join(&s.name).display())),
+            Err(e) => {
+                err(&format!("error: cannot write the outputs of sweep `{}`: {e}\n", s.name));
+                status = ExitCode::from(EXIT_IO);
+            }
+        }
+    }
+    status
 }
 
 fn progress_bar(total: usize) -> indicatif::ProgressBar {

@@ -24,6 +24,10 @@ pub struct Ir {
     pub generators: Vec<Generator>,
     /// Studies, in declaration order.
     pub studies: Vec<Study>,
+    /// Parameter sweeps.
+    pub sweeps: Vec<Sweep>,
+    /// Tuning searches.
+    pub tunes: Vec<Tune>,
 }
 
 /// `system "title" { frequency …  base … }`
@@ -279,4 +283,139 @@ pub struct Study {
     /// Declared in the file named on the command line (studies of included files are checked
     /// but not run).
     pub in_root: bool,
+}
+
+/// A parameter a sweep or a tune changes.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum ParamTarget {
+    /// A parameter of the unit's governor, by catalogue index.
+    Governor {
+        /// Catalogue index.
+        param: usize,
+    },
+    /// A parameter of the isolated unit.
+    Unit(UnitParam),
+}
+
+/// `vary PATH …`, resolved.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Varied {
+    /// The path as written (`governor.TR`): the CSV column name.
+    pub label: String,
+    /// What it changes.
+    pub target: ParamTarget,
+    /// The values, in IR units: every grid value for a sweep, `[lower, upper]` for a tune.
+    pub values: Vec<f64>,
+    /// IR unit of the values, for headers and axes.
+    pub unit: &'static str,
+}
+
+/// What a trace metric measures (docs/metrics.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum TraceMetric {
+    /// Smallest sample.
+    Nadir,
+    /// Largest sample.
+    Zenith,
+    /// Last sample.
+    Final,
+    /// Excursion past the final value after the peak, in the channel's unit.
+    Overshoot,
+    /// The overshoot as a fraction of the peak deviation.
+    RelativeOvershoot,
+    /// Time from the disturbance into the 2 % band (NaN when not settled), s.
+    SettlingTime,
+    /// Integral of time × absolute deviation from the final value, after the disturbance.
+    Itae,
+}
+
+/// A number computed per point of a sweep or per trial of a tune.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum Metric {
+    /// Smallest damping ratio of all modes at the initial operating point.
+    MinDamping,
+    /// Largest real part of all eigenvalues, 1/s.
+    MaxReal,
+    /// Frequency of the least-damped mode, Hz (0 when it is real).
+    LeastDampedFrequency,
+    /// A metric of a recorded channel.
+    Trace {
+        /// Which metric.
+        kind: TraceMetric,
+        /// Index into the study's channels.
+        channel: usize,
+    },
+}
+
+/// A metric with its name as written (`settling_time(speed(CHRF_G1))`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NamedMetric {
+    /// Column name.
+    pub label: String,
+    /// What it computes.
+    pub metric: Metric,
+}
+
+/// `plot NAME "title" METRIC` in a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepPlot {
+    /// File stem of the SVG.
+    pub name: String,
+    /// Title.
+    pub title: String,
+    /// Index into the sweep's metrics.
+    pub metric: usize,
+}
+
+/// `sweep NAME { … }`, resolved.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Sweep {
+    /// Name (directory of its outputs).
+    pub name: String,
+    /// Index into the IR's studies.
+    pub study: usize,
+    /// Index into that study's cases: the configuration swept.
+    pub case: usize,
+    /// One or two varied parameters; the grid is their product, the first outermost.
+    pub vars: Vec<Varied>,
+    /// Metrics computed at every point.
+    pub metrics: Vec<NamedMetric>,
+    /// Plots.
+    pub plots: Vec<SweepPlot>,
+    /// Declared in the file named on the command line.
+    pub in_root: bool,
+    /// The declaration.
+    pub span: Span,
+}
+
+/// `subject_to METRIC <= BOUND`, resolved.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Constraint {
+    /// The constrained metric.
+    pub metric: NamedMetric,
+    /// `<=` when true, `>=` otherwise.
+    pub at_most: bool,
+    /// The bound, in the metric's unit.
+    pub bound: f64,
+}
+
+/// `tune NAME { … }`, resolved.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Tune {
+    /// Name (directory of its outputs).
+    pub name: String,
+    /// Index into the IR's studies.
+    pub study: usize,
+    /// The cases tuned, each on its own.
+    pub cases: Vec<usize>,
+    /// The parameters searched, `values = [lower, upper]`.
+    pub vars: Vec<Varied>,
+    /// What is minimised.
+    pub objective: NamedMetric,
+    /// Constraints a solution must meet.
+    pub constraints: Vec<Constraint>,
+    /// Declared in the file named on the command line.
+    pub in_root: bool,
+    /// The declaration.
+    pub span: Span,
 }

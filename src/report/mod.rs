@@ -2,9 +2,11 @@
 //! (a temporary file in the same directory, then a rename), so an interrupted run never
 //! leaves a half-written file in place of a good one.
 
+pub mod contour;
 pub mod csv_out;
 pub mod eig;
 pub mod plot;
+pub mod sweep;
 
 use crate::ir::Study;
 use crate::study::{CaseError, StudyRun, disturbance_time, metrics};

@@ -135,3 +135,42 @@ fn draw<DB: DrawingBackend>(
     root.present()?;
     Ok(())
 }
+
+/// A single curve `y(x)` (a one-parameter sweep).
+pub fn curve(title: &str, x_label: &str, y_label: &str, points: &[(f64, f64)]) -> String {
+    let mut svg = String::new();
+    let ok = {
+        let root = SVGBackend::with_string(&mut svg, (900, 540)).into_drawing_area();
+        draw_curve(&root, title, x_label, y_label, points).is_ok()
+    };
+    if ok {
+        svg
+    } else {
+        "<svg xmlns=\"http://www.w3.org/2000/svg\"><text x=\"10\" y=\"20\">plot could not be drawn</text></svg>\n"
+            .into()
+    }
+}
+
+fn draw_curve<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    points: &[(f64, f64)],
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    root.fill(&WHITE)?;
+    let line = Line { label: y_label.to_string(), points: points.to_vec() };
+    let (y0, y1) = y_range(std::slice::from_ref(&line));
+    let (x0, x1) = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (x0, x1) = if x0 < x1 { (x0, x1) } else { (x0 - 1.0, x0 + 1.0) };
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 20))
+        .margin(16)
+        .x_label_area_size(42)
+        .y_label_area_size(78)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart.configure_mesh().x_desc(x_label).y_desc(y_label).light_line_style(RGBColor(235, 235, 235)).draw()?;
+    chart.draw_series(LineSeries::new(points.iter().copied(), PALETTE[0].stroke_width(2)))?;
+    root.present()?;
+    Ok(())
+}

@@ -94,6 +94,21 @@ pub fn summarize(t: &[f64], x: &[f64], t_disturbance: f64) -> Option<Summary> {
     })
 }
 
+/// Integral of time × absolute error after the disturbance, `∫ (t − t_d)·|x − final| dt`
+/// over `t ≥ t_d`, by the trapezoidal rule on the samples (two rows at one time add nothing).
+pub fn itae(t: &[f64], x: &[f64], t_disturbance: f64) -> f64 {
+    let n = t.len().min(x.len());
+    let Some(&final_value) = x[..n].last() else { return f64::NAN };
+    let g = |i: usize| (t[i] - t_disturbance).max(0.0) * (x[i] - final_value).abs();
+    (1..n).filter(|&i| t[i - 1] >= t_disturbance).map(|i| 0.5 * (g(i) + g(i - 1)) * (t[i] - t[i - 1])).sum()
+}
+
+/// The overshoot as a fraction of the peak deviation (0 when the trace never moves).
+pub fn relative_overshoot(s: &Summary, x: &[f64]) -> f64 {
+    let peak = x.iter().map(|v| (v - s.final_value).abs()).fold(0.0, f64::max);
+    if peak > 0.0 { s.overshoot / peak } else { 0.0 }
+}
+
 /// The time the trace last enters `|x − final| ≤ band`, or `None` when it never leaves it.
 fn settling(t: &[f64], x: &[f64], final_value: f64, band: f64) -> Option<f64> {
     let out = |i: usize| (x[i] - final_value).abs() > band;
@@ -139,6 +154,16 @@ mod tests {
         let x: Vec<f64> = t.iter().map(|t| (-t / 10.0).exp()).collect();
         let s = summarize(&t, &x, 0.0).expect("non-empty");
         assert!(s.settling_time.is_nan());
+    }
+
+    #[test]
+    fn itae_of_an_exponential() {
+        // x = e^{−t}, final ≈ 0: ∫ t·e^{−t} dt over [0, 20] ≈ 1.
+        let t: Vec<f64> = (0..=20_000).map(|i| i as f64 * 1e-3).collect();
+        let x: Vec<f64> = t.iter().map(|t| (-t).exp()).collect();
+        assert!((itae(&t, &x, 0.0) - 1.0).abs() < 1e-5);
+        // Measured from t_d = 1: ∫_1^20 (t − 1)·e^{−t} dt = e^{−1} to the same accuracy.
+        assert!((itae(&t, &x, 1.0) - (-1f64).exp()).abs() < 1e-5);
     }
 
     #[test]

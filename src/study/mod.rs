@@ -4,7 +4,9 @@
 //! anything is written, so bad input never leaves a partial output.
 
 pub mod compile;
+pub mod evaluate;
 pub mod metrics;
+pub mod sweep;
 
 use crate::diagnostic::{Diag, has_errors};
 use crate::ir::{self, Ir};

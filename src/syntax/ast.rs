@@ -88,6 +88,10 @@ pub enum Item {
     Generator(GeneratorDecl),
     /// `study NAME { ... }`
     Study(StudyDecl),
+    /// `sweep NAME { ... }`
+    Sweep(SweepDecl),
+    /// `tune NAME { ... }`
+    Tune(TuneDecl),
 }
 
 /// `use "file.study"`
@@ -301,5 +305,107 @@ pub struct PlotDecl {
     /// Time axis range (the whole run when absent).
     pub range: Option<(Quantity, Quantity)>,
     /// The whole statement.
+    pub span: Span,
+}
+
+/// `sweep NAME { study S [case C]  vary …  compute …  plot … }`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepDecl {
+    /// Name (directory of its outputs).
+    pub name: Ident,
+    /// Statements in source order.
+    pub stmts: Vec<SearchStmt>,
+    /// The whole item.
+    pub span: Span,
+}
+
+/// `tune NAME { study S [case C]  vary …  minimize …  subject_to … }`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TuneDecl {
+    /// Name (directory of its outputs).
+    pub name: Ident,
+    /// Statements in source order.
+    pub stmts: Vec<SearchStmt>,
+    /// The whole item.
+    pub span: Span,
+}
+
+/// A statement of a sweep or a tune.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum SearchStmt {
+    /// `study S [case C]`
+    Target {
+        /// The study.
+        study: Ident,
+        /// One of its cases.
+        case: Option<Ident>,
+        /// The statement.
+        span: Span,
+    },
+    /// `vary PATH from A to B [step H]` or `vary PATH in [V, …]`
+    Vary(VaryDecl),
+    /// `compute METRIC, …`
+    Compute(Vec<MetricRef>),
+    /// `plot NAME "title" METRIC`
+    Plot {
+        /// File stem of the SVG.
+        name: Ident,
+        /// Title.
+        title: Spanned<String>,
+        /// What is drawn.
+        metric: MetricRef,
+        /// The statement.
+        span: Span,
+    },
+    /// `minimize METRIC`
+    Minimize(MetricRef),
+    /// `subject_to METRIC <= VALUE`
+    SubjectTo {
+        /// Constrained metric.
+        metric: MetricRef,
+        /// `<=` (true) or `>=`.
+        at_most: bool,
+        /// Bound.
+        bound: Quantity,
+        /// The statement.
+        span: Span,
+    },
+}
+
+/// `vary PATH …`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VaryDecl {
+    /// `governor.Tr`, `unit.TM`.
+    pub path: Vec<Ident>,
+    /// The values.
+    pub values: VaryValues,
+    /// The statement.
+    pub span: Span,
+}
+
+/// The values a parameter takes.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum VaryValues {
+    /// `from A to B [step H]`
+    Range {
+        /// First value.
+        from: Quantity,
+        /// Last value.
+        to: Quantity,
+        /// Increment (sweeps need one; tunes search the interval).
+        step: Option<Box<Quantity>>,
+    },
+    /// `in [V, …]`
+    List(Vec<Quantity>),
+}
+
+/// `min_damping`, `settling_time(speed(G))`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MetricRef {
+    /// Metric name.
+    pub name: Ident,
+    /// Its channel, for metrics of a trace.
+    pub channel: Option<ChannelRef>,
+    /// The whole metric.
     pub span: Span,
 }

@@ -38,6 +38,14 @@ impl Cx {
             Rule::use_stmt => Item::Use(self.use_stmt(p)),
             Rule::system => Item::System(self.system(p)),
             Rule::generator => Item::Generator(self.generator(p)),
+            Rule::sweep => {
+                let (name, stmts, span) = self.search(p);
+                Item::Sweep(SweepDecl { name, stmts, span })
+            }
+            Rule::tune => {
+                let (name, stmts, span) = self.search(p);
+                Item::Tune(TuneDecl { name, stmts, span })
+            }
             _ => Item::Study(self.study(p)),
         }
     }
@@ -167,6 +175,105 @@ impl Cx {
             }
         }
         Component { kind, model, params, span }
+    }
+
+    /// The name and statements of a `sweep` or `tune` block.
+    fn search(&self, p: Pair<Rule>) -> (Ident, Vec<SearchStmt>, Span) {
+        let span = self.span(&p);
+        let mut name = Spanned::new(String::new(), span);
+        let mut stmts = Vec::new();
+        for q in p.into_inner() {
+            let qs = self.span(&q);
+            match q.as_rule() {
+                Rule::name => name = self.ident(q),
+                Rule::target => {
+                    let mut names = q.into_inner().filter(|r| r.as_rule() == Rule::name).map(|r| self.ident(r));
+                    let study = names.next().unwrap_or_else(|| Spanned::new(String::new(), qs));
+                    stmts.push(SearchStmt::Target { study, case: names.next(), span: qs });
+                }
+                Rule::vary => stmts.push(SearchStmt::Vary(self.vary(q))),
+                Rule::compute => stmts.push(SearchStmt::Compute(
+                    q.into_inner().filter(|r| r.as_rule() == Rule::metric).map(|r| self.metric(r)).collect(),
+                )),
+                Rule::sweep_plot => {
+                    let mut plot_name = Spanned::new(String::new(), qs);
+                    let mut title = Spanned::new(String::new(), qs);
+                    let mut metric = None;
+                    for r in q.into_inner() {
+                        match r.as_rule() {
+                            Rule::name => plot_name = self.ident(r),
+                            Rule::string => title = self.string(r),
+                            Rule::metric => metric = Some(self.metric(r)),
+                            _ => {}
+                        }
+                    }
+                    if let Some(metric) = metric {
+                        stmts.push(SearchStmt::Plot { name: plot_name, title, metric, span: qs });
+                    }
+                }
+                Rule::minimize => {
+                    if let Some(m) = q.into_inner().find(|r| r.as_rule() == Rule::metric) {
+                        stmts.push(SearchStmt::Minimize(self.metric(m)));
+                    }
+                }
+                Rule::subject_to => {
+                    let mut metric = None;
+                    let mut at_most = true;
+                    let mut bound = self.empty_quantity(qs);
+                    for r in q.into_inner() {
+                        match r.as_rule() {
+                            Rule::metric => metric = Some(self.metric(r)),
+                            Rule::comparison => at_most = r.as_str() == "<=",
+                            Rule::quantity => bound = self.quantity(r),
+                            _ => {}
+                        }
+                    }
+                    if let Some(metric) = metric {
+                        stmts.push(SearchStmt::SubjectTo { metric, at_most, bound, span: qs });
+                    }
+                }
+                _ => {}
+            }
+        }
+        (name, stmts, span)
+    }
+
+    fn vary(&self, p: Pair<Rule>) -> VaryDecl {
+        let span = self.span(&p);
+        let mut path = Vec::new();
+        let mut values = VaryValues::List(Vec::new());
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::path => path = q.into_inner().map(|w| self.ident(w)).collect(),
+                Rule::range => {
+                    let mut v = q.into_inner().filter(|r| r.as_rule() == Rule::quantity).map(|r| self.quantity(r));
+                    let from = v.next().unwrap_or_else(|| self.empty_quantity(span));
+                    let to = v.next().unwrap_or_else(|| self.empty_quantity(span));
+                    values = VaryValues::Range { from, to, step: v.next().map(Box::new) };
+                }
+                Rule::list => {
+                    values = VaryValues::List(
+                        q.into_inner().filter(|r| r.as_rule() == Rule::quantity).map(|r| self.quantity(r)).collect(),
+                    )
+                }
+                _ => {}
+            }
+        }
+        VaryDecl { path, values, span }
+    }
+
+    fn metric(&self, p: Pair<Rule>) -> MetricRef {
+        let span = self.span(&p);
+        let mut name = Spanned::new(String::new(), span);
+        let mut channel = None;
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::word => name = self.ident(q),
+                Rule::channel => channel = Some(self.channel(q)),
+                _ => {}
+            }
+        }
+        MetricRef { name, channel, span }
     }
 
     fn study(&self, p: Pair<Rule>) -> StudyDecl {
@@ -400,9 +507,24 @@ const KEYWORDS: &[&str] = &[
 fn rule_phrase(r: Rule) -> &'static str {
     match r {
         Rule::EOI => "end of file",
-        Rule::item | Rule::use_stmt | Rule::system | Rule::generator | Rule::study => {
-            "`use`, `system`, `generator` or `study`"
+        Rule::item | Rule::use_stmt | Rule::system | Rule::generator | Rule::study | Rule::sweep | Rule::tune => {
+            "`use`, `system`, `generator`, `study`, `sweep` or `tune`"
         }
+        Rule::sweep_stmt | Rule::tune_stmt | Rule::target | Rule::vary | Rule::compute | Rule::sweep_plot => {
+            "a sweep or tune statement (`study`, `vary`, `compute`, `plot`, `minimize`, `subject_to`)"
+        }
+        Rule::minimize | Rule::subject_to => "`minimize METRIC` or `subject_to METRIC <= VALUE`",
+        Rule::range => "`from A to B step H`",
+        Rule::list => "`in [V, …]`",
+        Rule::comparison => "`<=` or `>=`",
+        Rule::metric => "a metric such as `min_damping` or `settling_time(speed(G))`",
+        Rule::kw_sweep => "`sweep`",
+        Rule::kw_tune => "`tune`",
+        Rule::kw_vary => "`vary`",
+        Rule::kw_compute => "`compute`",
+        Rule::kw_minimize => "`minimize`",
+        Rule::kw_subject_to => "`subject_to`",
+        Rule::kw_in => "`in`",
         Rule::generator_entry | Rule::component => "a parameter or a `governor`/`machine`/`exciter` block",
         Rule::component_kind => "`governor`, `machine` or `exciter`",
         Rule::model_name => "a model name such as `hygov`",

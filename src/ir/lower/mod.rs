@@ -14,6 +14,8 @@ use crate::syntax::Module;
 use crate::syntax::ast::{self, ComponentKind};
 use std::collections::HashMap;
 
+mod search;
+
 /// Lowers a loaded module. Returns the IR when there is no error, and every diagnostic found
 /// (warnings included) either way.
 pub fn lower(module: &Module) -> (Option<Ir>, Vec<Diag>) {
@@ -43,21 +45,28 @@ impl Lowerer {
         let mut systems = Vec::new();
         let mut gens = Vec::new();
         let mut studies = Vec::new();
+        let mut sweeps = Vec::new();
+        let mut tunes = Vec::new();
         for (file, ast) in &module.files {
+            let root = *file == module.root;
             for item in &ast.items {
                 match item {
                     ast::Item::Use(_) => {}
                     ast::Item::System(s) => systems.push(s),
                     ast::Item::Generator(g) => gens.push(g),
-                    ast::Item::Study(s) => studies.push((s, *file == module.root)),
+                    ast::Item::Study(s) => studies.push((s, root)),
+                    ast::Item::Sweep(s) => sweeps.push((s, root)),
+                    ast::Item::Tune(t) => tunes.push((t, root)),
                 }
             }
         }
         let system = self.system(&systems);
         let generators = self.generators(&gens);
         self.unique_names(studies.iter().map(|(s, _)| &s.name), "study");
-        let studies = studies.iter().filter_map(|(s, root)| self.study(s, &generators, *root)).collect();
-        Ir { system, generators, studies }
+        let declared: Vec<&str> = studies.iter().map(|(s, _)| s.name.node.as_str()).collect();
+        let studies: Vec<Study> = studies.iter().filter_map(|(s, root)| self.study(s, &generators, *root)).collect();
+        let (sweeps, tunes) = self.searches(&sweeps, &tunes, &studies, &declared);
+        Ir { system, generators, studies, sweeps, tunes }
     }
 
     fn system(&mut self, decls: &[&ast::SystemDecl]) -> System {

@@ -1,0 +1,87 @@
+//! Outputs of a sweep: the long-format CSV and its plots (contour lines for two parameters,
+//! a curve for one).
+
+use super::contour::{self, ContourPlot, Grid};
+use super::csv_out::{field, value};
+use super::write_atomic;
+use crate::ir::{Ir, Metric, Sweep, SweepPlot};
+use crate::study::sweep::SweepResult;
+use std::path::{Path, PathBuf};
+
+/// One row per point: the varied parameters as written, then the metrics.
+pub fn sweep_csv(s: &Sweep, r: &SweepResult) -> String {
+    let header: Vec<String> =
+        s.vars.iter().map(|v| field(&v.label)).chain(s.metrics.iter().map(|m| field(&m.label))).collect();
+    let mut out = header.join(",");
+    out.push('\n');
+    for (p, v) in r.points.iter().zip(&r.values) {
+        let cells: Vec<String> = p.iter().chain(v).map(|x| value(*x)).collect();
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// Writes `DIR/<sweep>/sweep.csv` and one SVG per plot.
+pub fn write_sweep(dir: &Path, ir: &Ir, r: &SweepResult) -> std::io::Result<Vec<PathBuf>> {
+    let s = &ir.sweeps[r.sweep];
+    let base = dir.join(&s.name);
+    let csv = base.join("sweep.csv");
+    write_atomic(&csv, sweep_csv(s, r).as_bytes())?;
+    let mut files = vec![csv];
+    for p in &s.plots {
+        let path = base.join(format!("{}.svg", p.name));
+        write_atomic(&path, render(s, p, r).as_bytes())?;
+        files.push(path);
+    }
+    Ok(files)
+}
+
+fn axis(label: &str, unit: &str) -> String {
+    if unit == "pu" { format!("{label} (pu)") } else { format!("{label} ({unit})") }
+}
+
+/// The plot of one metric: constant-value lines over a two-parameter grid (for a damping
+/// ratio: ζ = 0.1 … 0.9 and the stability boundary ζ = 0), or the metric against one parameter.
+pub fn render(s: &Sweep, p: &SweepPlot, r: &SweepResult) -> String {
+    let m = &s.metrics[p.metric];
+    let values: Vec<f64> = r.values.iter().map(|v| v[p.metric]).collect();
+    match s.vars.as_slice() {
+        [x, y] => {
+            // Points are x-major (x outermost); the contour grid wants rows of constant y.
+            let (nx, ny) = (x.values.len(), y.values.len());
+            let grid_values: Vec<f64> =
+                (0..ny).flat_map(|iy| (0..nx).map(move |ix| (ix, iy))).map(|(ix, iy)| values[ix * ny + iy]).collect();
+            let (levels, boundary) = if m.metric == Metric::MinDamping {
+                ((1..=9).map(|k| k as f64 / 10.0).collect::<Vec<_>>(), Some(0.0))
+            } else {
+                (even_levels(&values, 8), None)
+            };
+            contour::render(&ContourPlot {
+                title: &p.title,
+                x_label: &axis(&x.label, x.unit),
+                y_label: &axis(&y.label, y.unit),
+                grid: Grid { xs: &x.values, ys: &y.values, values: &grid_values },
+                levels: &levels,
+                boundary,
+            })
+        }
+        [x] => {
+            let points: Vec<(f64, f64)> = x.values.iter().copied().zip(values).filter(|(_, v)| v.is_finite()).collect();
+            super::plot::curve(&p.title, &axis(&x.label, x.unit), &m.label, &points)
+        }
+        _ => String::new(),
+    }
+}
+
+/// `n` levels evenly inside the finite range of `values`.
+fn even_levels(values: &[f64], n: usize) -> Vec<f64> {
+    let (lo, hi) = values
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+    if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
+        return Vec::new();
+    }
+    (1..=n).map(|k| lo + (hi - lo) * k as f64 / (n + 1) as f64).collect()
+}

@@ -1,0 +1,90 @@
+//! One point of a sweep or one trial of a tune: a case with some parameters replaced, and the
+//! metrics computed for it.
+
+use super::{compile, disturbance_time, metrics};
+use crate::ir::{Case, Metric, NamedMetric, ParamTarget, Study, TraceMetric, UnitParam, Value};
+use crate::{linear, solver};
+
+/// `case` with the varied parameters set to `values` (same order as `targets`).
+pub fn variant(case: &Case, targets: &[&ParamTarget], values: &[f64]) -> Case {
+    let mut c = case.clone();
+    for (t, &v) in targets.iter().zip(values) {
+        let span = c.span;
+        match t {
+            ParamTarget::Governor { param } => {
+                if let Some(g) = &mut c.unit.generator.governor
+                    && let Some(slot) = g.params.values.get_mut(*param)
+                {
+                    *slot = Some(Value { v, span });
+                }
+            }
+            ParamTarget::Unit(UnitParam::Tm) => c.unit.tm = Value { v, span },
+            ParamTarget::Unit(UnitParam::Kd) => c.unit.kd = Value { v, span },
+            ParamTarget::Unit(UnitParam::Load) => c.unit.load = Value { v, span },
+        }
+    }
+    c
+}
+
+/// The metrics of one case, NaN where a metric cannot be computed (the case does not
+/// initialise, the run fails, the trace has not settled). The second value says why a point
+/// failed, when it did.
+pub fn evaluate(study: &Study, case: &Case, wanted: &[NamedMetric]) -> (Vec<f64>, Option<String>) {
+    let nan = vec![f64::NAN; wanted.len()];
+    let compiled = match compile(study, case) {
+        Ok(c) => c,
+        Err(d) => return (nan, Some(d.message)),
+    };
+    let needs_eig = wanted.iter().any(|m| !matches!(m.metric, Metric::Trace { .. }));
+    let needs_run = wanted.iter().any(|m| matches!(m.metric, Metric::Trace { .. }));
+    let mut dae = compiled.dae;
+    let eigenvalues = if needs_eig {
+        match linear::state_matrix(&mut dae, &compiled.z0).and_then(|a| linear::eigenvalues(&a)) {
+            Ok(ev) => Some(ev),
+            Err(e) => return (nan, Some(e.to_string())),
+        }
+    } else {
+        None
+    };
+    let trace = if needs_run {
+        match solver::simulate(&mut dae, &compiled.z0, &compiled.schedule, &compiled.channels, compiled.options) {
+            Ok(o) => Some(o.trace),
+            Err(f) => return (nan, Some(format!("the run failed at t = {:.4} s", f.t))),
+        }
+    } else {
+        None
+    };
+    let td = disturbance_time(case);
+    let values = wanted
+        .iter()
+        .map(|m| match (&m.metric, &eigenvalues, &trace) {
+            (Metric::MinDamping, Some(ev), _) => linear::min_damping(ev),
+            (Metric::MaxReal, Some(ev), _) => ev.iter().map(|e| e.0).fold(f64::NAN, f64::max),
+            (Metric::LeastDampedFrequency, Some(ev), _) => least_damped_frequency(ev),
+            (Metric::Trace { kind, channel }, _, Some(tr)) => trace_metric(*kind, &tr.t, &tr.column(*channel), td),
+            _ => f64::NAN,
+        })
+        .collect();
+    (values, None)
+}
+
+fn least_damped_frequency(ev: &[(f64, f64)]) -> f64 {
+    let damping = |&(re, im): &(f64, f64)| {
+        let m = f64::hypot(re, im);
+        if m == 0.0 { 0.0 } else { -re / m }
+    };
+    ev.iter().min_by(|a, b| damping(a).total_cmp(&damping(b))).map_or(f64::NAN, |e| e.1.abs() / std::f64::consts::TAU)
+}
+
+fn trace_metric(kind: TraceMetric, t: &[f64], x: &[f64], td: f64) -> f64 {
+    let Some(s) = metrics::summarize(t, x, td) else { return f64::NAN };
+    match kind {
+        TraceMetric::Nadir => s.nadir,
+        TraceMetric::Zenith => s.zenith,
+        TraceMetric::Final => s.final_value,
+        TraceMetric::Overshoot => s.overshoot,
+        TraceMetric::RelativeOvershoot => metrics::relative_overshoot(&s, x),
+        TraceMetric::SettlingTime => s.settling_time,
+        TraceMetric::Itae => metrics::itae(t, x, td),
+    }
+}
