@@ -150,3 +150,59 @@ fn linearised_hygov_has_the_eigenvalues_of_the_pi_form() {
     assert!(fine < 5e-4, "Tf 1e-4: eigenvalues differ by {fine}");
     assert!(coarse / fine > 8.0, "difference does not shrink with Tf: {coarse} → {fine}");
 }
+
+fn sweep_ir() -> freqstudy::ir::Ir {
+    let text = std::fs::read_to_string("scenarios/linear/fig9.study").expect("scenario");
+    let c = study::check_str("fig9.study", &text, std::path::Path::new("scenarios/linear"));
+    c.ir.expect("fig9 checks")
+}
+
+#[test]
+fn a_sweep_gives_the_same_numbers_on_one_and_two_threads() {
+    let ir = sweep_ir();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+        pool.install(|| study::sweep::run_sweep(&ir, 0, &|_| {}))
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(one.points.len(), 99 * 146);
+    // Bit-identical, NaNs included.
+    let bits = |r: &study::sweep::SweepResult| r.values.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&one), bits(&two));
+    assert_eq!(one.points, two.points);
+}
+
+#[test]
+fn sweep_points_agree_with_single_eigen_analyses() {
+    // The point (TR 5 s, RT 0.38) of the Fig. 9 grid is the first row of the reference table:
+    // the least damped mode −0.0575 ± j0.5699, ζ = 0.100.
+    let ir = sweep_ir();
+    let r = study::sweep::run_sweep(&ir, 0, &|_| {});
+    let i = r.points.iter().position(|p| (p[0] - 5.0).abs() < 1e-9 && (p[1] - 0.38).abs() < 1e-9).expect("grid point");
+    let zeta = 0.0575 / 0.0575f64.hypot(0.5699);
+    assert!((r.values[i][0] - zeta).abs() < 2e-4, "min damping {}", r.values[i][0]);
+    assert!((r.values[i][1] - 0.5699 / std::f64::consts::TAU).abs() < 1e-4);
+}
+
+#[test]
+fn a_time_domain_sweep_matches_single_runs() {
+    let text = format!(
+        "{}\nsweep nadirs {{ study s  vary governor.RT in [0.38, 0.7167, 1.0]  compute nadir(speed(G)), settling_time(speed(G)) }}\n",
+        linear_unit(6.0, 1.0, "TW 2 s  TG 0.2 s  RP 0.05  RT 0.38  TR 5 s").replace(
+            "simulate 10 s step 10 ms  record speed(G)",
+            "simulate 120 s step 10 ms  at 1 s load step +0.1 pu  record speed(G)"
+        )
+    );
+    let ir = ir_of(&text);
+    let r = study::sweep::run_sweep(&ir, 0, &|_| {});
+    for (k, rt) in [0.38, 0.7167, 1.0].iter().enumerate() {
+        let single = ir_of(&text.replace("RT 0.38", &format!("RT {rt}")));
+        let out = study::run_case(&single.studies[0], &single.studies[0].cases[0]).expect("runs");
+        let s = freqstudy::study::metrics::summarize(&out.trace.t, &out.trace.column(0), 1.0).expect("trace");
+        assert_eq!(r.values[k][0], s.nadir, "RT {rt}");
+        assert_eq!(r.values[k][1].to_bits(), s.settling_time.to_bits(), "RT {rt}");
+    }
+    // More temporary droop: a shallower speed dip is not guaranteed, but a better damped one
+    // settles sooner here (ζ 0.10 → 0.75 at TR 5 s).
+    assert!(r.values[2][1] < r.values[0][1]);
+}

@@ -824,22 +824,4 @@ mod tests {
         assert_eq!(level_text(-0.0), "0");
         assert_eq!(level_text(1.5), "1.5");
     }
-
-    /// Writes the example to /tmp/contour_example.svg for a visual check:
-    /// `cargo test --release --lib contour -- --ignored` then
-    /// `rsvg-convert -o /tmp/contour_example.png /tmp/contour_example.svg`.
-    #[test]
-    #[ignore]
-    fn write_example() {
-        let (xs, ys, values) = example_axes();
-        let plot = ContourPlot {
-            title: "Minimum damping ratio ζ (example field)",
-            x_label: "dashpot reset time TR (s)",
-            y_label: "temporary droop RT (pu)",
-            grid: Grid { xs: &xs, ys: &ys, values: &values },
-            levels: &LEVELS,
-            boundary: Some(0.0),
-        };
-        std::fs::write("/tmp/contour_example.svg", render(&plot)).unwrap();
-    }
 }

@@ -27,19 +27,30 @@ struct Line {
 pub fn render(study: &Study, plot: &Plot, run: &StudyRun) -> String {
     let (t0, t1) = plot.range.unwrap_or((0.0, study.end));
     let lines = collect(study, plot, run, t0, t1);
+    let names: Vec<String> = plot.channels.iter().map(|&c| study.channels[c].name.clone()).collect();
+    let unit = plot.channels.first().map_or("pu", |&c| study.channels[c].kind.unit());
+    time_plot(&plot.title, &format!("{} ({unit})", names.join(", ")), &lines, (t0, t1))
+}
+
+/// Traces against time, one line each, as an SVG document.
+pub fn traces(title: &str, y_label: &str, series: Vec<(String, Vec<(f64, f64)>)>, range: (f64, f64)) -> String {
+    let lines: Vec<Line> = series.into_iter().map(|(label, points)| Line { label, points }).collect();
+    time_plot(title, y_label, &lines, range)
+}
+
+fn time_plot(title: &str, y_label: &str, lines: &[Line], range: (f64, f64)) -> String {
     let mut svg = String::new();
-    {
+    let ok = {
         let root = SVGBackend::with_string(&mut svg, (900, 540)).into_drawing_area();
-        if draw(&root, study, plot, &lines, (t0, t1)).is_err() {
-            // Drawing into a String only fails on a plotters bug; the file then says so.
-            drop(root);
-            return format!(
-                "<svg xmlns=\"http://www.w3.org/2000/svg\"><text x=\"10\" y=\"20\">plot {} could not be drawn</text></svg>\n",
-                plot.name
-            );
-        }
+        draw(&root, title, y_label, lines, range).is_ok()
+    };
+    if ok {
+        svg
+    } else {
+        // Drawing into a String only fails on a plotters bug; the file then says so.
+        "<svg xmlns=\"http://www.w3.org/2000/svg\"><text x=\"10\" y=\"20\">plot could not be drawn</text></svg>\n"
+            .into()
     }
-    svg
 }
 
 fn collect(study: &Study, plot: &Plot, run: &StudyRun, t0: f64, t1: f64) -> Vec<Line> {
@@ -98,27 +109,20 @@ fn legend_corner(lines: &[Line], (t0, t1): (f64, f64), (y0, y1): (f64, f64)) -> 
 
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
-    study: &Study,
-    plot: &Plot,
+    title: &str,
+    y_label: &str,
     lines: &[Line],
     (t0, t1): (f64, f64),
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
     let (y0, y1) = y_range(lines);
-    let units: Vec<String> = plot.channels.iter().map(|&c| study.channels[c].name.clone()).collect();
-    let unit = plot.channels.first().map_or("pu", |&c| study.channels[c].kind.unit());
     let mut chart = ChartBuilder::on(root)
-        .caption(&plot.title, ("sans-serif", 20))
+        .caption(title, ("sans-serif", 20))
         .margin(16)
         .x_label_area_size(42)
         .y_label_area_size(78)
         .build_cartesian_2d(t0..t1, y0..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc("time (s)")
-        .y_desc(format!("{} ({unit})", units.join(", ")))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()?;
+    chart.configure_mesh().x_desc("time (s)").y_desc(y_label).light_line_style(RGBColor(235, 235, 235)).draw()?;
     for (i, l) in lines.iter().enumerate() {
         let color = PALETTE[i % PALETTE.len()];
         chart

@@ -510,7 +510,7 @@ fn rule_phrase(r: Rule) -> &'static str {
         Rule::item | Rule::use_stmt | Rule::system | Rule::generator | Rule::study | Rule::sweep | Rule::tune => {
             "`use`, `system`, `generator`, `study`, `sweep` or `tune`"
         }
-        Rule::sweep_stmt | Rule::tune_stmt | Rule::target | Rule::vary | Rule::compute | Rule::sweep_plot => {
+        Rule::search_stmt | Rule::target | Rule::vary | Rule::compute | Rule::sweep_plot => {
             "a sweep or tune statement (`study`, `vary`, `compute`, `plot`, `minimize`, `subject_to`)"
         }
         Rule::minimize | Rule::subject_to => "`minimize METRIC` or `subject_to METRIC <= VALUE`",

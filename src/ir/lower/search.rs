@@ -82,7 +82,8 @@ impl Lowerer {
                 plots.push(SweepPlot { name: name.node.clone(), title: title.node.clone(), metric: index });
             }
         }
-        if metrics.is_empty() {
+        let computes = d.stmts.iter().any(|s| matches!(s, ast::SearchStmt::Compute(_) | ast::SearchStmt::Plot { .. }));
+        if !computes {
             self.err(
                 Diag::error("freqstudy::missing_statement", format!("sweep `{}` computes nothing", d.name.node))
                     .label(d.name.span, "no `compute` statement")
@@ -245,7 +246,11 @@ impl Lowerer {
         let label = label.join(".");
         let (target, spec) = self.vary_target(v, case)?;
         let rating = Some(case.unit.generator.rating_mva);
-        let convert = |s: &mut Self, q: &ast::Quantity| s.value(q, &spec, rating, &label).map(|x| x.v);
+        let owner = match (&target, &case.unit.generator.governor) {
+            (ParamTarget::Governor { .. }, Some(g)) => format!("governor {}", g.params.model),
+            _ => format!("isolated unit {}", case.unit.generator.name),
+        };
+        let convert = |s: &mut Self, q: &ast::Quantity| s.value(q, &spec, rating, &owner).map(|x| x.v);
         let values = match (&v.values, kind) {
             (ast::VaryValues::Range { from, to, step: Some(step) }, Kind::Sweep) => {
                 let (a, b) = (convert(self, from)?, convert(self, to)?);

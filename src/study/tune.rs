@@ -1,0 +1,89 @@
+//! `tune` blocks: for every case of the target, the parameter values within bounds that
+//! minimise the objective subject to the constraints (a coarse grid, then a local search;
+//! `optimize.rs`). Deterministic: the same input gives the same optimum, evaluation count and
+//! history on any number of threads.
+
+use super::evaluate::{evaluate, variant};
+use super::optimize::{self, Optimum, Settings};
+use crate::ir::{Ir, NamedMetric, ParamTarget, Tune};
+use crate::solver::Outcome;
+
+/// The tuning of one case.
+#[derive(Debug, Clone)]
+pub struct TunedCase {
+    /// Index into the study's cases.
+    pub case: usize,
+    /// The case's own values of the varied parameters (the start point).
+    pub start: Vec<f64>,
+    /// Objective and constraint values at the start point.
+    pub start_values: Vec<f64>,
+    /// The search's result.
+    pub optimum: Optimum,
+    /// Objective and constraint values at the optimum.
+    pub optimum_values: Vec<f64>,
+    /// Responses at the start point and at the optimum (None when a run failed).
+    pub responses: (Option<Outcome>, Option<Outcome>),
+}
+
+/// The objective and constraints of a tune, in that order.
+pub fn tune_metrics(t: &Tune) -> Vec<NamedMetric> {
+    std::iter::once(t.objective.clone()).chain(t.constraints.iter().map(|c| c.metric.clone())).collect()
+}
+
+/// The objective with the constraints applied: +∞ where a constraint is violated or a value
+/// cannot be computed.
+pub fn penalised(t: &Tune, values: &[f64]) -> f64 {
+    let feasible = t.constraints.iter().zip(&values[1..]).all(|(c, v)| if c.at_most { *v <= c.bound } else { *v >= c.bound });
+    if feasible && values[0].is_finite() { values[0] } else { f64::INFINITY }
+}
+
+/// Runs tune `index` of `ir`; `progress(n)` is called per evaluation.
+pub fn run_tune(ir: &Ir, index: usize, settings: &Settings, progress: &(dyn Fn(usize) + Sync)) -> Vec<TunedCase> {
+    let t = &ir.tunes[index];
+    let study = &ir.studies[t.study];
+    let targets: Vec<&ParamTarget> = t.vars.iter().map(|v| &v.target).collect();
+    let bounds: Vec<(f64, f64)> = t.vars.iter().map(|v| (v.values[0], v.values[1])).collect();
+    let wanted = tune_metrics(t);
+    t.cases
+        .iter()
+        .map(|&ci| {
+            let case = &study.cases[ci];
+            let f = |x: &[f64]| {
+                progress(1);
+                penalised(t, &evaluate(study, &variant(case, &targets, x), &wanted).0)
+            };
+            let optimum = optimize::minimize(f, &bounds, settings);
+            let start = start_values(case, &targets);
+            let at = |x: &[f64]| evaluate(study, &variant(case, &targets, x), &wanted).0;
+            let response = |x: &[f64]| super::run_case(study, &variant(case, &targets, x)).ok();
+            TunedCase {
+                case: ci,
+                start_values: at(&start),
+                optimum_values: at(&optimum.x),
+                responses: (response(&start), response(&optimum.x)),
+                start,
+                optimum,
+            }
+        })
+        .collect()
+}
+
+/// The case's values of the varied parameters.
+fn start_values(case: &crate::ir::Case, targets: &[&ParamTarget]) -> Vec<f64> {
+    use crate::ir::UnitParam;
+    targets
+        .iter()
+        .map(|t| match t {
+            ParamTarget::Governor { param } => case
+                .unit
+                .generator
+                .governor
+                .as_ref()
+                .and_then(|g| g.params.values.get(*param).copied().flatten())
+                .map_or(f64::NAN, |v| v.v),
+            ParamTarget::Unit(UnitParam::Tm) => case.unit.tm.v,
+            ParamTarget::Unit(UnitParam::Kd) => case.unit.kd.v,
+            ParamTarget::Unit(UnitParam::Load) => case.unit.load.v,
+        })
+        .collect()
+}
