@@ -49,6 +49,17 @@ enum Command {
         #[arg(short, long, default_value = "out")]
         out: PathBuf,
     },
+    /// Run the file's tunes: the parameters that minimise an objective, for every case.
+    Tune {
+        /// Study file.
+        file: PathBuf,
+        /// Only this tune.
+        #[arg(long)]
+        tune: Option<String>,
+        /// Output directory (`DIR/<tune>/tune.csv`, the responses of each case).
+        #[arg(short, long, default_value = "out")]
+        out: PathBuf,
+    },
     /// Linearise each case at its initial operating point: eigenvalues, damping, participation.
     Eig {
         /// Study file.
@@ -79,6 +90,7 @@ fn main() -> ExitCode {
         Command::Run { file, study, case, out } => run(&file, Selection { study, case }, &out),
         Command::Eig { file, study, case, out } => eig(&file, Selection { study, case }, &out),
         Command::Sweep { file, sweep: name, out } => sweep(&file, name.as_deref(), &out),
+        Command::Tune { file, tune: name, out } => tune(&file, name.as_deref(), &out),
     }
 }
 
@@ -226,6 +238,42 @@ fn sweep(file: &Path, only: Option<&str>, dir: &Path) -> ExitCode {
         }
     }
     status
+}
+
+fn tune(file: &Path, only: Option<&str>, dir: &Path) -> ExitCode {
+    let c = study::check(file);
+    print_diags(&c.diags, &c.sources);
+    let Some(ir) = c.ir else {
+        return ExitCode::from(EXIT_INPUT);
+    };
+    let chosen: Vec<usize> =
+        (0..ir.tunes.len()).filter(|&i| ir.tunes[i].in_root && only.is_none_or(|n| n == ir.tunes[i].name)).collect();
+    if chosen.is_empty() {
+        let names: Vec<&str> = ir.tunes.iter().filter(|t| t.in_root).map(|t| t.name.as_str()).collect();
+        let list = if names.is_empty() { "none".to_string() } else { names.join(", ") };
+        let which = only.map(|n| format!(" named `{n}`")).unwrap_or_default();
+        err(&format!("error: no tune to run{which}; tunes in this file: {list}\n"));
+        return ExitCode::from(EXIT_INPUT);
+    }
+    let settings = study::tune::settings();
+    for i in chosen {
+        let t = &ir.tunes[i];
+        let bar = progress_bar(t.cases.len() * settings.max_evaluations);
+        let started = std::time::Instant::now();
+        let results = study::tune::run_tune(&ir, i, &settings, &|n| bar.inc(n as u64));
+        bar.finish_and_clear();
+        out(&report::tune::tune_table(&ir, i, &results));
+        let evaluations: usize = results.iter().map(|r| r.optimum.evaluations).sum();
+        out(&format!("{evaluations} evaluations in {:.2} s\n", started.elapsed().as_secs_f64()));
+        match report::tune::write_tune(dir, &ir, i, &results) {
+            Ok(files) => out(&format!("wrote {} files to {}\n", files.len(), dir.join(&t.name).display())),
+            Err(e) => {
+                err(&format!("error: cannot write the outputs of tune `{}`: {e}\n", t.name));
+                return ExitCode::from(EXIT_IO);
+            }
+        }
+    }
+    ExitCode::SUCCESS
 }
 
 fn progress_bar(total: usize) -> indicatif::ProgressBar {

@@ -7,6 +7,7 @@ pub mod csv_out;
 pub mod eig;
 pub mod plot;
 pub mod sweep;
+pub mod tune;
 
 use crate::ir::Study;
 use crate::study::{CaseError, StudyRun, disturbance_time, metrics};

@@ -24,9 +24,10 @@ pub fn tune_csv(ir: &Ir, index: usize, results: &[TunedCase]) -> String {
     out.push('\n');
     for r in results {
         let name = field(&study.cases[r.case].name);
-        for (point, x, vals, evals) in
-            [("start", &r.start, &r.start_values, 0), ("optimum", &r.optimum.x, &r.optimum_values, r.optimum.evaluations)]
-        {
+        for (point, x, vals, evals) in [
+            ("start", &r.start, &r.start_values, 0),
+            ("optimum", &r.optimum.x, &r.optimum_values, r.optimum.evaluations),
+        ] {
             let cells: Vec<String> = [name.clone(), point.to_string()]
                 .into_iter()
                 .chain(x.iter().chain(vals.iter()).map(|v| value(*v)))
@@ -87,7 +88,8 @@ pub fn write_tune(dir: &Path, ir: &Ir, index: usize, results: &[TunedCase]) -> s
             let path = base.join(format!("{case}.{tag}.csv"));
             write_atomic(&path, trace_csv(study, &o.trace).as_bytes())?;
             files.push(path);
-            let label = t.vars.iter().zip(x).map(|(v, x)| format!("{} = {x:.3}", v.label)).collect::<Vec<_>>().join(", ");
+            let label =
+                t.vars.iter().zip(x).map(|(v, x)| format!("{} = {x:.3}", v.label)).collect::<Vec<_>>().join(", ");
             let points = o.trace.t.iter().copied().zip(o.trace.column(channel)).collect();
             series.push((format!("{tag}: {label}"), points));
         }

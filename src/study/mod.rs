@@ -6,7 +6,9 @@
 pub mod compile;
 pub mod evaluate;
 pub mod metrics;
+pub mod optimize;
 pub mod sweep;
+pub mod tune;
 
 use crate::diagnostic::{Diag, has_errors};
 use crate::ir::{self, Ir};

@@ -8,6 +8,13 @@ use super::optimize::{self, Optimum, Settings};
 use crate::ir::{Ir, NamedMetric, ParamTarget, Tune};
 use crate::solver::Outcome;
 
+/// Search settings for governor tuning: the optimiser's defaults, with tolerances suited to
+/// governor parameters — 1e-4 of each parameter's range (0.1 ms on a 1 s range of a reset
+/// time), a microsecond on a settling time — and a budget of 800 simulations per case.
+pub fn settings() -> Settings {
+    Settings { x_tol: 1e-4, f_tol: 1e-6, max_evaluations: 800, ..Settings::default() }
+}
+
 /// The tuning of one case.
 #[derive(Debug, Clone)]
 pub struct TunedCase {
@@ -33,7 +40,8 @@ pub fn tune_metrics(t: &Tune) -> Vec<NamedMetric> {
 /// The objective with the constraints applied: +∞ where a constraint is violated or a value
 /// cannot be computed.
 pub fn penalised(t: &Tune, values: &[f64]) -> f64 {
-    let feasible = t.constraints.iter().zip(&values[1..]).all(|(c, v)| if c.at_most { *v <= c.bound } else { *v >= c.bound });
+    let feasible =
+        t.constraints.iter().zip(&values[1..]).all(|(c, v)| if c.at_most { *v <= c.bound } else { *v >= c.bound });
     if feasible && values[0].is_finite() { values[0] } else { f64::INFINITY }
 }
 
