@@ -57,7 +57,7 @@ fn bad_input_exits_non_zero_and_writes_nothing() {
 
 #[test]
 fn every_shipped_scenario_checks() {
-    for dir in ["scenarios/hygov"] {
+    for dir in ["scenarios/hygov", "scenarios/linear"] {
         for e in std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join(dir)).expect("scenarios").flatten() {
             let p = e.path().to_string_lossy().into_owned();
             let c = freqstudy(&["check", &p]);
@@ -114,7 +114,7 @@ fn a_solver_failure_is_reported_and_its_trace_kept_apart() {
     assert!(stderr.contains("failed at t = 1.6"), "time named: {stderr}");
     assert!(stderr.contains("TM·dΔω/dt"), "equation named: {stderr}");
     assert!(stderr.contains("of CHRF_G1 (rotor"), "device named: {stderr}");
-    assert!(stderr.contains("last good values"), "{stderr}");
+    assert!(stderr.contains("good values: CHRF_G1.rotor.dw"), "{stderr}");
     assert!(!out.path().join("collapse/base.csv").exists());
     let failed = std::fs::read_to_string(out.path().join("collapse/base.failed.csv")).expect("failed trace kept");
     let last = failed.lines().last().expect("rows");
@@ -127,4 +127,52 @@ fn unknown_study_or_case_is_a_diagnostic() {
     let r = freqstudy(&["run", "scenarios/hygov/fig13.study", "--case", "rt085_tr12", "-o", "/nonexistent/never"]);
     assert_eq!(r.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&r.stderr).contains("has no case `rt085_tr12`"));
+}
+
+/// Runs `freqstudy ARGS… -o DIR` and returns the names of the files written under DIR/sub.
+fn outputs(args: &[&str], sub: &str) -> Vec<String> {
+    let out = tempfile::tempdir().expect("tempdir");
+    let dir = out.path().to_string_lossy().into_owned();
+    let mut all: Vec<&str> = args.to_vec();
+    all.extend(["-o", &dir]);
+    let r = freqstudy(&all);
+    assert!(r.status.success(), "{args:?}:\n{}", String::from_utf8_lossy(&r.stderr));
+    files_under(&out.path().join(sub))
+        .iter()
+        .map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default())
+        .collect()
+}
+
+#[test]
+fn linear_scenarios_write_their_csv_and_svg() {
+    let eig = outputs(&["eig", "scenarios/linear/table4.study"], "table4");
+    assert_eq!(eig, ["eig.csv"]);
+    // The TR = 1 s and (TR 2 s, RT 0.38) cases are unstable (positive real parts in the eig
+    // table): their speed collapses, the run reports it and keeps their traces apart; the
+    // stable cases and the plot are written, and the exit status says a case failed.
+    let out = tempfile::tempdir().expect("tempdir");
+    let dir = out.path().to_string_lossy().into_owned();
+    let r = freqstudy(&["run", "scenarios/linear/table4.study", "-o", &dir]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("the unit is unstable or cannot carry its load"));
+    let t4 = out.path().join("table4");
+    for unstable in ["tr01_rt038", "tr01_rt072", "tr01_rt100", "tr02_rt038"] {
+        assert!(t4.join(format!("{unstable}.failed.csv")).exists() && !t4.join(format!("{unstable}.csv")).exists());
+    }
+    assert!(t4.join("tr05_rt038.csv").exists() && t4.join("speed.svg").exists());
+    for fig in ["fig9", "fig10", "fig11"] {
+        let files = outputs(&["sweep", &format!("scenarios/linear/{fig}.study")], fig);
+        assert_eq!(files, [format!("{fig}.svg"), "sweep.csv".to_string()]);
+    }
+}
+
+#[test]
+fn tuning_scenarios_write_their_csv_and_svg() {
+    let fig15 = outputs(&["run", "scenarios/hygov/fig15.study"], "fig15");
+    assert!(fig15.contains(&"fig15_tw089.svg".to_string()) && fig15.contains(&"tw400_tuned.csv".to_string()));
+    let tune = outputs(&["tune", "scenarios/hygov/tune_table6.study", "--tune", "table6_itae"], "table6_itae");
+    assert!(tune.contains(&"tune.csv".to_string()));
+    // Eleven units, each with two responses and a plot.
+    assert_eq!(tune.iter().filter(|f| f.ends_with(".svg")).count(), 11);
+    assert_eq!(tune.iter().filter(|f| f.ends_with(".optimum.csv")).count(), 11);
 }

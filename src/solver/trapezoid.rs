@@ -650,12 +650,14 @@ impl<'a> Run<'a> {
     fn step_residual(&mut self, h: f64) -> f64 {
         self.dae.residual(&self.z, &mut self.fz);
         let half = 0.5 * h;
-        // With h = 0 the state rows are x = x_n, met exactly after one update.
-        let state_tol = (self.opts.deriv_tol * h).max(1e-15);
+        let state_tol = self.opts.deriv_tol * h;
         let mut norm: f64 = 0.0;
         for i in 0..self.n {
             let (r, tol) = if i < self.nx {
-                (self.z[i] - self.zn[i] - half * (self.fz[i] + self.fn_[i]), state_tol)
+                // Never below what round-off allows in `x − x_n − h/2·(f + f_n)` (and with
+                // h = 0 the row is x = x_n, met exactly after one update).
+                let floor = 1e-14 * (1.0 + self.z[i].abs() + half * (self.fz[i].abs() + self.fn_[i].abs()));
+                (self.z[i] - self.zn[i] - half * (self.fz[i] + self.fn_[i]), state_tol.max(floor))
             } else {
                 (self.fz[i], self.opts.tol)
             };

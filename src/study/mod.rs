@@ -195,8 +195,19 @@ pub fn failure_diag(study: &ir::Study, case: &ir::Case, f: &Failure, r: &Failure
     let label = r.location.as_ref().map_or_else(|| "in this case".to_string(), |l| format!("in {l}"));
     let last =
         if r.last_good.is_empty() { String::new() } else { format!("last good values: {}; ", r.last_good.join(", ")) };
+    // A speed far from nominal is the physics, not the numerics: say so first.
+    let stalled = study
+        .channels
+        .iter()
+        .position(|c| c.kind == ir::ChannelKind::Speed)
+        .and_then(|j| f.trace.column(j).last().copied())
+        .filter(|dw| dw.abs() > 0.5);
+    let cause = match stalled {
+        Some(dw) => format!("the speed had reached Δω = {dw:.3} pu: the unit is unstable or cannot carry its load; "),
+        None => String::new(),
+    };
     Diag::error(code, message).label(r.span.unwrap_or(case.span), label).help(format!(
-        "{last}the trace up to the failure is in {}.failed.csv; check the device's parameters and the disturbance, or try a smaller step",
+        "{cause}{last}the trace up to the failure is in {}.failed.csv; check the device's parameters and the disturbance, or try a smaller step",
         case.name
     ))
 }
