@@ -41,3 +41,18 @@ fn table6_all_cases(b: divan::Bencher) {
 fn fig13_check(b: divan::Bencher) {
     b.bench(|| study::check(divan::black_box(Path::new("scenarios/hygov/fig13.study"))).diags.len());
 }
+
+/// Fig. 9's locus: 99 × 146 = 14 454 eigen-analyses on rayon's pool (both cores).
+#[divan::bench(sample_count = 20)]
+fn fig9_locus(b: divan::Bencher) {
+    let ir = load("scenarios/linear/fig9.study");
+    b.bench(|| study::sweep::run_sweep(divan::black_box(&ir), 0, &|_| {}).values.len());
+}
+
+/// One eigen-analysis of the linear unit: compile, linearise, eigenvalues.
+#[divan::bench]
+fn linear_unit_eigenvalues(b: divan::Bencher) {
+    let ir = load("scenarios/linear/table4.study");
+    let st = &ir.studies[0];
+    b.bench(|| study::eig_case(st, divan::black_box(6)).map(|e| e.modes.len()).unwrap_or(0));
+}

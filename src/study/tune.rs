@@ -7,6 +7,7 @@ use super::evaluate::{evaluate, variant};
 use super::optimize::{self, Optimum, Settings};
 use crate::ir::{Ir, NamedMetric, ParamTarget, Tune};
 use crate::solver::Outcome;
+use rayon::prelude::*;
 
 /// Search settings for governor tuning: the optimiser's defaults, with tolerances suited to
 /// governor parameters — 1e-4 of each parameter's range (0.1 ms on a 1 s range of a reset
@@ -52,8 +53,9 @@ pub fn run_tune(ir: &Ir, index: usize, settings: &Settings, progress: &(dyn Fn(u
     let targets: Vec<&ParamTarget> = t.vars.iter().map(|v| &v.target).collect();
     let bounds: Vec<(f64, f64)> = t.vars.iter().map(|v| (v.values[0], v.values[1])).collect();
     let wanted = tune_metrics(t);
+    // Cases are independent searches: run them side by side, results in case order.
     t.cases
-        .iter()
+        .par_iter()
         .map(|&ci| {
             let case = &study.cases[ci];
             let f = |x: &[f64]| {
