@@ -91,6 +91,12 @@ pub fn summary_table(study: &Study, run: &StudyRun) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     let _ = writeln!(s, "study {} — {} s, step {} ms", study.name, study.end, study.step * 1e3);
+    let mut notes: Vec<&String> = run.cases.iter().flat_map(|c| &c.notes).collect();
+    notes.sort();
+    notes.dedup();
+    for n in notes {
+        let _ = writeln!(s, "  {n}");
+    }
     let _ = writeln!(
         s,
         "{:<22} {:<18} {:>10} {:>6} {:>10} {:>10} {:>11}",

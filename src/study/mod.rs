@@ -72,6 +72,8 @@ pub struct CaseRun {
     pub case: usize,
     /// The trace, or how it failed.
     pub result: Result<Outcome, CaseError>,
+    /// What the case uses, in words (model forms).
+    pub notes: Vec<String>,
 }
 
 /// All cases of one study.
@@ -103,7 +105,8 @@ pub fn run(ir: &Ir, sel: &Selection, progress: &(dyn Fn(usize) + Sync)) -> Resul
             .map(|&c| {
                 let r = run_case(study, &study.cases[c]);
                 progress(1);
-                CaseRun { case: c, result: r }
+                let notes = compile(study, &study.cases[c]).map(|k| k.notes).unwrap_or_default();
+                CaseRun { case: c, result: r, notes }
             })
             .collect();
         out.push(StudyRun { study: i, cases: runs });
