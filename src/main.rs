@@ -25,19 +25,7 @@ enum Command {
         files: Vec<PathBuf>,
     },
     /// Run a study file's studies: traces (CSV), summary, plots (SVG).
-    Run {
-        /// Study file.
-        file: PathBuf,
-        /// Run only this study.
-        #[arg(long)]
-        study: Option<String>,
-        /// Run only this case.
-        #[arg(long)]
-        case: Option<String>,
-        /// Output directory.
-        #[arg(short, long, default_value = "out")]
-        out: PathBuf,
-    },
+    Run(CaseArgs),
     /// Run the file's sweeps: a metric at every point of a parameter grid, CSV and plots.
     Sweep {
         /// Study file.
@@ -60,20 +48,25 @@ enum Command {
         #[arg(short, long, default_value = "out")]
         out: PathBuf,
     },
-    /// Linearise each case at its initial operating point: eigenvalues, damping, participation.
-    Eig {
-        /// Study file.
-        file: PathBuf,
-        /// Only this study.
-        #[arg(long)]
-        study: Option<String>,
-        /// Only this case.
-        #[arg(long)]
-        case: Option<String>,
-        /// Output directory (`DIR/<study>/eig.csv`).
-        #[arg(short, long, default_value = "out")]
-        out: PathBuf,
-    },
+    /// Linearise each case at its initial operating point: eigenvalues, damping, participation
+    /// (`DIR/<study>/eig.csv`).
+    Eig(CaseArgs),
+}
+
+/// A study file and the studies and cases of it to work on.
+#[derive(clap::Args)]
+struct CaseArgs {
+    /// Study file.
+    file: PathBuf,
+    /// Only this study.
+    #[arg(long)]
+    study: Option<String>,
+    /// Only this case.
+    #[arg(long)]
+    case: Option<String>,
+    /// Output directory.
+    #[arg(short, long, default_value = "out")]
+    out: PathBuf,
 }
 
 /// Exit status for bad input.
@@ -87,8 +80,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Check { files } => check(&files),
-        Command::Run { file, study, case, out } => run(&file, Selection { study, case }, &out),
-        Command::Eig { file, study, case, out } => eig(&file, Selection { study, case }, &out),
+        Command::Run(a) => run(&a.file, Selection { study: a.study, case: a.case }, &a.out),
+        Command::Eig(a) => eig(&a.file, Selection { study: a.study, case: a.case }, &a.out),
         Command::Sweep { file, sweep: name, out } => sweep(&file, name.as_deref(), &out),
         Command::Tune { file, tune: name, out } => tune(&file, name.as_deref(), &out),
     }
@@ -98,6 +91,13 @@ fn print_diags(diags: &[Diag], sources: &SourceMap) {
     let color = std::io::stderr().is_terminal();
     let text: String = diags.iter().map(|d| d.render_terminal(sources, color)).collect();
     err(&text);
+}
+
+/// Checks a file and prints its diagnostics; the IR when it has no error.
+fn load(file: &Path) -> Option<(freqstudy::ir::Ir, SourceMap)> {
+    let c = study::check(file);
+    print_diags(&c.diags, &c.sources);
+    c.ir.map(|ir| (ir, c.sources))
 }
 
 fn check(files: &[PathBuf]) -> ExitCode {
@@ -118,9 +118,7 @@ fn check(files: &[PathBuf]) -> ExitCode {
 }
 
 fn run(file: &Path, sel: Selection, dir: &Path) -> ExitCode {
-    let c = study::check(file);
-    print_diags(&c.diags, &c.sources);
-    let Some(ir) = c.ir else {
+    let Some((ir, sources)) = load(file) else {
         return ExitCode::from(EXIT_INPUT);
     };
     let total: usize = ir.studies.iter().filter(|s| s.in_root).map(|s| s.cases.len()).sum();
@@ -129,7 +127,7 @@ fn run(file: &Path, sel: Selection, dir: &Path) -> ExitCode {
         Ok(r) => r,
         Err(d) => {
             bar.finish_and_clear();
-            print_diags(&[d], &c.sources);
+            print_diags(&[d], &sources);
             return ExitCode::from(EXIT_INPUT);
         }
     };
@@ -139,7 +137,7 @@ fn run(file: &Path, sel: Selection, dir: &Path) -> ExitCode {
         let st = &ir.studies[r.study];
         for cr in &r.cases {
             if let Err(CaseError::Solve(f, report)) = &cr.result {
-                print_diags(&[study::failure_diag(st, &st.cases[cr.case], f, report)], &c.sources);
+                print_diags(&[study::failure_diag(st, &st.cases[cr.case], f, report)], &sources);
                 status = ExitCode::from(EXIT_RUN);
             }
         }
@@ -161,15 +159,13 @@ fn run(file: &Path, sel: Selection, dir: &Path) -> ExitCode {
 }
 
 fn eig(file: &Path, sel: Selection, dir: &Path) -> ExitCode {
-    let c = study::check(file);
-    print_diags(&c.diags, &c.sources);
-    let Some(ir) = c.ir else {
+    let Some((ir, sources)) = load(file) else {
         return ExitCode::from(EXIT_INPUT);
     };
     let selected = match study::select(&ir, &sel) {
         Ok(s) => s,
         Err(d) => {
-            print_diags(&[d], &c.sources);
+            print_diags(&[d], &sources);
             return ExitCode::from(EXIT_INPUT);
         }
     };
@@ -180,7 +176,7 @@ fn eig(file: &Path, sel: Selection, dir: &Path) -> ExitCode {
         match cases.iter().map(|&k| study::eig_case(st, k)).collect::<Result<Vec<_>, _>>() {
             Ok(eigs) => results.push((st, eigs)),
             Err(d) => {
-                print_diags(&[d], &c.sources);
+                print_diags(&[d], &sources);
                 return ExitCode::from(EXIT_RUN);
             }
         }
@@ -198,9 +194,7 @@ fn eig(file: &Path, sel: Selection, dir: &Path) -> ExitCode {
 }
 
 fn sweep(file: &Path, only: Option<&str>, dir: &Path) -> ExitCode {
-    let c = study::check(file);
-    print_diags(&c.diags, &c.sources);
-    let Some(ir) = c.ir else {
+    let Some((ir, _)) = load(file) else {
         return ExitCode::from(EXIT_INPUT);
     };
     let chosen: Vec<usize> =
@@ -241,9 +235,7 @@ fn sweep(file: &Path, only: Option<&str>, dir: &Path) -> ExitCode {
 }
 
 fn tune(file: &Path, only: Option<&str>, dir: &Path) -> ExitCode {
-    let c = study::check(file);
-    print_diags(&c.diags, &c.sources);
-    let Some(ir) = c.ir else {
+    let Some((ir, _)) = load(file) else {
         return ExitCode::from(EXIT_INPUT);
     };
     let chosen: Vec<usize> =
