@@ -154,13 +154,13 @@ impl Device {
 pub(crate) mod testing {
     //! Shared checks for every model: the dual-number Jacobian against central differences.
 
-    use super::Device;
+    use super::{Device, Model};
     use num_dual::Dual64;
 
-    /// Max |J_ad − J_fd| / (1 + |J_fd|) at `v`.
-    pub fn jacobian_mismatch(d: &Device, v: &[f64]) -> f64 {
-        let n = d.n_local();
-        let m = d.n_own();
+    /// Max |J_ad − J_fd| / (1 + |J_fd|) at `v`, for any model.
+    pub fn model_jacobian_mismatch<M: Model>(d: &M, v: &[f64]) -> f64 {
+        let m = d.states().len() + d.algebraics().len();
+        let n = m + d.inputs().len();
         let mut worst: f64 = 0.0;
         for k in 0..n {
             let vd: Vec<Dual64> = (0..n).map(|j| Dual64::new(v[j], if j == k { 1.0 } else { 0.0 })).collect();
@@ -179,5 +179,15 @@ pub(crate) mod testing {
             }
         }
         worst
+    }
+
+    /// [`model_jacobian_mismatch`] for a device.
+    pub fn jacobian_mismatch(d: &Device, v: &[f64]) -> f64 {
+        match d {
+            Device::IsolatedRotor(m) => model_jacobian_mismatch(m, v),
+            Device::Hygov(m) => model_jacobian_mismatch(m, v),
+            Device::FixedPower(m) => model_jacobian_mismatch(m, v),
+            Device::HydroLinear(m) => model_jacobian_mismatch(m, v),
+        }
     }
 }
