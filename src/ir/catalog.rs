@@ -176,3 +176,206 @@ pub fn model(kind: ComponentKind, name: &str) -> Option<&'static ModelSpec> {
 pub fn model_params(model: &str) -> Option<&'static [ParamSpec]> {
     MODELS.iter().find(|m| m.name == model).map(|m| m.params)
 }
+
+// ---------------------------------------------------------------------------------------------
+// Network-era models (reference models.md §3–§5). Parameter names follow PSS/E's DYR order and
+// spelling, made into identifiers: primes are written `'` (`Tdo'`), `S(1.0)` is `S10`,
+// `SE(E1)` is `SE1`, `TA/TB` is `TA_TB`. A time constant that may be 0 ("bypass the block",
+// PSS/E) is `NonNegative`; one the model divides by is `Positive`.
+
+const T0: Bound = Bound::NonNegative;
+const TP: Bound = Bound::Positive;
+const ANY: Bound = Bound::Any;
+const NN: Bound = Bound::NonNegative;
+
+/// GENCLS (models.md §4.2); the source impedance comes from the generator (`rs`, `xs`).
+pub const GENCLS_PARAMS: &[ParamSpec] = &[
+    p("H", &[], Dim::Time, NN, "inertia constant (0: infinite bus)"),
+    p("D", &[], Dim::PerUnit, NN, "damping"),
+];
+
+/// GENROU (models.md §4.4).
+pub const GENROU_PARAMS: &[ParamSpec] = &[
+    p("Tdo'", &[], Dim::Time, TP, "d-axis transient open-circuit time constant"),
+    p("Tdo''", &[], Dim::Time, TP, "d-axis subtransient open-circuit time constant"),
+    p("Tqo'", &[], Dim::Time, TP, "q-axis transient open-circuit time constant"),
+    p("Tqo''", &[], Dim::Time, TP, "q-axis subtransient open-circuit time constant"),
+    p("H", &[], Dim::Time, TP, "inertia constant"),
+    p("D", &[], Dim::PerUnit, NN, "damping"),
+    p("Xd", &[], Dim::PerUnit, TP, "d-axis synchronous reactance"),
+    p("Xq", &[], Dim::PerUnit, TP, "q-axis synchronous reactance"),
+    p("Xd'", &[], Dim::PerUnit, TP, "d-axis transient reactance"),
+    p("Xq'", &[], Dim::PerUnit, TP, "q-axis transient reactance"),
+    p("Xd''", &[], Dim::PerUnit, TP, "subtransient reactance (X''q = X''d)"),
+    p("Xl", &[], Dim::PerUnit, NN, "stator leakage reactance"),
+    p("S10", &[], Dim::PerUnit, NN, "saturation at 1.0 pu flux"),
+    p("S12", &[], Dim::PerUnit, NN, "saturation at 1.2 pu flux"),
+];
+
+/// GENSAL (models.md §4.5).
+pub const GENSAL_PARAMS: &[ParamSpec] = &[
+    p("Tdo'", &[], Dim::Time, TP, "d-axis transient open-circuit time constant"),
+    p("Tdo''", &[], Dim::Time, TP, "d-axis subtransient open-circuit time constant"),
+    p("Tqo''", &[], Dim::Time, TP, "q-axis subtransient open-circuit time constant"),
+    p("H", &[], Dim::Time, TP, "inertia constant"),
+    p("D", &[], Dim::PerUnit, NN, "damping"),
+    p("Xd", &[], Dim::PerUnit, TP, "d-axis synchronous reactance"),
+    p("Xq", &[], Dim::PerUnit, TP, "q-axis synchronous reactance"),
+    p("Xd'", &[], Dim::PerUnit, TP, "d-axis transient reactance"),
+    p("Xd''", &[], Dim::PerUnit, TP, "subtransient reactance (X''q = X''d)"),
+    p("Xl", &[], Dim::PerUnit, NN, "stator leakage reactance"),
+    p("S10", &[], Dim::PerUnit, NN, "saturation at 1.0 pu"),
+    p("S12", &[], Dim::PerUnit, NN, "saturation at 1.2 pu"),
+];
+
+/// SEXS (models.md §5.1).
+pub const SEXS_PARAMS: &[ParamSpec] = &[
+    p("TA_TB", &[], Dim::PerUnit, NN, "lead/lag ratio TA/TB"),
+    p("TB", &[], Dim::Time, T0, "lag time constant"),
+    p("K", &[], Dim::PerUnit, TP, "gain"),
+    p("TE", &[], Dim::Time, T0, "exciter time constant"),
+    p("EMIN", &[], Dim::PerUnit, ANY, "minimum field voltage"),
+    p("EMAX", &[], Dim::PerUnit, ANY, "maximum field voltage"),
+];
+
+/// IEEET1 (models.md §5.2).
+pub const IEEET1_PARAMS: &[ParamSpec] = &[
+    p("TR", &[], Dim::Time, T0, "voltage transducer time constant"),
+    p("KA", &[], Dim::PerUnit, TP, "regulator gain"),
+    p("TA", &[], Dim::Time, T0, "regulator time constant"),
+    p("VRMAX", &[], Dim::PerUnit, ANY, "maximum regulator output"),
+    p("VRMIN", &[], Dim::PerUnit, ANY, "minimum regulator output"),
+    p("KE", &[], Dim::PerUnit, ANY, "exciter constant"),
+    p("TE", &[], Dim::Time, TP, "exciter time constant"),
+    p("KF", &[], Dim::PerUnit, NN, "rate feedback gain"),
+    p("TF", &[], Dim::Time, TP, "rate feedback time constant"),
+    p("SWITCH", &[], Dim::PerUnit, ANY, "unused (PSS/E)"),
+    p("E1", &[], Dim::PerUnit, NN, "first saturation point"),
+    p("SE1", &[], Dim::PerUnit, NN, "saturation at E1"),
+    p("E2", &[], Dim::PerUnit, NN, "second saturation point"),
+    p("SE2", &[], Dim::PerUnit, NN, "saturation at E2"),
+];
+
+/// ESAC1A (models.md §5.3), PSS/E's 19-value order.
+pub const ESAC1A_PARAMS: &[ParamSpec] = &[
+    p("TR", &[], Dim::Time, T0, "voltage transducer time constant"),
+    p("TB", &[], Dim::Time, T0, "regulator lag time constant"),
+    p("TC", &[], Dim::Time, T0, "regulator lead time constant"),
+    p("KA", &[], Dim::PerUnit, TP, "regulator gain"),
+    p("TA", &[], Dim::Time, T0, "regulator time constant"),
+    p("VAMAX", &[], Dim::PerUnit, ANY, "maximum regulator output"),
+    p("VAMIN", &[], Dim::PerUnit, ANY, "minimum regulator output"),
+    p("TE", &[], Dim::Time, TP, "alternator field time constant"),
+    p("KF", &[], Dim::PerUnit, NN, "rate feedback gain"),
+    p("TF", &[], Dim::Time, TP, "rate feedback time constant"),
+    p("KC", &[], Dim::PerUnit, NN, "rectifier loading factor"),
+    p("KD", &[], Dim::PerUnit, NN, "demagnetising factor"),
+    p("KE", &[], Dim::PerUnit, ANY, "exciter field constant"),
+    p("E1", &[], Dim::PerUnit, NN, "first saturation point"),
+    p("SE1", &[], Dim::PerUnit, NN, "saturation at E1"),
+    p("E2", &[], Dim::PerUnit, NN, "second saturation point"),
+    p("SE2", &[], Dim::PerUnit, NN, "saturation at E2"),
+    p("VRMAX", &[], Dim::PerUnit, ANY, "maximum exciter field voltage"),
+    p("VRMIN", &[], Dim::PerUnit, ANY, "minimum exciter field voltage"),
+];
+
+/// EXDC2 and IEEEX1 (models.md §5.4, §5.5): the same 16 values.
+pub const EXDC2_PARAMS: &[ParamSpec] = &[
+    p("TR", &[], Dim::Time, T0, "voltage transducer time constant"),
+    p("KA", &[], Dim::PerUnit, TP, "regulator gain"),
+    p("TA", &[], Dim::Time, T0, "regulator time constant"),
+    p("TB", &[], Dim::Time, T0, "lag time constant"),
+    p("TC", &[], Dim::Time, T0, "lead time constant"),
+    p("VRMAX", &[], Dim::PerUnit, ANY, "maximum regulator output"),
+    p("VRMIN", &[], Dim::PerUnit, ANY, "minimum regulator output"),
+    p("KE", &[], Dim::PerUnit, ANY, "exciter constant"),
+    p("TE", &[], Dim::Time, TP, "exciter time constant"),
+    p("KF", &[], Dim::PerUnit, NN, "rate feedback gain"),
+    p("TF1", &[], Dim::Time, TP, "rate feedback time constant"),
+    p("SWITCH", &[], Dim::PerUnit, ANY, "unused (PSS/E)"),
+    p("E1", &[], Dim::PerUnit, NN, "first saturation point"),
+    p("SE1", &[], Dim::PerUnit, NN, "saturation at E1"),
+    p("E2", &[], Dim::PerUnit, NN, "second saturation point"),
+    p("SE2", &[], Dim::PerUnit, NN, "saturation at E2"),
+];
+
+/// TGOV1 (models.md §3.3).
+pub const TGOV1_PARAMS: &[ParamSpec] = &[
+    p("R", &[], Dim::PerUnit, TP, "droop"),
+    p("T1", &[], Dim::Time, TP, "governor lag"),
+    p("VMAX", &[], Dim::PerUnit, ANY, "maximum valve position"),
+    p("VMIN", &[], Dim::PerUnit, ANY, "minimum valve position"),
+    p("T2", &[], Dim::Time, T0, "reheater lead"),
+    p("T3", &[], Dim::Time, TP, "reheater lag"),
+    p("Dt", &[], Dim::PerUnit, NN, "turbine damping"),
+];
+
+/// IEEEG1 (models.md §3.4).
+pub const IEEEG1_PARAMS: &[ParamSpec] = &[
+    p("K", &[], Dim::PerUnit, NN, "governor gain (1/droop)"),
+    p("T1", &[], Dim::Time, T0, "governor lag"),
+    p("T2", &[], Dim::Time, T0, "governor lead"),
+    p("T3", &[], Dim::Time, TP, "servo time constant"),
+    p("UO", &[], Dim::Rate, ANY, "maximum valve opening rate"),
+    p("UC", &[], Dim::Rate, ANY, "maximum valve closing rate (< 0)"),
+    p("PMAX", &[], Dim::PerUnit, ANY, "maximum valve position"),
+    p("PMIN", &[], Dim::PerUnit, ANY, "minimum valve position"),
+    p("T4", &[], Dim::Time, T0, "steam chest time constant"),
+    p("K1", &[], Dim::PerUnit, ANY, "HP fraction after T4"),
+    p("K2", &[], Dim::PerUnit, ANY, "LP fraction after T4"),
+    p("T5", &[], Dim::Time, T0, "second stage time constant"),
+    p("K3", &[], Dim::PerUnit, ANY, "HP fraction after T5"),
+    p("K4", &[], Dim::PerUnit, ANY, "LP fraction after T5"),
+    p("T6", &[], Dim::Time, T0, "third stage time constant"),
+    p("K5", &[], Dim::PerUnit, ANY, "HP fraction after T6"),
+    p("K6", &[], Dim::PerUnit, ANY, "LP fraction after T6"),
+    p("T7", &[], Dim::Time, T0, "fourth stage time constant"),
+    p("K7", &[], Dim::PerUnit, ANY, "HP fraction after T7"),
+    p("K8", &[], Dim::PerUnit, ANY, "LP fraction after T7"),
+];
+
+/// GAST (models.md §3.5).
+pub const GAST_PARAMS: &[ParamSpec] = &[
+    p("R", &[], Dim::PerUnit, TP, "droop"),
+    p("T1", &[], Dim::Time, TP, "fuel valve time constant"),
+    p("T2", &[], Dim::Time, TP, "fuel system time constant"),
+    p("T3", &[], Dim::Time, TP, "load-limit time constant"),
+    p("AT", &[], Dim::PerUnit, ANY, "ambient load limit"),
+    p("KT", &[], Dim::PerUnit, NN, "load-limit gain"),
+    p("VMAX", &[], Dim::PerUnit, ANY, "maximum valve position"),
+    p("VMIN", &[], Dim::PerUnit, ANY, "minimum valve position"),
+    p("Dturb", &[], Dim::PerUnit, NN, "turbine damping"),
+];
+
+/// IEESGO (models.md §3.6).
+pub const IEESGO_PARAMS: &[ParamSpec] = &[
+    p("T1", &[], Dim::Time, T0, "controller lag"),
+    p("T2", &[], Dim::Time, T0, "controller lead"),
+    p("T3", &[], Dim::Time, T0, "governor lag"),
+    p("T4", &[], Dim::Time, T0, "steam chest time constant"),
+    p("T5", &[], Dim::Time, T0, "reheater time constant"),
+    p("T6", &[], Dim::Time, T0, "crossover time constant"),
+    p("K1", &[], Dim::PerUnit, NN, "governor gain (1/droop)"),
+    p("K2", &[], Dim::PerUnit, NN, "fraction after the reheater"),
+    p("K3", &[], Dim::PerUnit, NN, "fraction after the crossover"),
+    p("PMAX", &[], Dim::PerUnit, ANY, "maximum valve position"),
+    p("PMIN", &[], Dim::PerUnit, ANY, "minimum valve position"),
+];
+
+/// Every model's parameter table, implemented or not, by name (the importer writes these).
+pub const ALL_PARAMS: &[(&str, ComponentKind, &[ParamSpec])] = &[
+    ("hygov", ComponentKind::Governor, HYGOV_PARAMS),
+    ("hydro_linear", ComponentKind::Governor, HYDRO_LINEAR_PARAMS),
+    ("tgov1", ComponentKind::Governor, TGOV1_PARAMS),
+    ("ieeeg1", ComponentKind::Governor, IEEEG1_PARAMS),
+    ("gast", ComponentKind::Governor, GAST_PARAMS),
+    ("ieesgo", ComponentKind::Governor, IEESGO_PARAMS),
+    ("gencls", ComponentKind::Machine, GENCLS_PARAMS),
+    ("genrou", ComponentKind::Machine, GENROU_PARAMS),
+    ("gensal", ComponentKind::Machine, GENSAL_PARAMS),
+    ("sexs", ComponentKind::Exciter, SEXS_PARAMS),
+    ("ieeet1", ComponentKind::Exciter, IEEET1_PARAMS),
+    ("esac1a", ComponentKind::Exciter, ESAC1A_PARAMS),
+    ("exdc2", ComponentKind::Exciter, EXDC2_PARAMS),
+    ("ieeex1", ComponentKind::Exciter, EXDC2_PARAMS),
+];
