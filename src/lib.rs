@@ -10,6 +10,7 @@ pub mod diagnostic;
 pub mod ir;
 pub mod linear;
 pub mod models;
+pub mod network;
 pub mod report;
 pub mod solver;
 pub mod source;

@@ -48,6 +48,18 @@ enum Command {
         #[arg(short, long, default_value = "out")]
         out: PathBuf,
     },
+    /// Solve the power flow of the file's dispatches and print the report
+    /// (`DIR/<dispatch>/flow_buses.csv`).
+    Flow {
+        /// Study file.
+        file: PathBuf,
+        /// Only this dispatch.
+        #[arg(long)]
+        dispatch: Option<String>,
+        /// Output directory.
+        #[arg(short, long, default_value = "out")]
+        out: PathBuf,
+    },
     /// Linearise each case at its initial operating point: eigenvalues, damping, participation
     /// (`DIR/<study>/eig.csv`).
     Eig(CaseArgs),
@@ -81,6 +93,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Check { files } => check(&files),
         Command::Run(a) => run(&a.file, Selection { study: a.study, case: a.case }, &a.out),
+        Command::Flow { file, dispatch, out } => flow(&file, dispatch.as_deref(), &out),
         Command::Eig(a) => eig(&a.file, Selection { study: a.study, case: a.case }, &a.out),
         Command::Sweep { file, sweep: name, out } => sweep(&file, name.as_deref(), &out),
         Command::Tune { file, tune: name, out } => tune(&file, name.as_deref(), &out),
@@ -266,6 +279,38 @@ fn tune(file: &Path, only: Option<&str>, dir: &Path) -> ExitCode {
         }
     }
     ExitCode::SUCCESS
+}
+
+fn flow(file: &Path, only: Option<&str>, dir: &Path) -> ExitCode {
+    let Some((ir, sources)) = load(file) else {
+        return ExitCode::from(EXIT_INPUT);
+    };
+    let chosen: Vec<usize> =
+        (0..ir.dispatches.len()).filter(|&i| only.is_none_or(|n| n == ir.dispatches[i].name)).collect();
+    if chosen.is_empty() {
+        let names: Vec<&str> = ir.dispatches.iter().map(|d| d.name.as_str()).collect();
+        let list = if names.is_empty() { "none".to_string() } else { names.join(", ") };
+        err(&format!("error: no dispatch to solve; dispatches in this file: {list}\n"));
+        return ExitCode::from(EXIT_INPUT);
+    }
+    let mut status = ExitCode::SUCCESS;
+    for i in chosen {
+        match study::flow::solve_dispatch(&ir, i) {
+            Ok(f) => {
+                out(&report::flow::flow_table(&ir, i, &f));
+                let path = dir.join(&ir.dispatches[i].name).join("flow_buses.csv");
+                if let Err(e) = report::write_atomic(&path, report::flow::buses_csv(&ir, &f).as_bytes()) {
+                    err(&format!("error: cannot write {}: {e}\n", path.display()));
+                    return ExitCode::from(EXIT_IO);
+                }
+            }
+            Err(d) => {
+                print_diags(&[d], &sources);
+                status = ExitCode::from(EXIT_RUN);
+            }
+        }
+    }
+    status
 }
 
 fn progress_bar(total: usize) -> indicatif::ProgressBar {

@@ -157,9 +157,74 @@ pub const ISOLATED_PARAMS: &[ParamSpec] = &[
     p("load", &[], Dim::Power, Bound::NonNegative, "initial load on the unit's rating"),
 ];
 
-/// Generator parameters outside component blocks.
-pub const GENERATOR_PARAMS: &[ParamSpec] =
-    &[p("rating", &["MBASE"], Dim::ApparentPower, Bound::Positive, "rated apparent power (the unit's base)")];
+/// Generator parameters outside component blocks. `rs`/`xs` are on the rating; the power
+/// limits on the system base.
+pub const GENERATOR_PARAMS: &[ParamSpec] = &[
+    p("rating", &["MBASE"], Dim::ApparentPower, Bound::Positive, "rated apparent power (the unit's base)"),
+    p("rs", &["ZR"], Dim::PerUnit, Bound::NonNegative, "source resistance on the rating"),
+    p("xs", &["ZX"], Dim::PerUnit, Bound::Any, "source reactance on the rating"),
+    p("qmax", &["QT"], Dim::ReactivePower, Bound::Any, "maximum reactive power in the power flow"),
+    p("qmin", &["QB"], Dim::ReactivePower, Bound::Any, "minimum reactive power in the power flow"),
+    p("pmax", &["PT"], Dim::Power, Bound::Any, "maximum active power"),
+    p("pmin", &["PB"], Dim::Power, Bound::Any, "minimum active power"),
+];
+
+/// `line` parameters, pu on the system base.
+pub const LINE_PARAMS: &[ParamSpec] = &[
+    p("r", &["R"], Dim::PerUnit, Bound::NonNegative, "series resistance"),
+    p("x", &["X"], Dim::PerUnit, Bound::Any, "series reactance"),
+    p("b", &["B"], Dim::PerUnit, Bound::Any, "total line charging"),
+    p("rating", &[], Dim::ApparentPower, Bound::Positive, "thermal rating"),
+];
+
+/// `transformer` parameters: r, x on the transformer's rating; the magnetising admittance on
+/// the system base.
+pub const TRANSFORMER_PARAMS: &[ParamSpec] = &[
+    p("rating", &["SBASE"], Dim::ApparentPower, Bound::Positive, "rated apparent power (base of r and x)"),
+    p("r", &["R"], Dim::PerUnit, Bound::NonNegative, "series resistance"),
+    p("x", &["X"], Dim::PerUnit, Bound::Any, "series reactance"),
+    p("tap", &["ratio"], Dim::PerUnit, Bound::Positive, "off-nominal turns ratio, from side"),
+    p("shift", &["angle"], Dim::Angle, Bound::Any, "phase shift, positive when the from side leads"),
+    p("gm", &[], Dim::PerUnit, Bound::Any, "magnetising conductance"),
+    p("bm", &[], Dim::PerUnit, Bound::Any, "magnetising susceptance"),
+];
+
+/// `shunt` parameters at 1 pu voltage, system base.
+pub const SHUNT_PARAMS: &[ParamSpec] = &[
+    p("g", &["GL"], Dim::Power, Bound::Any, "conductance: MW absorbed at 1 pu"),
+    p("b", &["BL"], Dim::ReactivePower, Bound::Any, "susceptance: Mvar injected at 1 pu (capacitive > 0)"),
+];
+
+/// `load` parameters at 1 pu voltage, system base (PSS/E's components).
+pub const LOAD_PARAMS: &[ParamSpec] = &[
+    p("p", &["PL"], Dim::Power, Bound::Any, "constant active power"),
+    p("q", &["QL"], Dim::ReactivePower, Bound::Any, "constant reactive power"),
+    p("ip", &["IP"], Dim::Power, Bound::Any, "constant-current active power at 1 pu"),
+    p("iq", &["IQ"], Dim::ReactivePower, Bound::Any, "constant-current reactive power at 1 pu"),
+    p("yp", &["YP"], Dim::Power, Bound::Any, "constant-admittance active power at 1 pu"),
+    p("yq", &["YQ"], Dim::ReactivePower, Bound::Any, "constant-admittance reactive power at 1 pu (absorbed)"),
+    p("kpf", &[], Dim::PerUnit, Bound::Any, "frequency sensitivity of P"),
+    p("kqf", &[], Dim::PerUnit, Bound::Any, "frequency sensitivity of Q"),
+];
+
+/// A generator's entry in a dispatch (system base).
+pub const SETPOINT_PARAMS: &[ParamSpec] = &[
+    p("p", &["PG"], Dim::Power, Bound::Any, "active power"),
+    p("v", &["VS"], Dim::PerUnit, Bound::Positive, "voltage set-point"),
+    p("q", &["QG"], Dim::ReactivePower, Bound::Any, "reactive power (instead of a voltage)"),
+];
+
+/// `scale loads { … }` in a dispatch (system base).
+pub const SCALE_PARAMS: &[ParamSpec] = &[
+    p("p", &[], Dim::Power, Bound::Any, "total active load"),
+    p("q", &[], Dim::ReactivePower, Bound::Any, "total reactive load"),
+];
+
+/// Fault impedance of `fault bus B { … }`, pu on the system base.
+pub const FAULT_PARAMS: &[ParamSpec] = &[
+    p("r", &[], Dim::PerUnit, Bound::NonNegative, "fault resistance"),
+    p("x", &[], Dim::PerUnit, Bound::NonNegative, "fault reactance"),
+];
 
 /// System parameters.
 pub const SYSTEM_PARAMS: &[ParamSpec] = &[
@@ -189,10 +254,8 @@ const ANY: Bound = Bound::Any;
 const NN: Bound = Bound::NonNegative;
 
 /// GENCLS (models.md §4.2); the source impedance comes from the generator (`rs`, `xs`).
-pub const GENCLS_PARAMS: &[ParamSpec] = &[
-    p("H", &[], Dim::Time, NN, "inertia constant (0: infinite bus)"),
-    p("D", &[], Dim::PerUnit, NN, "damping"),
-];
+pub const GENCLS_PARAMS: &[ParamSpec] =
+    &[p("H", &[], Dim::Time, NN, "inertia constant (0: infinite bus)"), p("D", &[], Dim::PerUnit, NN, "damping")];
 
 /// GENROU (models.md §4.4).
 pub const GENROU_PARAMS: &[ParamSpec] = &[

@@ -22,6 +22,10 @@ pub struct Ir {
     pub system: System,
     /// Generators, in declaration order.
     pub generators: Vec<Generator>,
+    /// The network (empty for isolated-unit modules).
+    pub network: Network,
+    /// Dispatches.
+    pub dispatches: Vec<Dispatch>,
     /// Studies, in declaration order.
     pub studies: Vec<Study>,
     /// Parameter sweeps.
@@ -67,15 +71,15 @@ impl Params {
     }
 }
 
-/// A generator's governor.
+/// A model block of a generator: its machine, exciter or governor.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Governor {
+pub struct ModelBlock {
     /// Model and parameters.
     pub params: Params,
     /// Parameters set by a built-in function, evaluated per case (their arguments may be
     /// parameters of the case's unit). Empty in a lowered case: every formula is evaluated.
     pub formulas: Vec<Formula>,
-    /// The `governor MODEL { … }` block.
+    /// The `machine|exciter|governor MODEL { … }` block.
     pub span: Span,
 }
 
@@ -101,15 +105,25 @@ pub enum FormulaArg {
     Param(String),
 }
 
-/// `generator NAME { … }`
+/// `generator NAME [at BUS] { … }`
 #[derive(Debug, Clone, Serialize)]
 pub struct Generator {
     /// Name.
     pub name: String,
     /// Rated apparent power, MVA (the unit's base).
     pub rating_mva: f64,
+    /// Bus index, for a generator of the network.
+    pub bus: Option<usize>,
+    /// Source impedance (PSS/E ZSORCE) on the rating, pu: `(rs, xs)`.
+    pub source: (f64, f64),
+    /// Reactive power limits for the power flow, pu of the system base: `(qmin, qmax)`.
+    pub q_limits: (f64, f64),
+    /// Machine, if any.
+    pub machine: Option<ModelBlock>,
+    /// Exciter, if any.
+    pub exciter: Option<ModelBlock>,
     /// Governor, if any (constant mechanical power without one).
-    pub governor: Option<Governor>,
+    pub governor: Option<ModelBlock>,
     /// The declaration.
     pub span: Span,
 }
@@ -143,11 +157,31 @@ pub struct Event {
 /// What an event does.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub enum EventAction {
-    /// Change the unit's load by `delta` (pu of rating).
+    /// Change a load: the isolated unit's (`load: None`, `delta` in pu of its rating) or a
+    /// network load's (`delta` in pu of the system base, applied to all its components in
+    /// proportion).
     LoadStep {
+        /// Index into the network's loads.
+        load: Option<usize>,
         /// Signed change, pu.
         delta: f64,
     },
+    /// A shunt fault at a bus, admittance `1/(r + jx)` on the system base.
+    Fault {
+        /// Bus index.
+        bus: usize,
+        /// Fault resistance, pu.
+        r: f64,
+        /// Fault reactance, pu.
+        x: f64,
+    },
+    /// The fault at a bus is cleared.
+    ClearFault {
+        /// Bus index.
+        bus: usize,
+    },
+    /// An element is disconnected.
+    Trip(Element),
     /// Set a parameter.
     Set {
         /// What is set.
@@ -155,6 +189,19 @@ pub enum EventAction {
         /// New value, IR units.
         value: f64,
     },
+}
+
+/// A network element that can trip.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Element {
+    /// A line, by index.
+    Line(usize),
+    /// A transformer, by index.
+    Transformer(usize),
+    /// A generator, by index into the IR's generators.
+    Generator(usize),
+    /// A load, by index.
+    Load(usize),
 }
 
 /// The parameter an `at T set PATH = VALUE` event changes.
@@ -200,6 +247,18 @@ pub enum ChannelKind {
     Gate,
     /// Turbine flow q, pu.
     Flow,
+    /// Rotor angle, degrees, in the network frame.
+    Angle,
+    /// Electrical power at the terminals, pu of the rating.
+    Pe,
+    /// Field voltage, pu.
+    Efd,
+    /// Bus voltage magnitude, pu.
+    Voltage,
+    /// Bus frequency (filtered angle derivative), Hz.
+    Frequency,
+    /// Centre-of-inertia frequency, Hz.
+    CoiFrequency,
 }
 
 impl ChannelKind {
@@ -210,16 +269,37 @@ impl ChannelKind {
             ChannelKind::Pm => "pm",
             ChannelKind::Gate => "gate",
             ChannelKind::Flow => "flow",
+            ChannelKind::Angle => "angle",
+            ChannelKind::Pe => "pe",
+            ChannelKind::Efd => "efd",
+            ChannelKind::Voltage => "voltage",
+            ChannelKind::Frequency | ChannelKind::CoiFrequency => "frequency",
         }
     }
 
     /// Unit of the values, for plot axes and tables.
     pub fn unit(self) -> &'static str {
-        "pu"
+        match self {
+            ChannelKind::Angle => "deg",
+            ChannelKind::Frequency | ChannelKind::CoiFrequency => "Hz",
+            _ => "pu",
+        }
     }
 
-    /// All kinds available in this version.
-    pub const ALL: [ChannelKind; 4] = [ChannelKind::Speed, ChannelKind::Pm, ChannelKind::Gate, ChannelKind::Flow];
+    /// Channels of an isolated-unit study.
+    pub const ISOLATED: [ChannelKind; 4] = [ChannelKind::Speed, ChannelKind::Pm, ChannelKind::Gate, ChannelKind::Flow];
+
+    /// Channels of a network study, by the generator (`true`) or the bus they measure.
+    pub const NETWORK: [(ChannelKind, bool); 8] = [
+        (ChannelKind::Speed, true),
+        (ChannelKind::Angle, true),
+        (ChannelKind::Pm, true),
+        (ChannelKind::Pe, true),
+        (ChannelKind::Efd, true),
+        (ChannelKind::Gate, true),
+        (ChannelKind::Voltage, false),
+        (ChannelKind::Frequency, false),
+    ];
 }
 
 /// One recorded channel, e.g. `speed(CHRF_G1)`.
@@ -248,6 +328,24 @@ pub struct Plot {
     pub range: Option<(f64, f64)>,
 }
 
+/// What a case simulates.
+#[derive(Debug, Clone, Serialize)]
+pub enum Config {
+    /// One unit feeding its own load.
+    Isolated(Box<IsolatedUnit>),
+    /// The network with a dispatch.
+    Network(NetworkCase),
+}
+
+/// A network case: the dispatch and the generators with the case's overrides applied.
+#[derive(Debug, Clone, Serialize)]
+pub struct NetworkCase {
+    /// Index into the IR's dispatches.
+    pub dispatch: usize,
+    /// Every generator of the module, overrides applied, in the IR's order.
+    pub generators: Vec<Generator>,
+}
+
 /// One case of a study, fully resolved: the base with the case's overrides applied.
 #[derive(Debug, Clone, Serialize)]
 pub struct Case {
@@ -255,12 +353,30 @@ pub struct Case {
     pub name: String,
     /// Label for plots and tables (the name when none is written).
     pub label: String,
-    /// The unit with this case's values.
-    pub unit: IsolatedUnit,
+    /// What it simulates, with this case's values.
+    pub config: Config,
     /// Events in time order (base events, then the case's, stable for equal times).
     pub events: Vec<Event>,
     /// The `case` statement (the study for `base`).
     pub span: Span,
+}
+
+impl Case {
+    /// The isolated unit, for an isolated-unit case.
+    pub fn isolated(&self) -> Option<&IsolatedUnit> {
+        match &self.config {
+            Config::Isolated(u) => Some(u),
+            Config::Network(_) => None,
+        }
+    }
+
+    /// The isolated unit, mutably.
+    pub fn isolated_mut(&mut self) -> Option<&mut IsolatedUnit> {
+        match &mut self.config {
+            Config::Isolated(u) => Some(u),
+            Config::Network(_) => None,
+        }
+    }
 }
 
 /// `study NAME { … }`
@@ -416,6 +532,127 @@ pub struct Tune {
     pub constraints: Vec<Constraint>,
     /// Declared in the file named on the command line.
     pub in_root: bool,
+    /// The declaration.
+    pub span: Span,
+}
+
+/// `bus NAME VOLTAGE`
+#[derive(Debug, Clone, Serialize)]
+pub struct Bus {
+    /// Name.
+    pub name: String,
+    /// Nominal voltage, kV.
+    pub kv: f64,
+    /// The declaration.
+    pub span: Span,
+}
+
+/// A line or a transformer, on the system base (docs/network-language.md; the reference
+/// models.md §10.1 gives the admittance stamps).
+#[derive(Debug, Clone, Serialize)]
+pub struct Branch {
+    /// Name.
+    pub name: String,
+    /// Line or transformer.
+    pub transformer: bool,
+    /// From bus.
+    pub from: usize,
+    /// To bus.
+    pub to: usize,
+    /// Series resistance, pu on the system base.
+    pub r: f64,
+    /// Series reactance, pu on the system base.
+    pub x: f64,
+    /// Total line charging, pu (lines).
+    pub b: f64,
+    /// Off-nominal turns ratio on the from side (1 for lines).
+    pub tap: f64,
+    /// Phase shift, rad (positive: from side leads).
+    pub shift: f64,
+    /// Magnetising conductance and susceptance at the from side, pu on the system base.
+    pub magnetising: (f64, f64),
+    /// The declaration.
+    pub span: Span,
+}
+
+/// `shunt NAME at BUS { g … b … }`, on the system base.
+#[derive(Debug, Clone, Serialize)]
+pub struct Shunt {
+    /// Name.
+    pub name: String,
+    /// Bus index.
+    pub bus: usize,
+    /// Conductance (absorbs P at 1 pu), pu.
+    pub g: f64,
+    /// Susceptance (injects Q at 1 pu when positive), pu.
+    pub b: f64,
+    /// The declaration.
+    pub span: Span,
+}
+
+/// `load NAME at BUS { … }`: PSS/E components at 1 pu voltage, pu on the system base.
+#[derive(Debug, Clone, Serialize)]
+pub struct Load {
+    /// Name.
+    pub name: String,
+    /// Bus index.
+    pub bus: usize,
+    /// Constant power, `(p, q)`.
+    pub power: (f64, f64),
+    /// Constant current, `(ip, iq)`.
+    pub current: (f64, f64),
+    /// Constant admittance, `(yp, yq)` (yq > 0 absorbs reactive power).
+    pub admittance: (f64, f64),
+    /// Frequency sensitivity of P and Q, pu per pu.
+    pub kf: (f64, f64),
+    /// The declaration.
+    pub span: Span,
+}
+
+/// Buses, branches, shunts and loads. Generators are in [`Ir::generators`] with their bus.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Network {
+    /// Buses.
+    pub buses: Vec<Bus>,
+    /// Lines and transformers.
+    pub branches: Vec<Branch>,
+    /// Fixed shunts.
+    pub shunts: Vec<Shunt>,
+    /// Loads.
+    pub loads: Vec<Load>,
+}
+
+/// How a generator is controlled in the power flow.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Control {
+    /// Voltage set-point, pu (a PV bus, or the slack's voltage).
+    Voltage(f64),
+    /// Reactive power, pu of the system base (a PQ injection).
+    Reactive(f64),
+}
+
+/// One generator's set-point in a dispatch.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Setpoint {
+    /// Index into the IR's generators.
+    pub generator: usize,
+    /// Active power, pu of the system base (ignored for the slack).
+    pub p: f64,
+    /// Voltage or reactive power.
+    pub control: Control,
+}
+
+/// `dispatch NAME { … }`
+#[derive(Debug, Clone, Serialize)]
+pub struct Dispatch {
+    /// Name.
+    pub name: String,
+    /// Slack generators (one per island).
+    pub slack: Vec<usize>,
+    /// One per in-service generator.
+    pub setpoints: Vec<Setpoint>,
+    /// Load totals to scale to, `(p, q)` pu of the system base.
+    pub scale: Option<(f64, f64)>,
     /// The declaration.
     pub span: Span,
 }

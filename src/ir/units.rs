@@ -22,10 +22,17 @@ pub enum Dim {
     Frequency,
     /// A gain per second (a servo gain): `/s`.
     InverseTime,
+    /// Reactive power: `Mvar` (divided by the base in MVA) or `pu`.
+    ReactivePower,
+    /// A nominal voltage: `kV`.
+    Voltage,
+    /// An angle: `deg`, `rad` (stored in radians).
+    Angle,
 }
 
 /// Every unit the language knows, for "did you mean" help.
-pub const KNOWN_UNITS: &[&str] = &["s", "ms", "pu", "%", "pu/s", "%/s", "/s", "MW", "Mvar", "MVA", "kV", "Hz"];
+pub const KNOWN_UNITS: &[&str] =
+    &["s", "ms", "pu", "%", "pu/s", "%/s", "/s", "MW", "Mvar", "MVA", "kV", "Hz", "deg", "rad"];
 
 impl Dim {
     /// Units accepted, in the order shown to users.
@@ -38,6 +45,9 @@ impl Dim {
             Dim::ApparentPower => &["MVA"],
             Dim::Frequency => &["Hz"],
             Dim::InverseTime => &["/s"],
+            Dim::ReactivePower => &["Mvar", "pu"],
+            Dim::Voltage => &["kV"],
+            Dim::Angle => &["deg", "rad"],
         }
     }
 
@@ -55,6 +65,9 @@ impl Dim {
             Dim::ApparentPower => "MVA",
             Dim::Frequency => "Hz",
             Dim::InverseTime => "/s",
+            Dim::ReactivePower => "pu",
+            Dim::Voltage => "kV",
+            Dim::Angle => "rad",
         }
     }
 
@@ -68,11 +81,15 @@ impl Dim {
             Dim::ApparentPower => "an apparent power",
             Dim::Frequency => "a frequency",
             Dim::InverseTime => "a gain per second",
+            Dim::ReactivePower => "a reactive power",
+            Dim::Voltage => "a voltage",
+            Dim::Angle => "an angle",
         }
     }
 }
 
-/// Converts a written quantity. `rating_mva` is the base for `MW` on a device's rating.
+/// Converts a written quantity. `rating_mva` is the base for `MW` and `Mvar`: the device's
+/// rating for device quantities, the system base for network quantities.
 /// `what` names the thing being set, for the message ("Tw", "the end time").
 pub fn convert(q: &Quantity, dim: Dim, rating_mva: Option<f64>, what: &str) -> Result<f64, Diag> {
     let Some(unit) = &q.unit else {
@@ -87,9 +104,11 @@ pub fn convert(q: &Quantity, dim: Dim, rating_mva: Option<f64>, what: &str) -> R
     let factor = match (dim, u) {
         (Dim::Time, "s") | (Dim::PerUnit, "pu") | (Dim::Rate, "pu/s") | (Dim::Power, "pu") => 1.0,
         (Dim::ApparentPower, "MVA") | (Dim::Frequency, "Hz") | (Dim::InverseTime, "/s") => 1.0,
+        (Dim::ReactivePower, "pu") | (Dim::Voltage, "kV") | (Dim::Angle, "rad") => 1.0,
+        (Dim::Angle, "deg") => std::f64::consts::PI / 180.0,
         (Dim::Time, "ms") => 1e-3,
         (Dim::PerUnit, "%") | (Dim::Rate, "%/s") | (Dim::Power, "%") => 1e-2,
-        (Dim::Power, "MW") => match rating_mva {
+        (Dim::Power, "MW") | (Dim::ReactivePower, "Mvar") => match rating_mva {
             Some(r) => 1.0 / r,
             None => return Err(wrong_unit(q, dim, what)),
         },

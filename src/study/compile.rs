@@ -43,7 +43,14 @@ struct UnitDevices {
 
 /// Compiles one case of a study.
 pub fn compile(study: &ir::Study, case: &ir::Case) -> Result<Compiled, Diag> {
-    let unit = &case.unit;
+    match &case.config {
+        ir::Config::Isolated(unit) => compile_isolated(study, case, unit),
+        ir::Config::Network(net) => super::network::compile_network(study, case, net),
+    }
+}
+
+/// Compiles an isolated-unit case.
+fn compile_isolated(study: &ir::Study, case: &ir::Case, unit: &ir::IsolatedUnit) -> Result<Compiled, Diag> {
     let pl0 = unit.load.v;
     let mut b = DaeBuilder::new();
     let name = unit.generator.name.clone();
@@ -52,7 +59,7 @@ pub fn compile(study: &ir::Study, case: &ir::Case) -> Result<Compiled, Diag> {
     // At Δω = 0 the rotor is in equilibrium when Pm0 = PL0.
     let pm0 = pl0;
     let gov = match &unit.generator.governor {
-        Some(g) => governor(g, pm0, case)?,
+        Some(g) => governor(g, pm0, case, &name)?,
         None => Governor {
             device: Device::FixedPower(FixedPower { p0: pm0 }),
             states: Vec::new(),
@@ -97,8 +104,7 @@ struct Governor {
 }
 
 /// Builds and initialises the governor for mechanical power `pm0`.
-fn governor(g: &ir::Governor, pm0: f64, case: &ir::Case) -> Result<Governor, Diag> {
-    let name = &case.unit.generator.name;
+fn governor(g: &ir::ModelBlock, pm0: f64, case: &ir::Case, name: &str) -> Result<Governor, Diag> {
     let value = |p: &str| g.params.get(p).map(|v| v.v);
     let need = |p: &str| value(p).ok_or_else(|| internal(&format!("{} without {p}", g.params.model)));
     match g.params.model {
@@ -147,6 +153,7 @@ fn channel_index(dae: &Dae, ids: &UnitDevices, c: &ir::Channel) -> Result<usize,
         ChannelKind::Pm => (ids.governor, "Pm"),
         ChannelKind::Gate => (ids.governor, "g"),
         ChannelKind::Flow => (ids.governor, "q"),
+        _ => return Err(internal("a network channel in an isolated-unit study")),
     };
     dae.index_of(device, var).ok_or_else(|| {
         Diag::error("freqstudy::not_available", format!("`{}` is not available for this unit", c.name))
@@ -157,7 +164,7 @@ fn channel_index(dae: &Dae, ids: &UnitDevices, c: &ir::Channel) -> Result<usize,
 fn schedule_entry(e: &ir::Event, ids: &UnitDevices) -> Result<Scheduled, Diag> {
     let rotor = ids.rotor.0;
     let (action, label) = match &e.action {
-        EventAction::LoadStep { delta } => (
+        EventAction::LoadStep { delta, .. } => (
             Action::Add { device: rotor, param: isolated_rotor::param::PL, delta: *delta },
             format!("load step {delta:+} pu"),
         ),
@@ -179,11 +186,12 @@ fn schedule_entry(e: &ir::Event, ids: &UnitDevices) -> Result<Scheduled, Diag> {
                 format!("set {unit}.governor.{name} = {value}"),
             )
         }
+        _ => return Err(internal("a network event in an isolated-unit study")),
     };
     Ok(Scheduled { t: e.t, actions: vec![action], label })
 }
 
-fn init_error(e: HygovInitError, case: &ir::Case, gov: &ir::Governor) -> Diag {
+fn init_error(e: HygovInitError, case: &ir::Case, gov: &ir::ModelBlock) -> Diag {
     let HygovInitError::GateOutsideLimits { c0 } = e;
     let at = |n: &str| gov.params.get(n);
     let (gmin, gmax) = (at("Gmin"), at("Gmax"));
@@ -194,7 +202,7 @@ fn init_error(e: HygovInitError, case: &ir::Case, gov: &ir::Governor) -> Diag {
         "freqstudy::init_outside_limits",
         format!("the initial operating point puts the HYGOV gate outside its limits{in_case}"),
     )
-    .label(case.unit.load.span, format!("this load needs c0 = load/At + qNL = {c0:.4}"));
+    .label(case.isolated().map_or(case.span, |u| u.load.span), format!("this load needs c0 = load/At + qNL = {c0:.4}"));
     if let Some(l) = limit {
         d = d.label(l.span, format!("outside [Gmin, Gmax] = [{lo}, {hi}]"));
     }

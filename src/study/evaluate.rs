@@ -8,19 +8,20 @@ use crate::{linear, solver};
 /// `case` with the varied parameters set to `values` (same order as `targets`).
 pub fn variant(case: &Case, targets: &[&ParamTarget], values: &[f64]) -> Case {
     let mut c = case.clone();
+    let span = c.span;
+    let Some(unit) = c.isolated_mut() else { return c };
     for (t, &v) in targets.iter().zip(values) {
-        let span = c.span;
         match t {
             ParamTarget::Governor { param } => {
-                if let Some(g) = &mut c.unit.generator.governor
+                if let Some(g) = &mut unit.generator.governor
                     && let Some(slot) = g.params.values.get_mut(*param)
                 {
                     *slot = Some(Value { v, span });
                 }
             }
-            ParamTarget::Unit(UnitParam::Tm) => c.unit.tm = Value { v, span },
-            ParamTarget::Unit(UnitParam::Kd) => c.unit.kd = Value { v, span },
-            ParamTarget::Unit(UnitParam::Load) => c.unit.load = Value { v, span },
+            ParamTarget::Unit(UnitParam::Tm) => unit.tm = Value { v, span },
+            ParamTarget::Unit(UnitParam::Kd) => unit.kd = Value { v, span },
+            ParamTarget::Unit(UnitParam::Load) => unit.load = Value { v, span },
         }
     }
     c

@@ -5,7 +5,9 @@
 
 pub mod compile;
 pub mod evaluate;
+pub mod flow;
 pub mod metrics;
+pub mod network;
 pub mod optimize;
 pub mod sweep;
 pub mod tune;

@@ -88,6 +88,14 @@ pub enum Item {
     Generator(GeneratorDecl),
     /// `study NAME { ... }`
     Study(StudyDecl),
+    /// `bus NAME VOLTAGE`
+    Bus(BusDecl),
+    /// `line`, `transformer`: a branch between two buses.
+    Branch(BranchDecl),
+    /// `shunt NAME at BUS { … }` or `load NAME at BUS { … }`
+    Attached(AttachedDecl),
+    /// `dispatch NAME { … }`
+    Dispatch(DispatchDecl),
     /// `sweep NAME { ... }`
     Sweep(SweepDecl),
     /// `tune NAME { ... }`
@@ -114,11 +122,89 @@ pub struct SystemDecl {
     pub span: Span,
 }
 
-/// `generator NAME { rating …  governor hygov { … } }`
+/// `bus NAME 60 kV`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BusDecl {
+    /// Bus name.
+    pub name: Ident,
+    /// Nominal voltage.
+    pub voltage: Quantity,
+    /// The whole item.
+    pub span: Span,
+}
+
+/// Which kind of branch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum BranchKind {
+    /// `line A -- B`
+    Line,
+    /// `transformer A -> B`
+    Transformer,
+}
+
+/// `line NAME A -- B { … }` or `transformer NAME A -> B { … }`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BranchDecl {
+    /// Line or transformer.
+    pub kind: BranchKind,
+    /// Branch name.
+    pub name: Ident,
+    /// From bus.
+    pub from: Ident,
+    /// To bus.
+    pub to: Ident,
+    /// Parameters.
+    pub params: Vec<Param>,
+    /// The whole item.
+    pub span: Span,
+}
+
+/// Which kind of element sits at a bus.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum AttachedKind {
+    /// `shunt`
+    Shunt,
+    /// `load`
+    Load,
+}
+
+/// `shunt NAME at BUS { … }`, `load NAME at BUS { … }`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AttachedDecl {
+    /// Shunt or load.
+    pub kind: AttachedKind,
+    /// Element name.
+    pub name: Ident,
+    /// Its bus.
+    pub bus: Ident,
+    /// Parameters.
+    pub params: Vec<Param>,
+    /// The whole item.
+    pub span: Span,
+}
+
+/// `dispatch NAME { slack G  G { p … v … }  scale loads { p … q … } }`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DispatchDecl {
+    /// Dispatch name.
+    pub name: Ident,
+    /// `slack G` statements.
+    pub slack: Vec<Ident>,
+    /// One set-point block per generator.
+    pub generators: Vec<(Ident, Vec<Param>, Span)>,
+    /// `scale loads { … }` statements.
+    pub scale: Vec<(Vec<Param>, Span)>,
+    /// The whole item.
+    pub span: Span,
+}
+
+/// `generator NAME [at BUS] { rating …  governor hygov { … } }`
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GeneratorDecl {
     /// Generator name.
     pub name: Ident,
+    /// The bus it connects to (network studies).
+    pub bus: Option<Ident>,
     /// Its own parameters (`rating`).
     pub params: Vec<Param>,
     /// Machine, exciter and governor blocks.
@@ -178,6 +264,8 @@ pub struct StudyDecl {
 pub enum StudyStmt {
     /// `isolated unit NAME { TM …  KD …  load … }`
     Isolated(IsolatedDecl),
+    /// `dispatch NAME`: a network study and its operating point.
+    Dispatch(Ident),
     /// `simulate END step H`
     Simulate(SimulateDecl),
     /// `at T …`
@@ -226,10 +314,31 @@ pub struct EventDecl {
 /// What an event does.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub enum Action {
-    /// `load step ±ΔP`
+    /// `load step [LOAD] ±ΔP`
     LoadStep {
+        /// The load (network studies; the isolated unit's own load when absent).
+        load: Option<Ident>,
         /// Signed change.
         delta: Quantity,
+    },
+    /// `fault bus B [{ r … x … }]`
+    Fault {
+        /// The faulted bus.
+        bus: Ident,
+        /// Fault impedance.
+        params: Vec<Param>,
+    },
+    /// `clear fault B`
+    ClearFault {
+        /// The bus whose fault is removed.
+        bus: Ident,
+    },
+    /// `trip line|transformer|generator|load NAME`
+    Trip {
+        /// Which kind of element.
+        kind: Spanned<String>,
+        /// Its name.
+        name: Ident,
     },
     /// `set PATH = VALUE`
     Set {

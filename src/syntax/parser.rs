@@ -38,6 +38,22 @@ impl Cx {
             Rule::use_stmt => Item::Use(self.use_stmt(p)),
             Rule::system => Item::System(self.system(p)),
             Rule::generator => Item::Generator(self.generator(p)),
+            Rule::bus => {
+                let span = self.span(&p);
+                let mut name = Spanned::new(String::new(), span);
+                let mut voltage = self.empty_quantity(span);
+                for q in p.into_inner() {
+                    match q.as_rule() {
+                        Rule::name => name = self.ident(q),
+                        Rule::quantity => voltage = self.quantity(q),
+                        _ => {}
+                    }
+                }
+                Item::Bus(BusDecl { name, voltage, span })
+            }
+            Rule::line | Rule::transformer => Item::Branch(self.branch(p)),
+            Rule::shunt | Rule::load_decl => Item::Attached(self.attached(p)),
+            Rule::dispatch => Item::Dispatch(self.dispatch(p)),
             Rule::sweep => {
                 let (name, stmts, span) = self.search(p);
                 Item::Sweep(SweepDecl { name, stmts, span })
@@ -138,20 +154,92 @@ impl Cx {
         Quantity { value, text, unit, span }
     }
 
+    fn branch(&self, p: Pair<Rule>) -> BranchDecl {
+        let span = self.span(&p);
+        let kind = if p.as_rule() == Rule::line { BranchKind::Line } else { BranchKind::Transformer };
+        let mut names = Vec::new();
+        let mut params = Vec::new();
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::name => names.push(self.ident(q)),
+                Rule::block => params = self.block(q),
+                _ => {}
+            }
+        }
+        let mut names = names.into_iter();
+        let mut next = || names.next().unwrap_or_else(|| Spanned::new(String::new(), span));
+        let (name, from, to) = (next(), next(), next());
+        BranchDecl { kind, name, from, to, params, span }
+    }
+
+    fn attached(&self, p: Pair<Rule>) -> AttachedDecl {
+        let span = self.span(&p);
+        let kind = if p.as_rule() == Rule::shunt { AttachedKind::Shunt } else { AttachedKind::Load };
+        let mut names = Vec::new();
+        let mut params = Vec::new();
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::name => names.push(self.ident(q)),
+                Rule::block => params = self.block(q),
+                _ => {}
+            }
+        }
+        let mut names = names.into_iter();
+        let mut next = || names.next().unwrap_or_else(|| Spanned::new(String::new(), span));
+        let (name, bus) = (next(), next());
+        AttachedDecl { kind, name, bus, params, span }
+    }
+
+    fn dispatch(&self, p: Pair<Rule>) -> DispatchDecl {
+        let span = self.span(&p);
+        let mut name = Spanned::new(String::new(), span);
+        let (mut slack, mut generators, mut scale) = (Vec::new(), Vec::new(), Vec::new());
+        for q in p.into_inner() {
+            let qs = self.span(&q);
+            match q.as_rule() {
+                Rule::name => name = self.ident(q),
+                Rule::dispatch_slack => {
+                    slack.extend(q.into_inner().filter(|r| r.as_rule() == Rule::name).map(|r| self.ident(r)))
+                }
+                Rule::dispatch_scale => {
+                    let params =
+                        q.into_inner().find(|r| r.as_rule() == Rule::block).map(|b| self.block(b)).unwrap_or_default();
+                    scale.push((params, qs));
+                }
+                Rule::dispatch_gen => {
+                    let mut g = Spanned::new(String::new(), qs);
+                    let mut params = Vec::new();
+                    for r in q.into_inner() {
+                        match r.as_rule() {
+                            Rule::name => g = self.ident(r),
+                            Rule::block => params = self.block(r),
+                            _ => {}
+                        }
+                    }
+                    generators.push((g, params, qs));
+                }
+                _ => {}
+            }
+        }
+        DispatchDecl { name, slack, generators, scale, span }
+    }
+
     fn generator(&self, p: Pair<Rule>) -> GeneratorDecl {
         let span = self.span(&p);
         let mut name = None;
+        let mut bus = None;
         let mut params = Vec::new();
         let mut components = Vec::new();
         for q in p.into_inner() {
             match q.as_rule() {
-                Rule::name => name = Some(self.ident(q)),
+                Rule::name if name.is_none() => name = Some(self.ident(q)),
+                Rule::name => bus = Some(self.ident(q)),
                 Rule::param => params.push(self.param(q)),
                 Rule::component => components.push(self.component(q)),
                 _ => {}
             }
         }
-        GeneratorDecl { name: name.unwrap_or_else(|| Spanned::new(String::new(), span)), params, components, span }
+        GeneratorDecl { name: name.unwrap_or_else(|| Spanned::new(String::new(), span)), bus, params, components, span }
     }
 
     fn component(&self, p: Pair<Rule>) -> Component {
@@ -284,6 +372,11 @@ impl Cx {
             match q.as_rule() {
                 Rule::name => name = self.ident(q),
                 Rule::isolated => stmts.push(StudyStmt::Isolated(self.isolated(q))),
+                Rule::use_dispatch => {
+                    if let Some(n) = q.into_inner().find(|r| r.as_rule() == Rule::name) {
+                        stmts.push(StudyStmt::Dispatch(self.ident(n)));
+                    }
+                }
                 Rule::simulate => stmts.push(StudyStmt::Simulate(self.simulate(q))),
                 Rule::event => stmts.push(StudyStmt::Event(self.event(q))),
                 Rule::record => stmts.push(StudyStmt::Record(self.record(q))),
@@ -320,19 +413,54 @@ impl Cx {
     fn event(&self, p: Pair<Rule>) -> EventDecl {
         let span = self.span(&p);
         let mut at = self.empty_quantity(span);
-        let mut action = Action::LoadStep { delta: self.empty_quantity(span) };
+        let mut action = Action::LoadStep { load: None, delta: self.empty_quantity(span) };
         for q in p.into_inner() {
             match q.as_rule() {
                 Rule::quantity => at = self.quantity(q),
                 Rule::load_step => {
-                    let delta = q
-                        .into_inner()
-                        .find(|r| r.as_rule() == Rule::quantity)
-                        .map(|r| self.quantity(r))
-                        .unwrap_or_else(|| self.empty_quantity(span));
-                    action = Action::LoadStep { delta };
+                    let mut load = None;
+                    let mut delta = self.empty_quantity(span);
+                    for r in q.into_inner() {
+                        match r.as_rule() {
+                            Rule::name => load = Some(self.ident(r)),
+                            Rule::quantity => delta = self.quantity(r),
+                            _ => {}
+                        }
+                    }
+                    action = Action::LoadStep { load, delta };
                 }
                 Rule::set_action => action = self.set_action(q, span),
+                Rule::fault => {
+                    let mut bus = Spanned::new(String::new(), span);
+                    let mut params = Vec::new();
+                    for r in q.into_inner() {
+                        match r.as_rule() {
+                            Rule::name => bus = self.ident(r),
+                            Rule::block => params = self.block(r),
+                            _ => {}
+                        }
+                    }
+                    action = Action::Fault { bus, params };
+                }
+                Rule::clear_fault => {
+                    let bus = q
+                        .into_inner()
+                        .find(|r| r.as_rule() == Rule::name)
+                        .map_or_else(|| Spanned::new(String::new(), span), |r| self.ident(r));
+                    action = Action::ClearFault { bus };
+                }
+                Rule::trip => {
+                    let mut kind = Spanned::new(String::new(), span);
+                    let mut name = Spanned::new(String::new(), span);
+                    for r in q.into_inner() {
+                        match r.as_rule() {
+                            Rule::element => kind = self.ident(r),
+                            Rule::name => name = self.ident(r),
+                            _ => {}
+                        }
+                    }
+                    action = Action::Trip { kind, name };
+                }
                 _ => {}
             }
         }
@@ -518,6 +646,32 @@ fn rule_phrase(r: Rule) -> &'static str {
         Rule::list => "`in [V, …]`",
         Rule::comparison => "`<=` or `>=`",
         Rule::metric => "a metric such as `min_damping` or `settling_time(speed(G))`",
+        Rule::bus => "`bus NAME VOLTAGE`",
+        Rule::line => "`line NAME FROM -- TO { … }`",
+        Rule::transformer => "`transformer NAME FROM -> TO { … }`",
+        Rule::shunt => "`shunt NAME at BUS { … }`",
+        Rule::load_decl => "`load NAME at BUS { … }`",
+        Rule::dispatch | Rule::dispatch_entry | Rule::dispatch_gen => {
+            "a dispatch entry (`slack G`, `G { p … v … }`, `scale loads { … }`)"
+        }
+        Rule::dispatch_slack => "`slack GENERATOR`",
+        Rule::dispatch_scale => "`scale loads { p … q … }`",
+        Rule::use_dispatch => "`dispatch NAME`",
+        Rule::fault => "`fault bus NAME`",
+        Rule::clear_fault => "`clear fault BUS`",
+        Rule::trip => "`trip line|transformer|generator|load NAME`",
+        Rule::element => "`line`, `transformer`, `generator` or `load`",
+        Rule::kw_bus => "`bus`",
+        Rule::kw_line => "`line`",
+        Rule::kw_transformer => "`transformer`",
+        Rule::kw_shunt => "`shunt`",
+        Rule::kw_dispatch => "`dispatch`",
+        Rule::kw_slack => "`slack`",
+        Rule::kw_scale => "`scale`",
+        Rule::kw_loads => "`loads`",
+        Rule::kw_fault => "`fault`",
+        Rule::kw_clear => "`clear`",
+        Rule::kw_trip => "`trip`",
         Rule::kw_sweep => "`sweep`",
         Rule::kw_tune => "`tune`",
         Rule::kw_vary => "`vary`",

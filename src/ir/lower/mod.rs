@@ -14,6 +14,7 @@ use crate::syntax::Module;
 use crate::syntax::ast::{self, ComponentKind};
 use std::collections::HashMap;
 
+mod network;
 mod search;
 
 /// Lowers a loaded module. Returns the IR when there is no error, and every diagnostic found
@@ -47,6 +48,7 @@ impl Lowerer {
         let mut studies = Vec::new();
         let mut sweeps = Vec::new();
         let mut tunes = Vec::new();
+        let mut net = network::NetworkItems::default();
         for (file, ast) in &module.files {
             let root = *file == module.root;
             for item in &ast.items {
@@ -57,16 +59,24 @@ impl Lowerer {
                     ast::Item::Study(s) => studies.push((s, root)),
                     ast::Item::Sweep(s) => sweeps.push((s, root)),
                     ast::Item::Tune(t) => tunes.push((t, root)),
+                    ast::Item::Bus(b) => net.buses.push(b),
+                    ast::Item::Branch(b) => net.branches.push(b),
+                    ast::Item::Attached(a) => net.attached.push(a),
+                    ast::Item::Dispatch(d) => net.dispatches.push(d),
                 }
             }
         }
         let system = self.system(&systems);
-        let generators = self.generators(&gens);
+        let network = self.network(&net, &system);
+        let generators = self.generators(&gens, &system, &network.buses);
+        let dispatches = self.dispatches(&net.dispatches, &generators, &network, &system);
         self.unique_names(studies.iter().map(|(s, _)| &s.name), "study");
         let declared: Vec<&str> = studies.iter().map(|(s, _)| s.name.node.as_str()).collect();
-        let studies: Vec<Study> = studies.iter().filter_map(|(s, root)| self.study(s, &generators, *root)).collect();
+        let ctx =
+            network::Context { system: &system, network: &network, generators: &generators, dispatches: &dispatches };
+        let studies: Vec<Study> = studies.iter().filter_map(|(s, root)| self.study(s, &ctx, *root)).collect();
         let (sweeps, tunes) = self.searches(&sweeps, &tunes, &studies, &declared);
-        Ir { system, generators, studies, sweeps, tunes }
+        Ir { system, generators, network, dispatches, studies, sweeps, tunes }
     }
 
     fn system(&mut self, decls: &[&ast::SystemDecl]) -> System {
@@ -108,52 +118,78 @@ impl Lowerer {
         }
     }
 
-    fn generators(&mut self, decls: &[&ast::GeneratorDecl]) -> Vec<Generator> {
+    fn generators(&mut self, decls: &[&ast::GeneratorDecl], system: &System, buses: &[Bus]) -> Vec<Generator> {
         self.unique_names(decls.iter().map(|g| &g.name), "generator");
         let mut out: Vec<Generator> = Vec::new();
         for g in decls {
             if out.iter().any(|o| o.name == g.name.node) {
                 continue;
             }
-            if let Some(lowered) = self.generator(g) {
+            if let Some(lowered) = self.generator(g, system, buses) {
                 out.push(lowered);
             }
         }
         out
     }
 
-    fn generator(&mut self, g: &ast::GeneratorDecl) -> Option<Generator> {
+    fn generator(&mut self, g: &ast::GeneratorDecl, system: &System, buses: &[Bus]) -> Option<Generator> {
         let before = self.error_count();
-        let lowered = self.generator_parts(g);
+        let lowered = self.generator_parts(g, system, buses);
         if self.error_count() > before {
             self.broken.push(g.name.node.clone());
         }
         lowered
     }
 
-    fn generator_parts(&mut self, g: &ast::GeneratorDecl) -> Option<Generator> {
+    fn generator_parts(&mut self, g: &ast::GeneratorDecl, system: &System, buses: &[Bus]) -> Option<Generator> {
         let owner = format!("generator {}", g.name.node);
-        let vals = self.block(&g.params, catalog::GENERATOR_PARAMS, None, &owner);
+        let rated = g.params.iter().find(|p| p.name.node == "rating" || p.name.node == "MBASE");
+        // q and p limits are on the system base; rs/xs on the rating (bare pu).
+        let vals = self.block(&g.params, catalog::GENERATOR_PARAMS, Some(system.base_mva), &owner);
         let rating = self.require(vals[0], "rating", "rated apparent power", g.name.span, &owner, "7.1375 MVA");
-        let mut governor = None;
+        let _ = rated;
+        let bus = match &g.bus {
+            Some(b) => Some(self.find_bus(b, buses)?),
+            None => None,
+        };
+        let mut blocks: [Option<ModelBlock>; 3] = [None, None, None];
         for c in &g.components {
-            match c.kind.node {
-                ComponentKind::Governor if governor.is_some() => self.err(
-                    Diag::error("freqstudy::duplicate_name", format!("{} has two governors", g.name.node))
-                        .label(c.span, "second governor block")
-                        .help("a unit has at most one governor; remove one block"),
-                ),
-                _ => {
-                    if let Some((params, formulas)) = self.component(c, rating.map(|r| r.v)) {
-                        governor = Some(Governor { params, formulas, span: c.span });
-                    }
-                }
+            let slot = match c.kind.node {
+                ComponentKind::Machine => 0,
+                ComponentKind::Exciter => 1,
+                ComponentKind::Governor => 2,
+            };
+            if blocks[slot].is_some() {
+                self.err(
+                    Diag::error(
+                        "freqstudy::duplicate_name",
+                        format!("{} has two {} blocks", g.name.node, c.kind.node.keyword()),
+                    )
+                    .label(c.span, format!("second {} block", c.kind.node.keyword()))
+                    .help(format!("a unit has at most one {}; remove one block", c.kind.node.keyword())),
+                );
+                continue;
+            }
+            if let Some((params, formulas)) = self.component(c, rating.map(|r| r.v)) {
+                blocks[slot] = Some(ModelBlock { params, formulas, span: c.span });
             }
         }
+        let [machine, exciter, governor] = blocks;
         if let Some(gov) = &governor {
             self.check_governor(gov, None);
         }
-        Some(Generator { name: g.name.node.clone(), rating_mva: rating?.v, governor, span: g.span })
+        let v = |i: usize, default: f64| vals[i].map_or(default, |x| x.v);
+        Some(Generator {
+            name: g.name.node.clone(),
+            rating_mva: rating?.v,
+            bus,
+            source: (v(1, 0.0), v(2, 0.0)),
+            q_limits: (v(4, f64::NEG_INFINITY), v(3, f64::INFINITY)),
+            machine,
+            exciter,
+            governor,
+            span: g.span,
+        })
     }
 
     /// Lowers a component block of an implemented model; reports the others.
@@ -487,7 +523,7 @@ impl Lowerer {
 
     /// Cross-parameter checks of HYGOV. `case` names the case whose overrides are checked.
     /// Cross-parameter checks of a governor. `case` names the case whose overrides are checked.
-    fn check_governor(&mut self, g: &Governor, case: Option<&str>) {
+    fn check_governor(&mut self, g: &ModelBlock, case: Option<&str>) {
         let p = &g.params;
         let in_case = case.map(|c| format!(" in case `{c}`")).unwrap_or_default();
         if let (Some(gmin), Some(gmax)) = (p.get("Gmin"), p.get("Gmax"))
@@ -520,7 +556,16 @@ impl Lowerer {
         }
     }
 
-    fn study(&mut self, s: &ast::StudyDecl, gens: &[Generator], in_root: bool) -> Option<Study> {
+    fn study(&mut self, s: &ast::StudyDecl, ctx: &network::Context, in_root: bool) -> Option<Study> {
+        let isolated = s.stmts.iter().any(|st| matches!(st, ast::StudyStmt::Isolated(_)));
+        let dispatch = s.stmts.iter().any(|st| matches!(st, ast::StudyStmt::Dispatch(_)));
+        if dispatch || (!isolated && !ctx.dispatches.is_empty()) {
+            return self.network_study(s, ctx, in_root);
+        }
+        self.isolated_study(s, ctx.generators, in_root)
+    }
+
+    fn isolated_study(&mut self, s: &ast::StudyDecl, gens: &[Generator], in_root: bool) -> Option<Study> {
         let mut isolated = Vec::new();
         let mut simulate = Vec::new();
         let mut events = Vec::new();
@@ -535,6 +580,7 @@ impl Lowerer {
                 ast::StudyStmt::Record(r) => records.push(r),
                 ast::StudyStmt::Case(c) => cases.push(c),
                 ast::StudyStmt::Plot(p) => plots.push(p),
+                ast::StudyStmt::Dispatch(_) => {}
             }
         }
         let unit = self
@@ -701,10 +747,22 @@ impl Lowerer {
     fn event(&mut self, e: &ast::EventDecl, unit: &IsolatedUnit, end: f64) -> Option<Event> {
         let t = self.time(&e.at, "the event time", Bound::NonNegative);
         let action = match &e.action {
-            ast::Action::LoadStep { delta } => {
+            ast::Action::LoadStep { load: Some(l), .. } => {
+                self.err(network_only(l.span, "a load step of a named load"));
+                None
+            }
+            ast::Action::Fault { bus, .. } | ast::Action::ClearFault { bus } => {
+                self.err(network_only(bus.span, "a fault"));
+                None
+            }
+            ast::Action::Trip { name, .. } => {
+                self.err(network_only(name.span, "a trip"));
+                None
+            }
+            ast::Action::LoadStep { load: None, delta } => {
                 let spec = ParamSpec { name: "the load step", bound: Bound::Any, ..catalog::ISOLATED_PARAMS[3] };
                 self.value(delta, &spec, Some(unit.generator.rating_mva), "load step")
-                    .map(|v| EventAction::LoadStep { delta: v.v })
+                    .map(|v| EventAction::LoadStep { load: None, delta: v.v })
             }
             ast::Action::Set { path, value } => self.set_action(path, value, unit),
         };
@@ -872,6 +930,7 @@ impl Lowerer {
             ChannelKind::Speed | ChannelKind::Pm => true,
             ChannelKind::Gate => matches!(model, Some("hygov" | "hydro_linear")),
             ChannelKind::Flow => model == Some("hygov"),
+            _ => false,
         };
         if !available && !self.broken.contains(&unit.generator.name) {
             let has = model.map_or_else(|| "has no governor".to_string(), |m| format!("has a {m} governor"));
@@ -902,7 +961,7 @@ impl Lowerer {
     }
 
     fn channel_kind(&mut self, k: &ast::Ident) -> Option<ChannelKind> {
-        if let Some(kind) = ChannelKind::ALL.iter().find(|c| c.keyword() == k.node) {
+        if let Some(kind) = ChannelKind::ISOLATED.iter().find(|c| c.keyword() == k.node) {
             return Some(*kind);
         }
         let network = ["frequency", "voltage", "angle", "pe", "efd", "shed"];
@@ -914,7 +973,7 @@ impl Lowerer {
             );
             return None;
         }
-        let names = ChannelKind::ALL.iter().map(|c| c.keyword());
+        let names = ChannelKind::ISOLATED.iter().map(|c| c.keyword());
         let help = match did_you_mean(&k.node, names) {
             Some(s) => format!("did you mean `{s}`? channels are speed, pm, gate, flow"),
             None => "channels are speed, pm, gate, flow".into(),
@@ -944,7 +1003,7 @@ impl Lowerer {
             return vec![Case {
                 name: BASE_CASE.into(),
                 label: BASE_CASE.into(),
-                unit,
+                config: Config::Isolated(Box::new(unit)),
                 events: sorted(base_events.to_vec()),
                 span: s.span,
             }];
@@ -995,7 +1054,7 @@ impl Lowerer {
         Some(Case {
             name: c.name.node.clone(),
             label: c.label.as_ref().map(|l| l.node.clone()).unwrap_or_else(|| c.name.node.clone()),
-            unit,
+            config: Config::Isolated(Box::new(unit)),
             events: sorted(events),
             span: c.span,
         })
@@ -1245,6 +1304,12 @@ fn out_of_range(q: &ast::Quantity, spec: &ParamSpec, owner: &str) -> Diag {
     Diag::error("freqstudy::out_of_range", format!("{} must be {} {unit}", spec.name, spec.bound.describe()))
         .label(q.span, format!("{} = {}", spec.name, q.text))
         .help(format!("{} is the {} of {owner}{why}", spec.name, spec.meaning))
+}
+
+fn network_only(span: Span, what: &str) -> Diag {
+    Diag::error("freqstudy::not_available", format!("{what} needs a network study"))
+        .label(span, "in an isolated-unit study")
+        .help("an isolated unit has one load and no buses or branches: use `load step ±ΔP` or `set`")
 }
 
 fn bad_path(span: Span, unit: &str) -> Diag {

@@ -242,13 +242,24 @@ impl Lowerer {
     }
 
     fn vary(&mut self, v: &ast::VaryDecl, case: &Case, kind: Kind) -> Option<Varied> {
+        let Some(unit) = case.isolated() else {
+            self.err(
+                Diag::error(
+                    "freqstudy::not_implemented",
+                    format!("a {} of a network study is not implemented yet", kind.keyword()),
+                )
+                .label(v.span, "varies a network case")
+                .help("sweeps and tunes work on isolated-unit studies in this version"),
+            );
+            return None;
+        };
         let label: Vec<&str> = v.path.iter().map(|p| p.node.as_str()).collect();
         let label = label.join(".");
-        let (target, spec) = self.vary_target(v, case)?;
-        let rating = Some(case.unit.generator.rating_mva);
-        let owner = match (&target, &case.unit.generator.governor) {
+        let (target, spec) = self.vary_target(v, unit)?;
+        let rating = Some(unit.generator.rating_mva);
+        let owner = match (&target, &unit.generator.governor) {
             (ParamTarget::Governor { .. }, Some(g)) => format!("governor {}", g.params.model),
-            _ => format!("isolated unit {}", case.unit.generator.name),
+            _ => format!("isolated unit {}", unit.generator.name),
         };
         let convert = |s: &mut Self, q: &ast::Quantity| s.value(q, &spec, rating, &owner).map(|x| x.v);
         let values = match (&v.values, kind) {
@@ -293,7 +304,7 @@ impl Lowerer {
     }
 
     /// `governor.PARAM` or `unit.PARAM` of the case's unit, with the parameter's table entry.
-    fn vary_target(&mut self, v: &ast::VaryDecl, case: &Case) -> Option<(ParamTarget, ParamSpec)> {
+    fn vary_target(&mut self, v: &ast::VaryDecl, unit: &IsolatedUnit) -> Option<(ParamTarget, ParamSpec)> {
         let whole = v.path.first().map(|a| a.span.to(v.path[v.path.len() - 1].span))?;
         let bad = |s: &mut Self| {
             s.err(
@@ -308,14 +319,11 @@ impl Lowerer {
         };
         match part.node.as_str() {
             "governor" => {
-                let Some(gov) = &case.unit.generator.governor else {
+                let Some(gov) = &unit.generator.governor else {
                     self.err(
-                        Diag::error(
-                            "freqstudy::unknown_name",
-                            format!("`{}` has no governor", case.unit.generator.name),
-                        )
-                        .label(part.span, "nothing to vary")
-                        .help("add a `governor` block to the generator"),
+                        Diag::error("freqstudy::unknown_name", format!("`{}` has no governor", unit.generator.name))
+                            .label(part.span, "nothing to vary")
+                            .help("add a `governor` block to the generator"),
                     );
                     return None;
                 };

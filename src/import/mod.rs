@@ -1,0 +1,104 @@
+//! `freqstudy import psse`: PSS/E RAW (revisions 32 to 35) and DYR files to a `.study` file in
+//! the network language (docs/network-language.md).
+//!
+//! # Parser: hand-written, not `powerio`
+//!
+//! `powerio` 0.11.7 reads RAW revisions 32 to 35 and DYR files, three-winding transformers
+//! included, but it is the wrong tool here for three reasons. It gives no byte spans into our
+//! [`SourceMap`], so diagnostics could not point at the offending field (every importer
+//! diagnostic here does). It normalises what it reads into its own network model (merged
+//! taps, its own per-unit choices), while this importer must convert PSS/E's CW/CZ/CM codes to
+//! the study language's transformer exactly and show the arithmetic. And it brings about 80
+//! crates and some 90 s of cold build for what is, for us, a line splitter and a few record
+//! layouts (the fast-moving 0.x API would also have to be followed). The hand parser is
+//! `lex` (fields and spans), `raw` (records by revision, the layouts are tabulated there),
+//! `dyr` (DYR records), `convert` (transformer arithmetic) and `write` (the output text).
+//!
+//! # What is converted
+//!
+//! Case identification (SBASE, BASFRQ), buses, loads, fixed shunts, switched shunts (fixed at
+//! BINIT), generators, non-transformer branches (line shunts GI/BI, GJ/BJ become shunts at the
+//! line ends), v34/v35 system switching devices (as lines of their X), two- and
+//! three-winding transformers (three windings to a star bus), and the DYR records of
+//! GENCLS, GENROU, GENSAL, SEXS, IEEET1, ESAC1A, EXDC2, IEEEX1, TGOV1, IEEEG1, GAST, IEESGO and
+//! HYGOV. Areas, zones, owners, inter-area transfers, dc lines, FACTS and GNE devices,
+//! induction machines, impedance correction tables, multi-section line groupings and
+//! substations are skipped with one warning per non-empty section. Revision 32 is read: its
+//! layout is that of 33 without the trailing fields 33 added (bus voltage limits, INTRPT,
+//! VECGRP) and without the induction machine section.
+
+mod convert;
+mod dyr;
+mod lex;
+mod raw;
+mod write;
+
+#[cfg(test)]
+mod tests;
+
+use crate::diagnostic::{Diag, has_errors};
+use crate::source::{FileId, SourceMap};
+
+/// How loads are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LoadConversion {
+    /// PSS/E's components as written: `p`/`q` constant power, `ip`/`iq` constant current,
+    /// `yp`/`yq` constant admittance.
+    #[default]
+    AsWritten,
+    /// Everything as constant admittance (`yp`/`yq`) drawing the same power at the RAW file's
+    /// bus voltage, as ANDES does in time-domain runs.
+    ConstantImpedance,
+}
+
+/// Options of the import.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ImportOptions {
+    /// Unsupported DYR models become comments (with a warning) instead of errors.
+    pub skip_unsupported: bool,
+    /// How loads are written.
+    pub loads: LoadConversion,
+}
+
+/// A converted case.
+#[derive(Debug, Clone)]
+pub struct Imported {
+    /// The `.study` text.
+    pub study: String,
+    /// What the conversion changed or left out.
+    pub warnings: Vec<Diag>,
+    /// One line: counts of what was converted.
+    pub summary: String,
+}
+
+/// Converts a RAW file (and a DYR file) already in `sources`. On error, every diagnostic
+/// (errors and warnings) is returned.
+pub fn import_psse(
+    sources: &SourceMap,
+    raw: FileId,
+    dyr: Option<FileId>,
+    opts: &ImportOptions,
+) -> Result<Imported, Vec<Diag>> {
+    let mut diags = Vec::new();
+    let raw_file = sources.file(raw);
+    let Some(case) = raw::parse(&raw_file.text, raw, &mut diags) else {
+        return Err(diags);
+    };
+    write::skipped_warnings(&case, &mut diags);
+    let dynamics = match dyr {
+        Some(id) => dyr::parse(&sources.file(id).text, id, &case.generators, opts.skip_unsupported, &mut diags),
+        None => dyr::Dynamics::default(),
+    };
+    let inputs = write::Inputs {
+        raw: &case,
+        dynamics: &dynamics,
+        opts,
+        raw_name: &raw_file.name,
+        dyr_name: dyr.map(|id| sources.file(id).name.as_str()),
+    };
+    let (study, summary) = write::write(&inputs, &mut diags);
+    if has_errors(&diags) {
+        return Err(diags);
+    }
+    Ok(Imported { study, warnings: diags, summary })
+}

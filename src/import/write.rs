@@ -1,0 +1,970 @@
+//! Writing the converted case as a `.study` text (docs/network-language.md): header comment,
+//! `system`, buses, lines, transformers, shunts, loads, generators with their blocks, and the
+//! `dispatch raw` block, each section in file order and aligned in columns.
+
+use super::convert::{self, WindingIn, Xfmr, XfmrError, XfmrIn};
+use super::dyr::Dynamics;
+use super::raw::{Generator, RawCase, Section, Transformer};
+use super::{ImportOptions, LoadConversion};
+use crate::diagnostic::Diag;
+use crate::source::Span;
+use std::collections::{HashMap, HashSet};
+use std::fmt::Write as _;
+
+/// Shortest decimal that reads back as the value rounded to 15 significant digits (so values
+/// computed here print without binary noise: 0.1·3 prints 0.3); `-0` prints `0`.
+pub(crate) fn num(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return "0".to_string();
+    }
+    let rounded: f64 = format!("{x:.14e}").parse().unwrap_or(x);
+    format!("{rounded}")
+}
+
+/// An identifier part: characters outside `[A-Za-z0-9_]` become `_`; empty becomes `default`.
+fn ident_part(s: &str, default: &str) -> String {
+    let t = s.trim();
+    if t.is_empty() {
+        return default.to_string();
+    }
+    t.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '_' }).collect()
+}
+
+/// A string literal of the study language.
+fn quote(s: &str) -> String {
+    let mut out = String::from("\"");
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' | '\r' => out.push(' '),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+/// Text safe inside a `#` comment (one line).
+fn comment_text(s: &str) -> String {
+    s.replace(['\n', '\r'], " ")
+}
+
+/// Rows aligned in columns.
+#[derive(Default)]
+struct Table {
+    rows: Vec<(Vec<String>, Option<String>, bool)>,
+}
+
+impl Table {
+    fn push(&mut self, cells: Vec<String>, comment: Option<String>, active: bool) {
+        self.rows.push((cells, comment, active));
+    }
+
+    fn render(&self, out: &mut String, indent: &str) {
+        let mut widths: Vec<usize> = Vec::new();
+        for (cells, _, _) in &self.rows {
+            for (k, c) in cells.iter().enumerate() {
+                if widths.len() <= k {
+                    widths.push(0);
+                }
+                widths[k] = widths[k].max(c.chars().count());
+            }
+        }
+        for (cells, comment, active) in &self.rows {
+            let mut line = String::new();
+            for (k, c) in cells.iter().enumerate() {
+                if k > 0 {
+                    line.push_str("  ");
+                }
+                line.push_str(c);
+                let last = k + 1 == cells.len();
+                if !last || comment.is_some() {
+                    line.push_str(&" ".repeat(widths[k] - c.chars().count()));
+                }
+            }
+            if let Some(cm) = comment {
+                if !cells.is_empty() {
+                    // Pad the missing columns so the comments line up.
+                    for w in widths.iter().skip(cells.len()) {
+                        line.push_str("  ");
+                        line.push_str(&" ".repeat(*w));
+                    }
+                    line.push_str("  ");
+                }
+                line.push_str("# ");
+                line.push_str(cm);
+            }
+            let line = line.trim_end();
+            out.push_str(indent);
+            if !active {
+                out.push_str("# ");
+            }
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+}
+
+/// Names handed out, so two elements never share one.
+#[derive(Default)]
+struct Names {
+    used: HashSet<String>,
+}
+
+impl Names {
+    fn take(&mut self, wanted: String, span: Span, diags: &mut Vec<Diag>) -> String {
+        if self.used.insert(wanted.clone()) {
+            return wanted;
+        }
+        let mut n = 2;
+        loop {
+            let candidate = format!("{wanted}_{n}");
+            if self.used.insert(candidate.clone()) {
+                diags.push(
+                    Diag::warning("freqstudy::import_renamed", format!("two elements would be named {wanted}; this one is {candidate}"))
+                        .label(span, format!("written as {candidate}"))
+                        .help("circuit and element ids differing only in characters outside [A-Za-z0-9_] map to the same name"),
+                );
+                return candidate;
+            }
+            n += 1;
+        }
+    }
+}
+
+fn bus_name(n: i64) -> String {
+    format!("B{n}")
+}
+
+fn kind_of(ide: i64) -> &'static str {
+    match ide {
+        3 => "swing",
+        2 => "PV",
+        4 => "isolated",
+        _ => "PQ",
+    }
+}
+
+/// Per-section counts for the summary.
+#[derive(Default)]
+struct Counts {
+    buses: usize,
+    star_buses: usize,
+    lines: usize,
+    switches: usize,
+    two_winding: usize,
+    three_winding: usize,
+    fixed_shunts: usize,
+    switched_shunts: usize,
+    line_shunts: usize,
+    loads: usize,
+    generators: usize,
+    blocks: usize,
+    out_of_service: usize,
+}
+
+pub(crate) struct Inputs<'a> {
+    pub raw: &'a RawCase,
+    pub dynamics: &'a Dynamics,
+    pub opts: &'a ImportOptions,
+    pub raw_name: &'a str,
+    pub dyr_name: Option<&'a str>,
+}
+
+struct BusInfo {
+    kv: f64,
+    ide: i64,
+    vm: f64,
+}
+
+/// Converts and writes. Returns the study text and the summary.
+pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String) {
+    let raw = inp.raw;
+    let sbase = raw.case.sbase;
+    let mut names = Names::default();
+    let mut counts = Counts::default();
+
+    // Buses.
+    let mut buses: HashMap<i64, BusInfo> = HashMap::new();
+    let mut first_span: HashMap<i64, Span> = HashMap::new();
+    let mut bus_table = Table::default();
+    for b in &raw.buses {
+        if let Some(prev) = first_span.get(&b.number) {
+            diags.push(
+                Diag::error("freqstudy::import_duplicate_bus", format!("bus {} is defined twice", b.number))
+                    .label(b.span, "second definition")
+                    .label(*prev, "first definition")
+                    .help("bus numbers are unique in a RAW file"),
+            );
+            continue;
+        }
+        first_span.insert(b.number, b.span);
+        buses.insert(b.number, BusInfo { kv: b.base_kv, ide: b.ide, vm: b.vm });
+        let name = names.take(bus_name(b.number), b.span, diags);
+        let active = b.ide != 4;
+        let mut comment = format!("'{}'  {}", comment_text(&b.name), kind_of(b.ide));
+        if !active {
+            comment.push_str(", out of service");
+            counts.out_of_service += 1;
+        } else {
+            counts.buses += 1;
+        }
+        bus_table.push(vec!["bus".into(), name, num(b.base_kv), "kV".into()], Some(comment), active);
+    }
+    let unknown_bus = |n: i64, span: Span, what: &str, diags: &mut Vec<Diag>| -> bool {
+        if buses.contains_key(&n) {
+            return false;
+        }
+        diags.push(
+            Diag::error("freqstudy::import_unknown_bus", format!("{what} refers to bus {n}, which the RAW file does not define"))
+                .label(span, format!("bus {n}"))
+                .help("every bus a record names must be in the bus data"),
+        );
+        true
+    };
+    let isolated = |n: i64| buses.get(&n).is_some_and(|b| b.ide == 4);
+    let state = |status: bool, bus_list: &[i64]| -> Option<String> {
+        if !status {
+            Some("out of service".to_string())
+        } else {
+            bus_list.iter().find(|&&n| isolated(n)).map(|n| format!("out of service: bus {} is isolated", bus_name(*n)))
+        }
+    };
+
+    // Lines and line shunts.
+    let mut line_table = Table::default();
+    let mut line_shunts: Vec<(Vec<String>, Option<String>, bool)> = Vec::new();
+    for br in &raw.branches {
+        let what = if br.switch { "a system switching device" } else { "a branch" };
+        if unknown_bus(br.from, br.span, what, diags) || unknown_bus(br.to, br.span, what, diags) {
+            continue;
+        }
+        let ckt = ident_part(&br.ckt, "1");
+        let name = names.take(format!("L{}_{}_{}", br.from, br.to, ckt), br.span, diags);
+        let off = state(br.status, &[br.from, br.to]);
+        let active = off.is_none();
+        let mut x = br.x;
+        if br.r == 0.0 && br.x == 0.0 {
+            x = 1e-4;
+            diags.push(
+                Diag::warning("freqstudy::import_zero_impedance", format!("{name} has R = X = 0; written with x = 0.0001 pu"))
+                    .label(br.x_span, "X = 0")
+                    .help("PSS/E treats it as a zero-impedance line (below THRSHZ = 0.0001 pu); the study needs a finite impedance"),
+            );
+        }
+        let mut cells = vec![
+            "line".into(),
+            name.clone(),
+            bus_name(br.from),
+            "--".into(),
+            bus_name(br.to),
+            "{".into(),
+            format!("r {} pu", num(br.r)),
+            format!("x {} pu", num(x)),
+            format!("b {} pu", num(br.b)),
+        ];
+        if br.rating > 0.0 {
+            cells.push(format!("rating {} MVA", num(br.rating)));
+        }
+        cells.push("}".into());
+        let mut notes = Vec::new();
+        if !br.name.is_empty() {
+            notes.push(format!("'{}'", comment_text(&br.name)));
+        }
+        if br.switch {
+            notes.push("system switching device".into());
+        }
+        if let Some(o) = &off {
+            notes.push(o.clone());
+            counts.out_of_service += 1;
+        } else if br.switch {
+            counts.switches += 1;
+        } else {
+            counts.lines += 1;
+        }
+        line_table.push(cells, (!notes.is_empty()).then(|| notes.join(", ")), active);
+        for (bus, g, b, end) in [(br.from, br.gi, br.bi, "from"), (br.to, br.gj, br.bj, "to")] {
+            if g != 0.0 || b != 0.0 {
+                let sh = names.take(format!("SH{bus}_{name}"), br.span, diags);
+                if active {
+                    counts.line_shunts += 1;
+                }
+                line_shunts.push((
+                    vec![
+                        "shunt".into(),
+                        sh,
+                        "at".into(),
+                        bus_name(bus),
+                        "{".into(),
+                        format!("g {} MW", num(g * sbase)),
+                        format!("b {} Mvar", num(b * sbase)),
+                        "}".into(),
+                    ],
+                    Some(format!("line shunt of {name} at its {end} end{}", off.as_deref().map(|o| format!(", {o}")).unwrap_or_default())),
+                    active,
+                ));
+            }
+        }
+    }
+
+    // Transformers (and the star buses of three-winding ones).
+    let mut xf_table = Table::default();
+    for t in &raw.transformers {
+        write_transformer(t, &buses, sbase, &mut names, &mut xf_table, &mut bus_table, &mut counts, diags, &isolated);
+    }
+
+    // Shunts.
+    let mut shunt_table = Table::default();
+    for s in &raw.fixed_shunts {
+        if unknown_bus(s.bus, s.span, "a fixed shunt", diags) {
+            continue;
+        }
+        let name = names.take(format!("SH{}_{}", s.bus, ident_part(&s.id, "1")), s.span, diags);
+        let off = state(s.status, &[s.bus]);
+        if off.is_some() {
+            counts.out_of_service += 1;
+        } else {
+            counts.fixed_shunts += 1;
+        }
+        shunt_table.push(
+            vec![
+                "shunt".into(),
+                name,
+                "at".into(),
+                bus_name(s.bus),
+                "{".into(),
+                format!("g {} MW", num(s.gl)),
+                format!("b {} Mvar", num(s.bl)),
+                "}".into(),
+            ],
+            Some(match &off {
+                Some(o) => format!("fixed shunt '{}', {o}", comment_text(&s.id)),
+                None => format!("fixed shunt '{}'", comment_text(&s.id)),
+            }),
+            off.is_none(),
+        );
+    }
+    for s in &raw.switched_shunts {
+        if unknown_bus(s.bus, s.span, "a switched shunt", diags) {
+            continue;
+        }
+        let base = match &s.id {
+            Some(id) if !id.trim().is_empty() && id.trim() != "1" => format!("SW{}_{}", s.bus, ident_part(id, "1")),
+            _ => format!("SW{}", s.bus),
+        };
+        let name = names.take(base, s.span, diags);
+        let off = state(s.status, &[s.bus]);
+        if off.is_some() {
+            counts.out_of_service += 1;
+        } else {
+            counts.switched_shunts += 1;
+        }
+        shunt_table.push(
+            vec![
+                "shunt".into(),
+                name,
+                "at".into(),
+                bus_name(s.bus),
+                "{".into(),
+                "g 0 MW".into(),
+                format!("b {} Mvar", num(s.binit)),
+                "}".into(),
+            ],
+            Some(format!("switched shunt, fixed at BINIT{}", off.map(|o| format!(", {o}")).unwrap_or_default())),
+            s.status && !isolated(s.bus),
+        );
+    }
+    for (cells, comment, active) in line_shunts {
+        shunt_table.push(cells, comment, active);
+    }
+
+    // Loads.
+    let mut load_table = Table::default();
+    for l in &raw.loads {
+        if unknown_bus(l.bus, l.span, "a load", diags) {
+            continue;
+        }
+        let name = names.take(format!("LD{}_{}", l.bus, ident_part(&l.id, "1")), l.span, diags);
+        let off = state(l.status, &[l.bus]);
+        if off.is_some() {
+            counts.out_of_service += 1;
+        } else {
+            counts.loads += 1;
+        }
+        // Study convention: yq > 0 absorbs (inductive); PSS/E's YQ is negative for inductive.
+        let (p, q, ip, iq, yp, yq) = match inp.opts.loads {
+            LoadConversion::AsWritten => (l.pl, l.ql, l.ip, l.iq, l.yp, -l.yq),
+            LoadConversion::ConstantImpedance => {
+                let v = buses.get(&l.bus).map(|b| b.vm).filter(|v| *v > 0.0).unwrap_or(1.0);
+                (0.0, 0.0, 0.0, 0.0, l.yp + l.ip / v + l.pl / (v * v), -l.yq + l.iq / v + l.ql / (v * v))
+            }
+        };
+        let mut cells = vec!["load".into(), name, "at".into(), bus_name(l.bus), "{".into()];
+        let parts = [("p", p, "MW"), ("q", q, "Mvar"), ("ip", ip, "MW"), ("iq", iq, "Mvar"), ("yp", yp, "MW"), ("yq", yq, "Mvar")];
+        let mut any = false;
+        for (key, v, unit) in parts {
+            if v != 0.0 {
+                cells.push(format!("{key} {} {unit}", num(v)));
+                any = true;
+            }
+        }
+        if !any {
+            cells.push("p 0 MW".into());
+        }
+        cells.push("}".into());
+        load_table.push(cells, off, l.status && !isolated(l.bus));
+    }
+
+    // Generators.
+    let mut gen_text = String::new();
+    let mut gen_names: Vec<Option<String>> = Vec::new();
+    let mut stepup: Vec<Span> = Vec::new();
+    let mut remote: Vec<Span> = Vec::new();
+    for (gi, g) in raw.generators.iter().enumerate() {
+        if unknown_bus(g.bus, g.span, "a generator", diags) {
+            gen_names.push(None);
+            continue;
+        }
+        let name = names.take(format!("G{}_{}", g.bus, ident_part(&g.id, "1")), g.span, diags);
+        let off = state(g.status, &[g.bus]);
+        if off.is_none() {
+            counts.generators += 1;
+            if g.rt != 0.0 || g.xt != 0.0 || g.gtap != 1.0 {
+                stepup.push(g.span);
+            }
+            if g.ireg != 0 && g.ireg != g.bus {
+                remote.push(g.span);
+            }
+        } else {
+            counts.out_of_service += 1;
+        }
+        let text = generator_text(g, gi, &name, off.as_deref(), inp, &mut counts, diags);
+        if off.is_some() {
+            for l in text.lines() {
+                gen_text.push_str("# ");
+                gen_text.push_str(l);
+                gen_text.push('\n');
+            }
+        } else {
+            gen_text.push_str(&text);
+        }
+        gen_names.push(if off.is_none() { Some(name) } else { None });
+    }
+    if let Some(first) = stepup.first() {
+        diags.push(
+            Diag::warning(
+                "freqstudy::import_stepup_ignored",
+                format!("{} generator record(s) carry step-up transformer data (RT, XT, GTAP); it is not converted", stepup.len()),
+            )
+            .label(*first, "the first of them")
+            .help("model the step-up transformer as a transformer record if it matters for the study"),
+        );
+    }
+    if let Some(first) = remote.first() {
+        diags.push(
+            Diag::warning(
+                "freqstudy::import_remote_regulation",
+                format!("{} generator(s) regulate a remote bus (IREG); the study holds their own terminal voltage", remote.len()),
+            )
+            .label(*first, "the first of them")
+            .help("the dispatch's v is the generator's VS, applied at its own bus"),
+        );
+    }
+    let unconverted_free: Vec<&super::dyr::Unconverted> =
+        inp.dynamics.unconverted.iter().filter(|u| u.generator.is_none_or(|g| gen_names.get(g).is_none())).collect();
+
+    // Dispatch.
+    let mut dispatch = Table::default();
+    let mut slacks: Vec<String> = Vec::new();
+    let mut swing_buses: Vec<i64> = raw.buses.iter().filter(|b| b.ide == 3).map(|b| b.number).collect();
+    swing_buses.dedup();
+    for &sb in &swing_buses {
+        let found = raw.generators.iter().enumerate().find(|(i, g)| g.bus == sb && gen_names.get(*i).is_some_and(|n| n.is_some()));
+        match found {
+            Some((i, _)) => slacks.push(gen_names[i].clone().unwrap_or_default()),
+            None => {
+                let span = first_span.get(&sb).copied().unwrap_or(Span::new(raw_file(raw), 0, 0));
+                diags.push(
+                    Diag::warning("freqstudy::import_no_slack", format!("swing bus {} has no generator in service", bus_name(sb)))
+                        .label(span, "bus type 3")
+                        .help("the dispatch has no slack for this island; add a generator or pick another swing bus"),
+                );
+            }
+        }
+    }
+    if swing_buses.is_empty() && !raw.buses.is_empty() {
+        diags.push(
+            Diag::warning("freqstudy::import_no_slack", "the RAW file has no swing bus (type 3); the dispatch has no slack")
+                .label(raw.buses[0].span, "no bus of type 3")
+                .help("set the type of the reference bus to 3"),
+        );
+    }
+    for (i, g) in raw.generators.iter().enumerate() {
+        let Some(Some(name)) = gen_names.get(i) else { continue };
+        let ide = buses.get(&g.bus).map(|b| b.ide).unwrap_or(1);
+        let entry = if ide == 2 || ide == 3 {
+            vec![name.clone(), "{".into(), format!("p {} MW", num(g.pg)), format!("v {} pu", num(g.vs)), "}".into()]
+        } else {
+            vec![name.clone(), "{".into(), format!("p {} MW", num(g.pg)), format!("q {} Mvar", num(g.qg)), "}".into()]
+        };
+        let note = if ide == 1 { Some("at a PQ bus (type 1): fixed P and Q".to_string()) } else { None };
+        dispatch.push(entry, note, true);
+    }
+
+    // Assemble.
+    let mut out = String::new();
+    header(&mut out, inp, &counts);
+    let title = raw.case.titles[0].trim();
+    let title = if title.is_empty() { inp.raw_name } else { title };
+    let _ = writeln!(out, "system {} {{", quote(title));
+    let mut sys = Table::default();
+    if let Some(f) = raw.case.frequency {
+        sys.push(vec!["frequency".into(), format!("{} Hz", num(f))], None, true);
+    }
+    sys.push(vec!["base".into(), format!("{} MVA", num(sbase))], None, true);
+    sys.render(&mut out, "    ");
+    out.push_str("}\n");
+    section(&mut out, "Buses", &bus_table);
+    section(&mut out, "Lines", &line_table);
+    section(&mut out, "Transformers", &xf_table);
+    section(&mut out, "Shunts", &shunt_table);
+    section(&mut out, "Loads", &load_table);
+    if !gen_text.is_empty() {
+        out.push_str("\n# Generators\n");
+        out.push_str(&gen_text);
+    }
+    if !unconverted_free.is_empty() {
+        out.push_str("\n# DYR records not converted\n");
+        for u in unconverted_free {
+            let _ = writeln!(out, "# {} (line {}):", u.model, u.line);
+            for l in &u.text {
+                let _ = writeln!(out, "#     {}", comment_text(l));
+            }
+        }
+    }
+    out.push_str("\n# The RAW file's power flow\ndispatch raw {\n");
+    for s in &slacks {
+        let _ = writeln!(out, "    slack {s}");
+    }
+    dispatch.render(&mut out, "    ");
+    out.push_str("}\n");
+    (out, summary(inp, &counts))
+}
+
+fn raw_file(raw: &RawCase) -> crate::source::FileId {
+    raw.buses.first().map(|b| b.span.file).unwrap_or(crate::source::FileId(0))
+}
+
+fn section(out: &mut String, title: &str, table: &Table) {
+    if table.rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(out, "\n# {title}");
+    table.render(out, "");
+}
+
+fn plural(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+fn skipped_list(raw: &RawCase) -> Vec<String> {
+    raw.skipped
+        .iter()
+        .map(|s| {
+            let unit = if s.lines_not_records { plural(s.count, "line", "lines") } else { plural(s.count, "record", "records") };
+            format!("{} ({unit})", s.section.describe())
+        })
+        .collect()
+}
+
+fn header(out: &mut String, inp: &Inputs<'_>, counts: &Counts) {
+    let raw = inp.raw;
+    out.push_str("# Imported from PSS/E by `freqstudy import psse`.\n");
+    let freq = raw.case.frequency.map(|f| format!(", {} Hz", num(f))).unwrap_or_default();
+    let _ = writeln!(
+        out,
+        "# RAW file: {} (revision {}, system base {} MVA{freq})",
+        comment_text(inp.raw_name),
+        raw.case.version,
+        num(raw.case.sbase)
+    );
+    if let Some(d) = inp.dyr_name {
+        let _ = writeln!(
+            out,
+            "# DYR file: {} ({} converted, {} not converted)",
+            comment_text(d),
+            plural(inp.dynamics.blocks.len(), "record", "records"),
+            inp.dynamics.unconverted.len()
+        );
+    }
+    for t in &raw.case.titles {
+        if !t.trim().is_empty() {
+            let _ = writeln!(out, "# Case: {}", comment_text(t.trim()));
+        }
+    }
+    let _ = writeln!(
+        out,
+        "# Loads: {}",
+        match inp.opts.loads {
+            LoadConversion::AsWritten => "PSS/E's components as written (p/q constant power, ip/iq constant current, yp/yq constant admittance)",
+            LoadConversion::ConstantImpedance => "converted to constant admittance (yp/yq) at the RAW file's bus voltages",
+        }
+    );
+    let skipped = skipped_list(raw);
+    if !skipped.is_empty() {
+        let _ = writeln!(out, "# Not converted: {}.", skipped.join(", "));
+    }
+    if counts.line_shunts > 0 {
+        let _ = writeln!(out, "# Line shunts (GI/BI, GJ/BJ) are written as shunts at the line ends.");
+    }
+    if counts.switched_shunts > 0 {
+        let _ = writeln!(out, "# Switched shunts are fixed at their initial value BINIT.");
+    }
+    if counts.out_of_service > 0 {
+        let _ = writeln!(out, "# Elements out of service are written as comments.");
+    }
+}
+
+fn summary(inp: &Inputs<'_>, c: &Counts) -> String {
+    let mut s = format!(
+        "{}, {}, {} ({} two-winding, {} three-winding as {} windings), {}, {}, {}, {}",
+        plural(c.buses + c.star_buses, "bus", "buses"),
+        plural(c.lines + c.switches, "line", "lines"),
+        plural(c.two_winding + 3 * c.three_winding, "transformer", "transformers"),
+        c.two_winding,
+        c.three_winding,
+        3 * c.three_winding,
+        plural(c.fixed_shunts + c.switched_shunts + c.line_shunts, "shunt", "shunts"),
+        plural(c.loads, "load", "loads"),
+        plural(c.generators, "generator", "generators"),
+        plural(c.blocks, "dynamic block", "dynamic blocks"),
+    );
+    let mut details = Vec::new();
+    if c.star_buses > 0 {
+        details.push(format!("{} of the buses are star points", c.star_buses));
+    }
+    if c.switches > 0 {
+        details.push(format!("{} of the lines are switching devices", c.switches));
+    }
+    if c.switched_shunts + c.line_shunts > 0 {
+        details.push(format!("shunts: {} fixed, {} switched, {} line shunts", c.fixed_shunts, c.switched_shunts, c.line_shunts));
+    }
+    if c.out_of_service > 0 {
+        details.push(format!("{} out of service (as comments)", plural(c.out_of_service, "element", "elements")));
+    }
+    let skipped = skipped_list(inp.raw);
+    if !skipped.is_empty() {
+        details.push(format!("not converted: {}", skipped.join(", ")));
+    }
+    if !inp.dynamics.unconverted.is_empty() {
+        let mut models: Vec<String> = Vec::new();
+        for u in &inp.dynamics.unconverted {
+            if !models.contains(&u.model) {
+                models.push(u.model.clone());
+            }
+        }
+        details.push(format!("{} DYR records not converted ({})", inp.dynamics.unconverted.len(), models.join(", ")));
+    }
+    if !details.is_empty() {
+        s.push_str("; ");
+        s.push_str(&details.join("; "));
+    }
+    s
+}
+
+#[allow(clippy::too_many_arguments)]
+fn write_transformer(
+    t: &Transformer,
+    buses: &HashMap<i64, BusInfo>,
+    sbase: f64,
+    names: &mut Names,
+    table: &mut Table,
+    bus_table: &mut Table,
+    counts: &mut Counts,
+    diags: &mut Vec<Diag>,
+    isolated: &dyn Fn(i64) -> bool,
+) {
+    let n = if t.is_three_winding() { 3 } else { 2 };
+    let ends = &t.buses[..n];
+    for &b in ends {
+        if !buses.contains_key(&b) {
+            diags.push(
+                Diag::error("freqstudy::import_unknown_bus", format!("a transformer refers to bus {b}, which the RAW file does not define"))
+                    .label(t.span, format!("bus {b}"))
+                    .help("every bus a record names must be in the bus data"),
+            );
+            return;
+        }
+    }
+    let windings: Vec<WindingIn> = t
+        .windings
+        .iter()
+        .zip(ends)
+        .map(|(w, b)| WindingIn { windv: w.windv, nomv: w.nomv, ang: w.ang, bus_kv: buses[b].kv })
+        .collect();
+    let input = XfmrIn { cw: t.cw, cz: t.cz, cm: t.cm, mag1: t.mag1, mag2: t.mag2, z: &t.z, windings: &windings, sbase };
+    let ckt = ident_part(&t.ckt, "1");
+    let fail = |e: XfmrError, diags: &mut Vec<Diag>| {
+        let XfmrError::NoBaseVoltage(k) = e;
+        let span = t.windings.get(k - 1).map(|w| w.span).unwrap_or(t.span);
+        diags.push(
+            Diag::error(
+                "freqstudy::import_bad_transformer",
+                format!("winding {k}'s ratio is given in kV (CW = {}) but bus {} has no base voltage", t.cw, t.buses[k - 1]),
+            )
+            .label(span, format!("winding {k}"))
+            .label(t.code_spans[0], format!("CW = {}", t.cw))
+            .help("give the bus a base voltage (BASKV), or write the ratio in pu of the bus base (CW = 1)"),
+        );
+    };
+    let bad_z = |diags: &mut Vec<Diag>| {
+        diags.push(
+            Diag::warning("freqstudy::import_impedance_magnitude", "a transformer's |Z| is smaller than its R (CZ = 3); X taken as 0")
+                .label(t.z_span, "load loss and |Z|")
+                .help("with CZ = 3, R is the load loss in W and X the impedance magnitude |Z| in pu on the winding base"),
+        );
+    };
+    let mut note = if t.name.is_empty() { String::new() } else { format!("'{}'", comment_text(&t.name)) };
+    let codes = format!("CW {} CZ {} CM {}", t.cw, t.cz, t.cm);
+    note = if note.is_empty() { codes } else { format!("{note}, {codes}") };
+    if n == 2 {
+        let (xf, bad) = match convert::two_winding(&input) {
+            Ok(v) => v,
+            Err(e) => return fail(e, diags),
+        };
+        if bad {
+            bad_z(diags);
+        }
+        let name = names.take(format!("T{}_{}_{}", t.buses[0], t.buses[1], ckt), t.span, diags);
+        let off = if t.stat == 0 {
+            Some("out of service".to_string())
+        } else {
+            ends.iter().find(|&&b| isolated(b)).map(|b| format!("out of service: bus B{b} is isolated"))
+        };
+        if off.is_some() {
+            counts.out_of_service += 1;
+        } else {
+            counts.two_winding += 1;
+        }
+        let comment = match &off {
+            Some(o) => format!("{note}, {o}"),
+            None => note,
+        };
+        let xf = zero_guard(xf, &name, t, sbase, diags);
+        table.push(xfmr_cells(&name, t.buses[0], &bus_name(t.buses[1]), &xf), Some(comment), off.is_none());
+        return;
+    }
+    let (xfs, bad) = match convert::three_winding(&input) {
+        Ok(v) => v,
+        Err(e) => return fail(e, diags),
+    };
+    if bad {
+        bad_z(diags);
+    }
+    let base = format!("{}_{}_{}_{}", t.buses[0], t.buses[1], t.buses[2], ckt);
+    let star = names.take(format!("B{base}_STAR"), t.span, diags);
+    // STAT: 0 all out, 1 all in, 2 winding 2 out, 3 winding 3 out, 4 winding 1 out.
+    let winding_out = |k: usize| match t.stat {
+        0 => true,
+        2 => k == 1,
+        3 => k == 2,
+        4 => k == 0,
+        _ => false,
+    };
+    let all_out = (0..3).all(|k| winding_out(k) || isolated(t.buses[k]));
+    if all_out {
+        counts.out_of_service += 1;
+    } else {
+        counts.three_winding += 1;
+        counts.star_buses += 1;
+    }
+    bus_table.push(
+        vec!["bus".into(), star.clone(), "1".into(), "kV".into()],
+        Some(format!("star point of three-winding transformer {base}{}", if all_out { ", out of service" } else { "" })),
+        !all_out,
+    );
+    for (k, xf) in xfs.iter().enumerate() {
+        let name = names.take(format!("T{base}_W{}", k + 1), t.span, diags);
+        let off = if winding_out(k) {
+            Some("out of service".to_string())
+        } else if isolated(t.buses[k]) {
+            Some(format!("out of service: bus B{} is isolated", t.buses[k]))
+        } else {
+            None
+        };
+        let comment = format!("winding {} of {note}{}", k + 1, off.as_deref().map(|o| format!(", {o}")).unwrap_or_default());
+        table.push(xfmr_cells(&name, t.buses[k], &star, xf), Some(comment), off.is_none() && !all_out);
+    }
+}
+
+fn zero_guard(mut xf: Xfmr, name: &str, t: &Transformer, sbase: f64, diags: &mut Vec<Diag>) -> Xfmr {
+    if xf.r == 0.0 && xf.x == 0.0 {
+        xf.x = 1e-4 * xf.rating / sbase;
+        diags.push(
+            Diag::warning(
+                "freqstudy::import_zero_impedance",
+                format!("{name} has R = X = 0; written with x = 0.0001 pu on the system base"),
+            )
+                .label(t.z_span, "R1-2 = X1-2 = 0")
+                .help("the study needs a finite impedance"),
+        );
+    }
+    xf
+}
+
+fn xfmr_cells(name: &str, from: i64, to: &str, xf: &Xfmr) -> Vec<String> {
+    let mut cells = vec![
+        "transformer".into(),
+        name.to_string(),
+        bus_name(from),
+        "->".into(),
+        to.to_string(),
+        "{".into(),
+        format!("rating {} MVA", num(xf.rating)),
+        format!("r {} pu", num(xf.r)),
+        format!("x {} pu", num(xf.x)),
+        format!("tap {}", num(xf.tap)),
+    ];
+    if xf.shift != 0.0 {
+        cells.push(format!("shift {} deg", num(xf.shift)));
+    }
+    if xf.gm != 0.0 {
+        cells.push(format!("gm {} pu", num(xf.gm)));
+    }
+    if xf.bm != 0.0 {
+        cells.push(format!("bm {} pu", num(xf.bm)));
+    }
+    cells.push("}".into());
+    cells
+}
+
+/// Wraps `items` into lines of at most `width` characters after `indent`.
+fn wrap(items: &[String], indent: &str, width: usize) -> Vec<String> {
+    let mut lines = Vec::new();
+    let mut cur = String::new();
+    for it in items {
+        if !cur.is_empty() && indent.len() + cur.len() + 2 + it.len() > width {
+            lines.push(std::mem::take(&mut cur));
+        }
+        if !cur.is_empty() {
+            cur.push_str("  ");
+        }
+        cur.push_str(it);
+    }
+    if !cur.is_empty() {
+        lines.push(cur);
+    }
+    lines
+}
+
+fn generator_text(
+    g: &Generator,
+    index: usize,
+    name: &str,
+    off: Option<&str>,
+    inp: &Inputs<'_>,
+    counts: &mut Counts,
+    diags: &mut Vec<Diag>,
+) -> String {
+    let mut out = String::new();
+    let mut comment = format!("RAW id '{}'", comment_text(&g.id));
+    if let Some(o) = off {
+        comment.push_str(", ");
+        comment.push_str(o);
+    }
+    let _ = writeln!(out, "generator {name} at {} {{  # {comment}", bus_name(g.bus));
+    let blocks: Vec<&super::dyr::Block> = inp.dynamics.blocks.iter().filter(|b| b.generator == index).collect();
+    // GENROU and GENSAL need ZSORCE's X = X''d.
+    let mut xs = g.zx;
+    for b in &blocks {
+        if (b.model == "genrou" || b.model == "gensal")
+            && let Some(k) = b.params.iter().position(|p| p.name == "Xd''")
+        {
+            let xdpp = b.values[k];
+            if (xdpp - g.zx).abs() > 1e-9 * xdpp.abs().max(1.0) {
+                diags.push(
+                    Diag::warning(
+                        "freqstudy::import_zsorce_adjusted",
+                        format!("{name}: ZX {} differs from X''d {} of its {}; xs is written as X''d", num(g.zx), num(xdpp), b.model.to_uppercase()),
+                    )
+                    .label(g.span, format!("ZX = {}", num(g.zx)))
+                    .label(b.span, format!("X''d = {}", num(xdpp)))
+                    .help("PSS/E requires ZSORCE = R_a + jX''d for GENROU and GENSAL; so does the study"),
+                );
+                xs = xdpp;
+            }
+        }
+    }
+    let mut t = Table::default();
+    t.push(vec!["rating".into(), format!("{} MVA", num(g.mbase))], None, true);
+    t.push(vec!["rs".into(), format!("{} pu", num(g.zr)), "xs".into(), format!("{} pu", num(xs))], None, true);
+    t.push(vec!["qmax".into(), format!("{} Mvar", num(g.qt)), "qmin".into(), format!("{} Mvar", num(g.qb))], None, true);
+    t.push(vec!["pmax".into(), format!("{} MW", num(g.pt)), "pmin".into(), format!("{} MW", num(g.pb))], None, true);
+    t.render(&mut out, "    ");
+    let mut ordered = blocks.clone();
+    ordered.sort_by_key(|b| match b.kind {
+        crate::syntax::ast::ComponentKind::Machine => 0,
+        crate::syntax::ast::ComponentKind::Exciter => 1,
+        crate::syntax::ast::ComponentKind::Governor => 2,
+    });
+    for b in ordered {
+        if off.is_none() {
+            counts.blocks += 1;
+        }
+        let items: Vec<String> = b
+            .params
+            .iter()
+            .zip(&b.values)
+            .map(|(p, v)| if p.dim.bare_ok() { format!("{} {}", p.name, num(*v)) } else { format!("{} {} {}", p.name, num(*v), p.dim.units()[0]) })
+            .collect();
+        let icons = if b.icons.is_empty() {
+            String::new()
+        } else {
+            format!("  # {}", b.icons.iter().map(|(n, v)| format!("{n} {}", num(*v))).collect::<Vec<_>>().join("  "))
+        };
+        let head = format!("    {} {} {{", b.kind.keyword(), b.model);
+        let one = format!("{head} {} }}{icons}", items.join("  "));
+        if one.len() <= 116 {
+            out.push_str(&one);
+            out.push('\n');
+        } else {
+            let _ = writeln!(out, "{head}{icons}");
+            for l in wrap(&items, "        ", 116) {
+                let _ = writeln!(out, "        {l}");
+            }
+            out.push_str("    }\n");
+        }
+    }
+    for u in inp.dynamics.unconverted.iter().filter(|u| u.generator == Some(index)) {
+        let _ = writeln!(out, "    # {} (DYR line {}), not converted:", u.model, u.line);
+        for l in &u.text {
+            let _ = writeln!(out, "    #     {}", comment_text(l));
+        }
+    }
+    out.push_str("}\n");
+    out
+}
+
+/// Warnings for the sections left out.
+pub(crate) fn skipped_warnings(raw: &RawCase, diags: &mut Vec<Diag>) {
+    for s in &raw.skipped {
+        let what = match s.section {
+            Section::TwoTerminalDc | Section::VscDc | Section::MultiTerminalDc => "dc lines are not modelled",
+            Section::Facts => "FACTS devices are not modelled",
+            Section::Gne => "GNE devices are not modelled",
+            Section::InductionMachine => "induction machines are not modelled",
+            Section::ImpedanceCorrection => "impedance correction tables do not apply to fixed taps",
+            Section::Area | Section::Zone | Section::Owner | Section::InterArea => "the study has no areas, zones or owners",
+            Section::MultiSectionLine => "its sections are converted as the lines and buses they consist of",
+            Section::Substation => "node-breaker substation data is not used",
+            _ => "not used",
+        };
+        let unit = if s.lines_not_records { plural(s.count, "line", "lines") } else { plural(s.count, "record", "records") };
+        diags.push(
+            Diag::warning("freqstudy::import_skipped_section", format!("{} ({unit}) is not converted", s.section.describe()))
+                .label(s.first, "first record of the section")
+                .help(format!("{what}; the output's header lists what was left out")),
+        );
+    }
+}

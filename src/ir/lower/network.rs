@@ -1,0 +1,677 @@
+//! Lowering of the network: buses, branches, shunts, loads, dispatches, and network studies
+//! (docs/network-language.md).
+
+use super::*;
+
+/// The network items of a module, collected in file order.
+#[derive(Default)]
+pub(super) struct NetworkItems<'a> {
+    pub buses: Vec<&'a ast::BusDecl>,
+    pub branches: Vec<&'a ast::BranchDecl>,
+    pub attached: Vec<&'a ast::AttachedDecl>,
+    pub dispatches: Vec<&'a ast::DispatchDecl>,
+}
+
+/// What a study is lowered against.
+pub(super) struct Context<'a> {
+    pub system: &'a System,
+    pub network: &'a Network,
+    pub generators: &'a [Generator],
+    pub dispatches: &'a [Dispatch],
+}
+
+/// Default fault reactance of a bolted fault, pu on the system base (ANDES's default; PSS/E's
+/// scripts use an even larger admittance — the difference is immaterial for the bus voltage).
+pub const BOLTED_FAULT_X: f64 = 1e-4;
+
+impl Lowerer {
+    pub(super) fn network(&mut self, items: &NetworkItems, system: &System) -> Network {
+        self.unique_names(items.buses.iter().map(|b| &b.name), "bus");
+        let mut net = Network::default();
+        for b in &items.buses {
+            if net.buses.iter().any(|x| x.name == b.name.node) {
+                continue;
+            }
+            let spec = ParamSpec {
+                name: "the nominal voltage",
+                aliases: &[],
+                dim: Dim::Voltage,
+                bound: Bound::Positive,
+                meaning: "nominal voltage",
+            };
+            if let Some(v) = self.value(&b.voltage, &spec, None, &format!("bus {}", b.name.node)) {
+                net.buses.push(Bus { name: b.name.node.clone(), kv: v.v, span: b.span });
+            }
+        }
+        self.unique_names(items.branches.iter().map(|b| &b.name), "line or transformer");
+        for b in &items.branches {
+            if net.branches.iter().any(|x| x.name == b.name.node) {
+                continue;
+            }
+            if let Some(branch) = self.branch(b, &net.buses, system) {
+                net.branches.push(branch);
+            }
+        }
+        let loads = items.attached.iter().filter(|a| a.kind == ast::AttachedKind::Load);
+        let shunts = items.attached.iter().filter(|a| a.kind == ast::AttachedKind::Shunt);
+        self.unique_names(loads.clone().map(|a| &a.name), "load");
+        self.unique_names(shunts.clone().map(|a| &a.name), "shunt");
+        for a in &items.attached {
+            let taken = match a.kind {
+                ast::AttachedKind::Load => net.loads.iter().any(|x| x.name == a.name.node),
+                ast::AttachedKind::Shunt => net.shunts.iter().any(|x| x.name == a.name.node),
+            };
+            if taken {
+                continue;
+            }
+            let Some(bus) = self.find_bus(&a.bus, &net.buses) else { continue };
+            match a.kind {
+                ast::AttachedKind::Shunt => {
+                    let v = self.block(
+                        &a.params,
+                        catalog::SHUNT_PARAMS,
+                        Some(system.base_mva),
+                        &format!("shunt {}", a.name.node),
+                    );
+                    let get = |i: usize| v[i].map_or(0.0, |x| x.v);
+                    net.shunts.push(Shunt { name: a.name.node.clone(), bus, g: get(0), b: get(1), span: a.span });
+                }
+                ast::AttachedKind::Load => {
+                    let v = self.block(
+                        &a.params,
+                        catalog::LOAD_PARAMS,
+                        Some(system.base_mva),
+                        &format!("load {}", a.name.node),
+                    );
+                    let get = |i: usize| v[i].map_or(0.0, |x| x.v);
+                    net.loads.push(Load {
+                        name: a.name.node.clone(),
+                        bus,
+                        power: (get(0), get(1)),
+                        current: (get(2), get(3)),
+                        admittance: (get(4), get(5)),
+                        kf: (get(6), get(7)),
+                        span: a.span,
+                    });
+                }
+            }
+        }
+        net
+    }
+
+    fn branch(&mut self, b: &ast::BranchDecl, buses: &[Bus], system: &System) -> Option<Branch> {
+        let transformer = b.kind == ast::BranchKind::Transformer;
+        let owner = format!("{} {}", if transformer { "transformer" } else { "line" }, b.name.node);
+        let from = self.find_bus(&b.from, buses);
+        let to = self.find_bus(&b.to, buses);
+        let specs = if transformer { catalog::TRANSFORMER_PARAMS } else { catalog::LINE_PARAMS };
+        let (vals, written) = self.block_written(&b.params, specs, Some(system.base_mva), &owner);
+        let (from, to) = (from?, to?);
+        if from == to {
+            self.err(
+                Diag::error("freqstudy::same_bus", format!("{owner} connects bus `{}` to itself", b.from.node))
+                    .label(b.to.span, "the same bus as the from side")
+                    .help("a branch joins two different buses; a shunt element at one bus is a `shunt`"),
+            );
+            return None;
+        }
+        let get = |i: usize, d: f64| vals[i].map_or(d, |x| x.v);
+        let (r, x, b_total, tap, shift, magnetising) = if transformer {
+            let rating = self.require(vals[0], "rating", "rated apparent power", b.name.span, &owner, "20 MVA")?.v;
+            // r and x are on the transformer's rating: to the system base.
+            let z = system.base_mva / rating;
+            (get(1, 0.0) * z, get(2, 0.0) * z, 0.0, get(3, 1.0), get(4, 0.0), (get(5, 0.0), get(6, 0.0)))
+        } else {
+            (get(0, 0.0), get(1, 0.0), get(2, 0.0), 1.0, 0.0, (0.0, 0.0))
+        };
+        if written.iter().any(|w| *w) && vals.iter().zip(&written).any(|(v, w)| *w && v.is_none()) {
+            return None;
+        }
+        if r == 0.0 && x == 0.0 {
+            self.err(
+                Diag::error("freqstudy::out_of_range", format!("{owner} has zero impedance"))
+                    .label(b.span, "r = 0 and x = 0")
+                    .help("a branch needs r or x; to join two buses, merge them into one"),
+            );
+            return None;
+        }
+        Some(Branch {
+            name: b.name.node.clone(),
+            transformer,
+            from,
+            to,
+            r,
+            x,
+            b: b_total,
+            tap,
+            shift,
+            magnetising,
+            span: b.span,
+        })
+    }
+
+    pub(super) fn find_bus(&mut self, name: &ast::Ident, buses: &[Bus]) -> Option<usize> {
+        if let Some(i) = buses.iter().position(|b| b.name == name.node) {
+            return Some(i);
+        }
+        let help = match did_you_mean(&name.node, buses.iter().map(|b| b.name.as_str())) {
+            Some(s) => format!("did you mean `{s}`?"),
+            None if buses.is_empty() => "no bus is declared; add `bus NAME 60 kV`".into(),
+            None => "declare the bus with `bus NAME VOLTAGE`".into(),
+        };
+        self.err(
+            Diag::error("freqstudy::unknown_bus", format!("unknown bus `{}`", name.node))
+                .label(name.span, "not declared")
+                .help(help),
+        );
+        None
+    }
+
+    fn find_generator_index(&mut self, name: &ast::Ident, gens: &[Generator]) -> Option<usize> {
+        self.find_generator(name, gens).and_then(|g| gens.iter().position(|x| x.name == g.name))
+    }
+
+    pub(super) fn dispatches(
+        &mut self,
+        decls: &[&ast::DispatchDecl],
+        gens: &[Generator],
+        net: &Network,
+        system: &System,
+    ) -> Vec<Dispatch> {
+        self.unique_names(decls.iter().map(|d| &d.name), "dispatch");
+        let mut out: Vec<Dispatch> = Vec::new();
+        for d in decls {
+            if out.iter().any(|o| o.name == d.name.node) {
+                continue;
+            }
+            if let Some(x) = self.dispatch(d, gens, net, system) {
+                out.push(x);
+            }
+        }
+        out
+    }
+
+    fn dispatch(
+        &mut self,
+        d: &ast::DispatchDecl,
+        gens: &[Generator],
+        net: &Network,
+        system: &System,
+    ) -> Option<Dispatch> {
+        let before = self.error_count();
+        let slack: Vec<usize> = d.slack.iter().filter_map(|s| self.find_generator_index(s, gens)).collect();
+        let mut setpoints: Vec<Setpoint> = Vec::new();
+        for (name, params, span) in &d.generators {
+            let Some(g) = self.find_generator_index(name, gens) else { continue };
+            if gens[g].bus.is_none() {
+                self.err(
+                    Diag::error("freqstudy::unknown_bus", format!("generator `{}` is not on a bus", name.node))
+                        .label(name.span, "no `at BUS`")
+                        .help("write `generator NAME at BUS { … }` to put it in the network"),
+                );
+                continue;
+            }
+            if setpoints.iter().any(|s| s.generator == g) {
+                self.err(
+                    Diag::error(
+                        "freqstudy::duplicate_name",
+                        format!("`{}` has two set-points in dispatch `{}`", name.node, d.name.node),
+                    )
+                    .label(*span, "second set-point")
+                    .help("give each generator one entry"),
+                );
+                continue;
+            }
+            let owner = format!("the set-point of {}", name.node);
+            let v = self.block(params, catalog::SETPOINT_PARAMS, Some(system.base_mva), &owner);
+            let p = v[0].map_or(0.0, |x| x.v);
+            let control = match (v[1], v[2]) {
+                (Some(vs), None) => Control::Voltage(vs.v),
+                (None, Some(q)) => Control::Reactive(q.v),
+                (None, None) if slack.contains(&g) => Control::Voltage(1.0),
+                _ => {
+                    self.err(
+                        Diag::error("freqstudy::conflicting_parameters", format!("{owner} needs either v or q"))
+                            .label(*span, "write one of `v … pu` (voltage control) and `q … Mvar`")
+                            .help("a PV generator holds its voltage (v); a PQ one injects a fixed q"),
+                    );
+                    continue;
+                }
+            };
+            setpoints.push(Setpoint { generator: g, p, control });
+        }
+        for (i, g) in gens.iter().enumerate() {
+            if g.bus.is_some() && !setpoints.iter().any(|s| s.generator == i) {
+                self.err(
+                    Diag::error(
+                        "freqstudy::missing_parameter",
+                        format!("dispatch `{}` has no set-point for `{}`", d.name.node, g.name),
+                    )
+                    .label(d.name.span, format!("needs `{} {{ p … MW  v … pu }}`", g.name))
+                    .help("every generator of the network needs an entry in each dispatch"),
+                );
+            }
+        }
+        if slack.is_empty() && d.slack.is_empty() {
+            self.err(
+                Diag::error("freqstudy::no_slack", format!("dispatch `{}` has no slack generator", d.name.node))
+                    .label(d.name.span, "no `slack` statement")
+                    .help("write `slack GENERATOR`: one generator per island takes up the power balance"),
+            );
+        }
+        let scale = d.scale.first().and_then(|(params, _)| {
+            let v = self.block(params, catalog::SCALE_PARAMS, Some(system.base_mva), "scale loads");
+            Some((v[0]?.v, v[1]?.v))
+        });
+        let _ = net;
+        if self.error_count() > before {
+            return None;
+        }
+        Some(Dispatch { name: d.name.node.clone(), slack, setpoints, scale, span: d.span })
+    }
+
+    /// Lowers a study of the network.
+    pub(super) fn network_study(&mut self, s: &ast::StudyDecl, ctx: &Context, in_root: bool) -> Option<Study> {
+        let mut dispatch_names = Vec::new();
+        let mut simulate = Vec::new();
+        let mut events = Vec::new();
+        let mut records = Vec::new();
+        let mut cases = Vec::new();
+        let mut plots = Vec::new();
+        for st in &s.stmts {
+            match st {
+                ast::StudyStmt::Dispatch(d) => dispatch_names.push(d),
+                ast::StudyStmt::Isolated(i) => self.err(
+                    Diag::error(
+                        "freqstudy::conflicting_parameters",
+                        "a study is either an isolated unit or a network study",
+                    )
+                    .label(i.span, "an isolated unit in a network study")
+                    .help("remove the `dispatch` statement, or move the isolated unit to a study of its own"),
+                ),
+                ast::StudyStmt::Simulate(d) => simulate.push(d),
+                ast::StudyStmt::Event(e) => events.push(e),
+                ast::StudyStmt::Record(r) => records.push(r),
+                ast::StudyStmt::Case(c) => cases.push(c),
+                ast::StudyStmt::Plot(p) => plots.push(p),
+            }
+        }
+        let dispatch = match dispatch_names.as_slice() {
+            [] if ctx.dispatches.len() == 1 => Some(0),
+            [] => {
+                self.err(
+                    Diag::error("freqstudy::missing_statement", format!("study `{}` names no dispatch", s.name.node))
+                        .label(s.name.span, "which operating point?")
+                        .help(format!(
+                            "add `dispatch NAME`; dispatches: {}",
+                            names_list(ctx.dispatches.iter().map(|d| d.name.as_str()))
+                        )),
+                );
+                None
+            }
+            [d, rest @ ..] => {
+                for extra in rest {
+                    self.err(
+                        Diag::error("freqstudy::duplicate_name", "a study has one dispatch")
+                            .label(extra.span, "second `dispatch`")
+                            .help("differences between operating points belong in separate studies"),
+                    );
+                }
+                self.find_dispatch(d, ctx.dispatches)
+            }
+        };
+        let (end, step) =
+            self.one(&simulate, s, "simulate", "simulate 20 s step 5 ms").map_or((None, None), |d| self.simulate(d));
+        let end_known = end;
+        let end = end.unwrap_or(f64::INFINITY);
+        let base_events: Vec<Event> = events.iter().filter_map(|e| self.network_event(e, ctx, end)).collect();
+        let channels = self.network_records(&records, s, ctx);
+        self.unique_names(cases.iter().map(|c| &c.name), "case");
+        let dispatch = dispatch?;
+        let base = NetworkCase { dispatch, generators: ctx.generators.to_vec() };
+        let cases = self.network_cases(&cases, s, &base, &base_events, ctx, end);
+        let plots = self.plots(&plots, &channels, &cases, end);
+        let (end, step) = (end_known?, step?);
+        Some(Study { name: s.name.node.clone(), end, step, channels, cases, plots, span: s.span, in_root })
+    }
+
+    fn find_dispatch(&mut self, n: &ast::Ident, ds: &[Dispatch]) -> Option<usize> {
+        if let Some(i) = ds.iter().position(|d| d.name == n.node) {
+            return Some(i);
+        }
+        let help = match did_you_mean(&n.node, ds.iter().map(|d| d.name.as_str())) {
+            Some(s) => format!("did you mean `{s}`?"),
+            None => format!("dispatches: {}", names_list(ds.iter().map(|d| d.name.as_str()))),
+        };
+        self.err(
+            Diag::error("freqstudy::unknown_name", format!("unknown dispatch `{}`", n.node))
+                .label(n.span, "no such dispatch")
+                .help(help),
+        );
+        None
+    }
+
+    fn network_event(&mut self, e: &ast::EventDecl, ctx: &Context, end: f64) -> Option<Event> {
+        let t = self.time(&e.at, "the event time", Bound::NonNegative);
+        let net = ctx.network;
+        let action = match &e.action {
+            ast::Action::LoadStep { load: Some(name), delta } => {
+                let load = self.find_named(name, net.loads.iter().map(|l| l.name.as_str()), "load");
+                let spec = ParamSpec { name: "the load step", bound: Bound::Any, ..catalog::LOAD_PARAMS[0] };
+                let v = self.value(delta, &spec, Some(ctx.system.base_mva), "load step");
+                Some(EventAction::LoadStep { load: Some(load?), delta: v?.v })
+            }
+            ast::Action::LoadStep { load: None, delta } => {
+                self.err(
+                    Diag::error("freqstudy::missing_parameter", "a network load step names its load")
+                        .label(delta.span, "which load?")
+                        .help("write `load step LOAD ±ΔP`, e.g. `load step LD1 +2 MW`"),
+                );
+                None
+            }
+            ast::Action::Fault { bus, params } => {
+                let b = self.find_bus(bus, &net.buses);
+                let v = self.block(params, catalog::FAULT_PARAMS, None, "the fault");
+                let (r, x) = (v[0].map_or(0.0, |x| x.v), v[1].map_or(BOLTED_FAULT_X, |x| x.v));
+                if r == 0.0 && x == 0.0 {
+                    self.err(
+                        Diag::error("freqstudy::out_of_range", "a fault needs a finite impedance")
+                            .label(bus.span, "r = 0 and x = 0")
+                            .help(format!("leave r and x out for a bolted fault (x = {BOLTED_FAULT_X} pu)")),
+                    );
+                    return None;
+                }
+                b.map(|bus| EventAction::Fault { bus, r, x })
+            }
+            ast::Action::ClearFault { bus } => {
+                self.find_bus(bus, &net.buses).map(|bus| EventAction::ClearFault { bus })
+            }
+            ast::Action::Trip { kind, name } => self.trip(kind, name, ctx).map(EventAction::Trip),
+            ast::Action::Set { path, .. } => {
+                let span = path.first().map_or(e.span, |p| p.span);
+                self.err(
+                    Diag::error(
+                        "freqstudy::not_implemented",
+                        "`set` events are not implemented for network studies yet",
+                    )
+                    .label(span, "here")
+                    .help("network studies take fault, clear, trip and load step events in this version"),
+                );
+                None
+            }
+        };
+        let t = t?;
+        if t > end {
+            self.err(
+                Diag::error("freqstudy::event_after_end", format!("event at {t} s is after the end of the run"))
+                    .label(e.at.span, "after the end")
+                    .help(format!("the run ends at {end} s (`simulate`); move the event or lengthen the run")),
+            );
+            return None;
+        }
+        Some(Event { t, action: action?, span: e.span })
+    }
+
+    fn trip(&mut self, kind: &Spanned<String>, name: &ast::Ident, ctx: &Context) -> Option<Element> {
+        let net = ctx.network;
+        match kind.node.as_str() {
+            "line" | "transformer" => {
+                let want = kind.node == "transformer";
+                let names = net.branches.iter().filter(|b| b.transformer == want).map(|b| b.name.as_str());
+                let i = self.find_named(name, names, &kind.node)?;
+                let index =
+                    net.branches.iter().enumerate().filter(|(_, b)| b.transformer == want).nth(i).map(|(k, _)| k)?;
+                Some(if want { Element::Transformer(index) } else { Element::Line(index) })
+            }
+            "generator" => {
+                let names = ctx.generators.iter().filter(|g| g.bus.is_some()).map(|g| g.name.as_str());
+                let i = self.find_named(name, names, "generator")?;
+                let index =
+                    ctx.generators.iter().enumerate().filter(|(_, g)| g.bus.is_some()).nth(i).map(|(k, _)| k)?;
+                Some(Element::Generator(index))
+            }
+            _ => self.find_named(name, net.loads.iter().map(|l| l.name.as_str()), "load").map(Element::Load),
+        }
+    }
+
+    /// The position of `name` among `names`, or an unknown-name error with "did you mean".
+    fn find_named<'a>(
+        &mut self,
+        name: &ast::Ident,
+        names: impl Iterator<Item = &'a str> + Clone,
+        what: &str,
+    ) -> Option<usize> {
+        if let Some(i) = names.clone().position(|n| n == name.node) {
+            return Some(i);
+        }
+        let help = match did_you_mean(&name.node, names) {
+            Some(s) => format!("did you mean `{s}`?"),
+            None => format!("no {what} of this network is called `{}`", name.node),
+        };
+        self.err(
+            Diag::error("freqstudy::unknown_name", format!("unknown {what} `{}`", name.node))
+                .label(name.span, "not declared")
+                .help(help),
+        );
+        None
+    }
+
+    fn network_records(&mut self, records: &[&ast::RecordDecl], s: &ast::StudyDecl, ctx: &Context) -> Vec<Channel> {
+        if records.is_empty() {
+            self.err(
+                Diag::error("freqstudy::missing_statement", format!("study `{}` records nothing", s.name.node))
+                    .label(s.name.span, "no `record` statement")
+                    .help("add e.g. `record frequency(coi) speed(G*)`"),
+            );
+        }
+        let mut out: Vec<(Channel, Span)> = Vec::new();
+        for c in records.iter().flat_map(|r| &r.channels) {
+            for ch in self.network_channel(c, ctx) {
+                if let Some((_, first)) = out.iter().find(|(o, _)| o.name == ch.name) {
+                    let first = *first;
+                    self.err(
+                        Diag::error("freqstudy::duplicate_name", format!("`{}` is recorded twice", ch.name))
+                            .label(c.span, "recorded again here")
+                            .label(first, "first recorded here")
+                            .help("record each channel once"),
+                    );
+                } else {
+                    out.push((ch, c.span));
+                }
+            }
+        }
+        out.into_iter().map(|(c, _)| c).collect()
+    }
+
+    fn network_channel(&mut self, c: &ast::ChannelRef, ctx: &Context) -> Vec<Channel> {
+        let k = c.kind.node.as_str();
+        if k == "frequency" && c.target.node == "coi" {
+            return vec![Channel {
+                name: "frequency(coi)".into(),
+                kind: ChannelKind::CoiFrequency,
+                device: "coi".into(),
+            }];
+        }
+        let Some(&(kind, of_generator)) = ChannelKind::NETWORK.iter().find(|(ch, _)| ch.keyword() == k) else {
+            let names: Vec<&str> = ChannelKind::NETWORK.iter().map(|(c, _)| c.keyword()).collect();
+            let help = match did_you_mean(k, names.iter().copied()) {
+                Some(s) => format!("did you mean `{s}`? channels: {}", names.join(", ")),
+                None => format!("channels: {}, and frequency(coi)", names.join(", ")),
+            };
+            self.err(
+                Diag::error("freqstudy::unknown_name", format!("unknown channel `{k}`"))
+                    .label(c.kind.span, "no such channel")
+                    .help(help),
+            );
+            return Vec::new();
+        };
+        let devices: Vec<&str> = if of_generator {
+            ctx.generators.iter().filter(|g| g.bus.is_some()).map(|g| g.name.as_str()).collect()
+        } else {
+            ctx.network.buses.iter().map(|b| b.name.as_str()).collect()
+        };
+        let matched: Vec<&str> = devices.iter().copied().filter(|d| glob_match(&c.target.node, d)).collect();
+        if matched.is_empty() {
+            let what = if of_generator { "generator" } else { "bus" };
+            let help = match did_you_mean(&c.target.node, devices.iter().copied()) {
+                Some(s) => format!("did you mean `{s}`? `{k}` is a channel of a {what}"),
+                None => format!("`{k}` is a channel of a {what}"),
+            };
+            self.err(
+                Diag::error("freqstudy::unknown_name", format!("no {what} matches `{}`", c.target.node))
+                    .label(c.target.span, "matches nothing")
+                    .help(help),
+            );
+        }
+        matched.into_iter().map(|d| Channel { name: format!("{k}({d})"), kind, device: d.to_string() }).collect()
+    }
+
+    fn network_cases(
+        &mut self,
+        decls: &[&ast::CaseDecl],
+        s: &ast::StudyDecl,
+        base: &NetworkCase,
+        base_events: &[Event],
+        ctx: &Context,
+        end: f64,
+    ) -> Vec<Case> {
+        let check = |lw: &mut Self, name: &str, events: Vec<Event>| {
+            let events = sorted(events);
+            lw.check_sequence(&events, name, ctx).then_some(events)
+        };
+        if decls.is_empty() {
+            let Some(events) = check(self, BASE_CASE, base_events.to_vec()) else { return Vec::new() };
+            return vec![Case {
+                name: BASE_CASE.into(),
+                label: BASE_CASE.into(),
+                config: Config::Network(base.clone()),
+                events,
+                span: s.span,
+            }];
+        }
+        let mut out: Vec<Case> = Vec::new();
+        for c in decls {
+            if out.iter().any(|o| o.name == c.name.node) {
+                continue;
+            }
+            let before = self.error_count();
+            let mut config = base.clone();
+            let mut events = base_events.to_vec();
+            for st in &c.stmts {
+                match st {
+                    ast::CaseStmt::Governor { pattern, params, .. } => {
+                        self.override_network_governors(&mut config, pattern, params, ctx)
+                    }
+                    ast::CaseStmt::Event(e) => events.extend(self.network_event(e, ctx, end)),
+                    ast::CaseStmt::Isolated(i) => self.err(
+                        Diag::error(
+                            "freqstudy::conflicting_parameters",
+                            "a network case cannot override an isolated unit",
+                        )
+                        .label(i.span, "isolated unit in a network study")
+                        .help("override governors with `governor PATTERN { … }`"),
+                    ),
+                }
+            }
+            let Some(events) = check(self, &c.name.node, events) else { continue };
+            if self.error_count() > before {
+                continue;
+            }
+            out.push(Case {
+                name: c.name.node.clone(),
+                label: c.label.as_ref().map_or_else(|| c.name.node.clone(), |l| l.node.clone()),
+                config: Config::Network(config),
+                events,
+                span: c.span,
+            });
+        }
+        out
+    }
+
+    fn override_network_governors(
+        &mut self,
+        config: &mut NetworkCase,
+        pattern: &Spanned<String>,
+        params: &[ast::Param],
+        ctx: &Context,
+    ) {
+        let hits: Vec<usize> =
+            (0..config.generators.len()).filter(|&i| glob_match(&pattern.node, &config.generators[i].name)).collect();
+        if hits.is_empty() {
+            let help = match did_you_mean(&pattern.node, ctx.generators.iter().map(|g| g.name.as_str())) {
+                Some(s) => format!("did you mean `{s}`?"),
+                None => "the pattern must match at least one generator".into(),
+            };
+            self.err(
+                Diag::error("freqstudy::unknown_name", format!("no generator matches `{}`", pattern.node))
+                    .label(pattern.span, "overrides nothing")
+                    .help(help),
+            );
+            return;
+        }
+        for i in hits {
+            let g = &mut config.generators[i];
+            let rating = g.rating_mva;
+            let Some(gov) = &mut g.governor else { continue };
+            let specs = catalog::model_params(gov.params.model).unwrap_or(&[]);
+            let owner = format!("governor {}", gov.params.model);
+            let b = self.block_full(params, specs, Some(rating), &owner, false);
+            for (k, v) in b.values.into_iter().enumerate() {
+                if v.is_some() {
+                    gov.params.values[k] = v;
+                }
+            }
+        }
+    }
+
+    /// Faults cleared only after they were applied, elements tripped once.
+    fn check_sequence(&mut self, events: &[Event], case: &str, ctx: &Context) -> bool {
+        let before = self.error_count();
+        let mut faulted: Vec<usize> = Vec::new();
+        let mut tripped: Vec<Element> = Vec::new();
+        let in_case = if case == BASE_CASE { String::new() } else { format!(" in case `{case}`") };
+        for e in events {
+            match &e.action {
+                EventAction::Fault { bus, .. } => {
+                    if faulted.contains(bus) {
+                        self.err(
+                            Diag::error(
+                                "freqstudy::event_sequence",
+                                format!("bus `{}` is faulted twice{in_case}", ctx.network.buses[*bus].name),
+                            )
+                            .label(e.span, "already faulted")
+                            .help("clear the first fault before applying another at the same bus"),
+                        );
+                    }
+                    faulted.push(*bus);
+                }
+                EventAction::ClearFault { bus } => {
+                    if let Some(k) = faulted.iter().position(|b| b == bus) {
+                        faulted.remove(k);
+                    } else {
+                        self.err(
+                            Diag::error(
+                                "freqstudy::event_sequence",
+                                format!("no fault to clear at bus `{}`{in_case}", ctx.network.buses[*bus].name),
+                            )
+                            .label(e.span, "nothing to clear")
+                            .help("a `clear fault` follows a `fault bus` at the same bus"),
+                        );
+                    }
+                }
+                EventAction::Trip(el) => {
+                    if tripped.contains(el) {
+                        self.err(
+                            Diag::error("freqstudy::event_sequence", format!("an element is tripped twice{in_case}"))
+                                .label(e.span, "already tripped")
+                                .help("each element trips once; remove one of the events"),
+                        );
+                    }
+                    tripped.push(*el);
+                }
+                _ => {}
+            }
+        }
+        self.error_count() == before
+    }
+}

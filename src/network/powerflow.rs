@@ -1,0 +1,581 @@
+//! Newton–Raphson power flow in polar form: slack, PV (with reactive limits: a generator bus
+//! that reaches a limit becomes PQ at the limit), PQ; loads with their PSS/E components (the
+//! constant-current and constant-admittance parts vary with the voltage). Converges on the
+//! largest mismatch, 1e-8 pu by default.
+
+use super::{Topology, islands, rows, ybus};
+use crate::ir::{Control, Dispatch, Generator, Network};
+use crate::solver::linalg::SparseLu;
+use num_complex::Complex64;
+
+/// Settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlowOptions {
+    /// Largest mismatch accepted, pu.
+    pub tol: f64,
+    /// Newton iterations per solve.
+    pub max_iter: usize,
+    /// PV → PQ switchings allowed.
+    pub max_switches: usize,
+}
+
+impl Default for FlowOptions {
+    fn default() -> Self {
+        FlowOptions { tol: 1e-8, max_iter: 30, max_switches: 20 }
+    }
+}
+
+/// Type of a bus in the power flow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BusType {
+    /// Angle reference and power balance.
+    Slack,
+    /// Voltage held by generators.
+    Pv,
+    /// Given injections.
+    Pq,
+}
+
+/// A solved power flow, system base.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Flow {
+    /// Complex bus voltages.
+    pub v: Vec<Complex64>,
+    /// Final bus types.
+    pub types: Vec<BusType>,
+    /// Active power of every generator (0 for generators not in the network).
+    pub gen_p: Vec<f64>,
+    /// Reactive power of every generator.
+    pub gen_q: Vec<f64>,
+    /// Generators held at a reactive limit.
+    pub at_q_limit: Vec<usize>,
+    /// Factors applied to the loads' P and Q components (dispatch `scale loads`).
+    pub load_scale: (f64, f64),
+    /// Newton iterations in all.
+    pub iterations: usize,
+    /// Largest mismatch at the solution, pu.
+    pub mismatch: f64,
+}
+
+/// Why a power flow has no solution.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FlowError {
+    /// An island (its buses) has no slack generator.
+    NoSlack(Vec<usize>),
+    /// An island has more than one slack.
+    TwoSlacks(Vec<usize>),
+    /// Newton did not converge.
+    Diverged {
+        /// Iterations made.
+        iterations: usize,
+        /// Bus with the largest mismatch.
+        bus: usize,
+        /// Its mismatch, pu.
+        mismatch: f64,
+        /// True for the reactive-power equation.
+        reactive: bool,
+    },
+    /// The Jacobian is singular.
+    Singular,
+}
+
+/// Load totals at 1 pu voltage, `(p, q)`.
+pub fn load_totals(net: &Network) -> (f64, f64) {
+    net.loads.iter().fold((0.0, 0.0), |(p, q), l| {
+        (p + l.power.0 + l.current.0 + l.admittance.0, q + l.power.1 + l.current.1 + l.admittance.1)
+    })
+}
+
+/// The load at each bus as polynomial coefficients in `V`: `(p0, p1, p2, q0, q1, q2)`.
+fn bus_loads(net: &Network, scale: (f64, f64)) -> Vec<[f64; 6]> {
+    let mut out = vec![[0.0; 6]; net.buses.len()];
+    for l in &net.loads {
+        let c = &mut out[l.bus];
+        c[0] += scale.0 * l.power.0;
+        c[1] += scale.0 * l.current.0;
+        c[2] += scale.0 * l.admittance.0;
+        c[3] += scale.1 * l.power.1;
+        c[4] += scale.1 * l.current.1;
+        c[5] += scale.1 * l.admittance.1;
+    }
+    out
+}
+
+struct Problem<'a> {
+    y: Vec<Vec<(usize, Complex64)>>,
+    loads: Vec<[f64; 6]>,
+    /// Specified generation at each bus, `(p, q)`; q only meaningful at PQ buses.
+    generation: Vec<(f64, f64)>,
+    types: Vec<BusType>,
+    dispatch: &'a Dispatch,
+}
+
+impl Problem<'_> {
+    fn n(&self) -> usize {
+        self.types.len()
+    }
+
+    /// Injected power `S_i = V_i·conj((Y V)_i)` at every bus.
+    fn injections(&self, vm: &[f64], va: &[f64]) -> Vec<Complex64> {
+        let v: Vec<Complex64> = vm.iter().zip(va).map(|(m, a)| Complex64::from_polar(*m, *a)).collect();
+        (0..self.n()).map(|i| v[i] * self.y[i].iter().map(|(k, y)| y * v[*k]).sum::<Complex64>().conj()).collect()
+    }
+
+    /// Mismatches `[ΔP_i (non-slack), ΔQ_i (PQ)]` in the unknowns' order.
+    fn mismatch(&self, vm: &[f64], va: &[f64], map: &Map) -> Vec<f64> {
+        let s = self.injections(vm, va);
+        let mut f = vec![0.0; map.len];
+        for i in 0..self.n() {
+            let l = &self.loads[i];
+            let (v1, v2) = (vm[i], vm[i] * vm[i]);
+            if let Some(k) = map.theta[i] {
+                f[k] = s[i].re + (l[0] + l[1] * v1 + l[2] * v2) - self.generation[i].0;
+            }
+            if let Some(k) = map.vm[i] {
+                f[k] = s[i].im + (l[3] + l[4] * v1 + l[5] * v2) - self.generation[i].1;
+            }
+        }
+        f
+    }
+
+    /// Jacobian triplets `(row, col, value)` of [`Self::mismatch`] (polar form).
+    fn jacobian(&self, vm: &[f64], va: &[f64], map: &Map) -> Vec<(usize, usize, f64)> {
+        let s = self.injections(vm, va);
+        let mut t = Vec::new();
+        for i in 0..self.n() {
+            let (rp, rq) = (map.theta[i], map.vm[i]);
+            if rp.is_none() && rq.is_none() {
+                continue;
+            }
+            let l = &self.loads[i];
+            for &(k, y) in &self.y[i] {
+                let (g, b) = (y.re, y.im);
+                let (ct, cv) = (map.theta[k], map.vm[k]);
+                let (dp_dt, dp_dv, dq_dt, dq_dv) = if k == i {
+                    let (p, q, v) = (s[i].re, s[i].im, vm[i]);
+                    (
+                        -q - b * v * v,
+                        p / v + g * v + l[1] + 2.0 * l[2] * v,
+                        p - g * v * v,
+                        q / v - b * v + l[4] + 2.0 * l[5] * v,
+                    )
+                } else {
+                    let a = va[i] - va[k];
+                    let (c, sn) = (a.cos(), a.sin());
+                    let (vi, vk) = (vm[i], vm[k]);
+                    (
+                        vi * vk * (g * sn - b * c),
+                        vi * (g * c + b * sn),
+                        -vi * vk * (g * c + b * sn),
+                        vi * (g * sn - b * c),
+                    )
+                };
+                for (row, col, v) in [(rp, ct, dp_dt), (rp, cv, dp_dv), (rq, ct, dq_dt), (rq, cv, dq_dv)] {
+                    if let (Some(r), Some(c)) = (row, col) {
+                        t.push((r, c, v));
+                    }
+                }
+            }
+        }
+        t
+    }
+}
+
+/// Where each bus's unknowns sit in the Newton vector.
+struct Map {
+    theta: Vec<Option<usize>>,
+    vm: Vec<Option<usize>>,
+    len: usize,
+}
+
+impl Map {
+    fn new(types: &[BusType]) -> Self {
+        let mut len = 0;
+        let mut next = || {
+            len += 1;
+            Some(len - 1)
+        };
+        let theta: Vec<Option<usize>> =
+            types.iter().map(|t| if *t == BusType::Slack { None } else { next() }).collect();
+        let vm: Vec<Option<usize>> = types.iter().map(|t| if *t == BusType::Pq { next() } else { None }).collect();
+        Map { theta, vm, len }
+    }
+}
+
+/// Solves the power flow of `dispatch`.
+pub fn solve(
+    net: &Network,
+    gens: &[Generator],
+    dispatch: &Dispatch,
+    top: &Topology,
+    opts: &FlowOptions,
+) -> Result<Flow, FlowError> {
+    let n = net.buses.len();
+    let totals = load_totals(net);
+    let scale = match dispatch.scale {
+        Some((p, q)) => {
+            (if totals.0 != 0.0 { p / totals.0 } else { 1.0 }, if totals.1 != 0.0 { q / totals.1 } else { 1.0 })
+        }
+        None => (1.0, 1.0),
+    };
+    let mut types = vec![BusType::Pq; n];
+    let mut vm = vec![1.0; n];
+    let mut generation = vec![(0.0, 0.0); n];
+    for sp in &dispatch.setpoints {
+        let Some(bus) = gens[sp.generator].bus else { continue };
+        let slack = dispatch.slack.contains(&sp.generator);
+        if !slack {
+            generation[bus].0 += sp.p;
+        }
+        match sp.control {
+            Control::Voltage(v) => {
+                if types[bus] == BusType::Pq {
+                    vm[bus] = v;
+                }
+                types[bus] = if slack || types[bus] == BusType::Slack { BusType::Slack } else { BusType::Pv };
+            }
+            Control::Reactive(q) => generation[bus].1 += q,
+        }
+        if slack {
+            types[bus] = BusType::Slack;
+        }
+    }
+    check_slacks(net, top, &types)?;
+    let mut problem =
+        Problem { y: rows(n, &ybus(net, top)), loads: bus_loads(net, scale), generation, types, dispatch };
+    let mut va = vec![0.0; n];
+    let mut iterations = 0;
+    let mut at_limit: Vec<usize> = Vec::new();
+    for _ in 0..=opts.max_switches {
+        iterations += newton(&problem, &mut vm, &mut va, opts)?;
+        let switched = enforce_q_limits(&mut problem, gens, &vm, &va, &mut at_limit);
+        if !switched {
+            break;
+        }
+    }
+    let map = Map::new(&problem.types);
+    let mismatch = problem.mismatch(&vm, &va, &map).iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let (gen_p, gen_q) = generator_outputs(&problem, gens, &vm, &va, &at_limit);
+    let v = vm.iter().zip(&va).map(|(m, a)| Complex64::from_polar(*m, *a)).collect();
+    Ok(Flow { v, types: problem.types, gen_p, gen_q, at_q_limit: at_limit, load_scale: scale, iterations, mismatch })
+}
+
+/// Every island needs exactly one slack bus.
+fn check_slacks(net: &Network, top: &Topology, types: &[BusType]) -> Result<(), FlowError> {
+    let isl = islands(net, top);
+    let count = isl.iter().copied().max().map_or(0, |m| m + 1);
+    for k in 0..count {
+        let buses: Vec<usize> = (0..isl.len()).filter(|&i| isl[i] == k).collect();
+        let slacks = buses.iter().filter(|&&i| types[i] == BusType::Slack).count();
+        if slacks == 0 {
+            return Err(FlowError::NoSlack(buses));
+        }
+        if slacks > 1 {
+            return Err(FlowError::TwoSlacks(buses));
+        }
+    }
+    Ok(())
+}
+
+fn newton(p: &Problem, vm: &mut [f64], va: &mut [f64], opts: &FlowOptions) -> Result<usize, FlowError> {
+    let map = Map::new(&p.types);
+    if map.len == 0 {
+        return Ok(0);
+    }
+    let pattern: Vec<(usize, usize)> = p.jacobian(vm, va, &map).iter().map(|&(r, c, _)| (r, c)).collect();
+    let mut lu = SparseLu::new(map.len, &pattern).map_err(|_| FlowError::Singular)?;
+    for it in 0..opts.max_iter {
+        let f = p.mismatch(vm, va, &map);
+        let (worst, m) =
+            f.iter().enumerate().fold((0, 0.0f64), |(wi, w), (i, x)| if x.abs() > w { (i, x.abs()) } else { (wi, w) });
+        if !m.is_finite() {
+            return Err(diverged(p, &map, it, worst, m));
+        }
+        if m <= opts.tol {
+            return Ok(it);
+        }
+        let jac = p.jacobian(vm, va, &map);
+        let values: Vec<f64> = jac.iter().map(|t| t.2).collect();
+        lu.factor(&values).map_err(|_| FlowError::Singular)?;
+        let mut dx = f;
+        lu.solve(&mut dx).map_err(|_| FlowError::Singular)?;
+        for i in 0..p.n() {
+            if let Some(k) = map.theta[i] {
+                va[i] -= dx[k];
+            }
+            if let Some(k) = map.vm[i] {
+                vm[i] -= dx[k];
+            }
+        }
+    }
+    let f = p.mismatch(vm, va, &map);
+    let (worst, m) =
+        f.iter().enumerate().fold((0, 0.0f64), |(wi, w), (i, x)| if x.abs() > w { (i, x.abs()) } else { (wi, w) });
+    Err(diverged(p, &map, opts.max_iter, worst, m))
+}
+
+fn diverged(p: &Problem, map: &Map, iterations: usize, row: usize, mismatch: f64) -> FlowError {
+    let bus = (0..p.n()).find(|&i| map.theta[i] == Some(row) || map.vm[i] == Some(row)).unwrap_or(0);
+    FlowError::Diverged { iterations, bus, mismatch, reactive: map.vm[bus] == Some(row) }
+}
+
+/// Generators at each bus that hold its voltage (not already at a limit).
+fn regulating(p: &Problem, gens: &[Generator], bus: usize, at_limit: &[usize]) -> Vec<usize> {
+    p.dispatch
+        .setpoints
+        .iter()
+        .filter(|s| gens[s.generator].bus == Some(bus) && matches!(s.control, Control::Voltage(_)))
+        .map(|s| s.generator)
+        .filter(|g| !at_limit.contains(g))
+        .collect()
+}
+
+/// The reactive power generators must supply at a bus: injection plus load.
+fn q_needed(p: &Problem, s: Complex64, bus: usize, vm: f64) -> f64 {
+    let l = &p.loads[bus];
+    s.im + l[3] + l[4] * vm + l[5] * vm * vm
+}
+
+/// Turns PV buses whose generators exceed their reactive limits into PQ buses at the limit.
+/// Returns whether anything changed.
+fn enforce_q_limits(p: &mut Problem, gens: &[Generator], vm: &[f64], va: &[f64], at_limit: &mut Vec<usize>) -> bool {
+    let s = p.injections(vm, va);
+    let mut changed = false;
+    for bus in 0..p.n() {
+        if p.types[bus] != BusType::Pv {
+            continue;
+        }
+        let reg = regulating(p, gens, bus, at_limit);
+        let (qmin, qmax) = reg.iter().fold((0.0, 0.0), |(a, b), &g| (a + gens[g].q_limits.0, b + gens[g].q_limits.1));
+        // Reactive power of PQ-controlled and limited generators at this bus is fixed already.
+        let fixed = p.generation[bus].1;
+        let need = q_needed(p, s[bus], bus, vm[bus]) - fixed;
+        let limit = if need > qmax + 1e-9 {
+            Some(qmax)
+        } else if need < qmin - 1e-9 {
+            Some(qmin)
+        } else {
+            None
+        };
+        if let Some(q) = limit {
+            p.types[bus] = BusType::Pq;
+            p.generation[bus].1 = fixed + q;
+            at_limit.extend(reg);
+            changed = true;
+        }
+    }
+    changed
+}
+
+/// P and Q of each generator: dispatched values, with the slack taking the active balance and
+/// voltage-controlling generators sharing a bus's reactive need in proportion to their ranges
+/// (equally when unlimited).
+fn generator_outputs(
+    p: &Problem,
+    gens: &[Generator],
+    vm: &[f64],
+    va: &[f64],
+    at_limit: &[usize],
+) -> (Vec<f64>, Vec<f64>) {
+    let s = p.injections(vm, va);
+    let mut gp = vec![0.0; gens.len()];
+    let mut gq = vec![0.0; gens.len()];
+    for sp in &p.dispatch.setpoints {
+        gp[sp.generator] = sp.p;
+        if let Control::Reactive(q) = sp.control {
+            gq[sp.generator] = q;
+        }
+    }
+    for bus in 0..p.n() {
+        let l = &p.loads[bus];
+        let at_bus: Vec<usize> =
+            p.dispatch.setpoints.iter().map(|s| s.generator).filter(|&g| gens[g].bus == Some(bus)).collect();
+        if p.types[bus] == BusType::Slack {
+            let p_need = s[bus].re + l[0] + l[1] * vm[bus] + l[2] * vm[bus] * vm[bus];
+            let others: f64 = at_bus.iter().filter(|g| !p.dispatch.slack.contains(g)).map(|&g| gp[g]).sum();
+            let slacks: Vec<usize> = at_bus.iter().copied().filter(|g| p.dispatch.slack.contains(g)).collect();
+            for &g in &slacks {
+                gp[g] = (p_need - others) / slacks.len() as f64;
+            }
+        }
+        // Reactive need of voltage-controlling generators (including limited ones at their limit).
+        let controllers: Vec<usize> = at_bus
+            .iter()
+            .copied()
+            .filter(|&g| {
+                p.dispatch.setpoints.iter().any(|s| s.generator == g && matches!(s.control, Control::Voltage(_)))
+            })
+            .collect();
+        if controllers.is_empty() {
+            continue;
+        }
+        let fixed: f64 = at_bus.iter().filter(|g| !controllers.contains(g)).map(|&g| gq[g]).sum();
+        let need = q_needed(p, s[bus], bus, vm[bus]) - fixed;
+        let limited: Vec<usize> = controllers.iter().copied().filter(|g| at_limit.contains(g)).collect();
+        let shares: Vec<f64> = controllers
+            .iter()
+            .map(|&g| {
+                let (lo, hi) = gens[g].q_limits;
+                if (hi - lo).is_finite() && hi > lo { hi - lo } else { 1.0 }
+            })
+            .collect();
+        let total: f64 = shares.iter().sum();
+        let _ = limited;
+        for (k, &g) in controllers.iter().enumerate() {
+            gq[g] = need * shares[k] / total;
+        }
+    }
+    (gp, gq)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ir::{Branch, Bus, Generator, Load, Setpoint};
+    use crate::source::{FileId, Span};
+
+    fn span() -> Span {
+        Span::new(FileId(0), 0, 0)
+    }
+
+    fn generator(name: &str, bus: usize, q: (f64, f64)) -> Generator {
+        Generator {
+            name: name.into(),
+            rating_mva: 100.0,
+            bus: Some(bus),
+            source: (0.0, 0.0),
+            q_limits: q,
+            machine: None,
+            exciter: None,
+            governor: None,
+            span: span(),
+        }
+    }
+
+    /// Two buses joined by x = 0.1 pu; slack at 1.0 pu feeding a PQ load p + jq at bus 2.
+    fn two_bus(p: f64, q: f64) -> (Network, Vec<Generator>, Dispatch) {
+        let bus = |n: &str| Bus { name: n.into(), kv: 100.0, span: span() };
+        let net = Network {
+            buses: vec![bus("A"), bus("B")],
+            branches: vec![Branch {
+                name: "L".into(),
+                transformer: false,
+                from: 0,
+                to: 1,
+                r: 0.0,
+                x: 0.1,
+                b: 0.0,
+                tap: 1.0,
+                shift: 0.0,
+                magnetising: (0.0, 0.0),
+                span: span(),
+            }],
+            shunts: vec![],
+            loads: vec![Load {
+                name: "LD".into(),
+                bus: 1,
+                power: (p, q),
+                current: (0.0, 0.0),
+                admittance: (0.0, 0.0),
+                kf: (0.0, 0.0),
+                span: span(),
+            }],
+        };
+        let gens = vec![generator("G", 0, (f64::NEG_INFINITY, f64::INFINITY))];
+        let d = Dispatch {
+            name: "d".into(),
+            slack: vec![0],
+            setpoints: vec![Setpoint { generator: 0, p: 0.0, control: Control::Voltage(1.0) }],
+            scale: None,
+            span: span(),
+        };
+        (net, gens, d)
+    }
+
+    #[test]
+    fn two_bus_matches_the_closed_form() {
+        // Lossless line, load P at unity power factor: P = V1 V2 sin δ / X and, with Q = 0,
+        // V2² − V1 V2 cos δ = 0 ⇒ V2 = V1 cos δ, P = V1² sin 2δ / (2X).
+        let (net, gens, d) = two_bus(2.0, 0.0);
+        let f = solve(&net, &gens, &d, &Topology::intact(&net), &FlowOptions::default()).expect("converges");
+        let delta = -f.v[1].arg();
+        assert!((2.0 - (2.0 * delta).sin() / (2.0 * 0.1)).abs() < 1e-9, "δ = {delta}");
+        assert!((f.v[1].norm() - delta.cos()).abs() < 1e-9);
+        assert!(f.mismatch <= 1e-8);
+        // The slack supplies the load exactly (no losses) and the line's reactive losses.
+        assert!((f.gen_p[0] - 2.0).abs() < 1e-8);
+        let i = (f.v[0] - f.v[1]) / Complex64::new(0.0, 0.1);
+        assert!((f.gen_q[0] - 0.1 * i.norm_sqr()).abs() < 1e-8);
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let (mut net, gens, d) = two_bus(1.2, 0.4);
+        net.loads[0].current = (0.3, 0.1);
+        net.loads[0].admittance = (0.2, -0.05);
+        net.branches[0].r = 0.02;
+        net.branches[0].b = 0.05;
+        let top = Topology::intact(&net);
+        let n = net.buses.len();
+        let p = Problem {
+            y: rows(n, &ybus(&net, &top)),
+            loads: bus_loads(&net, (1.0, 1.0)),
+            generation: vec![(0.0, 0.0); n],
+            types: vec![BusType::Slack, BusType::Pq],
+            dispatch: &d,
+        };
+        let _ = gens;
+        let map = Map::new(&p.types);
+        let (vm, va) = (vec![1.02, 0.97], vec![0.0, -0.12]);
+        let jac = p.jacobian(&vm, &va, &map);
+        let mut dense = vec![0.0; map.len * map.len];
+        for (r, c, v) in jac {
+            dense[r * map.len + c] += v;
+        }
+        let h = 1e-7;
+        for (col, (bus, is_v)) in [(1usize, false), (1, true)].iter().enumerate() {
+            let (mut vmp, mut vap) = (vm.clone(), va.clone());
+            if *is_v {
+                vmp[*bus] += h
+            } else {
+                vap[*bus] += h
+            }
+            let (mut vmm, mut vam) = (vm.clone(), va.clone());
+            if *is_v {
+                vmm[*bus] -= h
+            } else {
+                vam[*bus] -= h
+            }
+            let (fp, fm) = (p.mismatch(&vmp, &vap, &map), p.mismatch(&vmm, &vam, &map));
+            for row in 0..map.len {
+                let fd = (fp[row] - fm[row]) / (2.0 * h);
+                assert!(
+                    (dense[row * map.len + col] - fd).abs() < 1e-6,
+                    "J[{row},{col}] {} vs {fd}",
+                    dense[row * map.len + col]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_pv_bus_at_its_reactive_limit_becomes_pq() {
+        // A PV generator at bus B holding 1.0 pu against a reactive load it cannot supply.
+        let (net, mut gens, mut d) = two_bus(0.5, 0.8);
+        gens.push(generator("G2", 1, (-0.2, 0.3)));
+        d.setpoints.push(Setpoint { generator: 1, p: 0.5, control: Control::Voltage(1.0) });
+        let f = solve(&net, &gens, &d, &Topology::intact(&net), &FlowOptions::default()).expect("converges");
+        assert_eq!(f.types[1], BusType::Pq);
+        assert_eq!(f.at_q_limit, vec![1]);
+        assert!((f.gen_q[1] - 0.3).abs() < 1e-9);
+        assert!(f.v[1].norm() < 1.0, "the voltage sags once the limit holds");
+    }
+
+    #[test]
+    fn an_island_without_slack_is_reported() {
+        let (net, gens, d) = two_bus(0.5, 0.0);
+        let mut top = Topology::intact(&net);
+        top.branch_in[0] = false;
+        assert_eq!(solve(&net, &gens, &d, &top, &FlowOptions::default()), Err(FlowError::NoSlack(vec![1])));
+    }
+}

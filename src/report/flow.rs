@@ -1,0 +1,110 @@
+//! The power-flow report: buses, generators, branches, totals (text) and the same as CSV.
+
+use super::csv_out::{field, value};
+use crate::ir::Ir;
+use crate::network::Topology;
+use crate::network::powerflow::{BusType, Flow};
+use crate::study::flow::branch_flows;
+use std::fmt::Write;
+
+/// The report as text, in MW, Mvar, pu and degrees.
+pub fn flow_table(ir: &Ir, dispatch: usize, f: &Flow) -> String {
+    let base = ir.system.base_mva;
+    let net = &ir.network;
+    let d = &ir.dispatches[dispatch];
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "power flow of dispatch {} — {} iterations, largest mismatch {:.1e} pu",
+        d.name, f.iterations, f.mismatch
+    );
+    if f.load_scale != (1.0, 1.0) {
+        let _ = writeln!(s, "  loads scaled by {:.6} (P) and {:.6} (Q)", f.load_scale.0, f.load_scale.1);
+    }
+    let _ = writeln!(s, "\n  {:<14} {:>8} {:>5} {:>9} {:>10}", "bus", "kV", "type", "V pu", "angle deg");
+    for (i, b) in net.buses.iter().enumerate() {
+        let t = match f.types[i] {
+            BusType::Slack => "slack",
+            BusType::Pv => "PV",
+            BusType::Pq => "PQ",
+        };
+        let _ = writeln!(
+            s,
+            "  {:<14} {:>8.2} {:>5} {:>9.5} {:>10.4}",
+            b.name,
+            b.kv,
+            t,
+            f.v[i].norm(),
+            f.v[i].arg().to_degrees()
+        );
+    }
+    let _ = writeln!(s, "\n  {:<14} {:<14} {:>10} {:>10}", "generator", "bus", "P MW", "Q Mvar");
+    for sp in &d.setpoints {
+        let g = &ir.generators[sp.generator];
+        let bus = g.bus.map_or("-", |b| net.buses[b].name.as_str());
+        let mark = if f.at_q_limit.contains(&sp.generator) { "  (at Q limit)" } else { "" };
+        let _ = writeln!(
+            s,
+            "  {:<14} {:<14} {:>10.3} {:>10.3}{mark}",
+            g.name,
+            bus,
+            f.gen_p[sp.generator] * base,
+            f.gen_q[sp.generator] * base
+        );
+    }
+    let flows = branch_flows(net, &Topology::intact(net), f);
+    let _ = writeln!(
+        s,
+        "\n  {:<18} {:<12} {:<12} {:>10} {:>10} {:>10} {:>10}",
+        "branch", "from", "to", "P MW", "Q Mvar", "loss MW", "loss Mvar"
+    );
+    let mut losses = num_complex::Complex64::new(0.0, 0.0);
+    for bf in &flows {
+        let b = &net.branches[bf.branch];
+        let l = bf.losses();
+        losses += l;
+        let _ = writeln!(
+            s,
+            "  {:<18} {:<12} {:<12} {:>10.3} {:>10.3} {:>10.4} {:>10.4}",
+            b.name,
+            net.buses[b.from].name,
+            net.buses[b.to].name,
+            bf.from.re * base,
+            bf.from.im * base,
+            l.re * base,
+            l.im * base
+        );
+    }
+    let total: (f64, f64) =
+        d.setpoints.iter().fold((0.0, 0.0), |(p, q), sp| (p + f.gen_p[sp.generator], q + f.gen_q[sp.generator]));
+    let _ = writeln!(
+        s,
+        "\n  generation {:.3} MW {:.3} Mvar; branch losses {:.3} MW {:.3} Mvar",
+        total.0 * base,
+        total.1 * base,
+        losses.re * base,
+        losses.im * base
+    );
+    s
+}
+
+/// The bus table as CSV: name, kV, type, V (pu), angle (deg).
+pub fn buses_csv(ir: &Ir, f: &Flow) -> String {
+    let mut s = String::from("bus,kV,type,v,angle_deg\n");
+    for (i, b) in ir.network.buses.iter().enumerate() {
+        let t = match f.types[i] {
+            BusType::Slack => "slack",
+            BusType::Pv => "PV",
+            BusType::Pq => "PQ",
+        };
+        let _ = writeln!(
+            s,
+            "{},{},{t},{},{}",
+            field(&b.name),
+            value(b.kv),
+            value(f.v[i].norm()),
+            value(f.v[i].arg().to_degrees())
+        );
+    }
+    s
+}
