@@ -37,6 +37,8 @@ pub struct Slot {
     pub device: Device,
     /// Global index of each local variable (own states, own algebraics, inputs).
     pub vars: Vec<usize>,
+    /// Global row of each output: the own variables' rows, then the rows injected into.
+    pub rows: Vec<usize>,
     /// First guard index of this device in the system's guard vector.
     pub guard_offset: usize,
 }
@@ -44,7 +46,16 @@ pub struct Slot {
 /// Adds devices, then wires inputs, then builds the [`Dae`].
 #[derive(Debug, Default)]
 pub struct DaeBuilder {
-    slots: Vec<(String, Span, Device, Vec<Option<VarRef>>)>,
+    slots: Vec<Pending>,
+}
+
+#[derive(Debug)]
+struct Pending {
+    name: String,
+    span: Span,
+    device: Device,
+    inputs: Vec<Option<VarRef>>,
+    injections: Vec<Option<VarRef>>,
 }
 
 /// A wiring mistake (a bug in the compiling stage, not a user error).
@@ -71,22 +82,35 @@ impl DaeBuilder {
 
     /// Adds a device; its inputs are connected later.
     pub fn add(&mut self, name: impl Into<String>, span: Span, device: Device) -> DeviceId {
-        let n_in = device.inputs().len();
-        self.slots.push((name.into(), span, device, vec![None; n_in]));
+        let (n_in, n_inj) = (device.n_inputs(), device.n_injections());
+        self.slots.push(Pending { name: name.into(), span, device, inputs: vec![None; n_in], injections: vec![None; n_inj] });
         DeviceId(self.slots.len() - 1)
     }
 
     /// Connects input `input` (local input index) of `to` to the variable `from`.
     pub fn connect(&mut self, to: DeviceId, input: usize, from: VarRef) -> Result<(), BuildError> {
         let slot = self.slots.get_mut(to.0).ok_or(BuildError::BadReference)?;
-        let cell = slot.3.get_mut(input).ok_or(BuildError::BadReference)?;
+        let cell = slot.inputs.get_mut(input).ok_or(BuildError::BadReference)?;
         *cell = Some(from);
         Ok(())
     }
 
+    /// Adds injection `k` of `from` to the equation row of the variable `into`.
+    pub fn inject(&mut self, from: DeviceId, k: usize, into: VarRef) -> Result<(), BuildError> {
+        let slot = self.slots.get_mut(from.0).ok_or(BuildError::BadReference)?;
+        let cell = slot.injections.get_mut(k).ok_or(BuildError::BadReference)?;
+        *cell = Some(into);
+        Ok(())
+    }
+
+    /// The device added as `id`, to read its variable names.
+    pub fn device(&self, id: DeviceId) -> Option<&Device> {
+        self.slots.get(id.0).map(|p| &p.device)
+    }
+
     /// A device's own state by name, for wiring.
     pub fn var(&self, device: DeviceId, name: &str) -> Result<VarRef, BuildError> {
-        let d = &self.slots.get(device.0).ok_or(BuildError::BadReference)?.2;
+        let d = &self.slots.get(device.0).ok_or(BuildError::BadReference)?.device;
         let local = d.states().iter().chain(d.algebraics()).position(|n| *n == name).ok_or(BuildError::BadReference)?;
         Ok(VarRef { device, local })
     }
@@ -94,13 +118,13 @@ impl DaeBuilder {
     /// Numbers the variables (states first, then algebraics, each in device order), resolves
     /// the inputs and computes the Jacobian pattern.
     pub fn build(self) -> Result<Dae, BuildError> {
-        let n_states: usize = self.slots.iter().map(|s| s.2.states().len()).sum();
+        let n_states: usize = self.slots.iter().map(|s| s.device.states().len()).sum();
         let mut next_state = 0;
         let mut next_alg = n_states;
         let mut own: Vec<Vec<usize>> = Vec::with_capacity(self.slots.len());
         let mut names = Vec::new();
         let mut alg_names = Vec::new();
-        for (name, _, d, _) in &self.slots {
+        for Pending { name, device: d, .. } in &self.slots {
             let mut idx = Vec::new();
             for s in d.states() {
                 idx.push(next_state);
@@ -117,18 +141,22 @@ impl DaeBuilder {
         names.extend(alg_names);
         let mut slots = Vec::with_capacity(self.slots.len());
         let mut guard_offset = 0;
-        for (i, (name, span, device, inputs)) in self.slots.into_iter().enumerate() {
+        let global = |r: VarRef| own.get(r.device.0).and_then(|o| o.get(r.local)).copied().ok_or(BuildError::BadReference);
+        for (i, Pending { name, span, device, inputs, injections }) in self.slots.into_iter().enumerate() {
+            let unconnected = |k: usize, what: &str| BuildError::Unconnected {
+                device: name.clone(),
+                input: device.inputs().get(k).map_or_else(|| format!("{what} {k}"), |s| s.to_string()),
+            };
             let mut vars = own[i].clone();
             for (k, input) in inputs.iter().enumerate() {
-                let r = input.ok_or_else(|| BuildError::Unconnected {
-                    device: name.clone(),
-                    input: device.inputs()[k].to_string(),
-                })?;
-                let g = own.get(r.device.0).and_then(|o| o.get(r.local)).ok_or(BuildError::BadReference)?;
-                vars.push(*g);
+                vars.push(global(input.ok_or_else(|| unconnected(k, "input"))?)?);
+            }
+            let mut rows = own[i].clone();
+            for (k, inj) in injections.iter().enumerate() {
+                rows.push(global(inj.ok_or_else(|| unconnected(k, "injection"))?)?);
             }
             let n_guards = device.n_guards();
-            slots.push(Slot { name, span, device, vars, guard_offset });
+            slots.push(Slot { name, span, device, vars, rows, guard_offset });
             guard_offset += n_guards;
         }
         Ok(Dae::new(slots, n_states, names, guard_offset))
@@ -167,14 +195,13 @@ impl Dae {
         let mut owner = vec![(0, 0); names.len()];
         let mut max_local = 0;
         for (s, slot) in slots.iter().enumerate() {
-            let n_own = slot.device.n_own();
-            max_local = max_local.max(slot.vars.len());
+            max_local = max_local.max(slot.vars.len()).max(slot.rows.len());
             for k in 0..slot.vars.len() {
-                for i in 0..n_own {
-                    pattern.push((slot.vars[i], slot.vars[k]));
+                for &row in &slot.rows {
+                    pattern.push((row, slot.vars[k]));
                 }
             }
-            for i in 0..n_own {
+            for i in 0..slot.device.n_own() {
                 owner[slot.vars[i]] = (s, i);
             }
         }
@@ -210,18 +237,20 @@ impl Dae {
         self.index(VarRef { device, local })
     }
 
-    /// `out = [f(z); g(z)]`.
+    /// `out = [f(z); g(z)]`: every device's own equations, plus what it injects into other
+    /// rows.
     pub fn residual(&mut self, z: &[f64], out: &mut [f64]) {
         let Scratch { v, out: lo, .. } = &mut self.scratch;
+        out.fill(0.0);
         for slot in &self.slots {
             let n = slot.vars.len();
-            let m = slot.device.n_own();
+            let m = slot.rows.len();
             for (k, &g) in slot.vars.iter().enumerate() {
                 v[k] = z[g];
             }
             slot.device.residual(&v[..n], &mut lo[..m]);
-            for i in 0..m {
-                out[slot.vars[i]] = lo[i];
+            for (i, &row) in slot.rows.iter().enumerate() {
+                out[row] += lo[i];
             }
         }
     }
@@ -234,7 +263,7 @@ impl Dae {
         let mut p = 0;
         for slot in &self.slots {
             let n = slot.vars.len();
-            let m = slot.device.n_own();
+            let m = slot.rows.len();
             for (k, &g) in slot.vars.iter().enumerate() {
                 vd[k] = Dual64::from(z[g]);
             }
@@ -309,7 +338,7 @@ mod tests {
     fn wires_and_orders_states_before_algebraics() {
         let span = Span::new(FileId(0), 0, 0);
         let mut b = DaeBuilder::new();
-        let pm = b.add("G", span, Device::FixedPower(FixedPower { p0: 0.7 }));
+        let pm = b.add("G", span, Device::FixedPower(FixedPower { p0: 0.7, field: false }));
         let rotor = b.add("G", span, Device::IsolatedRotor(IsolatedRotor { tm: 2.0, kd: 1.0, pl: 0.8 }));
         let pm_var = b.var(pm, "Pm").expect("Pm exists");
         b.connect(rotor, 0, pm_var).expect("input 0 exists");

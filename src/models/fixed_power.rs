@@ -1,17 +1,20 @@
-//! Constant mechanical power: a unit without governor (`0 = Pm − P0`).
+//! Constant mechanical power (a unit without governor, `0 = Pm − P0`) or constant field
+//! voltage (a machine without exciter, `0 = Efd − Efd0`).
 
 use super::{Model, Scalar, c};
 
-/// Holds `Pm` at `p0`.
+/// Holds `Pm` (or `Efd`) at `p0`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FixedPower {
-    /// Mechanical power, pu of rating.
+    /// The value held, pu of rating.
     pub p0: f64,
+    /// True for a field voltage (variable `Efd`), false for a mechanical power (`Pm`).
+    pub field: bool,
 }
 
 impl Model for FixedPower {
     fn kind(&self) -> &'static str {
-        "constant power"
+        if self.field { "constant field" } else { "constant power" }
     }
 
     fn states(&self) -> &'static [&'static str] {
@@ -19,7 +22,7 @@ impl Model for FixedPower {
     }
 
     fn algebraics(&self) -> &'static [&'static str] {
-        &["Pm"]
+        if self.field { &["Efd"] } else { &["Pm"] }
     }
 
     fn inputs(&self) -> &'static [&'static str] {
@@ -27,7 +30,7 @@ impl Model for FixedPower {
     }
 
     fn equations(&self) -> &'static [&'static str] {
-        &["0 = Pm − P0 (constant mechanical power)"]
+        if self.field { &["0 = Efd − Efd0 (constant field voltage)"] } else { &["0 = Pm − P0 (constant mechanical power)"] }
     }
 
     fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
@@ -53,6 +56,6 @@ mod tests {
 
     #[test]
     fn jacobian_matches_finite_differences() {
-        assert!(jacobian_mismatch(&Device::FixedPower(FixedPower { p0: 0.7 }), &[0.69]) < 1e-9);
+        assert!(jacobian_mismatch(&Device::FixedPower(FixedPower { p0: 0.7, field: false }), &[0.69]) < 1e-9);
     }
 }

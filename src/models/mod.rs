@@ -11,10 +11,15 @@
 //! The residual writes one equation per own variable: `dx/dt` for a state, `0 = g` for an
 //! algebraic.
 
+pub mod bus;
+pub mod bus_frequency;
+pub mod coi;
 pub mod fixed_power;
+pub mod gencls;
 pub mod hydro_linear;
 pub mod hygov;
 pub mod isolated_rotor;
+pub mod zip_load;
 
 use num_dual::DualNum;
 
@@ -36,11 +41,23 @@ pub trait Model {
     fn states(&self) -> &'static [&'static str];
     /// Own algebraic variable names, in local order.
     fn algebraics(&self) -> &'static [&'static str];
-    /// Input names, in local order (variables owned by other devices).
+    /// Input names, in local order (variables owned by other devices). A model whose number of
+    /// inputs depends on the instance (a bus node reads its neighbours) names the first ones
+    /// and overrides [`Model::n_inputs`].
     fn inputs(&self) -> &'static [&'static str];
+    /// Number of inputs.
+    fn n_inputs(&self) -> usize {
+        self.inputs().len()
+    }
+    /// Number of injections: outputs the residual writes after its own equations, each added
+    /// to another variable's equation row (a machine's current into its bus's balance).
+    fn n_injections(&self) -> usize {
+        0
+    }
     /// One line per own variable saying which equation it carries (for failure reports).
     fn equations(&self) -> &'static [&'static str];
-    /// The residual: `out[i] = dx_i/dt` for own states, `out[j] = g_j` for own algebraics.
+    /// The residual: `out[i] = dx_i/dt` for own states, `out[j] = g_j` for own algebraics,
+    /// then the injections.
     fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]);
     /// Number of guard functions (fixed for the model, whatever its mode).
     fn n_guards(&self) -> usize {
@@ -77,6 +94,16 @@ pub enum Device {
     FixedPower(fixed_power::FixedPower),
     /// Kundur's linear hydro governor and turbine.
     HydroLinear(hydro_linear::HydroLinear),
+    /// A bus of the network.
+    Bus(bus::BusNode),
+    /// GENCLS classical machine.
+    Gencls(gencls::Gencls),
+    /// A ZIP load.
+    Load(zip_load::ZipLoad),
+    /// Bus frequency measurement.
+    BusFrequency(bus_frequency::BusFrequency),
+    /// Centre-of-inertia frequency.
+    Coi(coi::Coi),
 }
 
 macro_rules! dispatch {
@@ -86,6 +113,11 @@ macro_rules! dispatch {
             Device::Hygov($d) => $e,
             Device::FixedPower($d) => $e,
             Device::HydroLinear($d) => $e,
+            Device::Bus($d) => $e,
+            Device::Gencls($d) => $e,
+            Device::Load($d) => $e,
+            Device::BusFrequency($d) => $e,
+            Device::Coi($d) => $e,
         }
     };
 }
@@ -140,13 +172,25 @@ impl Device {
     pub fn get(&self, param: usize) -> Option<f64> {
         dispatch!(self, d => d.get(param))
     }
+    /// See [`Model::n_inputs`].
+    pub fn n_inputs(&self) -> usize {
+        dispatch!(self, d => d.n_inputs())
+    }
+    /// See [`Model::n_injections`].
+    pub fn n_injections(&self) -> usize {
+        dispatch!(self, d => d.n_injections())
+    }
     /// Number of own variables (states + algebraics).
     pub fn n_own(&self) -> usize {
         self.states().len() + self.algebraics().len()
     }
     /// Length of the local vector.
     pub fn n_local(&self) -> usize {
-        self.n_own() + self.inputs().len()
+        self.n_own() + self.n_inputs()
+    }
+    /// Number of outputs of the residual (own equations, then injections).
+    pub fn n_out(&self) -> usize {
+        self.n_own() + self.n_injections()
     }
 }
 
@@ -159,8 +203,9 @@ pub(crate) mod testing {
 
     /// Max |J_ad − J_fd| / (1 + |J_fd|) at `v`, for any model.
     pub fn model_jacobian_mismatch<M: Model>(d: &M, v: &[f64]) -> f64 {
-        let m = d.states().len() + d.algebraics().len();
-        let n = m + d.inputs().len();
+        let own = d.states().len() + d.algebraics().len();
+        let m = own + d.n_injections();
+        let n = own + d.n_inputs();
         let mut worst: f64 = 0.0;
         for k in 0..n {
             let vd: Vec<Dual64> = (0..n).map(|j| Dual64::new(v[j], if j == k { 1.0 } else { 0.0 })).collect();
@@ -188,6 +233,11 @@ pub(crate) mod testing {
             Device::Hygov(m) => model_jacobian_mismatch(m, v),
             Device::FixedPower(m) => model_jacobian_mismatch(m, v),
             Device::HydroLinear(m) => model_jacobian_mismatch(m, v),
+            Device::Bus(m) => model_jacobian_mismatch(m, v),
+            Device::Gencls(m) => model_jacobian_mismatch(m, v),
+            Device::Load(m) => model_jacobian_mismatch(m, v),
+            Device::BusFrequency(m) => model_jacobian_mismatch(m, v),
+            Device::Coi(m) => model_jacobian_mismatch(m, v),
         }
     }
 }

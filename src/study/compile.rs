@@ -61,7 +61,7 @@ fn compile_isolated(study: &ir::Study, case: &ir::Case, unit: &ir::IsolatedUnit)
     let gov = match &unit.generator.governor {
         Some(g) => governor(g, pm0, case, &name)?,
         None => Governor {
-            device: Device::FixedPower(FixedPower { p0: pm0 }),
+            device: Device::FixedPower(FixedPower { p0: pm0, field: false }),
             states: Vec::new(),
             algebraics: vec![pm0],
             span: unit.generator.span,

@@ -1,0 +1,89 @@
+//! A bus of the network: its current balance `Σ injections − (Y·V)_k = 0` in rectangular
+//! coordinates (reference models.md §10.1). The bus owns its voltage `Vr + jVi`; its residual
+//! is its row of `−Y·V`, and the devices at the bus add their injected currents to the same
+//! rows. Inputs are the neighbours' voltages, so the Jacobian stays sparse.
+
+use super::{Model, Scalar, c};
+use num_complex::Complex64;
+
+/// A bus node with its admittance-matrix row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BusNode {
+    /// `Y_kk` followed by `Y_kj` for each neighbour, in input order (system base).
+    pub y: Vec<Complex64>,
+}
+
+impl BusNode {
+    /// Parameter index of the real part of entry `k` (0: the bus itself); the imaginary part
+    /// follows it. Topology events (trips, faults) set these.
+    pub fn param(entry: usize) -> usize {
+        2 * entry
+    }
+}
+
+impl Model for BusNode {
+    fn kind(&self) -> &'static str {
+        "bus"
+    }
+
+    fn states(&self) -> &'static [&'static str] {
+        &[]
+    }
+
+    fn algebraics(&self) -> &'static [&'static str] {
+        &["Vr", "Vi"]
+    }
+
+    fn inputs(&self) -> &'static [&'static str] {
+        &[]
+    }
+
+    fn n_inputs(&self) -> usize {
+        2 * (self.y.len() - 1)
+    }
+
+    fn equations(&self) -> &'static [&'static str] {
+        &[
+            "0 = Re(Σ I_injected − (Y·V)_k) (active current balance, models.md §10.1)",
+            "0 = Im(Σ I_injected − (Y·V)_k) (reactive current balance)",
+        ]
+    }
+
+    fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        let (mut re, mut im) = (c::<T>(0.0), c::<T>(0.0));
+        for (k, y) in self.y.iter().enumerate() {
+            let (vr, vi) = (v[2 * k], v[2 * k + 1]);
+            re += vr * y.re - vi * y.im;
+            im += vr * y.im + vi * y.re;
+        }
+        out[0] = -re;
+        out[1] = -im;
+    }
+
+    fn set(&mut self, p: usize, value: f64) -> bool {
+        let Some(y) = self.y.get_mut(p / 2) else { return false };
+        if p % 2 == 0 { y.re = value } else { y.im = value }
+        true
+    }
+
+    fn get(&self, p: usize) -> Option<f64> {
+        self.y.get(p / 2).map(|y| if p % 2 == 0 { y.re } else { y.im })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::testing::model_jacobian_mismatch;
+
+    #[test]
+    fn residual_is_minus_y_times_v() {
+        let b = BusNode { y: vec![Complex64::new(1.0, -10.0), Complex64::new(-0.5, 5.0)] };
+        let v = [1.02, 0.1, 0.98, -0.05];
+        let mut out = [0.0; 2];
+        b.residual(&v, &mut out);
+        let i = b.y[0] * Complex64::new(v[0], v[1]) + b.y[1] * Complex64::new(v[2], v[3]);
+        assert!((out[0] + i.re).abs() < 1e-15 && (out[1] + i.im).abs() < 1e-15);
+        assert!(model_jacobian_mismatch(&b, &v) < 1e-9);
+    }
+}
