@@ -62,12 +62,12 @@ impl Model for BusNode {
 
     fn set(&mut self, p: usize, value: f64) -> bool {
         let Some(y) = self.y.get_mut(p / 2) else { return false };
-        if p % 2 == 0 { y.re = value } else { y.im = value }
+        if p.is_multiple_of(2) { y.re = value } else { y.im = value }
         true
     }
 
     fn get(&self, p: usize) -> Option<f64> {
-        self.y.get(p / 2).map(|y| if p % 2 == 0 { y.re } else { y.im })
+        self.y.get(p / 2).map(|y| if p.is_multiple_of(2) { y.re } else { y.im })
     }
 }
 
