@@ -7,6 +7,7 @@
 
 pub mod dae;
 pub mod diagnostic;
+pub mod import;
 pub mod ir;
 pub mod linear;
 pub mod models;

@@ -83,7 +83,13 @@ impl DaeBuilder {
     /// Adds a device; its inputs are connected later.
     pub fn add(&mut self, name: impl Into<String>, span: Span, device: Device) -> DeviceId {
         let (n_in, n_inj) = (device.n_inputs(), device.n_injections());
-        self.slots.push(Pending { name: name.into(), span, device, inputs: vec![None; n_in], injections: vec![None; n_inj] });
+        self.slots.push(Pending {
+            name: name.into(),
+            span,
+            device,
+            inputs: vec![None; n_in],
+            injections: vec![None; n_inj],
+        });
         DeviceId(self.slots.len() - 1)
     }
 
@@ -141,7 +147,8 @@ impl DaeBuilder {
         names.extend(alg_names);
         let mut slots = Vec::with_capacity(self.slots.len());
         let mut guard_offset = 0;
-        let global = |r: VarRef| own.get(r.device.0).and_then(|o| o.get(r.local)).copied().ok_or(BuildError::BadReference);
+        let global =
+            |r: VarRef| own.get(r.device.0).and_then(|o| o.get(r.local)).copied().ok_or(BuildError::BadReference);
         for (i, Pending { name, span, device, inputs, injections }) in self.slots.into_iter().enumerate() {
             let unconnected = |k: usize, what: &str| BuildError::Unconnected {
                 device: name.clone(),

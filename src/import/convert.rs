@@ -53,7 +53,15 @@ pub(crate) fn pair_impedance(cz: i64, r: f64, x: f64, sbase_w: f64, sbase: f64) 
 /// code (1: MAG1, MAG2 as written; 2: MAG1 the no-load loss in W, MAG2 the exciting current in
 /// pu on SBASE1-2 at the nominal voltage NOMV1, b then inductive, negative). The no-load data
 /// refer to NOMV1; the bus base voltage differs from it by `(bus_kv/NOMV1)²` in admittance.
-pub(crate) fn magnetising(cm: i64, mag1: f64, mag2: f64, sbase12: f64, sbase: f64, nomv1: f64, bus_kv1: f64) -> (f64, f64) {
+pub(crate) fn magnetising(
+    cm: i64,
+    mag1: f64,
+    mag2: f64,
+    sbase12: f64,
+    sbase: f64,
+    nomv1: f64,
+    bus_kv1: f64,
+) -> (f64, f64) {
     if cm == 1 {
         return (mag1, mag2);
     }

@@ -92,9 +92,12 @@ fn records<'a>(text: &'a str, file: FileId, diags: &mut Vec<Diag>) -> Vec<Record
             let looks_like_record = !first.quoted && parse_i64(first.text).is_some();
             if !looks_like_record {
                 diags.push(
-                    Diag::warning("freqstudy::import_dyr_not_a_record", "a line of the DYR file is not a PSS/E record; skipped")
-                        .label(line.span(file), "a record starts with a bus number")
-                        .help("PSS/E dynamic records read `BUS 'MODEL' ID value… /`; other tools' extra lines are ignored"),
+                    Diag::warning(
+                        "freqstudy::import_dyr_not_a_record",
+                        "a line of the DYR file is not a PSS/E record; skipped",
+                    )
+                    .label(line.span(file), "a record starts with a bus number")
+                    .help("PSS/E dynamic records read `BUS 'MODEL' ID value… /`; other tools' extra lines are ignored"),
                 );
                 continue;
             }
@@ -215,9 +218,12 @@ pub(crate) fn parse(
                 _ => {
                     let pname = if k < icons { ["JBUS", "M"][k.min(1)] } else { params[k - icons].name };
                     diags.push(
-                        Diag::error("freqstudy::import_bad_number", format!("{pname} of a {dyr_name} record is not a number"))
-                            .label(f.span, format!("`{}` is not a number", f.text))
-                            .help(format!("{dyr_name}'s {pname} must be a number")),
+                        Diag::error(
+                            "freqstudy::import_bad_number",
+                            format!("{pname} of a {dyr_name} record is not a number"),
+                        )
+                        .label(f.span, format!("`{}` is not a number", f.text))
+                        .help(format!("{dyr_name}'s {pname} must be a number")),
                     );
                     bad = true;
                     break;
@@ -262,7 +268,8 @@ pub(crate) fn parse(
             continue;
         }
         let (lead, rest) = numbers.split_at(icons);
-        let icon_values: Vec<(String, f64)> = ["JBUS", "M"].iter().zip(lead).map(|(n, v)| (n.to_string(), *v)).collect();
+        let icon_values: Vec<(String, f64)> =
+            ["JBUS", "M"].iter().zip(lead).map(|(n, v)| (n.to_string(), *v)).collect();
         if model == "IEEEG1" && lead.first().is_some_and(|&jbus| jbus != 0.0) {
             diags.push(
                 Diag::warning(

@@ -123,7 +123,11 @@ pub(crate) fn split_fields(text: &str, offset: usize, file: FileId) -> (Vec<Fiel
             while i < bytes.len() && !is_blank(bytes[i]) && !matches!(bytes[i], b',' | b'/' | b'\'' | b'"') {
                 i += 1;
             }
-            fields.push(Field { text: &text[begin..i], span: Span::new(file, offset + begin, offset + i), quoted: false });
+            fields.push(Field {
+                text: &text[begin..i],
+                span: Span::new(file, offset + begin, offset + i),
+                quoted: false,
+            });
         }
         after_separator = false;
     }

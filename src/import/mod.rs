@@ -3,16 +3,24 @@
 //!
 //! # Parser: hand-written, not `powerio`
 //!
-//! `powerio` 0.11.7 reads RAW revisions 32 to 35 and DYR files, three-winding transformers
-//! included, but it is the wrong tool here for three reasons. It gives no byte spans into our
-//! [`SourceMap`], so diagnostics could not point at the offending field (every importer
-//! diagnostic here does). It normalises what it reads into its own network model (merged
-//! taps, its own per-unit choices), while this importer must convert PSS/E's CW/CZ/CM codes to
-//! the study language's transformer exactly and show the arithmetic. And it brings about 80
-//! crates and some 90 s of cold build for what is, for us, a line splitter and a few record
-//! layouts (the fast-moving 0.x API would also have to be followed). The hand parser is
-//! `lex` (fields and spans), `raw` (records by revision, the layouts are tabulated there),
-//! `dyr` (DYR records), `convert` (transformer arithmetic) and `write` (the output text).
+//! `powerio` 0.11.7 (`default-features = false`) was tried on this module's test files: it
+//! reads the v33, v34 and v35 cases, three-winding transformers included, and its numbers for
+//! the CW = 2 / CZ = 2 / CM = 2 transformer of `tests/import/v33_case.raw` agree with
+//! `convert`'s (the same tap, r and x on the system base; the same magnetising admittance
+//! once its own placement behind the tap is undone). It is still not used, for three reasons:
+//!
+//! * its network model keeps no source position per record or field, so the importer's own
+//!   diagnostics (a winding ratio in kV on a bus without base voltage, a DYR record for a
+//!   generator the RAW lacks, a parameter count) could not point into the [`SourceMap`];
+//! * it normalises the case into a MATPOWER-like branch model (line shunts folded into the
+//!   charging, magnetising admittance moved behind the tap), while this importer has to write
+//!   PSS/E's data in the study language's own transformer and shunt forms, and says how;
+//! * it costs about 80 crates and more than 15 minutes of cold release build on the 2-core
+//!   machine, against some 2 800 lines here, and its 0.x interface moves fast.
+//!
+//! The hand parser is `lex` (fields with spans), `raw` (records by revision; the layouts are
+//! tabulated there), `dyr` (DYR records), `convert` (transformer arithmetic) and `write` (the
+//! output text).
 //!
 //! # What is converted
 //!

@@ -100,7 +100,8 @@ impl Section {
 
     /// Recognises the section a `BEGIN … DATA` comment names.
     fn from_label(label: &str) -> Option<Section> {
-        let norm: String = label.to_ascii_lowercase().replace("data", " ").split_whitespace().collect::<Vec<_>>().join(" ");
+        let norm: String =
+            label.to_ascii_lowercase().replace("data", " ").split_whitespace().collect::<Vec<_>>().join(" ");
         let s = norm.as_str();
         let found = match s {
             "system-wide" | "system wide" => Section::SystemWide,
@@ -113,7 +114,9 @@ impl Section {
             "transformer" => Section::Transformer,
             "area" | "area interchange" => Section::Area,
             "two-terminal dc" | "two-terminal dc line" | "two terminal dc" => Section::TwoTerminalDc,
-            "vsc dc line" | "vsc dc" | "voltage source converter" | "voltage source converter dc line" => Section::VscDc,
+            "vsc dc line" | "vsc dc" | "voltage source converter" | "voltage source converter dc line" => {
+                Section::VscDc
+            }
             "impedance correction" | "impedance correction table" | "transformer impedance correction" => {
                 Section::ImpedanceCorrection
             }
@@ -423,9 +426,12 @@ impl<'a> Rec<'a> {
         let Some(f) = self.get(i) else { return Err(self.missing(i, name)) };
         match parse_i64(f.text) {
             Some(v) if v > 0 => Ok(v),
-            _ => Err(Diag::error("freqstudy::import_bad_number", format!("{name} of a {} record is not a bus number", self.what))
-                .label(f.span, format!("`{}` is not a bus number", f.text))
-                .help("bus numbers are positive integers (1 to 999997); extended bus names are not supported")),
+            _ => Err(Diag::error(
+                "freqstudy::import_bad_number",
+                format!("{name} of a {} record is not a bus number", self.what),
+            )
+            .label(f.span, format!("`{}` is not a bus number", f.text))
+            .help("bus numbers are positive integers (1 to 999997); extended bus names are not supported")),
         }
     }
 
@@ -524,10 +530,11 @@ pub(crate) fn parse(text: &str, file: FileId, diags: &mut Vec<Diag>) -> Option<R
         let starts_with_word = fields.first().is_some_and(|f| {
             !f.quoted && f.text.chars().next().is_some_and(|c| c.is_ascii_alphabetic()) && !is_q(&fields)
         });
-        let comment_says = first
-            .comment(file)
-            .is_some_and(|c| c.to_ascii_uppercase().contains("SYSTEM-WIDE") || c.to_ascii_uppercase().contains("SYSTEM WIDE"));
-        let labelled_other = is_end_marker(&fields) && begin_label(first.comment(file)).is_some_and(|s| s != Section::Bus);
+        let comment_says = first.comment(file).is_some_and(|c| {
+            c.to_ascii_uppercase().contains("SYSTEM-WIDE") || c.to_ascii_uppercase().contains("SYSTEM WIDE")
+        });
+        let labelled_other =
+            is_end_marker(&fields) && begin_label(first.comment(file)).is_some_and(|s| s != Section::Bus);
         if starts_with_word || (is_end_marker(&fields) && (comment_says || (version >= 34 && !labelled_other))) {
             current = Some(Section::SystemWide);
         }
@@ -563,9 +570,12 @@ pub(crate) fn parse(text: &str, file: FileId, diags: &mut Vec<Diag>) -> Option<R
             if !extra_reported {
                 extra_reported = true;
                 diags.push(
-                    Diag::warning("freqstudy::import_extra_data", "data after the last section of the RAW file is ignored")
-                        .label(line.span(file), "after the last section of this revision")
-                        .help(format!("a revision {version} RAW file ends with the `Q` record")),
+                    Diag::warning(
+                        "freqstudy::import_extra_data",
+                        "data after the last section of the RAW file is ignored",
+                    )
+                    .label(line.span(file), "after the last section of this revision")
+                    .help(format!("a revision {version} RAW file ends with the `Q` record")),
                 );
             }
             continue;
@@ -630,9 +640,12 @@ fn parse_header(rec: &Rec<'_>, file: FileId, diags: &mut Vec<Diag>) -> Option<Ca
     let rev_field = rec.get(2);
     let Some(rev_field) = rev_field else {
         diags.push(
-            Diag::error("freqstudy::import_bad_header", "the case identification record has no revision (REV, field 3)")
-                .label(rec.span, "IC, SBASE, REV, XFRRAT, NXFRAT, BASFRQ expected")
-                .help("write the PSS/E revision the file follows (32, 33, 34 or 35) as the third field"),
+            Diag::error(
+                "freqstudy::import_bad_header",
+                "the case identification record has no revision (REV, field 3)",
+            )
+            .label(rec.span, "IC, SBASE, REV, XFRRAT, NXFRAT, BASFRQ expected")
+            .help("write the PSS/E revision the file follows (32, 33, 34 or 35) as the third field"),
         );
         return None;
     };
@@ -675,9 +688,12 @@ fn parse_header(rec: &Rec<'_>, file: FileId, diags: &mut Vec<Diag>) -> Option<Ca
     };
     if rec.int(0, "IC", 0).unwrap_or(0) == 1 {
         diags.push(
-            Diag::warning("freqstudy::import_change_case", "IC = 1: the RAW file holds changes to a working case, not a whole case")
-                .label(rec.span_of(0), "IC = 1")
-                .help("the import converts what the file holds; a change file usually lacks most of the network"),
+            Diag::warning(
+                "freqstudy::import_change_case",
+                "IC = 1: the RAW file holds changes to a working case, not a whole case",
+            )
+            .label(rec.span_of(0), "IC = 1")
+            .help("the import converts what the file holds; a change file usually lacks most of the network"),
         );
     }
     let _ = file;
@@ -818,7 +834,8 @@ fn parse_transformer(
     while more.len() < wanted {
         let next = lines.get(*i).filter(|l| {
             let f = l.fields(file);
-            !(is_q(&f) || is_end_marker(&f) && l.comment(file).is_some_and(|c| c.to_ascii_uppercase().contains("END OF")))
+            !(is_q(&f)
+                || is_end_marker(&f) && l.comment(file).is_some_and(|c| c.to_ascii_uppercase().contains("END OF")))
         });
         let Some(next) = next else {
             return Err(Diag::error(
@@ -844,20 +861,26 @@ fn parse_transformer(
     let cm = first.int(6, "CM", 1)?;
     for (value, idx, name, max) in [(cw, 4, "CW", 3), (cz, 5, "CZ", 3), (cm, 6, "CM", 2)] {
         if !(1..=max).contains(&value) {
-            return Err(Diag::error("freqstudy::import_bad_transformer", format!("transformer {name} = {value} is not a PSS/E code"))
-                .label(first.span_of(idx), format!("{name} must be 1 to {max}"))
-                .help(match name {
-                    "CW" => "CW: 1 winding ratios in pu of bus base voltage, 2 in kV, 3 in pu of nominal winding voltage",
-                    "CZ" => "CZ: 1 impedances in pu on system base, 2 on winding base, 3 load loss (W) and |Z|",
-                    _ => "CM: 1 magnetising admittance in pu on system base, 2 no-load loss (W) and exciting current",
-                }));
+            return Err(Diag::error(
+                "freqstudy::import_bad_transformer",
+                format!("transformer {name} = {value} is not a PSS/E code"),
+            )
+            .label(first.span_of(idx), format!("{name} must be 1 to {max}"))
+            .help(match name {
+                "CW" => "CW: 1 winding ratios in pu of bus base voltage, 2 in kV, 3 in pu of nominal winding voltage",
+                "CZ" => "CZ: 1 impedances in pu on system base, 2 on winding base, 3 load loss (W) and |Z|",
+                _ => "CM: 1 magnetising admittance in pu on system base, 2 no-load loss (W) and exciting current",
+            }));
         }
     }
     let zl = &more[0];
     let mut z = [(0.0, 0.0, sbase); 3];
     let pairs = if three { 3 } else { 1 };
     for (k, (r_name, x_name, s_name)) in
-        [("R1-2", "X1-2", "SBASE1-2"), ("R2-3", "X2-3", "SBASE2-3"), ("R3-1", "X3-1", "SBASE3-1")].iter().enumerate().take(pairs)
+        [("R1-2", "X1-2", "SBASE1-2"), ("R2-3", "X2-3", "SBASE2-3"), ("R3-1", "X3-1", "SBASE3-1")]
+            .iter()
+            .enumerate()
+            .take(pairs)
     {
         z[k] = (zl.num(3 * k, r_name, 0.0)?, zl.req_num(3 * k + 1, x_name)?, zl.num(3 * k + 2, s_name, sbase)?);
     }

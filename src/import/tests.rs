@@ -1,18 +1,435 @@
-//! Tests of the PSS/E importer (inputs and expected outputs in tests/import/).
+//! Tests of the PSS/E importer. Inputs and expected outputs are in `tests/import/`: for a case
+//! `X`, `X.raw` (and `X.dyr`) give `X.study` and `X.diagnostics.txt` (the rendered warnings or
+//! errors). Run with `FREQSTUDY_BLESS=1` to rewrite the expected files after a deliberate
+//! change, and read the diff.
 
+use super::convert::{self, WindingIn, XfmrIn};
 use super::*;
+use crate::diagnostic::render_all;
+use std::path::{Path, PathBuf};
 
-fn run(raw: &str, dyr: Option<&str>, opts: &ImportOptions) -> (SourceMap, Result<Imported, Vec<Diag>>) {
+fn data_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/import")
+}
+
+fn read(name: &str) -> String {
+    std::fs::read_to_string(data_dir().join(name)).unwrap_or_else(|e| panic!("tests/import/{name}: {e}"))
+}
+
+fn run_texts(
+    raw_name: &str,
+    raw: &str,
+    dyr: Option<(&str, &str)>,
+    opts: &ImportOptions,
+) -> (SourceMap, Result<Imported, Vec<Diag>>) {
     let mut sources = SourceMap::new();
-    let r = sources.add("case.raw", "case.raw", raw);
-    let d = dyr.map(|t| sources.add("case.dyr", "case.dyr", t));
+    let r = sources.add(raw_name, raw_name, raw);
+    let d = dyr.map(|(n, t)| sources.add(n, n, t));
     let result = import_psse(&sources, r, d, opts);
     (sources, result)
 }
 
+fn run_case(case: &str, with_dyr: bool, opts: &ImportOptions) -> (SourceMap, Result<Imported, Vec<Diag>>) {
+    let raw_name = format!("{case}.raw");
+    let raw = read(&raw_name);
+    let dyr_name = format!("{case}.dyr");
+    let dyr = with_dyr.then(|| read(&dyr_name));
+    run_texts(&raw_name, &raw, dyr.as_deref().map(|t| (dyr_name.as_str(), t)), opts)
+}
+
+/// Compares with (or, with FREQSTUDY_BLESS set, writes) an expected file.
+fn expect_file(name: &str, actual: &str) {
+    let path = data_dir().join(name);
+    if std::env::var_os("FREQSTUDY_BLESS").is_some() {
+        std::fs::write(&path, actual).unwrap();
+        return;
+    }
+    let expected = std::fs::read_to_string(&path).unwrap_or_default();
+    if expected != actual {
+        let diff: Vec<String> = expected
+            .lines()
+            .zip(actual.lines())
+            .enumerate()
+            .filter(|(_, (e, a))| e != a)
+            .take(5)
+            .map(|(i, (e, a))| format!("line {}:\n  expected: {e}\n  actual:   {a}", i + 1))
+            .collect();
+        panic!(
+            "tests/import/{name} differs ({} expected lines, {} actual):\n{}\n--- actual ---\n{actual}",
+            expected.lines().count(),
+            actual.lines().count(),
+            diff.join("\n")
+        );
+    }
+}
+
+fn codes(diags: &[Diag]) -> Vec<&'static str> {
+    diags.iter().map(|d| d.code).collect()
+}
+
+fn golden(case: &str, with_dyr: bool, opts: &ImportOptions) -> Imported {
+    let (sources, result) = run_case(case, with_dyr, opts);
+    match result {
+        Ok(imported) => {
+            expect_file(&format!("{case}.study"), &imported.study);
+            expect_file(&format!("{case}.diagnostics.txt"), &render_all(&imported.warnings, &sources));
+            imported
+        }
+        Err(diags) => panic!("{case} did not import:\n{}", render_all(&diags, &sources)),
+    }
+}
+
 #[test]
-fn smoke() {
-    let (_, r) = run("0, 100, 33, 0, 0, 60\n\n\n1,'A',138,3\n0\n0\n0\n1,'1',10,0\n0\nQ\n", None, &ImportOptions::default());
-    let r = r.unwrap();
-    println!("{}", r.study);
+fn v33_case_with_every_converted_section() {
+    let opts = ImportOptions { skip_unsupported: true, ..Default::default() };
+    let imported = golden("v33_case", true, &opts);
+    let w = codes(&imported.warnings);
+    // Areas, zones, owners are skipped with a warning each; IEEEST and CIM5BL become comments.
+    assert_eq!(w.iter().filter(|c| **c == "freqstudy::import_skipped_section").count(), 3);
+    assert_eq!(w.iter().filter(|c| **c == "freqstudy::import_dyr_unsupported_model").count(), 2);
+    assert!(imported.study.contains("# IEEEST (DYR line 10), not converted:"));
+    assert!(imported.study.contains("#     201 'CIM5BL' 1"));
+    // Out of service and isolated elements are comments.
+    assert!(imported.study.contains("# line  L201_202_2  B201  --  B202"));
+    assert!(imported.study.contains("# bus  B401"));
+    assert!(imported.study.contains("# generator G102_2 at B102 {"));
+    // The three windings and their star bus.
+    assert!(imported.study.contains("bus  B201_301_302_1_STAR  1 kV"));
+    for w in ["T201_301_302_1_W1", "T201_301_302_1_W2", "T201_301_302_1_W3"] {
+        assert!(imported.study.contains(w), "{w}");
+    }
+    assert!(
+        imported.summary.starts_with(
+            "7 buses, 1 line, 5 transformers (2 two-winding, 1 three-winding as 3 windings), 4 shunts, 2 loads, \
+             2 generators, 6 dynamic blocks; the buses include 1 star bus"
+        ),
+        "{}",
+        imported.summary
+    );
+}
+
+#[test]
+fn v33_unsupported_model_is_an_error_without_the_option() {
+    let (sources, result) = run_case("v33_case", true, &ImportOptions::default());
+    let diags = result.expect_err("IEEEST and CIM5BL are not supported");
+    let errors: Vec<&Diag> = diags.iter().filter(|d| d.is_error()).collect();
+    assert_eq!(errors.len(), 2, "{}", render_all(&diags, &sources));
+    assert!(errors.iter().all(|d| d.code == "freqstudy::import_dyr_unsupported_model"));
+    assert!(errors[0].message.contains("IEEEST") && errors[0].message.contains("line 10"), "{}", errors[0].message);
+    assert!(errors[1].message.contains("CIM5BL") && errors[1].message.contains("line 11"), "{}", errors[1].message);
+}
+
+#[test]
+fn v33_constant_impedance_loads() {
+    let opts = ImportOptions { skip_unsupported: true, loads: LoadConversion::ConstantImpedance };
+    let (_, result) = run_case("v33_case", true, &opts);
+    let study = result.unwrap().study;
+    // Bus 201 at 1.01 pu: PL 100, IP 10, YP 20 → yp = 20 + 10/1.01 + 100/1.01²;
+    // QL 30, IQ 5, YQ −8 (PSS/E: negative is inductive) → yq = 8 + 5/1.01 + 30/1.01².
+    let v: f64 = 1.01;
+    let yp = 20.0 + 10.0 / v + 100.0 / (v * v);
+    let yq = 8.0 + 5.0 / v + 30.0 / (v * v);
+    let line = study.lines().find(|l| l.starts_with("load") && l.contains("LD201_1")).unwrap();
+    assert!(line.contains(&format!("yp {} MW", write::num(yp))), "{line}");
+    assert!(line.contains(&format!("yq {} Mvar", write::num(yq))), "{line}");
+    assert!(!line.contains(" p "), "{line}");
+}
+
+#[test]
+fn v34_case_system_wide_data_names_and_switching_device() {
+    let imported = golden("v34_case", true, &ImportOptions::default());
+    assert!(imported.study.contains("L2_3__1"), "switching device ckt '@1' → _1");
+    assert!(imported.study.contains("'NORTH-SOUTH 1'"));
+    assert!(imported.study.contains("shunt  SW2"));
+    assert!(imported.study.contains("frequency  50 Hz"));
+}
+
+#[test]
+fn v35_case_headers_nreg_baslod_and_three_winding_status() {
+    let imported = golden("v35_case", true, &ImportOptions::default());
+    let s = &imported.study;
+    // STAT = 3: winding 3 out of service, the two others in.
+    assert!(s.contains("# transformer  T20_30_40_T1_W3"), "{s}");
+    assert!(s.lines().any(|l| l.starts_with("transformer  T20_30_40_T1_W1")));
+    // v35 generator fields after IREG moved by NREG: MBASE 120, ZX 0.22.
+    assert!(s.contains("rating  120 MVA"));
+    assert!(s.contains("xs    0.22 pu"));
+    assert!(s.contains("shunt  SW40_S1"));
+    // IEEEG1's JBUS and M are kept in a comment.
+    assert!(s.contains("governor ieeeg1 {") && s.contains("# JBUS 0  M 0"), "{s}");
+}
+
+#[test]
+fn v32_is_read_as_v33_without_its_trailing_fields() {
+    let raw = "0, 100.00, 32, 0, 1, 50.00 / v32\n\n\n\
+        1,'A', 20.0,3, 1, 1, 1,1.00,0.0\n\
+        2,'B', 20.0,1, 1, 1, 1,1.00,0.0\n\
+        0 /End of Bus data, Begin Load data\n\
+        2,'1 ',1, 1, 1, 50.0, 10.0, 0.0, 0.0, 0.0, 0.0, 1,1\n\
+        0 /End of Load data, Begin Fixed shunt data\n\
+        0 /End of Fixed shunt data, Begin Generator data\n\
+        1,'1 ', 50.0, 10.0, 100.0,-100.0,1.0, 0, 100.0, 0.0, 0.3, 0.0, 0.0,1.0,1, 100.0, 100.0, 0.0, 1,1.0\n\
+        0 /End of Generator data, Begin Branch data\n\
+        1, 2,'1 ', 0.0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,1,1, 0.0, 1,1.0\n\
+        0 /End of Branch data, Begin Transformer data\n\
+        0 /End of Transformer data, Begin Area interchange data\n\
+        0 /End of Area interchange data, Begin Two-terminal dc line data\n\
+        0\n0\n0\n0\n0\n0\n0\n0\n0\n0\n0\n\
+        0 /End of GNE device data\nQ\n";
+    let (sources, result) = run_texts("v32.raw", raw, None, &ImportOptions::default());
+    let imported = result.unwrap_or_else(|d| panic!("{}", render_all(&d, &sources)));
+    assert!(imported.study.contains("line  L1_2_1  B1  --  B2  { r 0 pu  x 0.1 pu  b 0 pu }"), "{}", imported.study);
+    assert!(imported.study.contains("load  LD2_1  at  B2  { p 50 MW  q 10 Mvar }"), "{}", imported.study);
+    assert!(imported.warnings.is_empty(), "{}", render_all(&imported.warnings, &sources));
+}
+
+#[test]
+fn other_revisions_are_refused() {
+    for (header, code) in [
+        ("0, 100.0, 31, 0, 0, 60.0\n", "freqstudy::import_unsupported_version"),
+        ("0, 100.0, 36, 0, 0, 60.0\n", "freqstudy::import_unsupported_version"),
+        ("0, 100.0\n", "freqstudy::import_bad_header"),
+        ("", "freqstudy::import_bad_header"),
+    ] {
+        let (_, result) = run_texts("x.raw", header, None, &ImportOptions::default());
+        let diags = result.expect_err(header);
+        assert_eq!(codes(&diags), [code], "{header:?}");
+    }
+    let (sources, result) = run_texts("x.raw", "0, 100.0, 31, 0, 0, 60.0\n", None, &ImportOptions::default());
+    let text = render_all(&result.unwrap_err(), &sources);
+    assert!(text.contains("revision `31` is not supported"), "{text}");
+    assert!(text.contains("32, 33, 34 and 35"), "{text}");
+}
+
+#[test]
+fn malformed_raw_records_are_errors_with_spans() {
+    let (sources, result) = run_case("errors", false, &ImportOptions::default());
+    let diags = result.expect_err("the file is malformed");
+    expect_file("errors.raw.diagnostics.txt", &render_all(&diags, &sources));
+    let c = codes(&diags);
+    for code in [
+        "freqstudy::import_bad_number",
+        "freqstudy::import_short_record",
+        "freqstudy::import_unknown_bus",
+        "freqstudy::import_bad_transformer",
+    ] {
+        assert!(c.contains(&code), "{code} missing in {c:?}");
+    }
+    // The bad number is labelled at its field: `11O.0000` on line 5.
+    let bad = diags.iter().find(|d| d.code == "freqstudy::import_bad_number").unwrap();
+    let span = bad.labels[0].span;
+    assert_eq!(&sources.file(span.file).text[span.start as usize..span.end as usize], "11O.0000");
+    assert_eq!(c.iter().filter(|x| **x == "freqstudy::import_bad_transformer").count(), 3);
+}
+
+#[test]
+fn malformed_dyr_records_are_errors_naming_the_line() {
+    let raw = read("v33_case.raw");
+    let dyr = read("errors.dyr");
+    let (sources, result) = run_texts("v33_case.raw", &raw, Some(("errors.dyr", &dyr)), &ImportOptions::default());
+    let diags = result.expect_err("errors.dyr is malformed");
+    expect_file("errors.dyr.diagnostics.txt", &render_all(&diags, &sources));
+    let count = diags.iter().find(|d| d.code == "freqstudy::import_dyr_param_count").unwrap();
+    assert_eq!(count.message, "GENROU record (line 1) has 13 values, the model has 14");
+    let unknown = diags.iter().find(|d| d.code == "freqstudy::import_dyr_unknown_generator").unwrap();
+    assert!(unknown.message.contains("bus 103"), "{}", unknown.message);
+    assert!(diags.iter().any(|d| d.code == "freqstudy::import_bad_number" && d.message.contains("K of a SEXS")));
+    assert!(diags.iter().any(|d| d.code == "freqstudy::import_dyr_not_a_record" && !d.is_error()));
+    assert!(diags.iter().any(|d| d.code == "freqstudy::import_dyr_duplicate_block" && d.message.contains("line 6")));
+    assert!(diags.iter().any(|d| d.code == "freqstudy::import_dyr_unsupported_model" && d.message.contains("PSS2A")));
+}
+
+/// The transformer arithmetic of v33_case.raw, by hand.
+#[test]
+fn transformer_conversion_by_hand() {
+    let sbase = 100.0;
+    // T102_202_1: CW = 2 (kV), CZ = 2 (pu on SBASE1-2 = 150 MVA), CM = 2 (W, exciting current).
+    // Buses 13.8 kV and 138 kV; WINDV1 = 14.49 kV, NOMV1 = 13.8 kV, ANG1 = 30°; WINDV2 = 131.1 kV.
+    //   t1 = 14.49 / 13.8 = 1.05,  t2 = 131.1 / 138 = 0.95,  tap = t1/t2 = 1.05/0.95 = 1.1052631…
+    //   Z on the system base = (0.004 + j0.12)·100/150; referred to bus J: ·t2² = ·0.9025;
+    //   on the rating (150 MVA): ·150/100, so r = 0.004·0.9025 = 0.00361, x = 0.12·0.9025 = 0.1083.
+    //   No-load loss 150 kW: g = 0.15 MW / 100 MVA = 0.0015 pu (NOMV1 = bus base, no voltage factor);
+    //   exciting current 0.01 pu on 150 MVA: |y| = 0.01·150/100 = 0.015, b = −√(0.015² − 0.0015²).
+    let w = [
+        WindingIn { windv: 14.49, nomv: 13.8, ang: 30.0, bus_kv: 13.8 },
+        WindingIn { windv: 131.1, nomv: 138.0, ang: 0.0, bus_kv: 138.0 },
+    ];
+    let z = [(0.004, 0.12, 150.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)];
+    let input = XfmrIn { cw: 2, cz: 2, cm: 2, mag1: 1.5e5, mag2: 0.01, z: &z, windings: &w, sbase };
+    let (t, bad) = convert::two_winding(&input).unwrap();
+    assert!(!bad);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
+    assert_eq!(t.rating, 150.0);
+    assert!(close(t.tap, 1.05 / 0.95), "{}", t.tap);
+    assert!(close(t.r, 0.00361), "{}", t.r);
+    assert!(close(t.x, 0.1083), "{}", t.x);
+    assert_eq!(t.shift, 30.0);
+    assert!(close(t.gm, 0.0015), "{}", t.gm);
+    assert!(close(t.bm, -(0.015f64 * 0.015 - 0.0015 * 0.0015).sqrt()), "{}", t.bm);
+    // Printed as in v33_case.study.
+    assert_eq!(write::num(t.tap), "1.10526315789474");
+    assert_eq!(write::num(t.r), "0.00361");
+    assert_eq!(write::num(t.x), "0.1083");
+
+    // T201_301_302_1: CW = 3 (pu of NOMV), CZ = 3 (load loss W, |Z|), CM = 1.
+    //   Ratios: t1 = 1.02·138/138 = 1.02; t2 = 1.0·33/34.5 = 0.9565217…; t3 = 0.98 (NOMV3 = 0: bus base).
+    //   Pair 1-2 on 100 MVA: R = 300 kW → 0.3/100 = 0.003, X = √(0.1² − 0.003²); system base ·1.
+    //   Pair 2-3 on 50 MVA:  R = 100 kW → 0.1/50 = 0.002, X = √(0.05² − 0.002²); system base ·2.
+    //   Pair 3-1 on 50 MVA:  R = 125 kW → 0.125/50 = 0.0025, X = √(0.06² − 0.0025²); system base ·2.
+    //   Star (system base): Z1 = (Z12 + Z31 − Z23)/2, Z2 = (Z12 + Z23 − Z31)/2, Z3 = (Z23 + Z31 − Z12)/2.
+    //   Ratings: W1 = max(100, 50) = 100, W2 = max(100, 50) = 100, W3 = max(50, 50) = 50 MVA.
+    let w3 = [
+        WindingIn { windv: 1.02, nomv: 138.0, ang: 0.0, bus_kv: 138.0 },
+        WindingIn { windv: 1.0, nomv: 33.0, ang: 0.0, bus_kv: 34.5 },
+        WindingIn { windv: 0.98, nomv: 0.0, ang: -5.0, bus_kv: 13.8 },
+    ];
+    let z3 = [(3e5, 0.1, 100.0), (1e5, 0.05, 50.0), (1.25e5, 0.06, 50.0)];
+    let input = XfmrIn { cw: 3, cz: 3, cm: 1, mag1: 0.0, mag2: -0.002, z: &z3, windings: &w3, sbase };
+    let ([a, b, c], bad) = convert::three_winding(&input).unwrap();
+    assert!(!bad);
+    let (r12, x12) = (0.003, (0.01f64 - 0.003 * 0.003).sqrt());
+    let (r23, x23) = (0.002 * 2.0, (0.0025f64 - 0.002 * 0.002).sqrt() * 2.0);
+    let (r31, x31) = (0.0025 * 2.0, (0.0036f64 - 0.0025 * 0.0025).sqrt() * 2.0);
+    assert!(close(a.r, (r12 + r31 - r23) / 2.0) && close(a.x, (x12 + x31 - x23) / 2.0));
+    assert!(close(b.r, (r12 + r23 - r31) / 2.0) && close(b.x, (x12 + x23 - x31) / 2.0));
+    assert!(close(c.r, (r23 + r31 - r12) / 2.0 * 0.5) && close(c.x, (x23 + x31 - x12) / 2.0 * 0.5));
+    assert_eq!((a.rating, b.rating, c.rating), (100.0, 100.0, 50.0));
+    assert!(close(a.r, 0.002) && close(b.r, 0.001) && close(c.r, 0.0015));
+    assert!(close(a.tap, 1.02) && close(b.tap, 33.0 / 34.5) && close(c.tap, 0.98));
+    assert_eq!((a.shift, b.shift, c.shift), (0.0, 0.0, -5.0));
+    assert_eq!((a.gm, a.bm, b.bm, c.bm), (0.0, -0.002, 0.0, 0.0));
+}
+
+#[test]
+fn winding_ratio_codes() {
+    assert_eq!(convert::winding_ratio(1, 1.025, 0.0, 0.0), Some(1.025));
+    assert_eq!(convert::winding_ratio(2, 115.0, 0.0, 110.0), Some(115.0 / 110.0));
+    assert_eq!(convert::winding_ratio(2, 115.0, 0.0, 0.0), None);
+    assert_eq!(convert::winding_ratio(3, 1.0, 115.0, 110.0), Some(115.0 / 110.0));
+    assert_eq!(convert::winding_ratio(3, 1.0, 0.0, 0.0), Some(1.0));
+    // CM = 2 with NOMV1 ≠ bus base: the admittance scales with (bus kV / NOMV1)².
+    let (g, b) = convert::magnetising(2, 1e5, 0.0, 100.0, 100.0, 110.0, 115.0);
+    assert!((g - 0.001 * (115.0f64 / 110.0).powi(2)).abs() < 1e-15 && b == 0.0);
+}
+
+#[test]
+fn numbers_print_short() {
+    assert_eq!(write::num(0.1 * 3.0), "0.3");
+    assert_eq!(write::num(-0.0), "0");
+    assert_eq!(write::num(1.0e-5), "0.00001");
+    assert_eq!(write::num(153.335), "153.335");
+    assert_eq!(write::num(-9999.0), "-9999");
+}
+
+/// Garbage, truncations and byte flips of the test files: an import may fail, never panic.
+#[test]
+fn never_panics_on_damaged_input() {
+    let raw = read("v33_case.raw");
+    let dyr = read("v33_case.dyr");
+    let opts = ImportOptions { skip_unsupported: true, ..Default::default() };
+    let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    let noise = b"0,/'\" \n-1.0E+99Q@!abc9";
+    for k in 0..400 {
+        let mut r = raw.clone().into_bytes();
+        let mut d = dyr.clone().into_bytes();
+        if k % 3 == 0 {
+            r.truncate((next() as usize) % (r.len() + 1));
+        }
+        if k % 5 == 0 {
+            d.truncate((next() as usize) % (d.len() + 1));
+        }
+        for _ in 0..(k % 7) {
+            let i = (next() as usize) % r.len().max(1);
+            if i < r.len() {
+                r[i] = noise[(next() as usize) % noise.len()];
+            }
+            let j = (next() as usize) % d.len().max(1);
+            if j < d.len() {
+                d[j] = noise[(next() as usize) % noise.len()];
+            }
+        }
+        let r = String::from_utf8_lossy(&r).into_owned();
+        let d = String::from_utf8_lossy(&d).into_owned();
+        let _ = run_texts("f.raw", &r, Some(("f.dyr", &d)), &opts);
+    }
+    for text in ["", "\n\n\n", "Q", "0,100,33\nQ", "0,100,33\n\n\n0\n0\n0\n0\n0\n1,2,0,'1'\n", "0 , , 35 ,\n@!\n"] {
+        let _ = run_texts("g.raw", text, Some(("g.dyr", "1 'GENROU' /\n'x' 2 /\n 7")), &opts);
+    }
+}
+
+/// Every PSID reference case (RAW with each DYR beside it); skipped where the data is absent.
+#[test]
+fn psid_reference_cases() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference-data/psid-benchmarks/psse");
+    let root = if root.is_dir() { root } else { PathBuf::from("/work/shared/reference-data/psid-benchmarks/psse") };
+    let Ok(dirs) = std::fs::read_dir(&root) else {
+        eprintln!("skipped: {} does not exist", root.display());
+        return;
+    };
+    let opts = ImportOptions { skip_unsupported: true, ..Default::default() };
+    let mut cases = 0;
+    let mut dirs: Vec<PathBuf> = dirs.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.is_dir()).collect();
+    dirs.sort();
+    for dir in dirs {
+        let mut files: Vec<PathBuf> =
+            std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok().map(|e| e.path())).collect();
+        files.sort();
+        let ext = |p: &PathBuf, e: &str| p.extension().is_some_and(|x| x.eq_ignore_ascii_case(e));
+        for raw in files.iter().filter(|p| ext(p, "raw")) {
+            let raw_text = std::fs::read_to_string(raw).unwrap();
+            for dyr in files.iter().filter(|p| ext(p, "dyr")) {
+                let dyr_text = std::fs::read_to_string(dyr).unwrap();
+                let (rn, dn) = (raw.display().to_string(), dyr.display().to_string());
+                let (sources, result) = run_texts(&rn, &raw_text, Some((&dn, &dyr_text)), &opts);
+                let imported = result.unwrap_or_else(|d| panic!("{dn}:\n{}", render_all(&d, &sources)));
+                assert!(imported.study.contains("dispatch raw {\n    slack "), "{dn}");
+                assert!(imported.summary.contains("dynamic block"), "{dn}");
+                cases += 1;
+            }
+        }
+    }
+    assert!(cases > 0);
+}
+
+/// The ANDES cases, when `FREQSTUDY_ANDES_CASES` names ANDES's `cases/` folder (they are not in
+/// the repository): prints each summary and the models not converted.
+#[test]
+fn andes_cases_when_available() {
+    let Some(root) = std::env::var_os("FREQSTUDY_ANDES_CASES") else {
+        return;
+    };
+    let root = PathBuf::from(root);
+    let opts = ImportOptions { skip_unsupported: true, ..Default::default() };
+    for (raw, dyr) in [
+        ("kundur/kundur.raw", "kundur/kundur_full.dyr"),
+        ("npcc/npcc.raw", "npcc/npcc_full.dyr"),
+        ("nordic44/N44_BC.raw", "nordic44/N44_BC.dyr"),
+        ("wecc/wecc.raw", "wecc/wecc_full.dyr"),
+        ("ieee14/ieee14.raw", "ieee14/ieee14.dyr"),
+        ("ieee39/ieee39.raw", ""),
+        ("wscc9/wscc9_3wxfr.raw", ""),
+    ] {
+        let raw_text = std::fs::read_to_string(root.join(raw)).unwrap();
+        let dyr_text = (!dyr.is_empty()).then(|| std::fs::read_to_string(root.join(dyr)).unwrap());
+        let (sources, result) = run_texts(raw, &raw_text, dyr_text.as_deref().map(|t| (dyr, t)), &opts);
+        match result {
+            Ok(imported) => {
+                println!("== {raw} {dyr}\n{}", imported.summary);
+                for w in &imported.warnings {
+                    println!("   {}: {}", w.code, w.message);
+                }
+                if let Some(out) = std::env::var_os("FREQSTUDY_ANDES_OUT") {
+                    let name = Path::new(raw).file_stem().unwrap().to_string_lossy().to_string();
+                    std::fs::write(Path::new(&out).join(format!("{name}.study")), &imported.study).unwrap();
+                }
+            }
+            Err(d) => panic!("{raw}:\n{}", render_all(&d, &sources)),
+        }
+    }
 }

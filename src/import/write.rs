@@ -58,7 +58,7 @@ struct Table {
 
 impl Table {
     fn push(&mut self, cells: Vec<String>, comment: Option<String>, active: bool) {
-        self.rows.push((cells, comment, active));
+        self.rows.push((join_braces(cells), comment, active));
     }
 
     fn render(&self, out: &mut String, indent: &str) {
@@ -71,39 +71,54 @@ impl Table {
                 widths[k] = widths[k].max(c.chars().count());
             }
         }
-        for (cells, comment, active) in &self.rows {
+        let mut bodies = Vec::with_capacity(self.rows.len());
+        for (cells, _, _) in &self.rows {
             let mut line = String::new();
             for (k, c) in cells.iter().enumerate() {
                 if k > 0 {
                     line.push_str("  ");
                 }
                 line.push_str(c);
-                let last = k + 1 == cells.len();
-                if !last || comment.is_some() {
+                if k + 1 < cells.len() {
                     line.push_str(&" ".repeat(widths[k] - c.chars().count()));
                 }
             }
+            bodies.push(line);
+        }
+        // Comments line up, unless a statement is too long for that to help.
+        let column = bodies.iter().map(|b| b.chars().count()).max().unwrap_or(0).min(COMMENT_COLUMN);
+        for (body, (_, comment, active)) in bodies.iter().zip(&self.rows) {
+            let mut line = body.clone();
             if let Some(cm) = comment {
-                if !cells.is_empty() {
-                    // Pad the missing columns so the comments line up.
-                    for w in widths.iter().skip(cells.len()) {
-                        line.push_str("  ");
-                        line.push_str(&" ".repeat(*w));
-                    }
-                    line.push_str("  ");
+                let n = line.chars().count();
+                if !line.is_empty() {
+                    line.push_str(&" ".repeat(column.saturating_sub(n) + 2));
                 }
                 line.push_str("# ");
                 line.push_str(cm);
             }
-            let line = line.trim_end();
             out.push_str(indent);
             if !active {
                 out.push_str("# ");
             }
-            out.push_str(line);
+            out.push_str(line.trim_end());
             out.push('\n');
         }
     }
+}
+
+/// Where comments after statements start, at most.
+const COMMENT_COLUMN: usize = 100;
+
+/// Joins the cells from `{` to `}` into one: `{ r 0.01 pu  x 0.1 pu }`.
+fn join_braces(cells: Vec<String>) -> Vec<String> {
+    let Some(open) = cells.iter().position(|c| c == "{") else { return cells };
+    let mut out: Vec<String> = cells[..open].to_vec();
+    let inner = &cells[open + 1..];
+    let inner: Vec<&String> = inner.iter().filter(|c| *c != "}").collect();
+    let body = inner.iter().map(|c| c.as_str()).collect::<Vec<_>>().join("  ");
+    out.push(if body.is_empty() { "{ }".to_string() } else { format!("{{ {body} }}") });
+    out
 }
 
 /// Names handed out, so two elements never share one.
@@ -203,23 +218,26 @@ pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String)
         buses.insert(b.number, BusInfo { kv: b.base_kv, ide: b.ide, vm: b.vm });
         let name = names.take(bus_name(b.number), b.span, diags);
         let active = b.ide != 4;
-        let mut comment = format!("'{}'  {}", comment_text(&b.name), kind_of(b.ide));
+        let mut comment = format!("'{}', {}", comment_text(&b.name), kind_of(b.ide));
         if !active {
             comment.push_str(", out of service");
             counts.out_of_service += 1;
         } else {
             counts.buses += 1;
         }
-        bus_table.push(vec!["bus".into(), name, num(b.base_kv), "kV".into()], Some(comment), active);
+        bus_table.push(vec!["bus".into(), name, format!("{} kV", num(b.base_kv))], Some(comment), active);
     }
     let unknown_bus = |n: i64, span: Span, what: &str, diags: &mut Vec<Diag>| -> bool {
         if buses.contains_key(&n) {
             return false;
         }
         diags.push(
-            Diag::error("freqstudy::import_unknown_bus", format!("{what} refers to bus {n}, which the RAW file does not define"))
-                .label(span, format!("bus {n}"))
-                .help("every bus a record names must be in the bus data"),
+            Diag::error(
+                "freqstudy::import_unknown_bus",
+                format!("{what} refers to bus {n}, which the RAW file does not define"),
+            )
+            .label(span, format!("bus {n}"))
+            .help("every bus a record names must be in the bus data"),
         );
         true
     };
@@ -301,7 +319,10 @@ pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String)
                         format!("b {} Mvar", num(b * sbase)),
                         "}".into(),
                     ],
-                    Some(format!("line shunt of {name} at its {end} end{}", off.as_deref().map(|o| format!(", {o}")).unwrap_or_default())),
+                    Some(format!(
+                        "line shunt of {name} at its {end} end{}",
+                        off.as_deref().map(|o| format!(", {o}")).unwrap_or_default()
+                    )),
                     active,
                 ));
             }
@@ -401,7 +422,14 @@ pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String)
             }
         };
         let mut cells = vec!["load".into(), name, "at".into(), bus_name(l.bus), "{".into()];
-        let parts = [("p", p, "MW"), ("q", q, "Mvar"), ("ip", ip, "MW"), ("iq", iq, "Mvar"), ("yp", yp, "MW"), ("yq", yq, "Mvar")];
+        let parts = [
+            ("p", p, "MW"),
+            ("q", q, "Mvar"),
+            ("ip", ip, "MW"),
+            ("iq", iq, "Mvar"),
+            ("yp", yp, "MW"),
+            ("yq", yq, "Mvar"),
+        ];
         let mut any = false;
         for (key, v, unit) in parts {
             if v != 0.0 {
@@ -421,6 +449,7 @@ pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String)
     let mut gen_names: Vec<Option<String>> = Vec::new();
     let mut stepup: Vec<Span> = Vec::new();
     let mut remote: Vec<Span> = Vec::new();
+    let mut zsorce: Vec<Zsorce> = Vec::new();
     for (gi, g) in raw.generators.iter().enumerate() {
         if unknown_bus(g.bus, g.span, "a generator", diags) {
             gen_names.push(None);
@@ -439,7 +468,7 @@ pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String)
         } else {
             counts.out_of_service += 1;
         }
-        let text = generator_text(g, gi, &name, off.as_deref(), inp, &mut counts, diags);
+        let text = generator_text(g, gi, &name, off.as_deref(), inp, &mut counts, &mut zsorce);
         if off.is_some() {
             for l in text.lines() {
                 gen_text.push_str("# ");
@@ -455,17 +484,43 @@ pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String)
         diags.push(
             Diag::warning(
                 "freqstudy::import_stepup_ignored",
-                format!("{} generator record(s) carry step-up transformer data (RT, XT, GTAP); it is not converted", stepup.len()),
+                format!(
+                    "{} generator record(s) carry step-up transformer data (RT, XT, GTAP); it is not converted",
+                    stepup.len()
+                ),
             )
             .label(*first, "the first of them")
             .help("model the step-up transformer as a transformer record if it matters for the study"),
+        );
+    }
+    if let Some(first) = zsorce.first() {
+        let list: Vec<String> =
+            zsorce.iter().take(6).map(|z| format!("{} (ZX {}, X''d {})", z.name, num(z.zx), num(z.xdpp))).collect();
+        let more = if zsorce.len() > 6 { format!(" and {} more", zsorce.len() - 6) } else { String::new() };
+        diags.push(
+            Diag::warning(
+                "freqstudy::import_zsorce_adjusted",
+                format!(
+                    "{} generator(s) have a source reactance ZX other than X''d of their GENROU/GENSAL; xs is written as X''d",
+                    zsorce.len()
+                ),
+            )
+            .label(first.gen_span, format!("{}: ZX = {}", first.name, num(first.zx)))
+            .label(first.block_span, format!("X''d = {}", num(first.xdpp)))
+            .help(format!(
+                "PSS/E requires ZSORCE = R_a + jX''d for GENROU and GENSAL, and so does the study: {}{more}",
+                list.join(", ")
+            )),
         );
     }
     if let Some(first) = remote.first() {
         diags.push(
             Diag::warning(
                 "freqstudy::import_remote_regulation",
-                format!("{} generator(s) regulate a remote bus (IREG); the study holds their own terminal voltage", remote.len()),
+                format!(
+                    "{} generator(s) regulate a remote bus (IREG); the study holds their own terminal voltage",
+                    remote.len()
+                ),
             )
             .label(*first, "the first of them")
             .help("the dispatch's v is the generator's VS, applied at its own bus"),
@@ -480,24 +535,34 @@ pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String)
     let mut swing_buses: Vec<i64> = raw.buses.iter().filter(|b| b.ide == 3).map(|b| b.number).collect();
     swing_buses.dedup();
     for &sb in &swing_buses {
-        let found = raw.generators.iter().enumerate().find(|(i, g)| g.bus == sb && gen_names.get(*i).is_some_and(|n| n.is_some()));
+        let found = raw
+            .generators
+            .iter()
+            .enumerate()
+            .find(|(i, g)| g.bus == sb && gen_names.get(*i).is_some_and(|n| n.is_some()));
         match found {
             Some((i, _)) => slacks.push(gen_names[i].clone().unwrap_or_default()),
             None => {
                 let span = first_span.get(&sb).copied().unwrap_or(Span::new(raw_file(raw), 0, 0));
                 diags.push(
-                    Diag::warning("freqstudy::import_no_slack", format!("swing bus {} has no generator in service", bus_name(sb)))
-                        .label(span, "bus type 3")
-                        .help("the dispatch has no slack for this island; add a generator or pick another swing bus"),
+                    Diag::warning(
+                        "freqstudy::import_no_slack",
+                        format!("swing bus {} has no generator in service", bus_name(sb)),
+                    )
+                    .label(span, "bus type 3")
+                    .help("the dispatch has no slack for this island; add a generator or pick another swing bus"),
                 );
             }
         }
     }
     if swing_buses.is_empty() && !raw.buses.is_empty() {
         diags.push(
-            Diag::warning("freqstudy::import_no_slack", "the RAW file has no swing bus (type 3); the dispatch has no slack")
-                .label(raw.buses[0].span, "no bus of type 3")
-                .help("set the type of the reference bus to 3"),
+            Diag::warning(
+                "freqstudy::import_no_slack",
+                "the RAW file has no swing bus (type 3); the dispatch has no slack",
+            )
+            .label(raw.buses[0].span, "no bus of type 3")
+            .help("set the type of the reference bus to 3"),
         );
     }
     for (i, g) in raw.generators.iter().enumerate() {
@@ -572,7 +637,11 @@ fn skipped_list(raw: &RawCase) -> Vec<String> {
     raw.skipped
         .iter()
         .map(|s| {
-            let unit = if s.lines_not_records { plural(s.count, "line", "lines") } else { plural(s.count, "record", "records") };
+            let unit = if s.lines_not_records {
+                plural(s.count, "line", "lines")
+            } else {
+                plural(s.count, "record", "records")
+            };
             format!("{} ({unit})", s.section.describe())
         })
         .collect()
@@ -607,8 +676,10 @@ fn header(out: &mut String, inp: &Inputs<'_>, counts: &Counts) {
         out,
         "# Loads: {}",
         match inp.opts.loads {
-            LoadConversion::AsWritten => "PSS/E's components as written (p/q constant power, ip/iq constant current, yp/yq constant admittance)",
-            LoadConversion::ConstantImpedance => "converted to constant admittance (yp/yq) at the RAW file's bus voltages",
+            LoadConversion::AsWritten =>
+                "PSS/E's components as written (p/q constant power, ip/iq constant current, yp/yq constant admittance)",
+            LoadConversion::ConstantImpedance =>
+                "converted to constant admittance (yp/yq) at the RAW file's bus voltages",
         }
     );
     let skipped = skipped_list(raw);
@@ -642,13 +713,16 @@ fn summary(inp: &Inputs<'_>, c: &Counts) -> String {
     );
     let mut details = Vec::new();
     if c.star_buses > 0 {
-        details.push(format!("{} of the buses are star points", c.star_buses));
+        details.push(format!("the buses include {}", plural(c.star_buses, "star bus", "star buses")));
     }
     if c.switches > 0 {
-        details.push(format!("{} of the lines are switching devices", c.switches));
+        details.push(format!("the lines include {}", plural(c.switches, "switching device", "switching devices")));
     }
     if c.switched_shunts + c.line_shunts > 0 {
-        details.push(format!("shunts: {} fixed, {} switched, {} line shunts", c.fixed_shunts, c.switched_shunts, c.line_shunts));
+        details.push(format!(
+            "shunts: {} fixed, {} switched, {} line shunts",
+            c.fixed_shunts, c.switched_shunts, c.line_shunts
+        ));
     }
     if c.out_of_service > 0 {
         details.push(format!("{} out of service (as comments)", plural(c.out_of_service, "element", "elements")));
@@ -690,9 +764,12 @@ fn write_transformer(
     for &b in ends {
         if !buses.contains_key(&b) {
             diags.push(
-                Diag::error("freqstudy::import_unknown_bus", format!("a transformer refers to bus {b}, which the RAW file does not define"))
-                    .label(t.span, format!("bus {b}"))
-                    .help("every bus a record names must be in the bus data"),
+                Diag::error(
+                    "freqstudy::import_unknown_bus",
+                    format!("a transformer refers to bus {b}, which the RAW file does not define"),
+                )
+                .label(t.span, format!("bus {b}"))
+                .help("every bus a record names must be in the bus data"),
             );
             return;
         }
@@ -703,7 +780,8 @@ fn write_transformer(
         .zip(ends)
         .map(|(w, b)| WindingIn { windv: w.windv, nomv: w.nomv, ang: w.ang, bus_kv: buses[b].kv })
         .collect();
-    let input = XfmrIn { cw: t.cw, cz: t.cz, cm: t.cm, mag1: t.mag1, mag2: t.mag2, z: &t.z, windings: &windings, sbase };
+    let input =
+        XfmrIn { cw: t.cw, cz: t.cz, cm: t.cm, mag1: t.mag1, mag2: t.mag2, z: &t.z, windings: &windings, sbase };
     let ckt = ident_part(&t.ckt, "1");
     let fail = |e: XfmrError, diags: &mut Vec<Diag>| {
         let XfmrError::NoBaseVoltage(k) = e;
@@ -711,7 +789,11 @@ fn write_transformer(
         diags.push(
             Diag::error(
                 "freqstudy::import_bad_transformer",
-                format!("winding {k}'s ratio is given in kV (CW = {}) but bus {} has no base voltage", t.cw, t.buses[k - 1]),
+                format!(
+                    "winding {k}'s ratio is given in kV (CW = {}) but bus {} has no base voltage",
+                    t.cw,
+                    t.buses[k - 1]
+                ),
             )
             .label(span, format!("winding {k}"))
             .label(t.code_spans[0], format!("CW = {}", t.cw))
@@ -720,9 +802,12 @@ fn write_transformer(
     };
     let bad_z = |diags: &mut Vec<Diag>| {
         diags.push(
-            Diag::warning("freqstudy::import_impedance_magnitude", "a transformer's |Z| is smaller than its R (CZ = 3); X taken as 0")
-                .label(t.z_span, "load loss and |Z|")
-                .help("with CZ = 3, R is the load loss in W and X the impedance magnitude |Z| in pu on the winding base"),
+            Diag::warning(
+                "freqstudy::import_impedance_magnitude",
+                "a transformer's |Z| is smaller than its R (CZ = 3); X taken as 0",
+            )
+            .label(t.z_span, "load loss and |Z|")
+            .help("with CZ = 3, R is the load loss in W and X the impedance magnitude |Z| in pu on the winding base"),
         );
     };
     let mut note = if t.name.is_empty() { String::new() } else { format!("'{}'", comment_text(&t.name)) };
@@ -780,8 +865,11 @@ fn write_transformer(
         counts.star_buses += 1;
     }
     bus_table.push(
-        vec!["bus".into(), star.clone(), "1".into(), "kV".into()],
-        Some(format!("star point of three-winding transformer {base}{}", if all_out { ", out of service" } else { "" })),
+        vec!["bus".into(), star.clone(), "1 kV".into()],
+        Some(format!(
+            "star point of three-winding transformer {base}{}",
+            if all_out { ", out of service" } else { "" }
+        )),
         !all_out,
     );
     for (k, xf) in xfs.iter().enumerate() {
@@ -793,7 +881,8 @@ fn write_transformer(
         } else {
             None
         };
-        let comment = format!("winding {} of {note}{}", k + 1, off.as_deref().map(|o| format!(", {o}")).unwrap_or_default());
+        let comment =
+            format!("winding {} of {note}{}", k + 1, off.as_deref().map(|o| format!(", {o}")).unwrap_or_default());
         table.push(xfmr_cells(&name, t.buses[k], &star, xf), Some(comment), off.is_none() && !all_out);
     }
 }
@@ -806,8 +895,8 @@ fn zero_guard(mut xf: Xfmr, name: &str, t: &Transformer, sbase: f64, diags: &mut
                 "freqstudy::import_zero_impedance",
                 format!("{name} has R = X = 0; written with x = 0.0001 pu on the system base"),
             )
-                .label(t.z_span, "R1-2 = X1-2 = 0")
-                .help("the study needs a finite impedance"),
+            .label(t.z_span, "R1-2 = X1-2 = 0")
+            .help("the study needs a finite impedance"),
         );
     }
     xf
@@ -839,6 +928,15 @@ fn xfmr_cells(name: &str, from: i64, to: &str, xf: &Xfmr) -> Vec<String> {
     cells
 }
 
+/// A generator whose ZX differs from its machine's X''d.
+struct Zsorce {
+    name: String,
+    zx: f64,
+    xdpp: f64,
+    gen_span: Span,
+    block_span: Span,
+}
+
 /// Wraps `items` into lines of at most `width` characters after `indent`.
 fn wrap(items: &[String], indent: &str, width: usize) -> Vec<String> {
     let mut lines = Vec::new();
@@ -865,7 +963,7 @@ fn generator_text(
     off: Option<&str>,
     inp: &Inputs<'_>,
     counts: &mut Counts,
-    diags: &mut Vec<Diag>,
+    zsorce: &mut Vec<Zsorce>,
 ) -> String {
     let mut out = String::new();
     let mut comment = format!("RAW id '{}'", comment_text(&g.id));
@@ -883,15 +981,7 @@ fn generator_text(
         {
             let xdpp = b.values[k];
             if (xdpp - g.zx).abs() > 1e-9 * xdpp.abs().max(1.0) {
-                diags.push(
-                    Diag::warning(
-                        "freqstudy::import_zsorce_adjusted",
-                        format!("{name}: ZX {} differs from X''d {} of its {}; xs is written as X''d", num(g.zx), num(xdpp), b.model.to_uppercase()),
-                    )
-                    .label(g.span, format!("ZX = {}", num(g.zx)))
-                    .label(b.span, format!("X''d = {}", num(xdpp)))
-                    .help("PSS/E requires ZSORCE = R_a + jX''d for GENROU and GENSAL; so does the study"),
-                );
+                zsorce.push(Zsorce { name: name.to_string(), zx: g.zx, xdpp, gen_span: g.span, block_span: b.span });
                 xs = xdpp;
             }
         }
@@ -899,7 +989,11 @@ fn generator_text(
     let mut t = Table::default();
     t.push(vec!["rating".into(), format!("{} MVA", num(g.mbase))], None, true);
     t.push(vec!["rs".into(), format!("{} pu", num(g.zr)), "xs".into(), format!("{} pu", num(xs))], None, true);
-    t.push(vec!["qmax".into(), format!("{} Mvar", num(g.qt)), "qmin".into(), format!("{} Mvar", num(g.qb))], None, true);
+    t.push(
+        vec!["qmax".into(), format!("{} Mvar", num(g.qt)), "qmin".into(), format!("{} Mvar", num(g.qb))],
+        None,
+        true,
+    );
     t.push(vec!["pmax".into(), format!("{} MW", num(g.pt)), "pmin".into(), format!("{} MW", num(g.pb))], None, true);
     t.render(&mut out, "    ");
     let mut ordered = blocks.clone();
@@ -916,7 +1010,13 @@ fn generator_text(
             .params
             .iter()
             .zip(&b.values)
-            .map(|(p, v)| if p.dim.bare_ok() { format!("{} {}", p.name, num(*v)) } else { format!("{} {} {}", p.name, num(*v), p.dim.units()[0]) })
+            .map(|(p, v)| {
+                if p.dim.bare_ok() {
+                    format!("{} {}", p.name, num(*v))
+                } else {
+                    format!("{} {} {}", p.name, num(*v), p.dim.units()[0])
+                }
+            })
             .collect();
         let icons = if b.icons.is_empty() {
             String::new()
@@ -955,16 +1055,22 @@ pub(crate) fn skipped_warnings(raw: &RawCase, diags: &mut Vec<Diag>) {
             Section::Gne => "GNE devices are not modelled",
             Section::InductionMachine => "induction machines are not modelled",
             Section::ImpedanceCorrection => "impedance correction tables do not apply to fixed taps",
-            Section::Area | Section::Zone | Section::Owner | Section::InterArea => "the study has no areas, zones or owners",
+            Section::Area | Section::Zone | Section::Owner | Section::InterArea => {
+                "the study has no areas, zones or owners"
+            }
             Section::MultiSectionLine => "its sections are converted as the lines and buses they consist of",
             Section::Substation => "node-breaker substation data is not used",
             _ => "not used",
         };
-        let unit = if s.lines_not_records { plural(s.count, "line", "lines") } else { plural(s.count, "record", "records") };
+        let unit =
+            if s.lines_not_records { plural(s.count, "line", "lines") } else { plural(s.count, "record", "records") };
         diags.push(
-            Diag::warning("freqstudy::import_skipped_section", format!("{} ({unit}) is not converted", s.section.describe()))
-                .label(s.first, "first record of the section")
-                .help(format!("{what}; the output's header lists what was left out")),
+            Diag::warning(
+                "freqstudy::import_skipped_section",
+                format!("{} ({unit}) is not converted", s.section.describe()),
+            )
+            .label(s.first, "first record of the section")
+            .help(format!("{what}; the output's header lists what was left out")),
         );
     }
 }

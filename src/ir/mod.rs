@@ -337,11 +337,25 @@ pub enum Config {
     Network(NetworkCase),
 }
 
+/// What every case of a network module shares: the system data, the network and the
+/// dispatches (one copy, behind an `Arc`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Grid {
+    /// System data.
+    pub system: System,
+    /// The network.
+    pub network: Network,
+    /// Dispatches.
+    pub dispatches: Vec<Dispatch>,
+}
+
 /// A network case: the dispatch and the generators with the case's overrides applied.
 #[derive(Debug, Clone, Serialize)]
 pub struct NetworkCase {
-    /// Index into the IR's dispatches.
+    /// Index into the grid's dispatches.
     pub dispatch: usize,
+    /// The shared network data.
+    pub grid: std::sync::Arc<Grid>,
     /// Every generator of the module, overrides applied, in the IR's order.
     pub generators: Vec<Generator>,
 }

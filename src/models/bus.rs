@@ -11,6 +11,8 @@ use num_complex::Complex64;
 pub struct BusNode {
     /// `Y_kk` followed by `Y_kj` for each neighbour, in input order (system base).
     pub y: Vec<Complex64>,
+    /// Also carries the voltage magnitude `V` (a recorded bus).
+    pub measured: bool,
 }
 
 impl BusNode {
@@ -18,6 +20,11 @@ impl BusNode {
     /// follows it. Topology events (trips, faults) set these.
     pub fn param(entry: usize) -> usize {
         2 * entry
+    }
+
+    /// Local index of entry `k`'s real voltage part (0: the bus's own).
+    fn neighbour(&self, k: usize) -> usize {
+        if k == 0 { 0 } else { self.algebraics().len() + 2 * (k - 1) }
     }
 }
 
@@ -31,7 +38,7 @@ impl Model for BusNode {
     }
 
     fn algebraics(&self) -> &'static [&'static str] {
-        &["Vr", "Vi"]
+        if self.measured { &["Vr", "Vi", "V"] } else { &["Vr", "Vi"] }
     }
 
     fn inputs(&self) -> &'static [&'static str] {
@@ -46,23 +53,32 @@ impl Model for BusNode {
         &[
             "0 = Re(Σ I_injected − (Y·V)_k) (active current balance, models.md §10.1)",
             "0 = Im(Σ I_injected − (Y·V)_k) (reactive current balance)",
+            "0 = V − |Vr + j·Vi| (voltage magnitude)",
         ]
     }
 
     fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
         let (mut re, mut im) = (c::<T>(0.0), c::<T>(0.0));
         for (k, y) in self.y.iter().enumerate() {
-            let (vr, vi) = (v[2 * k], v[2 * k + 1]);
+            let j = self.neighbour(k);
+            let (vr, vi) = (v[j], v[j + 1]);
             re += vr * y.re - vi * y.im;
             im += vr * y.im + vi * y.re;
         }
         out[0] = -re;
         out[1] = -im;
+        if self.measured {
+            out[2] = v[2] - (v[0] * v[0] + v[1] * v[1]).sqrt();
+        }
     }
 
     fn set(&mut self, p: usize, value: f64) -> bool {
         let Some(y) = self.y.get_mut(p / 2) else { return false };
-        if p.is_multiple_of(2) { y.re = value } else { y.im = value }
+        if p.is_multiple_of(2) {
+            y.re = value
+        } else {
+            y.im = value
+        }
         true
     }
 
@@ -78,12 +94,17 @@ mod tests {
 
     #[test]
     fn residual_is_minus_y_times_v() {
-        let b = BusNode { y: vec![Complex64::new(1.0, -10.0), Complex64::new(-0.5, 5.0)] };
-        let v = [1.02, 0.1, 0.98, -0.05];
-        let mut out = [0.0; 2];
-        b.residual(&v, &mut out);
-        let i = b.y[0] * Complex64::new(v[0], v[1]) + b.y[1] * Complex64::new(v[2], v[3]);
-        assert!((out[0] + i.re).abs() < 1e-15 && (out[1] + i.im).abs() < 1e-15);
-        assert!(model_jacobian_mismatch(&b, &v) < 1e-9);
+        let y = vec![Complex64::new(1.0, -10.0), Complex64::new(-0.5, 5.0)];
+        for measured in [false, true] {
+            let b = BusNode { y: y.clone(), measured };
+            let v: Vec<f64> =
+                if measured { vec![1.02, 0.1, 1.0249, 0.98, -0.05] } else { vec![1.02, 0.1, 0.98, -0.05] };
+            let mut out = [0.0; 3];
+            b.residual(&v, &mut out);
+            let far = if measured { 3 } else { 2 };
+            let i = y[0] * Complex64::new(v[0], v[1]) + y[1] * Complex64::new(v[far], v[far + 1]);
+            assert!((out[0] + i.re).abs() < 1e-15 && (out[1] + i.im).abs() < 1e-15);
+            assert!(model_jacobian_mismatch(&b, &v) < 1e-9);
+        }
     }
 }

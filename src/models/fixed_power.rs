@@ -30,7 +30,11 @@ impl Model for FixedPower {
     }
 
     fn equations(&self) -> &'static [&'static str] {
-        if self.field { &["0 = Efd − Efd0 (constant field voltage)"] } else { &["0 = Pm − P0 (constant mechanical power)"] }
+        if self.field {
+            &["0 = Efd − Efd0 (constant field voltage)"]
+        } else {
+            &["0 = Pm − P0 (constant mechanical power)"]
+        }
     }
 
     fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {

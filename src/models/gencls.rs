@@ -128,7 +128,16 @@ mod tests {
     use crate::models::testing::model_jacobian_mismatch;
 
     fn machine() -> Gencls {
-        Gencls { h: 3.148, d: 2.0, ra: 0.0, xd: 0.2995, e: 0.0, base_ratio: 1.0, wb: 2.0 * std::f64::consts::PI * 60.0, connected: true }
+        Gencls {
+            h: 3.148,
+            d: 2.0,
+            ra: 0.0,
+            xd: 0.2995,
+            e: 0.0,
+            base_ratio: 1.0,
+            wb: 2.0 * std::f64::consts::PI * 60.0,
+            connected: true,
+        }
     }
 
     #[test]

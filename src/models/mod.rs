@@ -15,10 +15,17 @@ pub mod bus;
 pub mod bus_frequency;
 pub mod coi;
 pub mod fixed_power;
+pub mod gast;
 pub mod gencls;
+pub mod genrou;
+pub mod gensal;
 pub mod hydro_linear;
 pub mod hygov;
+pub mod ieeeg1;
+pub mod ieesgo;
 pub mod isolated_rotor;
+pub mod machine;
+pub mod tgov1;
 pub mod zip_load;
 
 use num_dual::DualNum;
@@ -94,10 +101,22 @@ pub enum Device {
     FixedPower(fixed_power::FixedPower),
     /// Kundur's linear hydro governor and turbine.
     HydroLinear(hydro_linear::HydroLinear),
+    /// PSS/E TGOV1 steam turbine–governor.
+    Tgov1(tgov1::Tgov1),
+    /// PSS/E IEEEG1 IEEE type 1 steam turbine–governor.
+    Ieeeg1(ieeeg1::Ieeeg1),
+    /// PSS/E GAST gas turbine–governor.
+    Gast(gast::Gast),
+    /// PSS/E IEESGO IEEE standard steam turbine–governor.
+    Ieesgo(ieesgo::Ieesgo),
     /// A bus of the network.
     Bus(bus::BusNode),
     /// GENCLS classical machine.
     Gencls(gencls::Gencls),
+    /// GENROU round-rotor machine.
+    Genrou(genrou::Genrou),
+    /// GENSAL salient-pole machine.
+    Gensal(gensal::Gensal),
     /// A ZIP load.
     Load(zip_load::ZipLoad),
     /// Bus frequency measurement.
@@ -113,8 +132,14 @@ macro_rules! dispatch {
             Device::Hygov($d) => $e,
             Device::FixedPower($d) => $e,
             Device::HydroLinear($d) => $e,
+            Device::Tgov1($d) => $e,
+            Device::Ieeeg1($d) => $e,
+            Device::Gast($d) => $e,
+            Device::Ieesgo($d) => $e,
             Device::Bus($d) => $e,
             Device::Gencls($d) => $e,
+            Device::Genrou($d) => $e,
+            Device::Gensal($d) => $e,
             Device::Load($d) => $e,
             Device::BusFrequency($d) => $e,
             Device::Coi($d) => $e,
@@ -228,16 +253,6 @@ pub(crate) mod testing {
 
     /// [`model_jacobian_mismatch`] for a device.
     pub fn jacobian_mismatch(d: &Device, v: &[f64]) -> f64 {
-        match d {
-            Device::IsolatedRotor(m) => model_jacobian_mismatch(m, v),
-            Device::Hygov(m) => model_jacobian_mismatch(m, v),
-            Device::FixedPower(m) => model_jacobian_mismatch(m, v),
-            Device::HydroLinear(m) => model_jacobian_mismatch(m, v),
-            Device::Bus(m) => model_jacobian_mismatch(m, v),
-            Device::Gencls(m) => model_jacobian_mismatch(m, v),
-            Device::Load(m) => model_jacobian_mismatch(m, v),
-            Device::BusFrequency(m) => model_jacobian_mismatch(m, v),
-            Device::Coi(m) => model_jacobian_mismatch(m, v),
-        }
+        dispatch!(d, m => model_jacobian_mismatch(m, v))
     }
 }

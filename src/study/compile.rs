@@ -7,11 +7,15 @@ use crate::dae::{Dae, DaeBuilder, DeviceId};
 use crate::diagnostic::Diag;
 use crate::ir::catalog;
 use crate::ir::{self, ChannelKind, EventAction, SetTarget, UnitParam};
-use crate::models::Device;
 use crate::models::fixed_power::FixedPower;
+use crate::models::gast::{Gast, GastParams};
 use crate::models::hydro_linear::{Form, HydroLinear};
 use crate::models::hygov::{Hygov, HygovInitError, HygovParams};
+use crate::models::ieeeg1::{Ieeeg1, Ieeeg1Params};
+use crate::models::ieesgo::{Ieesgo, IeesgoParams};
 use crate::models::isolated_rotor::{self, IsolatedRotor};
+use crate::models::tgov1::{Tgov1, Tgov1Params};
+use crate::models::{Device, Model};
 use crate::solver::{Action, Options, Scheduled};
 
 /// A case ready to integrate.
@@ -92,19 +96,19 @@ fn compile_isolated(study: &ir::Study, case: &ir::Case, unit: &ir::IsolatedUnit)
 }
 
 /// A governor device with its initial values.
-struct Governor {
-    device: Device,
+pub(super) struct Governor {
+    pub device: Device,
     /// Initial states, in the model's order.
-    states: Vec<f64>,
+    pub states: Vec<f64>,
     /// Initial algebraic values, in the model's order.
-    algebraics: Vec<f64>,
-    span: crate::source::Span,
+    pub algebraics: Vec<f64>,
+    pub span: crate::source::Span,
     /// What the run uses, in words (printed by `run` and `eig`).
-    note: String,
+    pub note: String,
 }
 
 /// Builds and initialises the governor for mechanical power `pm0`.
-fn governor(g: &ir::ModelBlock, pm0: f64, case: &ir::Case, name: &str) -> Result<Governor, Diag> {
+pub(super) fn governor(g: &ir::ModelBlock, pm0: f64, case: &ir::Case, name: &str) -> Result<Governor, Diag> {
     let value = |p: &str| g.params.get(p).map(|v| v.v);
     let need = |p: &str| value(p).ok_or_else(|| internal(&format!("{} without {p}", g.params.model)));
     match g.params.model {
@@ -143,8 +147,69 @@ fn governor(g: &ir::ModelBlock, pm0: f64, case: &ir::Case, name: &str) -> Result
                 span: g.span,
             })
         }
+        "tgov1" => {
+            let p = Tgov1Params::from_slice(&catalogue_values(g)?).ok_or_else(|| internal("TGOV1 parameter count"))?;
+            split(Device::Tgov1, Tgov1::init(p, pm0).map_err(|e| thermal_init_error(&e, e.param(), pm0, g)), g, name)
+        }
+        "ieeeg1" => {
+            let p =
+                Ieeeg1Params::from_slice(&catalogue_values(g)?).ok_or_else(|| internal("IEEEG1 parameter count"))?;
+            split(Device::Ieeeg1, Ieeeg1::init(p, pm0).map_err(|e| thermal_init_error(&e, e.param(), pm0, g)), g, name)
+        }
+        "gast" => {
+            let p = GastParams::from_slice(&catalogue_values(g)?).ok_or_else(|| internal("GAST parameter count"))?;
+            split(Device::Gast, Gast::init(p, pm0).map_err(|e| thermal_init_error(&e, e.param(), pm0, g)), g, name)
+        }
+        "ieesgo" => {
+            let p =
+                IeesgoParams::from_slice(&catalogue_values(g)?).ok_or_else(|| internal("IEESGO parameter count"))?;
+            split(Device::Ieesgo, Ieesgo::init(p, pm0).map_err(|e| thermal_init_error(&e, e.param(), pm0, g)), g, name)
+        }
         other => Err(internal(&format!("no device for governor model {other}"))),
     }
+}
+
+/// Every catalogue parameter of a block, in order (all required).
+fn catalogue_values(g: &ir::ModelBlock) -> Result<Vec<f64>, Diag> {
+    g.params
+        .values
+        .iter()
+        .map(|v| v.map(|v| v.v).ok_or_else(|| internal(&format!("{} parameter missing", g.params.model))))
+        .collect()
+}
+
+/// A governor whose `init` returns its own values in layout order (states, then algebraics).
+fn split<G: Model>(
+    wrap: fn(G) -> Device,
+    init: Result<(G, Vec<f64>), Diag>,
+    g: &ir::ModelBlock,
+    name: &str,
+) -> Result<Governor, Diag> {
+    let (gov, values) = init?;
+    let n = gov.states().len();
+    if values.len() != n + gov.algebraics().len() {
+        return Err(internal(&format!("{} initial values", g.params.model)));
+    }
+    Ok(Governor {
+        states: values[..n].to_vec(),
+        algebraics: values[n..].to_vec(),
+        device: wrap(gov),
+        span: g.span,
+        note: format!("{name}: {}", g.params.model),
+    })
+}
+
+/// A thermal governor that cannot start at `Pm0`: the limit it violates.
+fn thermal_init_error(e: &dyn std::fmt::Display, param: &str, pm0: f64, g: &ir::ModelBlock) -> Diag {
+    let mut d = Diag::error(
+        "freqstudy::init_outside_limits",
+        format!("the initial operating point is outside the {} limits", g.params.model.to_uppercase()),
+    )
+    .label(g.span, format!("the machine's initial mechanical power is Pm0 = {pm0:.4} pu: {e}"));
+    if let Some(v) = g.params.get(param) {
+        d = d.label(v.span, format!("{param} here"));
+    }
+    d.help("change the dispatch of this generator or the governor's limits (PSS/E refuses the same initial point)")
 }
 
 fn channel_index(dae: &Dae, ids: &UnitDevices, c: &ir::Channel) -> Result<usize, Diag> {
@@ -209,7 +274,7 @@ fn init_error(e: HygovInitError, case: &ir::Case, gov: &ir::ModelBlock) -> Diag 
     d.help("lower the initial load, or change At, qNL or the gate limits (models.md §1.2, initialisation)")
 }
 
-fn internal(what: &str) -> Diag {
+pub(super) fn internal(what: &str) -> Diag {
     Diag::error("freqstudy::internal", format!("internal error while compiling the study: {what}"))
         .help("this is a bug in freqstudy; please report it with the study file")
 }

@@ -1,7 +1,7 @@
 //! `flow`: the power flow of a dispatch, as results and as a diagnostic when it fails.
 
 use crate::diagnostic::Diag;
-use crate::ir::{Ir, Network};
+use crate::ir::{Dispatch, Ir, Network};
 use crate::network::powerflow::{self, Flow, FlowError, FlowOptions};
 use crate::network::{Topology, branch_stamps};
 use num_complex::Complex64;
@@ -44,14 +44,13 @@ pub fn solve_dispatch(ir: &Ir, index: usize) -> Result<Flow, Diag> {
     let d = &ir.dispatches[index];
     let top = Topology::intact(&ir.network);
     powerflow::solve(&ir.network, &ir.generators, d, &top, &FlowOptions::default())
-        .map_err(|e| flow_diag(ir, index, &e))
+        .map_err(|e| flow_diag(&ir.network, d, &e))
 }
 
 /// A power-flow failure as a diagnostic at the dispatch.
-pub fn flow_diag(ir: &Ir, index: usize, e: &FlowError) -> Diag {
-    let d = &ir.dispatches[index];
+pub fn flow_diag(net: &Network, d: &Dispatch, e: &FlowError) -> Diag {
     let bus_names = |b: &[usize]| {
-        let names: Vec<&str> = b.iter().take(8).map(|&i| ir.network.buses[i].name.as_str()).collect();
+        let names: Vec<&str> = b.iter().take(8).map(|&i| net.buses[i].name.as_str()).collect();
         let more = if b.len() > 8 { format!(" and {} more", b.len() - 8) } else { String::new() };
         format!("{}{more}", names.join(", "))
     };
@@ -71,7 +70,7 @@ pub fn flow_diag(ir: &Ir, index: usize, e: &FlowError) -> Diag {
             format!(
                 "largest mismatch {mismatch:.3e} pu in the {} balance of bus {}",
                 if *reactive { "reactive" } else { "active" },
-                ir.network.buses[*bus].name
+                net.buses[*bus].name
             ),
         )
         .help("check the loads and set-points near that bus, line impedances and transformer taps; a load beyond what the network can carry has no solution"),

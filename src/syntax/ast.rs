@@ -385,8 +385,10 @@ pub struct CaseDecl {
 /// One override in a case.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub enum CaseStmt {
-    /// `governor PATTERN { params }`
+    /// `governor|machine|exciter PATTERN { params }`
     Governor {
+        /// `governor`, `machine` or `exciter`.
+        component: Spanned<String>,
         /// Generator name or pattern (`CHRF_*`).
         pattern: Spanned<String>,
         /// Overridden parameters.

@@ -519,15 +519,17 @@ impl Cx {
     fn governor_set(&self, p: Pair<Rule>) -> CaseStmt {
         let span = self.span(&p);
         let mut pattern = Spanned::new(String::new(), span);
+        let mut component = Spanned::new(String::from("governor"), span);
         let mut params = Vec::new();
         for q in p.into_inner() {
             match q.as_rule() {
+                Rule::component_kind => component = self.ident(q),
                 Rule::pattern => pattern = self.ident(q),
                 Rule::block => params = self.block(q),
                 _ => {}
             }
         }
-        CaseStmt::Governor { pattern, params, span }
+        CaseStmt::Governor { component, pattern, params, span }
     }
 
     fn plot(&self, p: Pair<Rule>) -> PlotDecl {

@@ -72,8 +72,18 @@ impl Lowerer {
         let dispatches = self.dispatches(&net.dispatches, &generators, &network, &system);
         self.unique_names(studies.iter().map(|(s, _)| &s.name), "study");
         let declared: Vec<&str> = studies.iter().map(|(s, _)| s.name.node.as_str()).collect();
-        let ctx =
-            network::Context { system: &system, network: &network, generators: &generators, dispatches: &dispatches };
+        let grid = std::sync::Arc::new(Grid {
+            system: system.clone(),
+            network: network.clone(),
+            dispatches: dispatches.clone(),
+        });
+        let ctx = network::Context {
+            system: &system,
+            network: &network,
+            generators: &generators,
+            dispatches: &dispatches,
+            grid: &grid,
+        };
         let studies: Vec<Study> = studies.iter().filter_map(|(s, root)| self.study(s, &ctx, *root)).collect();
         let (sweeps, tunes) = self.searches(&sweeps, &tunes, &studies, &declared);
         Ir { system, generators, network, dispatches, studies, sweeps, tunes }
@@ -1035,8 +1045,19 @@ impl Lowerer {
         let errors_before = self.error_count();
         for st in &c.stmts {
             match st {
-                ast::CaseStmt::Governor { pattern, params, .. } => {
-                    self.override_governor(&mut unit, pattern, params, gens)
+                ast::CaseStmt::Governor { component, pattern, params, .. } => {
+                    if component.node == "governor" {
+                        self.override_governor(&mut unit, pattern, params, gens)
+                    } else {
+                        self.err(
+                            Diag::error(
+                                "freqstudy::conflicting_parameters",
+                                format!("an isolated unit has no {}", component.node),
+                            )
+                            .label(component.span, "only its governor can be overridden")
+                            .help("override the governor, or the unit with `isolated unit NAME { … }`"),
+                        )
+                    }
                 }
                 ast::CaseStmt::Isolated(i) => self.override_unit(&mut unit, i),
                 ast::CaseStmt::Event(e) => events.extend(self.event(e, &unit, end)),

@@ -18,6 +18,7 @@ pub(super) struct Context<'a> {
     pub network: &'a Network,
     pub generators: &'a [Generator],
     pub dispatches: &'a [Dispatch],
+    pub grid: &'a std::sync::Arc<Grid>,
 }
 
 /// Default fault reactance of a bolted fault, pu on the system base (ANDES's default; PSS/E's
@@ -328,7 +329,7 @@ impl Lowerer {
         let channels = self.network_records(&records, s, ctx);
         self.unique_names(cases.iter().map(|c| &c.name), "case");
         let dispatch = dispatch?;
-        let base = NetworkCase { dispatch, generators: ctx.generators.to_vec() };
+        let base = NetworkCase { dispatch, grid: ctx.grid.clone(), generators: ctx.generators.to_vec() };
         let cases = self.network_cases(&cases, s, &base, &base_events, ctx, end);
         let plots = self.plots(&plots, &channels, &cases, end);
         let (end, step) = (end_known?, step?);
@@ -559,8 +560,8 @@ impl Lowerer {
             let mut events = base_events.to_vec();
             for st in &c.stmts {
                 match st {
-                    ast::CaseStmt::Governor { pattern, params, .. } => {
-                        self.override_network_governors(&mut config, pattern, params, ctx)
+                    ast::CaseStmt::Governor { component, pattern, params, .. } => {
+                        self.override_network_models(&mut config, component, pattern, params, ctx)
                     }
                     ast::CaseStmt::Event(e) => events.extend(self.network_event(e, ctx, end)),
                     ast::CaseStmt::Isolated(i) => self.err(
@@ -588,9 +589,12 @@ impl Lowerer {
         out
     }
 
-    fn override_network_governors(
+    /// `governor|machine|exciter PATTERN { … }` in a case: new values for the matching
+    /// generators' model of that kind.
+    fn override_network_models(
         &mut self,
         config: &mut NetworkCase,
+        component: &Spanned<String>,
         pattern: &Spanned<String>,
         params: &[ast::Param],
         ctx: &Context,
@@ -612,13 +616,18 @@ impl Lowerer {
         for i in hits {
             let g = &mut config.generators[i];
             let rating = g.rating_mva;
-            let Some(gov) = &mut g.governor else { continue };
-            let specs = catalog::model_params(gov.params.model).unwrap_or(&[]);
-            let owner = format!("governor {}", gov.params.model);
+            let block = match component.node.as_str() {
+                "machine" => &mut g.machine,
+                "exciter" => &mut g.exciter,
+                _ => &mut g.governor,
+            };
+            let Some(block) = block else { continue };
+            let specs = catalog::model_params(block.params.model).unwrap_or(&[]);
+            let owner = format!("{} {}", component.node, block.params.model);
             let b = self.block_full(params, specs, Some(rating), &owner, false);
             for (k, v) in b.values.into_iter().enumerate() {
                 if v.is_some() {
-                    gov.params.values[k] = v;
+                    block.params.values[k] = v;
                 }
             }
         }

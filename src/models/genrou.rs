@@ -1,0 +1,252 @@
+//! GENROU: round-rotor machine with quadratic saturation of the subtransient flux (reference
+//! models.md §4.4), PSS/E's swing equation (§4.1).
+//!
+//! The stator equations are solved in closed form for `(Id, Iq)` from the terminal voltage,
+//! so the only algebraic variables are the reported ones; the current is injected into the
+//! bus on the system base.
+
+use super::machine::{Saturation, from_dq, swing, to_dq};
+use super::{Model, Scalar, c};
+use num_complex::Complex64;
+
+/// A GENROU instance, parameters on the machine base.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Genrou {
+    /// `[T'do, T''do, T'qo, T''qo, H, D, Xd, Xq, X'd, X'q, X''d, Xl, S10, S12]`, DYR order.
+    pub p: [f64; 14],
+    /// Stator resistance (ZSORCE).
+    pub ra: f64,
+    /// Saturation curve from S10, S12.
+    pub sat: Saturation,
+    /// Machine base / system base.
+    pub base_ratio: f64,
+    /// ω_b, rad/s.
+    pub wb: f64,
+    /// In service.
+    pub connected: bool,
+}
+
+/// Index of `connected` for [`Model::set`].
+pub const CONNECTED: usize = 14;
+
+/// Derived constants of models.md §4.4.
+struct Derived {
+    k3d: f64,
+    k4d: f64,
+    gd2: f64,
+    k3q: f64,
+    k4q: f64,
+    gq2: f64,
+    gqd: f64,
+}
+
+impl Genrou {
+    /// A machine from its DYR parameters; `None` when S10/S12 do not give a saturation curve.
+    pub fn new(p: [f64; 14], ra: f64, base_ratio: f64, wb: f64) -> Option<Genrou> {
+        Some(Genrou { p, ra, sat: Saturation::quadratic(p[12], p[13])?, base_ratio, wb, connected: true })
+    }
+
+    fn derived(&self) -> Derived {
+        let [_, _, _, _, _, _, xd, xq, xd1, xq1, x2, xl, _, _] = self.p;
+        Derived {
+            k3d: (x2 - xl) / (xd1 - xl),
+            k4d: (xd1 - x2) / (xd1 - xl),
+            gd2: (xd1 - x2) / (xd1 - xl).powi(2),
+            k3q: (x2 - xl) / (xq1 - xl),
+            k4q: (xq1 - x2) / (xq1 - xl),
+            gq2: (xq1 - x2) / (xq1 - xl).powi(2),
+            gqd: (xq - xl) / (xd - xl),
+        }
+    }
+}
+
+/// Initial own values `[δ, Δω, E'q, E'd, ψkd, ψkq, Pe, Qe, vt, angle, XadIfd]`, `Pm0` and
+/// `Efd0` from the terminal voltage and the power delivered (machine base), models.md §4.4.
+pub fn init(m: &Genrou, v0: Complex64, s0: Complex64) -> ([f64; 11], f64, f64) {
+    let [_, _, _, _, _, _, xd, xq, xd1, xq1, x2, xl, _, _] = m.p;
+    let d = m.derived();
+    let i0 = (s0 / v0).conj();
+    let se = m.sat.of((v0 + Complex64::new(m.ra, x2) * i0).norm());
+    let xqs = (xq + se * d.gqd * x2) / (1.0 + se * d.gqd);
+    let delta = (v0 + Complex64::new(m.ra, xqs) * i0).arg();
+    let (s, co) = delta.sin_cos();
+    let (vd, vq) = to_dq(s, co, v0.re, v0.im);
+    let (id, iq) = to_dq(s, co, i0.re, i0.im);
+    let eq2 = vq + m.ra * iq + x2 * id;
+    let ed2 = vd + m.ra * id - x2 * iq;
+    let eq1 = eq2 + (xd1 - x2) * id;
+    let ed1 = ed2 - (xq1 - x2) * iq;
+    let efd0 = eq1 + (xd - xd1) * id + se * eq2;
+    let pm0 = ed2 * id + eq2 * iq;
+    let own = [
+        delta,
+        0.0,
+        eq1,
+        ed1,
+        eq1 - (xd1 - xl) * id,
+        ed1 + (xq1 - xl) * iq,
+        s0.re,
+        s0.im,
+        v0.norm(),
+        delta.to_degrees(),
+        efd0,
+    ];
+    (own, pm0, efd0)
+}
+
+impl Model for Genrou {
+    fn kind(&self) -> &'static str {
+        "genrou"
+    }
+
+    fn states(&self) -> &'static [&'static str] {
+        &["delta", "dw", "Eq'", "Ed'", "psikd", "psikq"]
+    }
+
+    fn algebraics(&self) -> &'static [&'static str] {
+        &["Pe", "Qe", "vt", "angle", "XadIfd"]
+    }
+
+    fn inputs(&self) -> &'static [&'static str] {
+        &["Vr", "Vi", "Pm", "Efd"]
+    }
+
+    fn n_injections(&self) -> usize {
+        2
+    }
+
+    fn equations(&self) -> &'static [&'static str] {
+        &[
+            "dδ/dt = ω_b·Δω (models.md §4.1)",
+            "2H·dΔω/dt = (Pm − D·Δω)/(1 + Δω) − Te (swing, §4.1)",
+            "T'do·dE'q/dt = Efd − XadIfd (§4.4)",
+            "T'qo·dE'd/dt = −XaqIlq (§4.4)",
+            "T''do·dψkd/dt = E'q − ψkd − (X'd − Xl)·Id (§4.4)",
+            "T''qo·dψkq/dt = E'd − ψkq + (X'q − Xl)·Iq (§4.4)",
+            "0 = Pe − Re(V·I*) (terminal active power)",
+            "0 = Qe − Im(V·I*) (terminal reactive power)",
+            "0 = vt − |V| (terminal voltage)",
+            "0 = angle − δ·180/π (rotor angle in degrees)",
+            "0 = XadIfd − field current expression (§4.4)",
+        ]
+    }
+
+    fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        let [td1, td2, tq1, tq2, h, damping, xd, xq, xd1, xq1, x2, xl, _, _] = self.p;
+        let d = self.derived();
+        let (delta, dw, eq1, ed1, psikd, psikq) = (v[0], v[1], v[2], v[3], v[4], v[5]);
+        let (pe, qe, vt, angle, xadifd) = (v[6], v[7], v[8], v[9], v[10]);
+        let (vr, vi, pm, efd) = (v[11], v[12], v[13], v[14]);
+        let (s, co) = delta.sin_cos();
+        let (vd, vq) = to_dq(s, co, vr, vi);
+        let eq2 = eq1 * d.k3d + psikd * d.k4d;
+        let ed2 = ed1 * d.k3q + psikq * d.k4q;
+        // Stator (§4.4), solved for the currents; an open breaker carries none.
+        let z2 = self.ra * self.ra + x2 * x2;
+        let (id, iq) = if self.connected {
+            (((eq2 - vq) * x2 - (vd - ed2) * self.ra) / z2, ((vd - ed2) * x2 + (eq2 - vq) * self.ra) / z2)
+        } else {
+            (c(0.0), c(0.0))
+        };
+        let se = self.sat.of((ed2 * ed2 + eq2 * eq2).sqrt());
+        let field = eq1 + (id + (eq1 - psikd - id * (xd1 - xl)) * d.gd2) * (xd - xd1) + se * eq2;
+        let xaqilq = ed1 - (iq - (ed1 - psikq + iq * (xq1 - xl)) * d.gq2) * (xq - xq1) + se * ed2 * d.gqd;
+        let te = ed2 * id + eq2 * iq;
+        let moving = self.connected;
+        out[0] = if moving { dw * self.wb } else { c(0.0) };
+        out[1] = if moving { swing(h, damping, pm, dw, te) } else { c(0.0) };
+        out[2] = if moving { (efd - field) / td1 } else { c(0.0) };
+        out[3] = if moving { -xaqilq / tq1 } else { c(0.0) };
+        out[4] = if moving { (eq1 - psikd - id * (xd1 - xl)) / td2 } else { c(0.0) };
+        out[5] = if moving { (ed1 - psikq + iq * (xq1 - xl)) / tq2 } else { c(0.0) };
+        out[6] = pe - (vd * id + vq * iq);
+        out[7] = qe - (vq * id - vd * iq);
+        out[8] = vt - (vr * vr + vi * vi).sqrt();
+        out[9] = angle - delta * (180.0 / std::f64::consts::PI);
+        out[10] = xadifd - field;
+        let (ir, ii) = from_dq(s, co, id, iq);
+        out[11] = ir * self.base_ratio;
+        out[12] = ii * self.base_ratio;
+    }
+
+    fn set(&mut self, p: usize, value: f64) -> bool {
+        match p {
+            0..=11 => self.p[p] = value,
+            12 | 13 => {
+                let mut q = self.p;
+                q[p] = value;
+                let Some(sat) = Saturation::quadratic(q[12], q[13]) else { return false };
+                self.p = q;
+                self.sat = sat;
+            }
+            CONNECTED => self.connected = value != 0.0,
+            _ => return false,
+        }
+        true
+    }
+
+    fn get(&self, p: usize) -> Option<f64> {
+        match p {
+            0..=13 => Some(self.p[p]),
+            CONNECTED => Some(if self.connected { 1.0 } else { 0.0 }),
+            _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::testing::model_jacobian_mismatch;
+
+    /// The GENROU of the reference trace `psse/GENROU` (ThreeBus_GENROU.dyr).
+    pub(crate) fn machine(s10: f64, s12: f64) -> Genrou {
+        let p = [8.0, 0.03, 0.4, 0.05, 6.5, 0.0, 1.8, 1.7, 0.3, 0.55, 0.25, 0.2, s10, s12];
+        Genrou::new(p, 0.0, 1.0, 2.0 * std::f64::consts::PI * 60.0).expect("valid saturation")
+    }
+
+    fn steady_residual(m: &Genrou, v0: Complex64, s0: Complex64) -> (Vec<f64>, f64) {
+        let (own, pm0, efd0) = init(m, v0, s0);
+        let mut v = own.to_vec();
+        v.extend([v0.re, v0.im, pm0, efd0]);
+        let mut out = vec![f64::NAN; 13];
+        m.residual(&v, &mut out);
+        let injected = Complex64::new(out[11], out[12]);
+        (out[..11].to_vec(), (v0 * injected.conj() - s0).norm())
+    }
+
+    #[test]
+    fn initialisation_is_a_steady_state_with_the_requested_power() {
+        let v0 = Complex64::from_polar(1.02, 0.15);
+        for (s10, s12) in [(0.0, 0.0), (0.1, 0.5), (0.3, 0.9)] {
+            let mut m = machine(s10, s12);
+            for ra in [0.0, 0.003] {
+                m.ra = ra;
+                let (res, mismatch) = steady_residual(&m, v0, Complex64::new(0.8, 0.35));
+                assert!(res.iter().all(|r| r.abs() < 1e-12), "S10 {s10} Ra {ra}: {res:?}");
+                assert!(mismatch < 1e-12, "{mismatch}");
+            }
+        }
+    }
+
+    #[test]
+    fn unsaturated_field_voltage_is_the_textbook_value() {
+        // Without saturation E_fd0 = |E_q| with E_q = V + (Ra + jXq)·I on the q axis plus
+        // (Xd − Xq)·Id (the classical steady-state phasor diagram).
+        let m = machine(0.0, 0.0);
+        let (v0, s0) = (Complex64::from_polar(1.0, 0.1), Complex64::new(0.9, 0.3));
+        let (own, _, efd0) = init(&m, v0, s0);
+        let i0 = (s0 / v0).conj();
+        let eq = v0 + Complex64::new(0.0, 1.7) * i0;
+        let (sn, co) = own[0].sin_cos();
+        let (id, _) = to_dq(sn, co, i0.re, i0.im);
+        assert!((efd0 - (eq.norm() + (1.8 - 1.7) * id)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let m = machine(0.1, 0.5);
+        let v = [0.6, 0.003, 1.0, 0.3, 0.95, 0.45, 0.8, 0.3, 1.02, 35.0, 2.1, 0.97, 0.25, 0.81, 2.05];
+        assert!(model_jacobian_mismatch(&m, &v) < 1e-7);
+    }
+}

@@ -1,0 +1,92 @@
+//! Pieces shared by the synchronous machines (reference models.md §0.2, §4.1, §4.3): the
+//! rotor-frame transform, PSS/E's swing equation and quadratic saturation.
+
+use super::{Scalar, c};
+
+/// Network phasor `(re, im)` into the rotor frame `(d, q)` at angle `δ` (q axis leads d by
+/// 90°, models.md §0.2): `X_d = X_r sin δ − X_i cos δ`, `X_q = X_r cos δ + X_i sin δ`.
+#[inline]
+pub fn to_dq<T: Scalar>(sin: T, cos: T, re: T, im: T) -> (T, T) {
+    (re * sin - im * cos, re * cos + im * sin)
+}
+
+/// Rotor-frame `(d, q)` back to the network frame (models.md §0.2).
+#[inline]
+pub fn from_dq<T: Scalar>(sin: T, cos: T, d: T, q: T) -> (T, T) {
+    (d * sin + q * cos, -d * cos + q * sin)
+}
+
+/// PSS/E swing equation in torque form (models.md §4.1), `dΔω/dt`.
+#[inline]
+pub fn swing<T: Scalar>(h: f64, damping: f64, pm: T, dw: T, te: T) -> T {
+    ((pm - dw * damping) / (c::<T>(1.0) + dw) - te) / (2.0 * h)
+}
+
+/// PSS/E quadratic saturation `Se(x) = B(x − A)²/x` for `x > A` (models.md §4.3), fitted
+/// through `Se(1.0) = S10` and `Se(1.2) = S12`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Saturation {
+    /// Knee `A`.
+    pub a: f64,
+    /// Gain `B` (0: no saturation).
+    pub b: f64,
+}
+
+impl Saturation {
+    /// The curve through `(1.0, s10)` and `(1.2, s12)`; `None` unless `s12 > s10 ≥ 0`.
+    /// `S10 = 0` means no saturation whatever `S12` is (PSS/E; the reference trace
+    /// `TEST_GENROU_NO_SAT` has S10 = 0, S12 = 1).
+    pub fn quadratic(s10: f64, s12: f64) -> Option<Saturation> {
+        if s10 == 0.0 && s12 >= 0.0 {
+            return Some(Saturation { a: 0.0, b: 0.0 });
+        }
+        if !(s10 > 0.0 && s12 > s10) {
+            return None;
+        }
+        let ratio = (s10 / (1.2 * s12)).sqrt();
+        let a = 1.2 - 0.2 / (1.0 - ratio);
+        Some(Saturation { a, b: 1.2 * s12 * (ratio - 1.0).powi(2) / 0.04 })
+    }
+
+    /// `Se(x)`, continuous with a continuous first derivative at the knee.
+    #[inline]
+    pub fn of<T: Scalar>(&self, x: T) -> T {
+        if self.b == 0.0 || x.re() <= self.a {
+            c(0.0)
+        } else {
+            let e = x - self.a;
+            e * e * self.b / x
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn saturation_passes_through_its_two_points() {
+        for (s10, s12) in [(0.1, 0.3), (0.05, 0.8), (0.3, 0.31)] {
+            let s = Saturation::quadratic(s10, s12).expect("valid");
+            assert!((s.of(1.0f64) - s10).abs() < 1e-12, "{s10} {s12}: {}", s.of(1.0f64));
+            assert!((s.of(1.2f64) - s12).abs() < 1e-12);
+            if s.a > 0.0 {
+                assert_eq!(s.of(0.99 * s.a), 0.0, "below the knee");
+            }
+        }
+        assert!(Saturation::quadratic(0.3, 0.1).is_none());
+        assert_eq!(Saturation::quadratic(0.0, 0.0).map(|s| s.of(1.1f64)), Some(0.0));
+        assert_eq!(Saturation::quadratic(0.0, 1.0).map(|s| s.of(1.3f64)), Some(0.0), "S10 = 0: none");
+    }
+
+    #[test]
+    fn rotor_frame_round_trip() {
+        let (s, co) = 0.7f64.sin_cos();
+        let (d, q) = to_dq(s, co, 0.9, -0.3);
+        let (re, im) = from_dq(s, co, d, q);
+        assert!((re - 0.9).abs() < 1e-15 && (im + 0.3).abs() < 1e-15);
+        // The q axis is at δ: a phasor at angle δ has no d component.
+        let (d, q) = to_dq(s, co, 2.0 * co, 2.0 * s);
+        assert!(d.abs() < 1e-15 && (q - 2.0).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,284 @@
+//! Compiling a network case into the DAE (reference models.md §0.4): solve the power flow,
+//! put one bus node per bus with its admittance row, initialise every machine from its
+//! terminal voltage and power, then its exciter from `Efd0` and its governor from `Pm0`, add
+//! the loads and the measurements, and turn the event timeline into parameter changes.
+
+mod events;
+mod units;
+
+use super::compile::{Compiled, internal};
+use crate::dae::{DaeBuilder, DeviceId, VarRef};
+use crate::diagnostic::Diag;
+use crate::ir::{self, ChannelKind, Grid};
+use crate::models::Device;
+use crate::models::bus::BusNode;
+use crate::models::bus_frequency::{self, BusFrequency};
+use crate::models::coi::Coi;
+use crate::models::zip_load::ZipLoad;
+use crate::network::powerflow::{self, Flow, FlowOptions};
+use crate::network::{Topology, rows, ybus};
+use crate::solver::Options;
+use num_complex::Complex64;
+use std::collections::BTreeSet;
+use units::Unit;
+
+/// The devices of the case and their initial values, while it is being built.
+struct Build<'a> {
+    grid: &'a Grid,
+    b: DaeBuilder,
+    /// Initial values of each device's own variables.
+    init: Vec<(DeviceId, Vec<f64>)>,
+    /// The node of each bus.
+    buses: Vec<DeviceId>,
+    /// For each bus, the bus of each entry of its admittance row (the bus itself first).
+    columns: Vec<Vec<usize>>,
+    /// Frequency measurement of a bus, where one is needed.
+    meters: Vec<Option<DeviceId>>,
+    /// ω_b, rad/s.
+    wb: f64,
+}
+
+/// Where the case's devices sit, for channels and events.
+struct Layout {
+    units: Vec<Option<Unit>>,
+    buses: Vec<DeviceId>,
+    columns: Vec<Vec<usize>>,
+    loads: Vec<DeviceId>,
+    /// Active power of each load at 1 pu voltage, as dispatched.
+    load_p: Vec<f64>,
+    meters: Vec<Option<DeviceId>>,
+    coi: Option<(DeviceId, Vec<usize>)>,
+}
+
+/// Compiles a network case.
+pub fn compile_network(study: &ir::Study, case: &ir::Case, net: &ir::NetworkCase) -> Result<Compiled, Diag> {
+    let grid = &*net.grid;
+    let dispatch = &grid.dispatches[net.dispatch];
+    let top = Topology::intact(&grid.network);
+    let flow = powerflow::solve(&grid.network, &net.generators, dispatch, &top, &FlowOptions::default())
+        .map_err(|e| super::flow::flow_diag(&grid.network, dispatch, &e).label(case.span, "in this case"))?;
+    let measured = recorded_buses(study, ChannelKind::Voltage, grid);
+    let mut build = Build::new(grid, &flow, &measured)?;
+    build.add_meters(study, &flow)?;
+    let in_service: BTreeSet<usize> =
+        dispatch.setpoints.iter().map(|s| s.generator).chain(dispatch.slack.iter().copied()).collect();
+    let mut units: Vec<Option<Unit>> = vec![None; net.generators.len()];
+    let mut notes = Vec::new();
+    for &g in &in_service {
+        let (unit, note) = build.unit(&net.generators[g], &flow, g, case)?;
+        units[g] = Some(unit);
+        notes.push(note);
+    }
+    let (loads, load_p) = build.loads(&flow)?;
+    let coi = study
+        .channels
+        .iter()
+        .any(|c| c.kind == ChannelKind::CoiFrequency)
+        .then(|| build.coi(&units, &net.generators, study.span));
+    let coi = coi.transpose()?;
+    let Build { b, init, buses, columns, meters, .. } = build;
+    let dae = b.build().map_err(|e| internal(&e.to_string()))?;
+    let mut z0 = vec![0.0; dae.len()];
+    for (device, values) in &init {
+        for (local, v) in values.iter().enumerate() {
+            let i = dae.index(VarRef { device: *device, local }).ok_or_else(|| internal("initial value"))?;
+            z0[i] = *v;
+        }
+    }
+    let layout = Layout { units, buses, columns, loads, load_p, meters, coi };
+    let channels =
+        study.channels.iter().map(|c| layout.channel(&dae, c, grid, &net.generators)).collect::<Result<_, _>>()?;
+    let schedule = events::schedule(&case.events, &layout, grid, &net.generators)?;
+    Ok(Compiled { dae, z0, schedule, channels, options: Options::new(study.end, study.step), notes })
+}
+
+fn wiring(e: crate::dae::BuildError) -> Diag {
+    internal(&e.to_string())
+}
+
+/// Buses named by channels of `kind`.
+fn recorded_buses(study: &ir::Study, kind: ChannelKind, grid: &Grid) -> BTreeSet<usize> {
+    study
+        .channels
+        .iter()
+        .filter(|c| c.kind == kind)
+        .filter_map(|c| grid.network.buses.iter().position(|b| b.name == c.device))
+        .collect()
+}
+
+/// Admittance rows in the bus nodes' layout: entry `k` of bus `i` is `Y[i][columns[i][k]]`.
+fn admittance_rows(grid: &Grid, top: &Topology, columns: &[Vec<usize>]) -> Vec<Vec<Complex64>> {
+    let merged = rows(grid.network.buses.len(), &ybus(&grid.network, top));
+    columns
+        .iter()
+        .zip(&merged)
+        .map(|(cols, row)| {
+            cols.iter().map(|j| row.iter().find(|(k, _)| k == j).map_or(Complex64::new(0.0, 0.0), |e| e.1)).collect()
+        })
+        .collect()
+}
+
+impl<'a> Build<'a> {
+    /// One node per bus, its row laid out over every branch that can connect it (so a trip only
+    /// changes values, never the pattern), its voltage from the power flow.
+    fn new(grid: &'a Grid, flow: &Flow, measured: &BTreeSet<usize>) -> Result<Self, Diag> {
+        let n = grid.network.buses.len();
+        let mut neighbours: Vec<BTreeSet<usize>> = vec![BTreeSet::new(); n];
+        for br in &grid.network.branches {
+            neighbours[br.from].insert(br.to);
+            neighbours[br.to].insert(br.from);
+        }
+        let columns: Vec<Vec<usize>> = (0..n)
+            .map(|i| std::iter::once(i).chain(neighbours[i].iter().copied().filter(|&j| j != i)).collect())
+            .collect();
+        let y = admittance_rows(grid, &Topology::intact(&grid.network), &columns);
+        let mut b = DaeBuilder::new();
+        let mut init = Vec::new();
+        let buses: Vec<DeviceId> = (0..n)
+            .map(|i| {
+                let bus = &grid.network.buses[i];
+                let node = BusNode { y: y[i].clone(), measured: measured.contains(&i) };
+                let id = b.add(&bus.name, bus.span, Device::Bus(node));
+                let v = flow.v[i];
+                init.push((id, if measured.contains(&i) { vec![v.re, v.im, v.norm()] } else { vec![v.re, v.im] }));
+                id
+            })
+            .collect();
+        for (i, cols) in columns.iter().enumerate() {
+            for (k, &j) in cols.iter().enumerate().skip(1) {
+                // Inputs 2(k−1), 2(k−1)+1 are neighbour k's voltage.
+                for part in 0..2 {
+                    b.connect(buses[i], 2 * (k - 1) + part, VarRef { device: buses[j], local: part })
+                        .map_err(wiring)?;
+                }
+            }
+        }
+        let wb = std::f64::consts::TAU * grid.system.f0_hz;
+        Ok(Build { grid, b, init, buses, columns, meters: vec![None; n], wb })
+    }
+
+    /// The voltage of bus `i`, as the two variables a device reads.
+    fn voltage(&self, i: usize) -> [VarRef; 2] {
+        [VarRef { device: self.buses[i], local: 0 }, VarRef { device: self.buses[i], local: 1 }]
+    }
+
+    /// Connects `Vr`, `Vi` of `id` (inputs 0, 1) to bus `i` and its two injections to the
+    /// bus's balance.
+    fn attach(&mut self, id: DeviceId, i: usize) -> Result<(), Diag> {
+        let [vr, vi] = self.voltage(i);
+        self.b.connect(id, 0, vr).map_err(wiring)?;
+        self.b.connect(id, 1, vi).map_err(wiring)?;
+        self.b.inject(id, 0, vr).map_err(wiring)?;
+        self.b.inject(id, 1, vi).map_err(wiring)
+    }
+
+    /// A frequency measurement at every bus whose frequency is recorded or read by a load.
+    fn add_meters(&mut self, study: &ir::Study, flow: &Flow) -> Result<(), Diag> {
+        let mut at = recorded_buses(study, ChannelKind::Frequency, self.grid);
+        for l in &self.grid.network.loads {
+            if l.kf != (0.0, 0.0) {
+                at.insert(l.bus);
+            }
+        }
+        for i in at {
+            let bus = &self.grid.network.buses[i];
+            let meter = BusFrequency {
+                tf: bus_frequency::TF,
+                theta0: flow.v[i].arg(),
+                wb: self.wb,
+                f0: self.grid.system.f0_hz,
+            };
+            let id = self.b.add(&bus.name, bus.span, Device::BusFrequency(meter));
+            let [vr, vi] = self.voltage(i);
+            self.b.connect(id, 0, vr).map_err(wiring)?;
+            self.b.connect(id, 1, vi).map_err(wiring)?;
+            self.init.push((id, vec![0.0, 0.0, self.grid.system.f0_hz]));
+            self.meters[i] = Some(id);
+        }
+        Ok(())
+    }
+
+    /// The loads, scaled as the dispatch scaled them.
+    fn loads(&mut self, flow: &Flow) -> Result<(Vec<DeviceId>, Vec<f64>), Diag> {
+        let (sp, sq) = flow.load_scale;
+        let (mut ids, mut p) = (Vec::new(), Vec::new());
+        for l in &self.grid.network.loads {
+            let scaled = |(p, q): (f64, f64)| (p * sp, q * sq);
+            let load = ZipLoad {
+                power: scaled(l.power),
+                current: scaled(l.current),
+                admittance: scaled(l.admittance),
+                kf: l.kf,
+                scale: 1.0,
+            };
+            let dependent = load.frequency_dependent();
+            p.push(load.power.0 + load.current.0 + load.admittance.0);
+            let id = self.b.add(&l.name, l.span, Device::Load(load));
+            self.attach(id, l.bus)?;
+            if dependent {
+                let meter = self.meters[l.bus].ok_or_else(|| internal("no frequency meter at a load's bus"))?;
+                let df = self.b.var(meter, "df").map_err(|e| internal(&e.to_string()))?;
+                self.b.connect(id, 2, df).map_err(|e| internal(&e.to_string()))?;
+            }
+            self.init.push((id, Vec::new()));
+            ids.push(id);
+        }
+        Ok((ids, p))
+    }
+
+    /// The centre-of-inertia frequency over the machines with inertia; returns the device and
+    /// the generator of each of its inputs.
+    fn coi(
+        &mut self,
+        units: &[Option<Unit>],
+        gens: &[ir::Generator],
+        span: crate::source::Span,
+    ) -> Result<(DeviceId, Vec<usize>), Diag> {
+        let members: Vec<(usize, f64, DeviceId)> = units
+            .iter()
+            .enumerate()
+            .filter_map(|(g, u)| u.as_ref().map(|u| (g, u.inertia * gens[g].rating_mva, u.machine)))
+            .filter(|(_, w, _)| *w > 0.0)
+            .collect();
+        let coi = Coi { weights: members.iter().map(|m| m.1).collect(), f0: self.grid.system.f0_hz };
+        let id = self.b.add("coi", span, Device::Coi(coi));
+        for (k, (_, _, machine)) in members.iter().enumerate() {
+            let dw = self.b.var(*machine, "dw").map_err(wiring)?;
+            self.b.connect(id, k, dw).map_err(wiring)?;
+        }
+        self.init.push((id, vec![self.grid.system.f0_hz]));
+        Ok((id, members.iter().map(|m| m.0).collect()))
+    }
+}
+
+impl Layout {
+    /// The variable a channel records.
+    fn channel(
+        &self,
+        dae: &crate::dae::Dae,
+        c: &ir::Channel,
+        grid: &Grid,
+        gens: &[ir::Generator],
+    ) -> Result<usize, Diag> {
+        let unavailable = |why: &str| {
+            Diag::error("freqstudy::not_available", format!("`{}` is not available: {why}", c.name))
+                .help("record it for a generator in service that has the model it measures")
+        };
+        let bus = || grid.network.buses.iter().position(|b| b.name == c.device);
+        let unit = || gens.iter().position(|g| g.name == c.device).and_then(|g| self.units[g].as_ref());
+        let (device, var) = match c.kind {
+            ChannelKind::Voltage => (bus().map(|i| self.buses[i]), "V"),
+            ChannelKind::Frequency => (bus().and_then(|i| self.meters[i]), "f"),
+            ChannelKind::CoiFrequency => (self.coi.as_ref().map(|c| c.0), "f"),
+            ChannelKind::Speed => (unit().map(|u| u.machine), "dw"),
+            ChannelKind::Angle => (unit().map(|u| u.machine), "angle"),
+            ChannelKind::Pe => (unit().map(|u| u.machine), "Pe"),
+            ChannelKind::Pm => (unit().map(|u| u.governor), "Pm"),
+            ChannelKind::Gate => (unit().map(|u| u.governor), "g"),
+            ChannelKind::Flow => (unit().map(|u| u.governor), "q"),
+            ChannelKind::Efd => (unit().and_then(|u| u.field), "Efd"),
+        };
+        let device = device.ok_or_else(|| unavailable("the generator is not in service in this case's dispatch"))?;
+        dae.index_of(device, var).ok_or_else(|| unavailable("its model has no such variable"))
+    }
+}
