@@ -2,8 +2,9 @@
 
 use clap::{Parser, Subcommand};
 use freqstudy::diagnostic::{Diag, Severity};
+use freqstudy::import::{ImportOptions, LoadConversion};
 use freqstudy::report;
-use freqstudy::source::SourceMap;
+use freqstudy::source::{FileId, SourceMap};
 use freqstudy::study::{self, CaseError, Selection};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -63,6 +64,44 @@ enum Command {
     /// Linearise each case at its initial operating point: eigenvalues, damping, participation
     /// (`DIR/<study>/eig.csv`).
     Eig(CaseArgs),
+    /// Convert another tool's case files into a study module.
+    #[command(subcommand)]
+    Import(ImportFormat),
+}
+
+/// Formats `import` reads.
+#[derive(Subcommand)]
+enum ImportFormat {
+    /// PSS/E RAW (revisions 32 to 35) and DYR files.
+    Psse {
+        /// The RAW file (power-flow data).
+        raw: PathBuf,
+        /// The DYR file (dynamic data).
+        dyr: Option<PathBuf>,
+        /// The study module to write.
+        #[arg(short, long)]
+        out: PathBuf,
+        /// Turn a DYR record of a model freqstudy does not have into a warning (the record is
+        /// left out) instead of an error.
+        #[arg(long)]
+        skip_unsupported: bool,
+        /// How to write loads: as PSS/E's components, or all as constant admittance (ANDES's
+        /// time-domain practice) or constant current, drawing the same power at the RAW file's
+        /// bus voltages (PSS/E CONL).
+        #[arg(long, value_enum, default_value_t = LoadsArg::AsWritten)]
+        loads: LoadsArg,
+    },
+}
+
+/// `--loads`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum LoadsArg {
+    /// Constant power, current and admittance as in the RAW file.
+    AsWritten,
+    /// Everything as constant admittance.
+    ConstantImpedance,
+    /// Everything as constant current.
+    ConstantCurrent,
 }
 
 /// A study file and the studies and cases of it to work on.
@@ -97,6 +136,55 @@ fn main() -> ExitCode {
         Command::Eig(a) => eig(&a.file, Selection { study: a.study, case: a.case }, &a.out),
         Command::Sweep { file, sweep: name, out } => sweep(&file, name.as_deref(), &out),
         Command::Tune { file, tune: name, out } => tune(&file, name.as_deref(), &out),
+        Command::Import(ImportFormat::Psse { raw, dyr, out, skip_unsupported, loads }) => {
+            let loads = match loads {
+                LoadsArg::AsWritten => LoadConversion::AsWritten,
+                LoadsArg::ConstantImpedance => LoadConversion::ConstantImpedance,
+                LoadsArg::ConstantCurrent => LoadConversion::ConstantCurrent,
+            };
+            import_psse(&raw, dyr.as_deref(), &out, &ImportOptions { skip_unsupported, loads })
+        }
+    }
+}
+
+/// Reads a case file; PSS/E files are often Latin-1, so bytes that are not UTF-8 are replaced.
+fn read_case_file(path: &Path, sources: &mut SourceMap) -> Result<FileId, ExitCode> {
+    match std::fs::read(path) {
+        Ok(bytes) => {
+            let text = String::from_utf8_lossy(&bytes).into_owned();
+            Ok(sources.add(path.display().to_string(), path, text))
+        }
+        Err(e) => {
+            err(&format!("error: cannot read {}: {e}\n", path.display()));
+            Err(ExitCode::from(EXIT_INPUT))
+        }
+    }
+}
+
+fn import_psse(raw: &Path, dyr: Option<&Path>, out_path: &Path, opts: &ImportOptions) -> ExitCode {
+    let mut sources = SourceMap::new();
+    let raw_id = match read_case_file(raw, &mut sources) {
+        Ok(id) => id,
+        Err(code) => return code,
+    };
+    let dyr_id = match dyr.map(|d| read_case_file(d, &mut sources)).transpose() {
+        Ok(id) => id,
+        Err(code) => return code,
+    };
+    match freqstudy::import::import_psse(&sources, raw_id, dyr_id, opts) {
+        Ok(imported) => {
+            print_diags(&imported.warnings, &sources);
+            if let Err(e) = report::write_atomic(out_path, imported.study.as_bytes()) {
+                err(&format!("error: cannot write {}: {e}\n", out_path.display()));
+                return ExitCode::from(EXIT_IO);
+            }
+            out(&format!("{}\nwrote {}\n", imported.summary, out_path.display()));
+            ExitCode::SUCCESS
+        }
+        Err(diags) => {
+            print_diags(&diags, &sources);
+            ExitCode::from(EXIT_INPUT)
+        }
     }
 }
 

@@ -57,6 +57,9 @@ pub enum LoadConversion {
     /// Everything as constant admittance (`yp`/`yq`) drawing the same power at the RAW file's
     /// bus voltage, as ANDES does in time-domain runs.
     ConstantImpedance,
+    /// Everything as constant current (`ip`/`iq`) drawing the same power at the RAW file's
+    /// bus voltage (PSS/E CONL with 100 % constant current).
+    ConstantCurrent,
 }
 
 /// Options of the import.
@@ -77,6 +80,11 @@ pub struct Imported {
     pub warnings: Vec<Diag>,
     /// One line: counts of what was converted.
     pub summary: String,
+}
+
+/// The last component of a path: the output must not depend on the directory it was run from.
+fn file_name(path: &str) -> &str {
+    std::path::Path::new(path).file_name().and_then(|n| n.to_str()).unwrap_or(path)
 }
 
 /// Converts a RAW file (and a DYR file) already in `sources`. On error, every diagnostic
@@ -101,8 +109,8 @@ pub fn import_psse(
         raw: &case,
         dynamics: &dynamics,
         opts,
-        raw_name: &raw_file.name,
-        dyr_name: dyr.map(|id| sources.file(id).name.as_str()),
+        raw_name: file_name(&raw_file.name),
+        dyr_name: dyr.map(|id| file_name(&sources.file(id).name)),
     };
     let (study, summary) = write::write(&inputs, &mut diags);
     if has_errors(&diags) {

@@ -420,6 +420,10 @@ pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String)
                 let v = buses.get(&l.bus).map(|b| b.vm).filter(|v| *v > 0.0).unwrap_or(1.0);
                 (0.0, 0.0, 0.0, 0.0, l.yp + l.ip / v + l.pl / (v * v), -l.yq + l.iq / v + l.ql / (v * v))
             }
+            LoadConversion::ConstantCurrent => {
+                let v = buses.get(&l.bus).map(|b| b.vm).filter(|v| *v > 0.0).unwrap_or(1.0);
+                (0.0, 0.0, l.ip + l.pl / v + l.yp * v, l.iq + l.ql / v - l.yq * v, 0.0, 0.0)
+            }
         };
         let mut cells = vec!["load".into(), name, "at".into(), bus_name(l.bus), "{".into()];
         let parts = [
@@ -680,6 +684,7 @@ fn header(out: &mut String, inp: &Inputs<'_>, counts: &Counts) {
                 "PSS/E's components as written (p/q constant power, ip/iq constant current, yp/yq constant admittance)",
             LoadConversion::ConstantImpedance =>
                 "converted to constant admittance (yp/yq) at the RAW file's bus voltages",
+            LoadConversion::ConstantCurrent => "converted to constant current (ip/iq) at the RAW file's bus voltages",
         }
     );
     let skipped = skipped_list(raw);

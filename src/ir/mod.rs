@@ -255,6 +255,8 @@ pub enum ChannelKind {
     Efd,
     /// Bus voltage magnitude, pu.
     Voltage,
+    /// Bus voltage angle, degrees (`angle(B)` for a bus).
+    BusAngle,
     /// Bus frequency (filtered angle derivative), Hz.
     Frequency,
     /// Centre-of-inertia frequency, Hz.
@@ -269,7 +271,7 @@ impl ChannelKind {
             ChannelKind::Pm => "pm",
             ChannelKind::Gate => "gate",
             ChannelKind::Flow => "flow",
-            ChannelKind::Angle => "angle",
+            ChannelKind::Angle | ChannelKind::BusAngle => "angle",
             ChannelKind::Pe => "pe",
             ChannelKind::Efd => "efd",
             ChannelKind::Voltage => "voltage",
@@ -280,7 +282,7 @@ impl ChannelKind {
     /// Unit of the values, for plot axes and tables.
     pub fn unit(self) -> &'static str {
         match self {
-            ChannelKind::Angle => "deg",
+            ChannelKind::Angle | ChannelKind::BusAngle => "deg",
             ChannelKind::Frequency | ChannelKind::CoiFrequency => "Hz",
             _ => "pu",
         }
@@ -349,6 +351,21 @@ pub struct Grid {
     pub dispatches: Vec<Dispatch>,
 }
 
+/// How a network study represents its loads (`loads constant …`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub enum LoadModel {
+    /// Each load's components as written.
+    #[default]
+    AsWritten,
+    /// Every load converted after the power flow to the constant admittance that draws its
+    /// power at the solved voltage (PSS/E CONL 100 % admittance; ANDES's PQ in time domain).
+    Impedance,
+    /// Likewise to constant current.
+    Current,
+    /// Likewise to constant power.
+    Power,
+}
+
 /// A network case: the dispatch and the generators with the case's overrides applied.
 #[derive(Debug, Clone, Serialize)]
 pub struct NetworkCase {
@@ -356,6 +373,8 @@ pub struct NetworkCase {
     pub dispatch: usize,
     /// The shared network data.
     pub grid: std::sync::Arc<Grid>,
+    /// How loads are represented in the simulation.
+    pub loads: LoadModel,
     /// Every generator of the module, overrides applied, in the IR's order.
     pub generators: Vec<Generator>,
 }

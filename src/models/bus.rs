@@ -11,7 +11,7 @@ use num_complex::Complex64;
 pub struct BusNode {
     /// `Y_kk` followed by `Y_kj` for each neighbour, in input order (system base).
     pub y: Vec<Complex64>,
-    /// Also carries the voltage magnitude `V` (a recorded bus).
+    /// Also carries the voltage magnitude `V` and angle (degrees) (a recorded bus).
     pub measured: bool,
 }
 
@@ -38,7 +38,7 @@ impl Model for BusNode {
     }
 
     fn algebraics(&self) -> &'static [&'static str] {
-        if self.measured { &["Vr", "Vi", "V"] } else { &["Vr", "Vi"] }
+        if self.measured { &["Vr", "Vi", "V", "angle"] } else { &["Vr", "Vi"] }
     }
 
     fn inputs(&self) -> &'static [&'static str] {
@@ -54,6 +54,7 @@ impl Model for BusNode {
             "0 = Re(Σ I_injected − (Y·V)_k) (active current balance, models.md §10.1)",
             "0 = Im(Σ I_injected − (Y·V)_k) (reactive current balance)",
             "0 = V − |Vr + j·Vi| (voltage magnitude)",
+            "0 = angle − atan2(Vi, Vr)·180/π (voltage angle)",
         ]
     }
 
@@ -69,6 +70,7 @@ impl Model for BusNode {
         out[1] = -im;
         if self.measured {
             out[2] = v[2] - (v[0] * v[0] + v[1] * v[1]).sqrt();
+            out[3] = v[3] - v[1].atan2(v[0]) * (180.0 / std::f64::consts::PI);
         }
     }
 
@@ -98,10 +100,10 @@ mod tests {
         for measured in [false, true] {
             let b = BusNode { y: y.clone(), measured };
             let v: Vec<f64> =
-                if measured { vec![1.02, 0.1, 1.0249, 0.98, -0.05] } else { vec![1.02, 0.1, 0.98, -0.05] };
-            let mut out = [0.0; 3];
+                if measured { vec![1.02, 0.1, 1.0249, 5.6, 0.98, -0.05] } else { vec![1.02, 0.1, 0.98, -0.05] };
+            let mut out = [0.0; 4];
             b.residual(&v, &mut out);
-            let far = if measured { 3 } else { 2 };
+            let far = if measured { 4 } else { 2 };
             let i = y[0] * Complex64::new(v[0], v[1]) + y[1] * Complex64::new(v[far], v[far + 1]);
             assert!((out[0] + i.re).abs() < 1e-15 && (out[1] + i.im).abs() < 1e-15);
             assert!(model_jacobian_mismatch(&b, &v) < 1e-9);

@@ -266,6 +266,13 @@ pub enum StudyStmt {
     Isolated(IsolatedDecl),
     /// `dispatch NAME`: a network study and its operating point.
     Dispatch(Ident),
+    /// `loads constant impedance|current|power`: the two words after `loads`.
+    Loads {
+        /// The words, joined by one space.
+        model: Spanned<String>,
+        /// The whole statement.
+        span: Span,
+    },
     /// `simulate END step H`
     Simulate(SimulateDecl),
     /// `at T …`

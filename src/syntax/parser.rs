@@ -377,6 +377,13 @@ impl Cx {
                         stmts.push(StudyStmt::Dispatch(self.ident(n)));
                     }
                 }
+                Rule::convert_loads => {
+                    let span = self.span(&q);
+                    let words: Vec<Pair<Rule>> = q.into_inner().filter(|r| r.as_rule() == Rule::word).collect();
+                    let text: Vec<&str> = words.iter().map(|w| w.as_str()).collect();
+                    let at = words.first().map_or(span, |w| self.span(w).to(self.span(&words[words.len() - 1])));
+                    stmts.push(StudyStmt::Loads { model: Spanned::new(text.join(" "), at), span });
+                }
                 Rule::simulate => stmts.push(StudyStmt::Simulate(self.simulate(q))),
                 Rule::event => stmts.push(StudyStmt::Event(self.event(q))),
                 Rule::record => stmts.push(StudyStmt::Record(self.record(q))),
@@ -653,6 +660,7 @@ fn rule_phrase(r: Rule) -> &'static str {
         Rule::transformer => "`transformer NAME FROM -> TO { … }`",
         Rule::shunt => "`shunt NAME at BUS { … }`",
         Rule::load_decl => "`load NAME at BUS { … }`",
+        Rule::convert_loads => "`loads constant impedance|current|power`",
         Rule::dispatch | Rule::dispatch_entry | Rule::dispatch_gen => {
             "a dispatch entry (`slack G`, `G { p … v … }`, `scale loads { … }`)"
         }

@@ -591,6 +591,14 @@ impl Lowerer {
                 ast::StudyStmt::Case(c) => cases.push(c),
                 ast::StudyStmt::Plot(p) => plots.push(p),
                 ast::StudyStmt::Dispatch(_) => {}
+                ast::StudyStmt::Loads { span, .. } => self.err(
+                    Diag::error(
+                        "freqstudy::conflicting_parameters",
+                        "an isolated unit has no network loads to convert",
+                    )
+                    .label(*span, "in an isolated-unit study")
+                    .help("the isolated unit's load is `load` in `isolated unit NAME { … }`; remove this statement"),
+                ),
             }
         }
         let unit = self

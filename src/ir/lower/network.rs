@@ -279,9 +279,11 @@ impl Lowerer {
         let mut records = Vec::new();
         let mut cases = Vec::new();
         let mut plots = Vec::new();
+        let mut loads = LoadModel::AsWritten;
         for st in &s.stmts {
             match st {
                 ast::StudyStmt::Dispatch(d) => dispatch_names.push(d),
+                ast::StudyStmt::Loads { model, .. } => loads = self.load_model(model).unwrap_or(loads),
                 ast::StudyStmt::Isolated(i) => self.err(
                     Diag::error(
                         "freqstudy::conflicting_parameters",
@@ -329,11 +331,29 @@ impl Lowerer {
         let channels = self.network_records(&records, s, ctx);
         self.unique_names(cases.iter().map(|c| &c.name), "case");
         let dispatch = dispatch?;
-        let base = NetworkCase { dispatch, grid: ctx.grid.clone(), generators: ctx.generators.to_vec() };
+        let base = NetworkCase { dispatch, grid: ctx.grid.clone(), loads, generators: ctx.generators.to_vec() };
         let cases = self.network_cases(&cases, s, &base, &base_events, ctx, end);
         let plots = self.plots(&plots, &channels, &cases, end);
         let (end, step) = (end_known?, step?);
         Some(Study { name: s.name.node.clone(), end, step, channels, cases, plots, span: s.span, in_root })
+    }
+
+    /// `loads constant impedance|current|power`.
+    fn load_model(&mut self, model: &Spanned<String>) -> Option<LoadModel> {
+        let m = match model.node.as_str() {
+            "constant impedance" | "constant admittance" => LoadModel::Impedance,
+            "constant current" => LoadModel::Current,
+            "constant power" => LoadModel::Power,
+            _ => {
+                self.err(
+                    Diag::error("freqstudy::unknown_name", format!("unknown load representation `{}`", model.node))
+                        .label(model.span, "not a load representation")
+                        .help("write `loads constant impedance`, `loads constant current` or `loads constant power`"),
+                );
+                return None;
+            }
+        };
+        Some(m)
     }
 
     fn find_dispatch(&mut self, n: &ast::Ident, ds: &[Dispatch]) -> Option<usize> {
@@ -506,6 +526,10 @@ impl Lowerer {
             );
             return Vec::new();
         };
+        let bus_angle = kind == ChannelKind::Angle
+            && !ctx.generators.iter().any(|g| g.bus.is_some() && glob_match(&c.target.node, &g.name))
+            && ctx.network.buses.iter().any(|b| glob_match(&c.target.node, &b.name));
+        let (kind, of_generator) = if bus_angle { (ChannelKind::BusAngle, false) } else { (kind, of_generator) };
         let devices: Vec<&str> = if of_generator {
             ctx.generators.iter().filter(|g| g.bus.is_some()).map(|g| g.name.as_str()).collect()
         } else {

@@ -9,7 +9,7 @@ mod units;
 use super::compile::{Compiled, internal};
 use crate::dae::{DaeBuilder, DeviceId, VarRef};
 use crate::diagnostic::Diag;
-use crate::ir::{self, ChannelKind, Grid};
+use crate::ir::{self, ChannelKind, Grid, LoadModel};
 use crate::models::Device;
 use crate::models::bus::BusNode;
 use crate::models::bus_frequency::{self, BusFrequency};
@@ -57,7 +57,8 @@ pub fn compile_network(study: &ir::Study, case: &ir::Case, net: &ir::NetworkCase
     let top = Topology::intact(&grid.network);
     let flow = powerflow::solve(&grid.network, &net.generators, dispatch, &top, &FlowOptions::default())
         .map_err(|e| super::flow::flow_diag(&grid.network, dispatch, &e).label(case.span, "in this case"))?;
-    let measured = recorded_buses(study, ChannelKind::Voltage, grid);
+    let mut measured = recorded_buses(study, ChannelKind::Voltage, grid);
+    measured.extend(recorded_buses(study, ChannelKind::BusAngle, grid));
     let mut build = Build::new(grid, &flow, &measured)?;
     build.add_meters(study, &flow)?;
     let in_service: BTreeSet<usize> =
@@ -69,7 +70,7 @@ pub fn compile_network(study: &ir::Study, case: &ir::Case, net: &ir::NetworkCase
         units[g] = Some(unit);
         notes.push(note);
     }
-    let (loads, load_p) = build.loads(&flow)?;
+    let (loads, load_p) = build.loads(&flow, net.loads)?;
     let coi = study
         .channels
         .iter()
@@ -90,6 +91,24 @@ pub fn compile_network(study: &ir::Study, case: &ir::Case, net: &ir::NetworkCase
         study.channels.iter().map(|c| layout.channel(&dae, c, grid, &net.generators)).collect::<Result<_, _>>()?;
     let schedule = events::schedule(&case.events, &layout, grid, &net.generators)?;
     Ok(Compiled { dae, z0, schedule, channels, options: Options::new(study.end, study.step), notes })
+}
+
+/// A load as simulated: its components scaled by the dispatch, then converted at the solved
+/// voltage `V` into one component drawing the same `P(V) + jQ(V)` (models.md §7.1).
+fn dynamic_load(l: &ir::Load, flow: &Flow, model: LoadModel) -> ZipLoad {
+    let (sp, sq) = flow.load_scale;
+    let scaled = |(p, q): (f64, f64)| (p * sp, q * sq);
+    let (power, current, admittance) = (scaled(l.power), scaled(l.current), scaled(l.admittance));
+    let v = flow.v[l.bus].norm();
+    let s = (power.0 + current.0 * v + admittance.0 * v * v, power.1 + current.1 * v + admittance.1 * v * v);
+    let zero = (0.0, 0.0);
+    let (power, current, admittance) = match model {
+        LoadModel::AsWritten => (power, current, admittance),
+        LoadModel::Power => (s, zero, zero),
+        LoadModel::Current => (zero, (s.0 / v, s.1 / v), zero),
+        LoadModel::Impedance => (zero, zero, (s.0 / (v * v), s.1 / (v * v))),
+    };
+    ZipLoad { power, current, admittance, kf: l.kf, scale: 1.0 }
 }
 
 fn wiring(e: crate::dae::BuildError) -> Diag {
@@ -140,7 +159,14 @@ impl<'a> Build<'a> {
                 let node = BusNode { y: y[i].clone(), measured: measured.contains(&i) };
                 let id = b.add(&bus.name, bus.span, Device::Bus(node));
                 let v = flow.v[i];
-                init.push((id, if measured.contains(&i) { vec![v.re, v.im, v.norm()] } else { vec![v.re, v.im] }));
+                init.push((
+                    id,
+                    if measured.contains(&i) {
+                        vec![v.re, v.im, v.norm(), v.arg().to_degrees()]
+                    } else {
+                        vec![v.re, v.im]
+                    },
+                ));
                 id
             })
             .collect();
@@ -198,21 +224,15 @@ impl<'a> Build<'a> {
         Ok(())
     }
 
-    /// The loads, scaled as the dispatch scaled them.
-    fn loads(&mut self, flow: &Flow) -> Result<(Vec<DeviceId>, Vec<f64>), Diag> {
-        let (sp, sq) = flow.load_scale;
+    /// The loads, scaled as the dispatch scaled them and converted as the study asks; with
+    /// each one's active power at its initial voltage (what a load step is a fraction of).
+    fn loads(&mut self, flow: &Flow, model: LoadModel) -> Result<(Vec<DeviceId>, Vec<f64>), Diag> {
         let (mut ids, mut p) = (Vec::new(), Vec::new());
         for l in &self.grid.network.loads {
-            let scaled = |(p, q): (f64, f64)| (p * sp, q * sq);
-            let load = ZipLoad {
-                power: scaled(l.power),
-                current: scaled(l.current),
-                admittance: scaled(l.admittance),
-                kf: l.kf,
-                scale: 1.0,
-            };
+            let load = dynamic_load(l, flow, model);
             let dependent = load.frequency_dependent();
-            p.push(load.power.0 + load.current.0 + load.admittance.0);
+            let v = flow.v[l.bus].norm();
+            p.push(load.power.0 + load.current.0 * v + load.admittance.0 * v * v);
             let id = self.b.add(&l.name, l.span, Device::Load(load));
             self.attach(id, l.bus)?;
             if dependent {
@@ -268,6 +288,7 @@ impl Layout {
         let unit = || gens.iter().position(|g| g.name == c.device).and_then(|g| self.units[g].as_ref());
         let (device, var) = match c.kind {
             ChannelKind::Voltage => (bus().map(|i| self.buses[i]), "V"),
+            ChannelKind::BusAngle => (bus().map(|i| self.buses[i]), "angle"),
             ChannelKind::Frequency => (bus().and_then(|i| self.meters[i]), "f"),
             ChannelKind::CoiFrequency => (self.coi.as_ref().map(|c| c.0), "f"),
             ChannelKind::Speed => (unit().map(|u| u.machine), "dw"),

@@ -1,0 +1,122 @@
+//! Network models against PSS/E: each `scenarios/validation/psse_*.study` is run and its
+//! channels compared with the PSS/E trace of the same case (tests/reference/psse). The
+//! tolerances are those the reference's README states for a second tool against these
+//! traces: 1e-3 pu on voltage and speed, 1e-2 rad on rotor angle for the governor cases and
+//! 1e-1 rad for the machine cases. The worst errors measured are in docs/validation.md.
+
+use freqstudy::diagnostic::render_all;
+use freqstudy::solver;
+use freqstudy::study;
+use std::path::Path;
+
+/// One compared column: reference CSV column, our channel, tolerance in the channel's unit.
+struct Column {
+    reference: usize,
+    channel: &'static str,
+    tol: f64,
+}
+
+/// Rotor-angle tolerances, degrees.
+const ANGLE_MACHINE: f64 = 0.1 * 180.0 / std::f64::consts::PI;
+const PU: f64 = 1e-3;
+
+fn col(reference: usize, channel: &'static str, tol: f64) -> Column {
+    Column { reference, channel, tol }
+}
+
+/// `(t, row)` of a PSS/E CSV, keeping the first of each repeated time (t⁻ at an event).
+fn reference(path: &str) -> Vec<(f64, Vec<f64>)> {
+    let text = std::fs::read_to_string(Path::new("tests/reference/psse").join(path)).expect("reference trace");
+    let mut rows: Vec<(f64, Vec<f64>)> = Vec::new();
+    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let v: Vec<f64> = line.split(',').map(|x| x.trim().parse().expect("number")).collect();
+        if rows.last().is_some_and(|(t, _)| (v[0] - t).abs() < 1e-9) {
+            continue;
+        }
+        rows.push((v[0], v[1..].to_vec()));
+    }
+    rows
+}
+
+/// Linear interpolation of `(t, y)` at `t`; after an event (two rows at one time) the later.
+fn at(ts: &[f64], ys: &[f64], t: f64) -> f64 {
+    let i = ts.partition_point(|&x| x <= t);
+    match i {
+        0 => ys[0],
+        i if i >= ts.len() => ys[ts.len() - 1],
+        i => {
+            let (t0, t1) = (ts[i - 1], ts[i]);
+            if t1 - t0 < 1e-12 { ys[i] } else { ys[i - 1] + (t - t0) / (t1 - t0) * (ys[i] - ys[i - 1]) }
+        }
+    }
+}
+
+/// Runs case `case` of the file's study and returns the worst error of each column.
+fn worst_errors(file: &str, case: &str, trace: &str, columns: &[Column]) -> Vec<f64> {
+    let c = study::check(Path::new("scenarios/validation").join(file).as_path());
+    let Some(ir) = c.ir else { panic!("{file} does not check:\n{}", render_all(&c.diags, &c.sources)) };
+    let st = &ir.studies[0];
+    let k = st.cases.iter().position(|c| c.name == case).expect("case");
+    let compiled = study::compile(st, &st.cases[k]).expect("compiles");
+    let mut dae = compiled.dae;
+    let out = solver::simulate(&mut dae, &compiled.z0, &compiled.schedule, &compiled.channels, compiled.options)
+        .unwrap_or_else(|f| panic!("{file} {case}: {:?} at t = {}", f.kind, f.t));
+    let reference = reference(trace);
+    columns
+        .iter()
+        .map(|c| {
+            let j = st.channels.iter().position(|ch| ch.name == c.channel).expect("channel recorded");
+            let ys = out.trace.column(j);
+            reference
+                .iter()
+                .map(|(t, row)| (at(&out.trace.t, &ys, *t) - row[c.reference - 1]).abs())
+                .fold(0.0, f64::max)
+        })
+        .collect()
+}
+
+fn assert_within(file: &str, case: &str, trace: &str, columns: &[Column]) {
+    let worst = worst_errors(file, case, trace, columns);
+    for (c, w) in columns.iter().zip(&worst) {
+        eprintln!("{file} {case} {}: worst error {w:.3e} (tolerance {:.1e})", c.channel, c.tol);
+    }
+    for (c, w) in columns.iter().zip(&worst) {
+        assert!(*w <= c.tol, "{file} {case} {}: worst error {w:.4e} > {:.1e}", c.channel, c.tol);
+    }
+}
+
+#[test]
+fn test01_gencls_against_an_infinite_bus() {
+    assert_within("psse_test01.study", "base", "Test01/Test01_delta.csv", &[col(1, "angle(G102_1)", ANGLE_MACHINE)]);
+}
+
+#[test]
+fn genrou_at_three_saturation_levels() {
+    for (case, trace) in [
+        ("sat", "GENROU/TEST_GENROU.csv"),
+        ("high_sat", "GENROU/TEST_GENROU_HIGH_SAT.csv"),
+        ("no_sat", "GENROU/TEST_GENROU_NO_SAT.csv"),
+    ] {
+        assert_within("psse_genrou.study", case, trace, &[col(1, "angle(G102_1)", ANGLE_MACHINE)]);
+    }
+}
+
+#[test]
+fn gensal() {
+    assert_within("psse_gensal.study", "base", "GENSAL/TEST_GENSAL.csv", &[col(1, "angle(G102_1)", ANGLE_MACHINE)]);
+}
+
+#[test]
+fn loads_constant_power_and_constant_current() {
+    for (file, trace) in
+        [("psse_load_power.study", "LOAD/constantpower.csv"), ("psse_load_current.study", "LOAD/constantcurrent.csv")]
+    {
+        let columns = [
+            col(1, "voltage(B102)", PU),
+            col(2, "angle(B102)", ANGLE_MACHINE),
+            col(3, "voltage(B103)", PU),
+            col(4, "angle(B103)", ANGLE_MACHINE),
+        ];
+        assert_within(file, "base", trace, &columns);
+    }
+}

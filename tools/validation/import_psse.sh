@@ -1,0 +1,20 @@
+#!/bin/sh
+# Regenerates the imported modules scenarios/validation/psse/*.study from the PSS/E benchmark
+# cases (tests/reference/psse). The studies that use them, scenarios/validation/psse_*.study,
+# add the event, the load representation and the channels: PSS/E converted the loads after
+# its power flow (tests/reference/README.md), which the studies repeat with
+# `loads constant impedance` (or `constant current`, `constant power` for LOAD).
+#
+#   tools/validation/import_psse.sh [REFERENCE_DIR]
+set -eu
+ref=${1:-tests/reference/psse}
+out=scenarios/validation/psse
+mkdir -p "$out"
+cargo build --release --quiet
+fs=./target/release/freqstudy
+$fs import psse "$ref/Test01/OMIB.raw" "$ref/Test01/OMIB.dyr" -o "$out/test01.study"
+for case in GENROU GENSAL SEXS HYGOV TGOV1 GAST; do
+    lower=$(echo "$case" | tr 'A-Z' 'a-z')
+    $fs import psse "$ref/$case/ThreeBusMulti.raw" "$ref/$case/ThreeBus_$case.dyr" -o "$out/$lower.study"
+done
+$fs import psse "$ref/LOAD/ThreeBusMulti.raw" "$ref/LOAD/ThreeBus_GENROU.dyr" -o "$out/load.study"
