@@ -1,5 +1,5 @@
 //! Unit conversions of PSS/E transformer data into the study language's transformer
-//! (docs/network-language.md; models.md §10.1): an ideal transformer `t:1` (t = τ∠φ) at the
+//! (docs/language.md, "Networks"; models.md §10.1): an ideal transformer `t:1` (t = τ∠φ) at the
 //! from bus, the series impedance between it and the to bus, the magnetising admittance at the
 //! from bus.
 //!

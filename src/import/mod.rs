@@ -1,5 +1,5 @@
 //! `freqstudy import psse`: PSS/E RAW (revisions 32 to 35) and DYR files to a `.study` file in
-//! the network language (docs/network-language.md).
+//! the network language (docs/language.md, "Networks").
 //!
 //! # Parser: hand-written, not `powerio`
 //!

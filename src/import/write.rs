@@ -1,4 +1,4 @@
-//! Writing the converted case as a `.study` text (docs/network-language.md): header comment,
+//! Writing the converted case as a `.study` text (docs/language.md, "Networks"): header comment,
 //! `system`, buses, lines, transformers, shunts, loads, generators with their blocks, and the
 //! `dispatch raw` block, each section in file order and aligned in columns.
 

@@ -580,7 +580,7 @@ pub struct Bus {
     pub span: Span,
 }
 
-/// A line or a transformer, on the system base (docs/network-language.md; the reference
+/// A line or a transformer, on the system base (docs/language.md, "Networks"; the reference
 /// models.md §10.1 gives the admittance stamps).
 #[derive(Debug, Clone, Serialize)]
 pub struct Branch {

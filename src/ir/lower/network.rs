@@ -1,5 +1,5 @@
 //! Lowering of the network: buses, branches, shunts, loads, dispatches, and network studies
-//! (docs/network-language.md).
+//! (docs/language.md, "Networks").
 
 use super::*;
 
