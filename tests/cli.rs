@@ -176,3 +176,34 @@ fn tuning_scenarios_write_their_csv_and_svg() {
     assert_eq!(tune.iter().filter(|f| f.ends_with(".svg")).count(), 11);
     assert_eq!(tune.iter().filter(|f| f.ends_with(".optimum.csv")).count(), 11);
 }
+
+#[test]
+fn import_writes_a_module_that_checks_and_bad_input_writes_nothing() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let module = dir.path().join("gensal.study").to_string_lossy().into_owned();
+    let ok = freqstudy(&[
+        "import",
+        "psse",
+        "tests/reference/psse/GENSAL/ThreeBusMulti.raw",
+        "tests/reference/psse/GENSAL/ThreeBus_GENSAL.dyr",
+        "-o",
+        &module,
+    ]);
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+    let check = freqstudy(&["check", &module]);
+    assert!(check.status.success(), "{}", String::from_utf8_lossy(&check.stderr));
+    let flow = freqstudy(&["flow", &module, "-o", &dir.path().to_string_lossy()]);
+    assert!(String::from_utf8_lossy(&flow.stdout).contains("B103"), "the flow report names the buses");
+
+    let refused = dir.path().join("refused.study");
+    let target = refused.to_string_lossy().into_owned();
+    for args in [
+        vec!["import", "psse", "tests/import/errors.raw", "-o", &target],
+        vec!["import", "psse", "tests/reference/psse/GENSAL/missing.raw", "-o", &target],
+    ] {
+        let out = freqstudy(&args);
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+        assert!(!refused.exists(), "{args:?} wrote {target}");
+    }
+}
