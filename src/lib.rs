@@ -9,6 +9,7 @@ pub mod dae;
 pub mod diagnostic;
 pub mod import;
 pub mod ir;
+pub mod limits;
 pub mod linear;
 pub mod models;
 pub mod network;

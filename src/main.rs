@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 use freqstudy::diagnostic::{Diag, Severity};
 use freqstudy::import::{ImportOptions, LoadConversion};
+use freqstudy::limits::Limits;
 use freqstudy::report;
 use freqstudy::source::{FileId, SourceMap};
 use freqstudy::study::{self, CaseError, Selection};
@@ -15,6 +16,10 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Accept inputs beyond the resource limits: study files over 16 MiB, runs over 10⁷ steps,
+    /// sweeps over 10⁶ points (raised to 4 GiB, 10⁸ and 10⁸).
+    #[arg(long, global = true)]
+    allow_large: bool,
 }
 
 #[derive(Subcommand)]
@@ -185,13 +190,15 @@ fn plural(n: usize) -> &'static str {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let limits = if cli.allow_large { Limits::large() } else { Limits::default() };
+    let lim = &limits;
     match cli.command {
-        Command::Check { files } => check(&files),
-        Command::Run(a) => run(&a.file, Selection { study: a.study, case: a.case }, &a.out),
-        Command::Flow { file, dispatch, out } => flow(&file, dispatch.as_deref(), &out),
-        Command::Eig(a) => eig(&a.file, Selection { study: a.study, case: a.case }, &a.out),
-        Command::Sweep { file, sweep: name, out } => sweep(&file, name.as_deref(), &out),
-        Command::Tune { file, tune: name, out } => tune(&file, name.as_deref(), &out),
+        Command::Check { files } => check(&files, lim),
+        Command::Run(a) => run(&a.file, Selection { study: a.study, case: a.case }, &a.out, lim),
+        Command::Flow { file, dispatch, out } => flow(&file, dispatch.as_deref(), &out, lim),
+        Command::Eig(a) => eig(&a.file, Selection { study: a.study, case: a.case }, &a.out, lim),
+        Command::Sweep { file, sweep: name, out } => sweep(&file, name.as_deref(), &out, lim),
+        Command::Tune { file, tune: name, out } => tune(&file, name.as_deref(), &out, lim),
         Command::Test { dir, golden, bless } => test(&dir, &golden, bless),
         Command::Fmt { files, check } => fmt(&files, check),
         Command::Report { dir } => match report::html::write_reports(&dir) {
@@ -363,16 +370,16 @@ fn print_diags(diags: &[Diag], sources: &SourceMap) {
 }
 
 /// Checks a file and prints its diagnostics; the IR when it has no error.
-fn load(file: &Path) -> Option<(freqstudy::ir::Ir, SourceMap)> {
-    let c = study::check(file);
+fn load(file: &Path, limits: &Limits) -> Option<(freqstudy::ir::Ir, SourceMap)> {
+    let c = study::check_within(file, limits);
     print_diags(&c.diags, &c.sources);
     c.ir.map(|ir| (ir, c.sources))
 }
 
-fn check(files: &[PathBuf]) -> ExitCode {
+fn check(files: &[PathBuf], limits: &Limits) -> ExitCode {
     let mut failed = false;
     for f in files {
-        let c = study::check(f);
+        let c = study::check_within(f, limits);
         print_diags(&c.diags, &c.sources);
         let errors = c.diags.iter().filter(|d| d.severity == Severity::Error).count();
         if let Some(ir) = &c.ir {
@@ -386,8 +393,8 @@ fn check(files: &[PathBuf]) -> ExitCode {
     if failed { ExitCode::from(EXIT_INPUT) } else { ExitCode::SUCCESS }
 }
 
-fn run(file: &Path, sel: Selection, dir: &Path) -> ExitCode {
-    let Some((ir, sources)) = load(file) else {
+fn run(file: &Path, sel: Selection, dir: &Path, limits: &Limits) -> ExitCode {
+    let Some((ir, sources)) = load(file, limits) else {
         return ExitCode::from(EXIT_INPUT);
     };
     let total: usize = ir.studies.iter().filter(|s| s.in_root).map(|s| s.cases.len()).sum();
@@ -453,8 +460,8 @@ fn run(file: &Path, sel: Selection, dir: &Path) -> ExitCode {
     status
 }
 
-fn eig(file: &Path, sel: Selection, dir: &Path) -> ExitCode {
-    let Some((ir, sources)) = load(file) else {
+fn eig(file: &Path, sel: Selection, dir: &Path, limits: &Limits) -> ExitCode {
+    let Some((ir, sources)) = load(file, limits) else {
         return ExitCode::from(EXIT_INPUT);
     };
     let selected = match study::select(&ir, &sel) {
@@ -488,8 +495,8 @@ fn eig(file: &Path, sel: Selection, dir: &Path) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn sweep(file: &Path, only: Option<&str>, dir: &Path) -> ExitCode {
-    let Some((ir, _)) = load(file) else {
+fn sweep(file: &Path, only: Option<&str>, dir: &Path, limits: &Limits) -> ExitCode {
+    let Some((ir, _)) = load(file, limits) else {
         return ExitCode::from(EXIT_INPUT);
     };
     let chosen: Vec<usize> =
@@ -529,8 +536,8 @@ fn sweep(file: &Path, only: Option<&str>, dir: &Path) -> ExitCode {
     status
 }
 
-fn tune(file: &Path, only: Option<&str>, dir: &Path) -> ExitCode {
-    let Some((ir, _)) = load(file) else {
+fn tune(file: &Path, only: Option<&str>, dir: &Path, limits: &Limits) -> ExitCode {
+    let Some((ir, _)) = load(file, limits) else {
         return ExitCode::from(EXIT_INPUT);
     };
     let chosen: Vec<usize> =
@@ -563,8 +570,8 @@ fn tune(file: &Path, only: Option<&str>, dir: &Path) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn flow(file: &Path, only: Option<&str>, dir: &Path) -> ExitCode {
-    let Some((ir, sources)) = load(file) else {
+fn flow(file: &Path, only: Option<&str>, dir: &Path, limits: &Limits) -> ExitCode {
+    let Some((ir, sources)) = load(file, limits) else {
         return ExitCode::from(EXIT_INPUT);
     };
     let chosen: Vec<usize> =

@@ -24,7 +24,7 @@ fn files_under(dir: &Path) -> Vec<PathBuf> {
 }
 
 fn bad_inputs() -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/diagnostics"))
+    let mut v: Vec<PathBuf> = std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad"))
         .expect("corpus")
         .flatten()
         .map(|e| e.path())
@@ -242,12 +242,12 @@ fn emit_of_bad_input_prints_the_diagnostics_and_nothing_else() {
     let target = out.path().join("ir.json");
     let target_s = target.to_string_lossy().into_owned();
     for stage in ["ast", "ir"] {
-        let bad = freqstudy(&["emit", stage, "tests/diagnostics/syntax_error.study", "-o", &target_s]);
+        let bad = freqstudy(&["emit", stage, "tests/bad/syntax_error.study", "-o", &target_s]);
         assert_eq!(bad.status.code(), Some(1), "{stage}");
         assert!(String::from_utf8_lossy(&bad.stderr).contains("freqstudy::syntax"));
         assert!(bad.stdout.is_empty() && !target.exists(), "{stage}: nothing written");
     }
-    let semantic = freqstudy(&["emit", "ir", "tests/diagnostics/network_unknown_bus.study"]);
+    let semantic = freqstudy(&["emit", "ir", "tests/bad/network_unknown_bus.study"]);
     assert_eq!(semantic.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&semantic.stderr).contains("freqstudy::unknown_bus"));
 }
@@ -256,7 +256,7 @@ fn emit_of_bad_input_prints_the_diagnostics_and_nothing_else() {
 fn a_failing_expect_is_named_by_its_line_and_the_run_exits_4_with_every_output_written() {
     let dir = tempfile::tempdir().expect("tempdir");
     let study = dir.path().join("expects.study");
-    let text = std::fs::read_to_string("tests/diagnostics/expect_unknown_case.study")
+    let text = std::fs::read_to_string("tests/bad/expect_unknown_case.study")
         .expect("corpus file")
         .lines()
         .skip(1)
@@ -358,6 +358,7 @@ fn a_network_left_without_a_source_is_reported_at_the_event_with_its_trace_kept(
     assert!(stderr.contains("failed at t = 1.000000 s"), "time named: {stderr}");
     assert!(stderr.contains("could not be solved after"), "what happened: {stderr}");
     assert!(stderr.contains("(bus, mode normal)") && stderr.contains("good values: B"), "device and values: {stderr}");
+    assert!(stderr.contains("this event: no generator is left in service"), "the cause: {stderr}");
     let failed = std::fs::read_to_string(out.path().join("trip_g3/base.failed.csv")).expect("trace kept");
     assert!(failed.lines().count() > 100, "the trace up to the event");
     assert!(!out.path().join("trip_g3/base.csv").exists());
@@ -368,7 +369,7 @@ fn a_run_killed_mid_way_leaves_the_previous_results_intact() {
     let dir = tempfile::tempdir().expect("tempdir");
     let study = dir.path().join("long.study");
     let text = |end: &str| {
-        std::fs::read_to_string("tests/diagnostics/expect_unknown_case.study")
+        std::fs::read_to_string("tests/bad/expect_unknown_case.study")
             .expect("corpus file")
             .lines()
             .skip(1)
@@ -402,7 +403,24 @@ fn a_run_killed_mid_way_leaves_the_previous_results_intact() {
 }
 
 #[test]
-fn an_islanded_load_bus_is_a_singular_jacobian_at_the_event_with_its_trace_kept() {
+fn an_overflowing_residual_is_named_and_no_infinity_is_written() {
+    let out = tempfile::tempdir().expect("tempdir");
+    let dir = out.path().to_string_lossy().into_owned();
+    let r = freqstudy(&["run", "tests/solver_faults/overflow.study", "-o", &dir]);
+    assert_eq!(r.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(stderr.contains("freqstudy::solver_not_finite"), "{stderr}");
+    assert!(stderr.contains("failed at t = 1.000000 s: a residual became NaN or infinite"), "{stderr}");
+    assert!(stderr.contains("(turbine power, eq. 8)` of CHRF_G1 (hygov, mode free)"), "equation, device: {stderr}");
+    assert!(stderr.contains("last good values: CHRF_G1.hygov.e = 0.000000"), "{stderr}");
+    let failed = std::fs::read_to_string(out.path().join("overflow/base.failed.csv")).expect("trace kept");
+    assert_eq!(failed.lines().count(), 1 + 101, "header and 0 … 1 s");
+    assert!(!failed.to_lowercase().contains("inf") && !failed.to_lowercase().contains("nan"), "{failed}");
+    assert!(!out.path().join("overflow/base.csv").exists());
+}
+
+#[test]
+fn an_islanded_load_bus_is_named_at_the_event_that_islanded_it_with_its_trace_kept() {
     let out = tempfile::tempdir().expect("tempdir");
     let dir = out.path().to_string_lossy().into_owned();
     let r = freqstudy(&["run", "tests/solver_faults/islanded_load.study", "-o", &dir]);
@@ -410,5 +428,45 @@ fn an_islanded_load_bus_is_a_singular_jacobian_at_the_event_with_its_trace_kept(
     let stderr = String::from_utf8_lossy(&r.stderr);
     assert!(stderr.contains("freqstudy::solver_singular"), "{stderr}");
     assert!(stderr.contains("failed at t = 1.000000 s: the Jacobian is singular"), "{stderr}");
+    // The buses are named at the event that islanded them, with the way out.
+    assert!(stderr.contains("106 │     at 1 s trip line L67"), "the event's line: {stderr}");
+    assert!(stderr.contains("this event: bus B7 is left without a source"), "{stderr}");
+    assert!(stderr.contains("`trip load LD7`") && stderr.contains("good values: "), "{stderr}");
+    let log = std::fs::read_to_string(out.path().join("trip_g3/log.csv")).expect("log kept");
+    assert!(log.contains("trip line L67 (bus B7 is left without a source)"), "{log}");
     assert!(out.path().join("trip_g3/base.failed.csv").exists() && !out.path().join("trip_g3/base.csv").exists());
+}
+
+#[test]
+fn inputs_past_the_resource_limits_are_refused_unless_allowed() {
+    let sweep = "tests/bad/sweep_too_many_points.study";
+    let r = freqstudy(&["check", sweep]);
+    assert_eq!(r.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(stderr.contains("freqstudy::too_large") && stderr.contains("or pass `--allow-large`"), "{stderr}");
+    let r = freqstudy(&["check", "--allow-large", sweep]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    // 10⁹ steps are beyond even the raised limit, and the help says no more about the flag.
+    let r = freqstudy(&["check", "--allow-large", "tests/bad/too_many_steps.study"]);
+    assert_eq!(r.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(stderr.contains("at most 100000000 steps") && !stderr.contains("--allow-large"), "{stderr}");
+}
+
+#[test]
+fn a_study_file_over_16_mib_is_refused_before_it_is_read_unless_allowed() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let study = std::fs::read_to_string("scenarios/hygov/fig13.study").expect("scenario");
+    let unit = std::fs::read_to_string("scenarios/hygov/chrf_g1.study").expect("unit");
+    let padding = "# padding\n".repeat((16 << 20) / 10 + 1);
+    std::fs::write(dir.path().join("chrf_g1.study"), format!("{unit}{padding}")).expect("write");
+    std::fs::write(dir.path().join("fig13.study"), &study).expect("write");
+    let root = dir.path().join("fig13.study").to_string_lossy().into_owned();
+    let r = freqstudy(&["check", &root]);
+    assert_eq!(r.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(stderr.contains("freqstudy::too_large") && stderr.contains("chrf_g1.study` is 16777"), "{stderr}");
+    assert!(stderr.contains("included here") && stderr.contains("--allow-large"), "{stderr}");
+    let r = freqstudy(&["check", "--allow-large", &root]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
 }

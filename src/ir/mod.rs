@@ -13,7 +13,7 @@ pub mod units;
 use crate::source::Span;
 use serde::Serialize;
 
-pub use lower::{BASE_CASE, glob_match, lower};
+pub use lower::{BASE_CASE, glob_match, lower, lower_within};
 
 /// A lowered module: every study with its cases expanded.
 #[derive(Debug, Clone, Serialize)]

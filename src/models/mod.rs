@@ -33,6 +33,8 @@ pub mod ieesgo;
 pub mod isolated_rotor;
 pub mod machine;
 pub mod nonwindup;
+#[cfg(test)]
+pub mod probe;
 pub mod sexs;
 pub mod tgov1;
 pub mod zip_load;
@@ -142,6 +144,9 @@ pub enum Device {
     Exdc2(exdc2::Exdc2),
     /// PSS/E IEEEX1 IEEE type 1 / DC1 exciter.
     Ieeex1(ieeex1::Ieeex1),
+    /// A device that fails on purpose (solver tests).
+    #[cfg(test)]
+    Probe(probe::Probe),
 }
 
 macro_rules! dispatch {
@@ -167,6 +172,8 @@ macro_rules! dispatch {
             Device::Ieeet1($d) => $e,
             Device::Exdc2($d) => $e,
             Device::Ieeex1($d) => $e,
+            #[cfg(test)]
+            Device::Probe($d) => $e,
         }
     };
 }

@@ -97,6 +97,42 @@ impl SparseLu {
     }
 }
 
+/// The direction a singular matrix leaves undetermined: `v` with `A·v ≈ 0`, by inverse
+/// iteration on `A + ε·I` with the rows of `A` scaled to a largest entry of 1 (which leaves the
+/// null space alone and keeps a row of 1e300 from hiding the others). Sparse, so any size; only
+/// for a diagnosis after a failure. The right vector, not the left: for a DAE with its states
+/// held (`h = 0`), a singular `g_y` shows in the left vector's state rows as `−g_xᵀ·u`, while
+/// `v` is zero on the states. `None` when values are not finite or the shifted matrix is
+/// singular too.
+pub fn singular_direction(n: usize, pattern: &[(usize, usize)], values: &[f64]) -> Option<Vec<f64>> {
+    if n == 0 || values.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let mut row_max = vec![0.0f64; n];
+    for (&(r, _), &v) in pattern.iter().zip(values) {
+        row_max[r] = row_max[r].max(v.abs());
+    }
+    let shift = 1e-9;
+    let mut shifted: Vec<(usize, usize)> = pattern.to_vec();
+    shifted.extend((0..n).map(|i| (i, i)));
+    let mut scaled: Vec<f64> =
+        pattern.iter().zip(values).map(|(&(r, _), &v)| if row_max[r] > 0.0 { v / row_max[r] } else { 0.0 }).collect();
+    scaled.extend(std::iter::repeat_n(shift, n));
+    let mut lu = SparseLu::new(n, &shifted).ok()?;
+    lu.factor(&scaled).ok()?;
+    // A start with a component along any direction (not symmetric in the indices).
+    let mut x: Vec<f64> = (0..n).map(|i| 1.0 + 0.1 * (i % 7) as f64).collect();
+    for _ in 0..4 {
+        lu.solve(&mut x).ok()?;
+        let norm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if !(norm > 0.0 && norm.is_finite()) {
+            return None;
+        }
+        x.iter_mut().for_each(|v| *v /= norm);
+    }
+    Some(x)
+}
+
 /// For each triplet, its slot in the CSC value array (columns in order, rows sorted within a
 /// column, duplicates merged), checked against the structure faer built.
 fn csc_slots(n: usize, pattern: &[(usize, usize)], m: &SparseColMat<usize, f64>) -> Result<Vec<usize>, LinalgError> {
@@ -142,6 +178,19 @@ mod tests {
                 assert!((ax - (i + 1) as f64).abs() < 1e-13);
             }
         }
+    }
+
+    #[test]
+    fn the_singular_direction_is_the_undetermined_variable() {
+        // Row 0 fixes x0; rows 1 and 2 both fix only x1 + x2, so x1 − x2 is free.
+        let pattern = [(0, 0), (1, 1), (1, 2), (2, 1), (2, 2)];
+        let v = singular_direction(3, &pattern, &[2.0, 1.0, 1.0, 3.0, 3.0]).expect("small, finite");
+        let norm = (v[1] * v[1] + v[2] * v[2]).sqrt();
+        assert!(v[0].abs() < 1e-8 && (norm - 1.0).abs() < 1e-8 && (v[1] + v[2]).abs() < 1e-8, "{v:?}");
+        // Rows of very different size: the same direction.
+        let big = singular_direction(3, &pattern, &[2e300, 1.0, 1.0, 3e-300, 3e-300]).expect("scaled");
+        assert!(big.iter().zip(&v).all(|(a, b)| (a - b).abs() < 1e-8), "{big:?}");
+        assert_eq!(singular_direction(3, &pattern, &[f64::NAN, 1.0, 1.0, 3.0, 3.0]), None);
     }
 
     #[test]

@@ -13,7 +13,7 @@
 //! Failures are values, never panics: the time, the equation row, the residual and the last
 //! good trace go back to the caller, which names the device and the source line.
 
-use super::linalg::{LinalgError, SparseLu};
+use super::linalg::{LinalgError, SparseLu, singular_direction};
 use crate::dae::Dae;
 
 /// Solver settings.
@@ -248,6 +248,8 @@ struct Run<'a> {
     n: usize,
     nx: usize,
     lu: SparseLu,
+    /// Pattern of the Newton matrix: the DAE's, then the diagonal.
+    pattern: Vec<(usize, usize)>,
     /// Jacobian values of the DAE, in its pattern order.
     jac: Vec<f64>,
     /// Newton matrix values: the DAE pattern, then one diagonal entry per row.
@@ -307,6 +309,7 @@ impl<'a> Run<'a> {
             n,
             nx,
             lu,
+            pattern,
             jac: vec![0.0; np],
             mat: vec![0.0; np + n],
             factored_h: None,
@@ -335,11 +338,18 @@ impl<'a> Run<'a> {
     }
 
     fn failure(&mut self, e: Fault) -> Failure {
+        // Diagnosed only now, once: a singular trial step may still succeed after halving.
+        let row = match e.kind {
+            FailureKind::Singular if e.row.is_none() => {
+                singular_direction(self.n, &self.pattern, &self.mat).map(|v| argmax_abs(&v).0)
+            }
+            _ => e.row,
+        };
         Failure {
             t: e.t,
             h: e.h,
             kind: e.kind,
-            row: e.row,
+            row,
             last_good: self.zn.clone(),
             trace: std::mem::take(&mut self.trace),
             log: std::mem::take(&mut self.log),
@@ -620,8 +630,9 @@ impl<'a> Run<'a> {
         for _ in 0..self.opts.max_iter {
             let norm = self.step_residual(h);
             if !norm.is_finite() {
-                let row = self.res.iter().position(|r| !r.is_finite());
-                return Err(self.fault(h, FailureKind::NotFinite, row));
+                // A non-finite residual, or a finite one beyond f64 once divided by its tolerance.
+                let row = self.res.iter().position(|r| !r.is_finite()).unwrap_or(argmax_abs(&self.res).0);
+                return Err(self.fault(h, FailureKind::NotFinite, Some(row)));
             }
             if norm <= 1.0 {
                 return Ok(());
@@ -670,6 +681,11 @@ impl<'a> Run<'a> {
     /// Builds and factors the Newton matrix `[I − h/2 f_z ; g_z]` at `z`.
     fn factor(&mut self, h: f64) -> Result<(), Fault> {
         self.dae.jacobian(&self.z, &mut self.jac);
+        if let Some(p) = self.jac.iter().position(|v| !v.is_finite()) {
+            // A derivative that does not exist (|V| at V = 0, say): name its equation.
+            self.factored_h = None;
+            return Err(self.fault(h, FailureKind::NotFinite, Some(self.dae.pattern[p].0)));
+        }
         let half = 0.5 * h;
         let np = self.jac.len();
         for (p, &(row, _)) in self.dae.pattern.iter().enumerate() {
@@ -703,4 +719,61 @@ fn argmax_abs(v: &[f64]) -> (usize, f64) {
         }
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dae::DaeBuilder;
+    use crate::models::Device;
+    use crate::models::probe::{Fault as ProbeFault, Probe};
+    use crate::source::{FileId, Span};
+    use crate::study::FailureReport;
+
+    /// One probe, started at `x = 0` with a consistent `y0`, run for 1 s at 10 ms.
+    fn run_probe(fault: ProbeFault, t_fault: f64, y0: f64, schedule: &[Scheduled]) -> (Dae, Box<Failure>) {
+        let mut b = DaeBuilder::new();
+        b.add("P", Span::new(FileId(0), 0, 0), Device::Probe(Probe { fault, t_fault, k: 1.0, on: false }));
+        let mut dae = b.build().expect("no inputs");
+        // The clock is no steady state: skip that check.
+        let opts = Options { steady_tol: f64::INFINITY, ..Options::new(1.0, 0.01) };
+        let r = simulate(&mut dae, &[0.0, y0], schedule, &[0, 1], opts);
+        let f = r.expect_err("the probe fails");
+        (dae, f)
+    }
+
+    #[test]
+    fn a_residual_that_turns_nan_is_named_with_its_time_and_last_values() {
+        let (dae, f) = run_probe(ProbeFault::Root, 0.5, 0.5f64.sqrt(), &[]);
+        assert_eq!(f.kind, FailureKind::NotFinite);
+        assert_eq!(f.row, Some(1), "the equation of y");
+        assert!((0.48..=0.5).contains(&f.t), "t = {}", f.t);
+        assert!((f.last_good[0] - f.t).abs() < 1e-9, "the clock at the last good step: {:?}", f.last_good);
+        assert_eq!(f.trace.t.last().copied(), Some(f.t), "the trace runs up to the failure");
+        let r = FailureReport::new(&dae, &f);
+        assert_eq!(r.location.as_deref(), Some("`0 = y − output (probe output)` of P (probe, mode off)"));
+        assert_eq!(r.last_good[0], format!("P.probe.x = {:.6}", f.t));
+    }
+
+    #[test]
+    fn a_singular_equation_is_named_by_the_variable_it_leaves_free() {
+        let vanish =
+            Scheduled { t: 0.3, actions: vec![Action::Set { device: 0, param: 0, value: 0.0 }], label: "k = 0".into() };
+        let (_, f) = run_probe(ProbeFault::Vanishing, 0.0, 1.0, &[vanish]);
+        assert_eq!(f.kind, FailureKind::Singular);
+        assert_eq!(f.row, Some(1));
+        assert!((f.t - 0.3).abs() < 1e-12, "at the event: t = {}", f.t);
+    }
+
+    #[test]
+    fn a_limit_cycle_of_events_is_cut_off_and_reported() {
+        let (_, f) = run_probe(ProbeFault::Relay, 0.255, 0.0, &[]);
+        let cap = Options::new(1.0, 0.01).max_crossings_per_step;
+        assert_eq!(f.kind, FailureKind::Chattering { crossings: cap });
+        assert!((f.t - 0.255).abs() < 1e-6, "at the first switch: t = {}", f.t);
+        // The located switch, then `cap` more at the same instant, each logged.
+        assert_eq!(f.log.len(), cap + 1, "{:?}", f.log.first());
+        assert!(f.log.iter().all(|e| (e.t - f.t).abs() < 1e-12));
+        assert_eq!(f.log[0].device, "P");
+    }
 }

@@ -33,6 +33,22 @@ pub struct Compiled {
     pub options: Options,
     /// What the case uses, in words (model forms), for run reports.
     pub notes: Vec<String>,
+    /// What is known before the run to make the solver fail from some time on.
+    pub hazards: Vec<Hazard>,
+}
+
+/// A condition an event creates that no solver can get through (an island without a
+/// source), found while scheduling; a failure from its time on is explained by it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hazard {
+    /// Time of the event, s.
+    pub t: f64,
+    /// The event's statement.
+    pub span: crate::source::Span,
+    /// What the event leaves behind (`buses B7 are left without a source`).
+    pub what: String,
+    /// How to change the study.
+    pub help: String,
 }
 
 /// Where the unit's devices sit in the DAE.
@@ -92,7 +108,15 @@ fn compile_isolated(study: &ir::Study, case: &ir::Case, unit: &ir::IsolatedUnit)
     }
     let channels = study.channels.iter().map(|c| channel_index(&dae, &ids, c)).collect::<Result<Vec<_>, _>>()?;
     let schedule = case.events.iter().map(|e| schedule_entry(e, &ids)).collect::<Result<Vec<_>, _>>()?;
-    Ok(Compiled { dae, z0, schedule, channels, options: Options::new(study.end, study.step), notes: vec![gov.note] })
+    Ok(Compiled {
+        dae,
+        z0,
+        schedule,
+        channels,
+        options: Options::new(study.end, study.step),
+        notes: vec![gov.note],
+        hazards: Vec::new(),
+    })
 }
 
 /// A governor device with its initial values.

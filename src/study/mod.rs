@@ -16,6 +16,7 @@ pub mod tune;
 
 use crate::diagnostic::{Diag, has_errors};
 use crate::ir::{self, Ir};
+use crate::limits::Limits;
 use crate::solver::{self, Failure, FailureKind, Outcome};
 use crate::source::SourceMap;
 use crate::syntax;
@@ -37,24 +38,29 @@ pub struct Checked {
 
 /// Parses, lowers and initialises every case of a file, without simulating.
 pub fn check(path: &Path) -> Checked {
+    check_within(path, &Limits::default())
+}
+
+/// [`check`] with other resource limits (`--allow-large`).
+pub fn check_within(path: &Path, limits: &Limits) -> Checked {
     let mut sources = SourceMap::new();
-    let module = syntax::load(path, &mut sources);
-    finish_check(sources, module)
+    let module = syntax::load_within(path, &mut sources, limits);
+    finish_check(sources, module, limits)
 }
 
 /// [`check`] for text that is not on disk; includes resolve relative to `dir`.
 pub fn check_str(name: &str, text: &str, dir: &Path) -> Checked {
     let mut sources = SourceMap::new();
     let module = syntax::load_str(name, text, dir, &mut sources);
-    finish_check(sources, module)
+    finish_check(sources, module, &Limits::default())
 }
 
-fn finish_check(sources: SourceMap, module: Result<syntax::Module, Vec<Diag>>) -> Checked {
+fn finish_check(sources: SourceMap, module: Result<syntax::Module, Vec<Diag>>, limits: &Limits) -> Checked {
     let module = match module {
         Ok(m) => m,
         Err(diags) => return Checked { sources, ir: None, diags },
     };
-    let (ir, mut diags) = ir::lower(&module);
+    let (ir, mut diags) = ir::lower_within(&module, limits);
     if let Some(ir) = &ir {
         // Initialisation errors are input errors too: report them all now.
         for study in &ir.studies {
@@ -137,9 +143,11 @@ pub enum CaseError {
 
 /// Compiles and integrates one case.
 pub fn run_case(study: &ir::Study, case: &ir::Case) -> Result<Outcome, CaseError> {
-    let Compiled { mut dae, z0, schedule, channels, options, .. } = compile(study, case).map_err(CaseError::Compile)?;
+    let Compiled { mut dae, z0, schedule, channels, options, hazards, .. } =
+        compile(study, case).map_err(CaseError::Compile)?;
     solver::simulate(&mut dae, &z0, &schedule, &channels, options).map_err(|f| {
-        let report = FailureReport::new(&dae, &f);
+        let mut report = FailureReport::new(&dae, &f);
+        report.hazard = hazards.into_iter().rfind(|h| h.t <= f.t + 1e-9 * options.step).map(Box::new);
         CaseError::Solve(f, report)
     })
 }
@@ -156,6 +164,8 @@ pub struct FailureReport {
     pub span: Option<crate::source::Span>,
     /// `name = value` of the device's variables at the last accepted step.
     pub last_good: Vec<String>,
+    /// The event that made the failure certain, when one is known.
+    pub hazard: Option<Box<compile::Hazard>>,
 }
 
 impl FailureReport {
@@ -179,7 +189,7 @@ impl FailureReport {
             }
         };
         let Some(row) = f.row.filter(|&r| r < dae.len()) else {
-            return FailureReport { what, location: None, span: None, last_good: Vec::new() };
+            return FailureReport { what, location: None, span: None, last_good: Vec::new(), hazard: None };
         };
         let (slot, equation) = dae.describe_row(row);
         let location = format!("`{equation}` of {} ({}, mode {})", slot.name, slot.device.kind(), slot.device.mode());
@@ -188,7 +198,7 @@ impl FailureReport {
             .iter()
             .filter_map(|&i| f.last_good.get(i).map(|v| format!("{} = {v:.6}", dae.names[i])))
             .collect();
-        FailureReport { what, location: Some(location), span: Some(slot.span), last_good }
+        FailureReport { what, location: Some(location), span: Some(slot.span), last_good, hazard: None }
     }
 }
 
@@ -213,14 +223,23 @@ pub fn failure_diag(study: &ir::Study, case: &ir::Case, f: &Failure, r: &Failure
         .position(|c| c.kind == ir::ChannelKind::Speed)
         .and_then(|j| f.trace.column(j).last().copied())
         .filter(|dw| dw.abs() > 0.5);
-    let cause = match stalled {
-        Some(dw) => format!("the speed had reached Δω = {dw:.3} pu: the unit is unstable or cannot carry its load; "),
-        None => String::new(),
+    let lead = match (&r.hazard, stalled) {
+        (Some(h), _) => format!("{}; ", h.help),
+        (None, Some(dw)) => {
+            format!("the speed had reached Δω = {dw:.3} pu: the unit is unstable or cannot carry its load; ")
+        }
+        (None, None) => String::new(),
     };
-    Diag::error(code, message).label(r.span.unwrap_or(case.span), label).help(format!(
-        "{cause}{last}the trace up to the failure is in {}.failed.csv; check the device's parameters and the disturbance, or try a smaller step",
-        case.name
-    ))
+    let advice = if r.hazard.is_some() {
+        ""
+    } else {
+        "; check the device's parameters and the disturbance, or try a smaller step"
+    };
+    let mut diag = Diag::error(code, message).label(r.span.unwrap_or(case.span), label);
+    if let Some(h) = &r.hazard {
+        diag = diag.label(h.span, format!("this event: {}", h.what));
+    }
+    diag.help(format!("{lead}{last}the trace up to the failure is in {}.failed.csv{advice}", case.name))
 }
 
 /// The first event's time (settling is measured from it), 0 when there is none.

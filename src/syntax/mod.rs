@@ -9,13 +9,11 @@ pub mod format;
 mod parser;
 
 use crate::diagnostic::Diag;
+use crate::limits::Limits;
 use crate::source::{FileId, SourceMap, Span};
 use std::path::{Path, PathBuf};
 
 pub use parser::parse;
-
-/// Largest study file read (larger files are refused before parsing).
-pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
 
 /// A root file and its includes, parsed, in load order (includes before the file using them).
 #[derive(Debug, Clone)]
@@ -28,7 +26,12 @@ pub struct Module {
 
 /// Reads and parses `path` and all its includes.
 pub fn load(path: &Path, sources: &mut SourceMap) -> Result<Module, Vec<Diag>> {
-    let mut loader = Loader { sources, files: Vec::new(), stack: Vec::new(), diags: Vec::new() };
+    load_within(path, sources, &Limits::default())
+}
+
+/// [`load`], refusing files larger than `limits` allow.
+pub fn load_within(path: &Path, sources: &mut SourceMap, limits: &Limits) -> Result<Module, Vec<Diag>> {
+    let mut loader = Loader { sources, files: Vec::new(), stack: Vec::new(), diags: Vec::new(), limits: *limits };
     let root = loader.load_root(path);
     match root {
         Some(root) if loader.diags.is_empty() => Ok(Module { files: loader.files, root }),
@@ -39,7 +42,8 @@ pub fn load(path: &Path, sources: &mut SourceMap) -> Result<Module, Vec<Diag>> {
 /// Parses text that is not on disk (tests, documentation examples). Includes resolve relative
 /// to `dir`.
 pub fn load_str(name: &str, text: &str, dir: &Path, sources: &mut SourceMap) -> Result<Module, Vec<Diag>> {
-    let mut loader = Loader { sources, files: Vec::new(), stack: Vec::new(), diags: Vec::new() };
+    let mut loader =
+        Loader { sources, files: Vec::new(), stack: Vec::new(), diags: Vec::new(), limits: Limits::default() };
     let id = loader.sources.add(name, dir.join(name), text);
     loader.parse_file(id);
     if loader.diags.is_empty() { Ok(Module { files: loader.files, root: id }) } else { Err(loader.diags) }
@@ -51,14 +55,19 @@ struct Loader<'a> {
     /// Files being loaded, outermost first, with the `use` span that brought each in.
     stack: Vec<(PathBuf, Option<Span>)>,
     diags: Vec<Diag>,
+    limits: Limits,
 }
 
 impl Loader<'_> {
     fn load_root(&mut self, path: &Path) -> Option<FileId> {
         let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
-        let text = match read_text(path) {
+        let text = match read_text(path, &self.limits) {
             Ok(t) => t,
-            Err(why) => {
+            Err(ReadError::TooLarge(d)) => {
+                self.diags.push(d);
+                return None;
+            }
+            Err(ReadError::Other(why)) => {
                 self.diags.push(
                     Diag::error("freqstudy::file_unreadable", format!("cannot read `{}`: {why}", path.display()))
                         .help("check the path; study files are plain UTF-8 text"),
@@ -122,9 +131,13 @@ impl Loader<'_> {
         if self.sources.find(&canonical).is_some() {
             return; // already loaded through another path: included once
         }
-        let text = match read_text(&canonical) {
+        let text = match read_text(&canonical, &self.limits) {
             Ok(t) => t,
-            Err(why) => {
+            Err(ReadError::TooLarge(d)) => {
+                self.diags.push(d.label(u.path.span, "included here"));
+                return;
+            }
+            Err(ReadError::Other(why)) => {
                 self.diags.push(
                     Diag::error("freqstudy::include_missing", format!("cannot read included file `{}`", u.path.node))
                         .label(u.path.span, why)
@@ -145,14 +158,26 @@ fn file_name(p: &Path) -> String {
     p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
 }
 
-fn read_text(path: &Path) -> Result<String, String> {
-    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+enum ReadError {
+    TooLarge(Diag),
+    Other(String),
+}
+
+fn read_text(path: &Path, limits: &Limits) -> Result<String, ReadError> {
+    let other = |e: std::io::Error| ReadError::Other(e.to_string());
+    let meta = std::fs::metadata(path).map_err(other)?;
     if meta.is_dir() {
-        return Err("is a directory".into());
+        return Err(ReadError::Other("is a directory".into()));
     }
-    if meta.len() > MAX_FILE_BYTES {
-        return Err(format!("the file is {} bytes; study files are limited to {} bytes", meta.len(), MAX_FILE_BYTES));
+    if meta.len() > limits.file_bytes {
+        return Err(ReadError::TooLarge(
+            Diag::error("freqstudy::too_large", format!("`{}` is {} bytes", path.display(), meta.len())).help(format!(
+                "study files are limited to {} bytes; is it the right file{}?",
+                limits.file_bytes,
+                limits.way_out()
+            )),
+        ));
     }
-    let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
-    String::from_utf8(bytes).map_err(|_| "the file is not UTF-8 text".to_string())
+    let bytes = std::fs::read(path).map_err(other)?;
+    String::from_utf8(bytes).map_err(|_| ReadError::Other("the file is not UTF-8 text".into()))
 }

@@ -9,6 +9,7 @@ use super::catalog::{self, Bound, ParamSpec};
 use super::units::{self, Dim};
 use super::*;
 use crate::diagnostic::{Diag, did_you_mean, has_errors};
+use crate::limits::Limits;
 use crate::source::Spanned;
 use crate::syntax::Module;
 use crate::syntax::ast::{self, ComponentKind};
@@ -21,7 +22,12 @@ mod search;
 /// Lowers a loaded module. Returns the IR when there is no error, and every diagnostic found
 /// (warnings included) either way.
 pub fn lower(module: &Module) -> (Option<Ir>, Vec<Diag>) {
-    let mut cx = Lowerer::default();
+    lower_within(module, &Limits::default())
+}
+
+/// [`lower`], refusing runs and sweeps larger than `limits` allow.
+pub fn lower_within(module: &Module, limits: &Limits) -> (Option<Ir>, Vec<Diag>) {
+    let mut cx = Lowerer { limits: *limits, ..Lowerer::default() };
     let ir = cx.module(module);
     let ok = !has_errors(&cx.diags);
     (ok.then_some(ir), cx.diags)
@@ -48,6 +54,7 @@ struct Lowerer {
     /// Generators whose declaration had an error: later references to their parts are not
     /// reported again.
     broken: Vec<String>,
+    limits: Limits,
 }
 
 /// Name of the case run when a study has none.
@@ -793,11 +800,15 @@ impl Lowerer {
             return (Some(end), None);
         }
         let n = end / step;
-        if n > MAX_STEPS {
+        if n > self.limits.steps {
             self.err(
                 Diag::error("freqstudy::too_large", format!("the run would take {n:.0} steps"))
                     .label(d.span, "too many steps")
-                    .help(format!("at most {MAX_STEPS:.0} steps per run; lengthen the step or shorten the run")),
+                    .help(format!(
+                        "at most {:.0} steps per run; lengthen the step or shorten the run{}",
+                        self.limits.steps,
+                        self.limits.way_out()
+                    )),
             );
             return (Some(end), None);
         }
@@ -1347,9 +1358,6 @@ fn builtin_list() -> String {
         .collect::<Vec<_>>()
         .join(", ")
 }
-
-/// Longest run accepted without an explicit override (steps per case).
-pub const MAX_STEPS: f64 = 1.0e7;
 
 trait HasSpan {
     fn span(&self) -> Span;

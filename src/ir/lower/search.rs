@@ -3,9 +3,6 @@
 
 use super::*;
 
-/// Most points a sweep may have.
-pub const MAX_SWEEP_POINTS: usize = 1_000_000;
-
 /// What a block may contain, for messages and checks.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Kind {
@@ -97,11 +94,12 @@ impl Lowerer {
             "plot",
         );
         let points: usize = vars.iter().map(|v| v.values.len()).product();
-        if points > MAX_SWEEP_POINTS {
+        if points > self.limits.sweep_points {
+            let (most, way_out) = (self.limits.sweep_points, self.limits.way_out());
             self.err(
                 Diag::error("freqstudy::too_large", format!("sweep `{}` has {points} points", d.name.node))
                     .label(d.name.span, "too many points")
-                    .help(format!("at most {MAX_SWEEP_POINTS} points; use a coarser step")),
+                    .help(format!("at most {most} points; use a coarser step{way_out}")),
             );
         }
         if self.error_count() > before {
@@ -389,11 +387,15 @@ impl Lowerer {
     /// `a, a + h, …, b`, each computed from its index (no accumulated round-off).
     fn grid(&mut self, a: f64, b: f64, h: f64, v: &ast::VaryDecl) -> Option<Vec<f64>> {
         let n = (b - a) / h;
-        if n.is_nan() || n < 0.0 || n > MAX_SWEEP_POINTS as f64 {
+        let most = self.limits.sweep_points;
+        if n.is_nan() || n < 0.0 || n > most as f64 {
             self.err(
                 Diag::error("freqstudy::out_of_range", "the range is empty or has too many points")
                     .label(v.span, format!("{:.0} points", n + 1.0))
-                    .help(format!("write `from A to B step H` with A ≤ B and at most {MAX_SWEEP_POINTS} points")),
+                    .help(format!(
+                        "write `from A to B step H` with A ≤ B and at most {most} points{}",
+                        self.limits.way_out()
+                    )),
             );
             return None;
         }

@@ -9,23 +9,31 @@ use crate::diagnostic::Diag;
 use crate::ir::{self, Element, EventAction, Grid};
 use crate::models::bus::BusNode;
 use crate::models::zip_load;
-use crate::network::Topology;
+use crate::network::{Topology, islands};
 use crate::solver::{Action, Scheduled};
-use crate::study::compile::internal;
+use crate::study::compile::{Hazard, internal};
 use num_complex::Complex64;
 
-/// The schedule of a case's events.
+/// The schedule of a case's events, and the islands without a source they leave.
 pub(super) fn schedule(
     events: &[ir::Event],
     layout: &Layout,
     grid: &Grid,
     gens: &[ir::Generator],
-) -> Result<Vec<Scheduled>, Diag> {
+) -> Result<(Vec<Scheduled>, Vec<Hazard>), Diag> {
     let mut top = Topology::intact(&grid.network);
     let mut y = admittance_rows(grid, &top, &layout.columns);
     let net = &grid.network;
+    let mut in_service: Vec<bool> = layout.units.iter().map(Option::is_some).collect();
+    let mut dead = Vec::new();
+    let mut hazards = Vec::new();
     let mut out = Vec::with_capacity(events.len());
     for e in events {
+        if let EventAction::Trip(Element::Generator(g)) = &e.action
+            && let Some(on) = in_service.get_mut(*g)
+        {
+            *on = false;
+        }
         let (actions, label) = match &e.action {
             EventAction::Fault { bus, r, x } => {
                 top.faults.push((*bus, Complex64::new(1.0, 0.0) / Complex64::new(*r, *x)));
@@ -55,9 +63,65 @@ pub(super) fn schedule(
                 return Err(internal("an isolated-unit event in a network case"));
             }
         };
+        let now_dead = unfed_buses(grid, &top, gens, &in_service);
+        let label = match unfed_hazard(e, grid, &now_dead, &dead) {
+            Some(h) => {
+                let label = format!("{label} ({})", h.what);
+                hazards.push(h);
+                label
+            }
+            None => label,
+        };
+        dead = now_dead;
         out.push(Scheduled { t: e.t, actions, label });
     }
-    Ok(out)
+    Ok((out, hazards))
+}
+
+/// Buses of the islands without a generator in service.
+fn unfed_buses(grid: &Grid, top: &Topology, gens: &[ir::Generator], in_service: &[bool]) -> Vec<usize> {
+    let island = islands(&grid.network, top);
+    let mut fed = vec![false; island.iter().max().map_or(0, |m| m + 1)];
+    for (g, unit) in gens.iter().enumerate() {
+        if let (Some(bus), Some(true)) = (unit.bus, in_service.get(g)) {
+            fed[island[bus]] = true;
+        }
+    }
+    (0..island.len()).filter(|&b| !fed[island[b]]).collect()
+}
+
+/// The hazard of an event that leaves more buses without a source than before it.
+fn unfed_hazard(e: &ir::Event, grid: &Grid, now: &[usize], before: &[usize]) -> Option<Hazard> {
+    let net = &grid.network;
+    let new: Vec<usize> = now.iter().copied().filter(|b| !before.contains(b)).collect();
+    if new.is_empty() {
+        return None;
+    }
+    if now.len() == net.buses.len() {
+        return Some(Hazard {
+            t: e.t,
+            span: e.span,
+            what: "no generator is left in service".into(),
+            help: "a network needs a source: trip fewer generators".into(),
+        });
+    }
+    let names: Vec<&str> = new.iter().map(|&b| net.buses[b].name.as_str()).collect();
+    let loads: Vec<String> =
+        net.loads.iter().filter(|l| new.contains(&l.bus)).map(|l| format!("`trip load {}`", l.name)).collect();
+    let what = match names.as_slice() {
+        [one] => format!("bus {one} is left without a source"),
+        many => format!("buses {} are left without a source", many.join(", ")),
+    };
+    let instead =
+        if loads.is_empty() { String::new() } else { format!(", or model the lost load with {}", loads.join(" and ")) };
+    Some(Hazard {
+        t: e.t,
+        span: e.span,
+        what,
+        help: format!(
+            "an island without a generator has no voltage to solve for, and islands are not de-energised: keep a branch to it in service{instead}"
+        ),
+    })
 }
 
 /// New values of the admittance entries that `top` changes.

@@ -92,8 +92,8 @@ pub fn compile_network(study: &ir::Study, case: &ir::Case, net: &ir::NetworkCase
     let layout = Layout { units, buses, columns, loads, load_p, meters, coi };
     let channels =
         study.channels.iter().map(|c| layout.channel(&dae, c, grid, &net.generators)).collect::<Result<_, _>>()?;
-    let schedule = events::schedule(&case.events, &layout, grid, &net.generators)?;
-    Ok(Compiled { dae, z0, schedule, channels, options: Options::new(study.end, study.step), notes })
+    let (schedule, hazards) = events::schedule(&case.events, &layout, grid, &net.generators)?;
+    Ok(Compiled { dae, z0, schedule, channels, options: Options::new(study.end, study.step), notes, hazards })
 }
 
 /// A load as simulated: its components scaled by the dispatch, then converted at the solved
