@@ -420,21 +420,14 @@ fn an_overflowing_residual_is_named_and_no_infinity_is_written() {
 }
 
 #[test]
-fn an_islanded_load_bus_is_named_at_the_event_that_islanded_it_with_its_trace_kept() {
+fn an_island_left_without_a_source_is_de_energised_and_the_run_goes_on() {
     let out = tempfile::tempdir().expect("tempdir");
     let dir = out.path().to_string_lossy().into_owned();
-    let r = freqstudy(&["run", "tests/solver_faults/islanded_load.study", "-o", &dir]);
-    assert_eq!(r.status.code(), Some(2));
-    let stderr = String::from_utf8_lossy(&r.stderr);
-    assert!(stderr.contains("freqstudy::solver_singular"), "{stderr}");
-    assert!(stderr.contains("failed at t = 1.000000 s: the Jacobian is singular"), "{stderr}");
-    // The buses are named at the event that islanded them, with the way out.
-    assert!(stderr.contains("106 │     at 1 s trip line L67"), "the event's line: {stderr}");
-    assert!(stderr.contains("this event: bus B7 is left without a source"), "{stderr}");
-    assert!(stderr.contains("`trip load LD7`") && stderr.contains("good values: "), "{stderr}");
-    let log = std::fs::read_to_string(out.path().join("trip_g3/log.csv")).expect("log kept");
-    assert!(log.contains("trip line L67 (bus B7 is left without a source)"), "{log}");
-    assert!(out.path().join("trip_g3/base.failed.csv").exists() && !out.path().join("trip_g3/base.csv").exists());
+    let r = freqstudy(&["run", "tests/network/dead_island.study", "-o", &dir]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let log = std::fs::read_to_string(out.path().join("lose_b3/log.csv")).expect("log written");
+    assert!(log.contains("base,1,,trip line L23 (bus B3 de-energised: load LD3 lost)"), "{log}");
+    assert!(out.path().join("lose_b3/base.csv").exists() && !out.path().join("lose_b3/base.failed.csv").exists());
 }
 
 #[test]

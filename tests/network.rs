@@ -110,3 +110,32 @@ fn andes_conventions_change_the_trajectory_not_the_operating_point() {
     eprintln!("psse against andes: {largest:e} pu");
     assert!(largest > 1e-6 && largest < 2e-3, "psse against andes: {largest:e} pu");
 }
+
+/// `tests/network/dead_island.study`: the only line to bus B3 trips at 1 s.
+#[test]
+fn a_load_bus_islanded_without_a_source_is_de_energised_and_the_rest_settles_on_its_droop() {
+    let ir = ir_of(&std::fs::read_to_string("tests/network/dead_island.study").expect("test data"));
+    let st = &ir.studies[0];
+    let out = study::run_case(st, &st.cases[0]).unwrap_or_else(|_| panic!("runs through the islanding"));
+    let col = |name: &str| {
+        let j = st.channels.iter().position(|c| c.name == name).unwrap_or_else(|| panic!("{name} recorded"));
+        out.trace.column(j)
+    };
+    let last = |name: &str| *col(name).last().expect("rows");
+    let first = |name: &str| col(name)[0];
+    // B3 holds zero voltage and its meter reads 0 Hz from the event on; B2 stays live.
+    let after: Vec<usize> = (0..out.trace.len()).filter(|&i| out.trace.t[i] >= 1.0).skip(1).collect();
+    assert!(after.iter().all(|&i| col("voltage(B3)")[i] == 0.0 && col("frequency(B3)")[i] == 0.0));
+    assert!((last("voltage(B2)") - 1.0).abs() < 0.05);
+    assert!(out.log.iter().any(|e| e.text == "trip line L23 (bus B3 de-energised: load LD3 lost)"), "{:?}", out.log);
+    // The units stay in step and sit on their droop lines: ΔPm = −Δω/R on each rating.
+    let dw = last("speed(G1)");
+    assert!((dw - last("speed(G2)")).abs() < 1e-9 && dw > 0.0, "Δω = {dw}");
+    for (g, r) in [("G1", 0.05), ("G2", 0.04)] {
+        let dpm = last(&format!("pm({g})")) - first(&format!("pm({g})"));
+        assert!((dpm + dw / r).abs() < 1e-6, "{g}: ΔPm {dpm} against −Δω/R {}", -dw / r);
+    }
+    // The electrical power they lost is the 20 MW of LD3 (0.2 pu), less the change in losses.
+    let dpe = 2.0 * (last("pe(G1)") - first("pe(G1)")) + (last("pe(G2)") - first("pe(G2)"));
+    assert!((dpe + 0.2).abs() < 5e-4, "ΔPe = {dpe} pu on 100 MVA");
+}

@@ -23,7 +23,13 @@ pub struct BusFrequency {
     pub wb: f64,
     /// Nominal frequency, Hz.
     pub f0: f64,
+    /// False once the bus is de-energised: the meter then reads 0 Hz (Δf = −1 pu), as
+    /// PowerFactory shows a dead bus, and its filter holds.
+    pub energised: bool,
 }
+
+/// Parameter index of the energised flag.
+pub const ENERGISED: usize = 1;
 
 /// Default filter time constant, s (the reference's "≈ 0.02 s").
 pub const TF: f64 = 0.02;
@@ -65,6 +71,12 @@ impl Model for BusFrequency {
     }
 
     fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        if !self.energised {
+            out[0] = c(0.0);
+            out[1] = v[1] + 1.0;
+            out[2] = v[2];
+            return;
+        }
         let e = self.error(v);
         out[0] = e / self.tf;
         out[1] = v[1] - e / (self.tf * self.wb);
@@ -72,14 +84,24 @@ impl Model for BusFrequency {
     }
 
     fn set(&mut self, p: usize, value: f64) -> bool {
-        if p == 0 {
-            self.tf = value;
+        match p {
+            0 => self.tf = value,
+            ENERGISED => self.energised = value != 0.0,
+            _ => return false,
         }
-        p == 0
+        true
     }
 
     fn get(&self, p: usize) -> Option<f64> {
-        (p == 0).then_some(self.tf)
+        match p {
+            0 => Some(self.tf),
+            ENERGISED => Some(if self.energised { 1.0 } else { 0.0 }),
+            _ => None,
+        }
+    }
+
+    fn mode(&self) -> &'static str {
+        if self.energised { "normal" } else { "de-energised" }
     }
 }
 
@@ -89,7 +111,7 @@ mod tests {
     use crate::models::testing::model_jacobian_mismatch;
 
     fn meter() -> BusFrequency {
-        BusFrequency { tf: TF, theta0: 0.3, wb: 2.0 * PI * 50.0, f0: 50.0 }
+        BusFrequency { tf: TF, theta0: 0.3, wb: 2.0 * PI * 50.0, f0: 50.0, energised: true }
     }
 
     #[test]

@@ -11,7 +11,7 @@
 //! converted to the system base.
 
 use super::machine::{SwingForm, swing};
-use super::{Model, Scalar, c};
+use super::{Model, Scalar, c, magnitude};
 use num_complex::Complex64;
 
 /// A GENCLS instance.
@@ -99,7 +99,7 @@ impl Model for Gencls {
         out[0] = if moving { dw * self.wb } else { c(0.0) };
         out[1] = if moving { swing(self.swing, self.h, self.d, pm, dw, te) } else { c(0.0) };
         out[2] = pe - (vr * ir + vi * ii);
-        out[3] = vt - (vr * vr + vi * vi).sqrt();
+        out[3] = vt - magnitude(vr, vi);
         out[4] = angle - delta * (180.0 / std::f64::consts::PI);
         out[5] = ir * self.base_ratio;
         out[6] = ii * self.base_ratio;

@@ -1,7 +1,7 @@
 //! Pieces shared by the synchronous machines (reference models.md §0.2, §4.1, §4.3): the
 //! rotor-frame transform, PSS/E's swing equation and quadratic saturation.
 
-use super::{Scalar, c};
+use super::{Scalar, c, magnitude};
 
 /// Network phasor `(re, im)` into the rotor frame `(d, q)` at angle `δ` (q axis leads d by
 /// 90°, models.md §0.2): `X_d = X_r sin δ − X_i cos δ`, `X_q = X_r cos δ + X_i sin δ`.
@@ -50,7 +50,7 @@ impl<T: Scalar> Terminal<T> {
         let ((delta, s, co), (vr, vi), (vd, vq), (id, iq)) = (self.delta, self.v, self.v_dq, self.i_dq);
         out[0] = pe - (vd * id + vq * iq);
         out[1] = qe - (vq * id - vd * iq);
-        out[2] = vt - (vr * vr + vi * vi).sqrt();
+        out[2] = vt - magnitude(vr, vi);
         out[3] = angle - delta * (180.0 / std::f64::consts::PI);
         out[4] = xadifd - field;
         let (ir, ii) = from_dq(s, co, id, iq);

@@ -45,6 +45,14 @@ use num_dual::DualNum;
 pub trait Scalar: DualNum<Primitive = f64> + Copy {}
 impl<T: DualNum<Primitive = f64> + Copy> Scalar for T {}
 
+/// `|re + j·im|` with a derivative at zero (the voltage of a de-energised bus):
+/// `√(re² + im² + 10⁻³⁰)`. The 10⁻³⁰ is below the rounding of the square of any magnitude
+/// above 10⁻⁷, so no live result changes.
+#[inline]
+pub fn magnitude<T: Scalar>(re: T, im: T) -> T {
+    (re * re + im * im + 1e-30).sqrt()
+}
+
 /// Converts a constant into the scalar type.
 #[inline]
 pub fn c<T: Scalar>(v: f64) -> T {

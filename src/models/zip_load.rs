@@ -84,6 +84,12 @@ impl Model for ZipLoad {
     }
 
     fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        if self.scale == 0.0 {
+            // Switched off (tripped, or its bus de-energised, where V = 0 and S/V is 0/0).
+            out[0] = c(0.0);
+            out[1] = c(0.0);
+            return;
+        }
         let (vr, vi) = (v[0], v[1]);
         let v2 = vr * vr + vi * vi;
         let vm = v2.sqrt();

@@ -7,75 +7,112 @@
 use super::{Layout, admittance_rows};
 use crate::diagnostic::Diag;
 use crate::ir::{self, Element, EventAction, Grid};
-use crate::models::bus::BusNode;
-use crate::models::zip_load;
+use crate::models::bus::{self, BusNode};
+use crate::models::{bus_frequency, zip_load};
 use crate::network::{Topology, islands};
 use crate::solver::{Action, Scheduled};
 use crate::study::compile::{Hazard, internal};
 use num_complex::Complex64;
 
-/// The schedule of a case's events, and the islands without a source they leave.
+/// The schedule of a case's events, and the hazard of an event that leaves no source.
 pub(super) fn schedule(
     events: &[ir::Event],
     layout: &Layout,
     grid: &Grid,
     gens: &[ir::Generator],
 ) -> Result<(Vec<Scheduled>, Vec<Hazard>), Diag> {
-    let mut top = Topology::intact(&grid.network);
-    let mut y = admittance_rows(grid, &top, &layout.columns);
-    let net = &grid.network;
-    let mut in_service: Vec<bool> = layout.units.iter().map(Option::is_some).collect();
-    let mut dead = Vec::new();
+    let top = Topology::intact(&grid.network);
+    let y = admittance_rows(grid, &top, &layout.columns);
+    let in_service = layout.units.iter().map(Option::is_some).collect();
+    let mut replay = Replay { layout, grid, gens, top, y, in_service, dead: Vec::new() };
     let mut hazards = Vec::new();
     let mut out = Vec::with_capacity(events.len());
     for e in events {
-        if let EventAction::Trip(Element::Generator(g)) = &e.action
-            && let Some(on) = in_service.get_mut(*g)
-        {
-            *on = false;
+        let (mut actions, mut label) = replay.event(e)?;
+        let now_dead = unfed_buses(grid, &replay.top, gens, &replay.in_service);
+        if now_dead.len() == grid.network.buses.len() {
+            if replay.dead.len() < now_dead.len() {
+                hazards.push(no_source_left(e));
+                label.push_str(" (no generator is left in service)");
+            }
+        } else if let Some(note) = de_energise(&now_dead, &replay.dead, layout, grid, &mut actions) {
+            label = format!("{label} ({note})");
         }
-        let (actions, label) = match &e.action {
+        replay.dead = now_dead;
+        out.push(Scheduled { t: e.t, actions, label });
+    }
+    Ok((out, hazards))
+}
+
+/// The network's state as the events so far left it.
+struct Replay<'a> {
+    layout: &'a Layout,
+    grid: &'a Grid,
+    gens: &'a [ir::Generator],
+    top: Topology,
+    /// Admittance rows for `top`.
+    y: Vec<Vec<Complex64>>,
+    in_service: Vec<bool>,
+    /// Buses without a source (de-energised).
+    dead: Vec<usize>,
+}
+
+impl Replay<'_> {
+    /// One event's parameter changes and its log text.
+    fn event(&mut self, e: &ir::Event) -> Result<(Vec<Action>, String), Diag> {
+        let (layout, net) = (self.layout, &self.grid.network);
+        Ok(match &e.action {
             EventAction::Fault { bus, r, x } => {
-                top.faults.push((*bus, Complex64::new(1.0, 0.0) / Complex64::new(*r, *x)));
-                (network_change(&mut y, &top, layout, grid), format!("fault at bus {}", net.buses[*bus].name))
+                self.top.faults.push((*bus, Complex64::new(1.0, 0.0) / Complex64::new(*r, *x)));
+                (self.network_change(), format!("fault at bus {}", net.buses[*bus].name))
             }
             EventAction::ClearFault { bus } => {
-                top.faults.retain(|f| f.0 != *bus);
-                (network_change(&mut y, &top, layout, grid), format!("fault at bus {} cleared", net.buses[*bus].name))
+                self.top.faults.retain(|f| f.0 != *bus);
+                (self.network_change(), format!("fault at bus {} cleared", net.buses[*bus].name))
             }
             EventAction::Trip(Element::Line(i) | Element::Transformer(i)) => {
-                top.branch_in[*i] = false;
+                self.top.branch_in[*i] = false;
                 let b = &net.branches[*i];
                 let what = if b.transformer { "transformer" } else { "line" };
-                (network_change(&mut y, &top, layout, grid), format!("trip {what} {}", b.name))
+                (self.network_change(), format!("trip {what} {}", b.name))
             }
             EventAction::Trip(Element::Generator(g)) => {
-                (trip_generator(*g, layout)?, format!("trip generator {}", gens[*g].name))
+                if let Some(on) = self.in_service.get_mut(*g) {
+                    *on = false;
+                }
+                (trip_generator(*g, layout)?, format!("trip generator {}", self.gens[*g].name))
             }
             EventAction::Trip(Element::Load(i)) => {
                 let action = Action::Set { device: layout.loads[*i].0, param: zip_load::SCALE, value: 0.0 };
                 (vec![action], format!("trip load {}", net.loads[*i].name))
             }
             EventAction::LoadStep { load: Some(i), delta } => {
+                self.live_load(*i, e)?;
                 (load_step(*i, *delta, layout, e)?, format!("load step {} {delta:+} pu", net.loads[*i].name))
             }
             EventAction::LoadStep { load: None, .. } | EventAction::Set { .. } => {
                 return Err(internal("an isolated-unit event in a network case"));
             }
-        };
-        let now_dead = unfed_buses(grid, &top, gens, &in_service);
-        let label = match unfed_hazard(e, grid, &now_dead, &dead) {
-            Some(h) => {
-                let label = format!("{label} ({})", h.what);
-                hazards.push(h);
-                label
-            }
-            None => label,
-        };
-        dead = now_dead;
-        out.push(Scheduled { t: e.t, actions, label });
+        })
     }
-    Ok((out, hazards))
+
+    fn network_change(&mut self) -> Vec<Action> {
+        network_change(&mut self.y, &self.top, self.layout, self.grid)
+    }
+
+    /// A load step needs a live load: a de-energised bus has no voltage to draw from.
+    fn live_load(&self, i: usize, e: &ir::Event) -> Result<(), Diag> {
+        let load = &self.grid.network.loads[i];
+        if !self.dead.contains(&load.bus) {
+            return Ok(());
+        }
+        let bus = &self.grid.network.buses[load.bus].name;
+        Err(Diag::error("freqstudy::out_of_range", format!("load {} is on bus {bus}, de-energised by then", load.name))
+            .label(e.span, "this step")
+            .help(format!(
+                "an earlier event left bus {bus} without a source; step the load before that event, or another load"
+            )))
+    }
 }
 
 /// Buses of the islands without a generator in service.
@@ -90,37 +127,51 @@ fn unfed_buses(grid: &Grid, top: &Topology, gens: &[ir::Generator], in_service: 
     (0..island.len()).filter(|&b| !fed[island[b]]).collect()
 }
 
-/// The hazard of an event that leaves more buses without a source than before it.
-fn unfed_hazard(e: &ir::Event, grid: &Grid, now: &[usize], before: &[usize]) -> Option<Hazard> {
+/// The hazard of an event after which no generator is in service: nothing is left to solve.
+fn no_source_left(e: &ir::Event) -> Hazard {
+    Hazard {
+        t: e.t,
+        span: e.span,
+        what: "no generator is left in service".into(),
+        help: "a network needs a source: trip fewer generators".into(),
+    }
+}
+
+/// Switches off the buses newly left without a source, as PowerFactory does with an island
+/// that has no generator (models.md §10.2): the buses hold zero voltage, their loads are lost,
+/// their frequency meters read 0 Hz. Returns what happened, for the log.
+fn de_energise(
+    now: &[usize],
+    before: &[usize],
+    layout: &Layout,
+    grid: &Grid,
+    actions: &mut Vec<Action>,
+) -> Option<String> {
     let net = &grid.network;
     let new: Vec<usize> = now.iter().copied().filter(|b| !before.contains(b)).collect();
     if new.is_empty() {
         return None;
     }
-    if now.len() == net.buses.len() {
-        return Some(Hazard {
-            t: e.t,
-            span: e.span,
-            what: "no generator is left in service".into(),
-            help: "a network needs a source: trip fewer generators".into(),
-        });
+    let mut lost = Vec::new();
+    for &b in &new {
+        actions.push(Action::Set { device: layout.buses[b].0, param: bus::ENERGISED, value: 0.0 });
+        if let Some(meter) = layout.meters[b] {
+            actions.push(Action::Set { device: meter.0, param: bus_frequency::ENERGISED, value: 0.0 });
+        }
+    }
+    for (i, l) in net.loads.iter().enumerate().filter(|(_, l)| new.contains(&l.bus)) {
+        actions.push(Action::Set { device: layout.loads[i].0, param: zip_load::SCALE, value: 0.0 });
+        lost.push(l.name.as_str());
     }
     let names: Vec<&str> = new.iter().map(|&b| net.buses[b].name.as_str()).collect();
-    let loads: Vec<String> =
-        net.loads.iter().filter(|l| new.contains(&l.bus)).map(|l| format!("`trip load {}`", l.name)).collect();
-    let what = match names.as_slice() {
-        [one] => format!("bus {one} is left without a source"),
-        many => format!("buses {} are left without a source", many.join(", ")),
+    let buses = match names.as_slice() {
+        [one] => format!("bus {one} de-energised"),
+        many => format!("buses {} de-energised", many.join(", ")),
     };
-    let instead =
-        if loads.is_empty() { String::new() } else { format!(", or model the lost load with {}", loads.join(" and ")) };
-    Some(Hazard {
-        t: e.t,
-        span: e.span,
-        what,
-        help: format!(
-            "an island without a generator has no voltage to solve for, and islands are not de-energised: keep a branch to it in service{instead}"
-        ),
+    Some(match lost.as_slice() {
+        [] => buses,
+        [one] => format!("{buses}: load {one} lost"),
+        many => format!("{buses}: loads {} lost", many.join(", ")),
     })
 }
 

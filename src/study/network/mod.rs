@@ -159,7 +159,7 @@ impl<'a> Build<'a> {
         let buses: Vec<DeviceId> = (0..n)
             .map(|i| {
                 let bus = &grid.network.buses[i];
-                let node = BusNode { y: y[i].clone(), measured: measured.contains(&i) };
+                let node = BusNode { y: y[i].clone(), measured: measured.contains(&i), energised: true };
                 let id = b.add(&bus.name, bus.span, Device::Bus(node));
                 let v = flow.v[i];
                 init.push((
@@ -216,6 +216,7 @@ impl<'a> Build<'a> {
                 theta0: flow.v[i].arg(),
                 wb: self.wb,
                 f0: self.grid.system.f0_hz,
+                energised: true,
             };
             let id = self.b.add(&bus.name, bus.span, Device::BusFrequency(meter));
             let [vr, vi] = self.voltage(i);
