@@ -194,6 +194,42 @@ mod tests {
     }
 
     #[test]
+    fn solves_a_matrix_that_needs_pivoting_and_reordering() {
+        // 300 unknowns, a scattered non-symmetric pattern, tiny diagonal entries on every third
+        // row (so the LU must pivot), checked by its residual.
+        let n = 300;
+        let mut pattern = Vec::new();
+        let mut vals = Vec::new();
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for i in 0..n {
+            pattern.push((i, i));
+            vals.push(if i % 3 == 0 { 1e-9 } else { 4.0 + next() });
+            for _ in 0..3 {
+                let j = (next() * n as f64) as usize % n;
+                pattern.push((i, j));
+                vals.push(next() - 0.5);
+                pattern.push((j, i));
+                vals.push(2.0 * next() - 1.0);
+            }
+        }
+        let mut lu = SparseLu::new(n, &pattern).expect("valid pattern");
+        lu.factor(&vals).expect("nonsingular");
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut x = b.clone();
+        lu.solve(&mut x).expect("finite");
+        let mut ax = vec![0.0; n];
+        for (&(r, c), &v) in pattern.iter().zip(&vals) {
+            ax[r] += v * x[c];
+        }
+        let worst = ax.iter().zip(&b).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(worst < 1e-10, "residual {worst}");
+    }
+
+    #[test]
     fn singular_matrix_is_an_error() {
         let mut lu = SparseLu::new(2, &[(0, 0), (1, 0), (0, 1), (1, 1)]).expect("valid pattern");
         let r = lu.factor(&[1.0, 2.0, 2.0, 4.0]).and_then(|_| lu.solve(&mut [1.0, 1.0]));
