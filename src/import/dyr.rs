@@ -4,7 +4,8 @@
 //! their parameter names, order and units come from the catalogue (`crate::ir::catalog`).
 
 use super::lex::{self, Field, parse_f64, parse_i64};
-use super::raw::Generator;
+use super::plural;
+use super::raw::RawCase;
 use crate::diagnostic::Diag;
 use crate::ir::catalog::{ALL_PARAMS, ParamSpec};
 use crate::source::{FileId, Span};
@@ -90,9 +91,7 @@ fn records<'a>(text: &'a str, file: FileId, diags: &mut Vec<Diag>) -> Vec<Record
             if fields.is_empty() {
                 continue;
             }
-            let first = &fields[0];
-            let looks_like_record = !first.quoted && parse_i64(first.text).is_some();
-            if !looks_like_record {
+            if !starts_a_record(&fields) {
                 diags.push(
                     Diag::warning(
                         "freqstudy::import_dyr_not_a_record",
@@ -103,7 +102,7 @@ fn records<'a>(text: &'a str, file: FileId, diags: &mut Vec<Diag>) -> Vec<Record
                 );
                 continue;
             }
-            start = first.span.start as usize;
+            start = fields[0].span.start as usize;
         }
         pending.extend(fields);
         if let Some(end) = slash {
@@ -120,6 +119,128 @@ fn records<'a>(text: &'a str, file: FileId, diags: &mut Vec<Diag>) -> Vec<Record
     out
 }
 
+/// True for a line that starts a record: a bus number first, or a number or a quoted model
+/// the importer converts followed by a quoted model name (a record whose bus number is
+/// mistyped, reported as such by `parse`). Other lines are other tools' (ANDES's
+/// `Line 'Toggler' Line_8 2.0 /`) and are skipped with a warning.
+fn starts_a_record(fields: &[Field<'_>]) -> bool {
+    let Some(first) = fields.first() else { return false };
+    if !first.quoted && parse_i64(first.text).is_some() {
+        return true;
+    }
+    let number = !first.quoted && parse_f64(first.text).is_some();
+    fields
+        .get(1)
+        .is_some_and(|m| m.quoted && (number || SUPPORTED.iter().any(|s| s.0.eq_ignore_ascii_case(m.trimmed()))))
+}
+
+/// The bus number a record starts with.
+fn bus_number(rec: &Record<'_>) -> Result<i64, Diag> {
+    let f = &rec.fields[0];
+    match parse_i64(f.text) {
+        Some(bus) if !f.quoted => Ok(bus),
+        _ => Err(Diag::error("freqstudy::import_bad_number", "the bus number of a DYR record is not an integer")
+            .label(
+                f.span,
+                if f.quoted {
+                    format!("`'{}'` is quoted: a string", f.text)
+                } else {
+                    format!("`{}` is not a bus number", f.text)
+                },
+            )
+            .help("a DYR record reads `BUS 'MODEL' ID value… /`, BUS the generator's bus number in the RAW file")),
+    }
+}
+
+/// The model name, upper case; a number or an empty string in its place is an error.
+fn model_name<'r>(rec: &'r Record<'_>) -> Result<(String, &'r Field<'r>), Diag> {
+    let Some(field) = rec.fields.get(1) else { return Err(short(rec, "a model name")) };
+    let model = field.trimmed().to_ascii_uppercase();
+    if model.is_empty() || !field.quoted && parse_f64(&model).is_some() {
+        return Err(Diag::error("freqstudy::import_short_record", "DYR record without a model name")
+            .label(field.span, "a quoted model name ('GENROU') expected here")
+            .help("a DYR record reads `BUS 'MODEL' ID value… /`"));
+    }
+    Ok((model, field))
+}
+
+/// True for a field that can be a machine id: quoted, or one or two letters or digits.
+fn is_machine_id(f: &Field<'_>) -> bool {
+    let t = f.trimmed();
+    f.quoted || (t.len() <= 2 && t.chars().all(|c| c.is_ascii_alphanumeric()))
+}
+
+/// A record with the wrong number of values; one short with a value where the machine id
+/// belongs lacks the id.
+fn count_error(rec: &Record<'_>, dyr_name: &str, line: usize, icons: usize, params: &[ParamSpec]) -> Diag {
+    let values = rec.fields.len().saturating_sub(3);
+    let expected = icons + params.len();
+    if let Some(id) = rec.fields.get(2).filter(|f| !is_machine_id(f) && values + 1 == expected) {
+        return Diag::error(
+            "freqstudy::import_short_record",
+            format!("{dyr_name} record (line {line}) has no machine id"),
+        )
+        .label(id.span, format!("`{}` is a value, where the machine id belongs", id.text))
+        .help("a DYR record reads `BUS 'MODEL' ID value… /`, ID the generator's id in the RAW file ('1')");
+    }
+    let names = params.iter().map(|p| p.name).collect::<Vec<_>>().join(" ");
+    let lead = if icons > 0 { "JBUS M " } else { "" };
+    let has = plural(values, "value", "values");
+    Diag::error(
+        "freqstudy::import_dyr_param_count",
+        format!("{dyr_name} record (line {line}) has {has}, the model has {expected}"),
+    )
+    .label(rec.span, format!("{has} after the machine id"))
+    .help(format!("{dyr_name} takes {expected} values in this order: {lead}{names}"))
+}
+
+/// The values as numbers; the leading ICONs (IEEEG1's JBUS and M) must be integers.
+fn numbers(values: &[Field<'_>], icons: usize, params: &[ParamSpec], dyr_name: &str) -> Result<Vec<f64>, Diag> {
+    let mut out = Vec::with_capacity(values.len());
+    for (k, f) in values.iter().enumerate() {
+        let (pname, what) =
+            if k < icons { (["JBUS", "M"][k.min(1)], "an integer") } else { (params[k - icons].name, "a number") };
+        match parse_f64(f.text) {
+            Some(v) if !f.quoted && (k >= icons || v.fract() == 0.0) => out.push(v),
+            _ => {
+                let (label, quotes) = if f.quoted {
+                    (format!("the value is quoted: `'{}'` is a string", f.text), ", written without quotes")
+                } else {
+                    (format!("`{}` is not {what}", f.text), "")
+                };
+                return Err(Diag::error(
+                    "freqstudy::import_bad_number",
+                    format!("{pname} of {} record is not {what}", with_article(dyr_name)),
+                )
+                .label(f.span, label)
+                .help(format!("{dyr_name}'s {pname} must be {what}{quotes}")));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// IEEEG1's JBUS, when not 0, names the bus of the low-pressure machine: a bus of the RAW file.
+fn check_jbus(jbus: f64, field: &Field<'_>, raw: &RawCase, line: usize) -> Result<(), Diag> {
+    let known = |n: i64| raw.buses.iter().any(|b| b.number == n) || raw.rejected_buses.contains(&n);
+    if jbus == 0.0 || known(jbus as i64) {
+        return Ok(());
+    }
+    Err(Diag::error(
+        "freqstudy::import_unknown_bus",
+        format!("IEEEG1 record (line {line}) names JBUS {}, which the RAW file does not define", field.trimmed()),
+    )
+    .label(field.span, format!("bus {}", field.trimmed()))
+    .help("JBUS is the bus of the low-pressure machine of a cross-compound unit, 0 for a single shaft"))
+}
+
+/// A model name with its article, by its first letter as the names are spelled out: `an
+/// IEEEG1`, `a GENROU`.
+fn with_article(name: &str) -> String {
+    let vowel = name.starts_with(['A', 'E', 'I', 'O', 'U']);
+    format!("{} {name}", if vowel { "an" } else { "a" })
+}
+
 fn short(rec: &Record<'_>, what: &str) -> Diag {
     Diag::error("freqstudy::import_short_record", format!("DYR record without {what}"))
         .label(rec.span, "this record")
@@ -130,10 +251,11 @@ fn short(rec: &Record<'_>, what: &str) -> Diag {
 pub(crate) fn parse(
     text: &str,
     file: FileId,
-    generators: &[Generator],
+    raw: &RawCase,
     skip_unsupported: bool,
     diags: &mut Vec<Diag>,
 ) -> Dynamics {
+    let generators = &raw.generators;
     let mut dynamics = Dynamics::default();
     for rec in records(text, file, diags) {
         let line = line_of(text, rec.span.start as usize);
@@ -144,21 +266,21 @@ pub(crate) fn parse(
                     .help("end every DYR record with `/`"),
             );
         }
-        let Some(model_field) = rec.fields.get(1) else {
-            diags.push(short(&rec, "a model name"));
-            continue;
+        let (model, model_field) = match model_name(&rec) {
+            Ok(m) => m,
+            Err(d) => {
+                diags.push(d);
+                continue;
+            }
         };
-        let model = model_field.trimmed().to_ascii_uppercase();
-        if model.is_empty() || parse_f64(&model).is_some() {
-            diags.push(
-                Diag::warning("freqstudy::import_dyr_not_a_record", "a DYR record has no model name; skipped")
-                    .label(model_field.span, "a quoted model name ('GENROU') expected here")
-                    .help("PSS/E dynamic records read `BUS 'MODEL' ID value… /`"),
-            );
-            continue;
-        }
         dynamics.records += 1;
-        let bus = parse_i64(rec.fields[0].text).unwrap_or(0);
+        let bus = match bus_number(&rec) {
+            Ok(b) => b,
+            Err(d) => {
+                diags.push(d);
+                continue;
+            }
+        };
         let bus_span = rec.fields[0].span;
         let id_field = rec.fields.get(2);
         let id = id_field.map(|f| f.trimmed().to_string()).unwrap_or_default();
@@ -198,43 +320,19 @@ pub(crate) fn parse(
             continue;
         };
         let values = &rec.fields[3..];
-        let expected = icons + params.len();
-        if values.len() != expected {
-            let names = params.iter().map(|p| p.name).collect::<Vec<_>>().join(" ");
-            let lead = if icons > 0 { "JBUS M " } else { "" };
-            diags.push(
-                Diag::error(
-                    "freqstudy::import_dyr_param_count",
-                    format!("{dyr_name} record (line {line}) has {} values, the model has {expected}", values.len()),
-                )
-                .label(rec.span, format!("{} values after the machine id", values.len()))
-                .help(format!("{dyr_name} takes {expected} values in this order: {lead}{names}")),
-            );
+        if values.len() != icons + params.len() {
+            diags.push(count_error(&rec, dyr_name, line, icons, params));
             continue;
         }
-        let mut numbers = Vec::with_capacity(values.len());
-        let mut bad = false;
-        for (k, f) in values.iter().enumerate() {
-            match parse_f64(f.text) {
-                Some(v) if !f.quoted => numbers.push(v),
-                _ => {
-                    let pname = if k < icons { ["JBUS", "M"][k.min(1)] } else { params[k - icons].name };
-                    diags.push(
-                        Diag::error(
-                            "freqstudy::import_bad_number",
-                            format!("{pname} of a {dyr_name} record is not a number"),
-                        )
-                        .label(f.span, format!("`{}` is not a number", f.text))
-                        .help(format!("{dyr_name}'s {pname} must be a number")),
-                    );
-                    bad = true;
-                    break;
-                }
+        let checked = numbers(values, icons, params, dyr_name)
+            .and_then(|n| if icons > 0 { check_jbus(n[0], &values[0], raw, line).map(|()| n) } else { Ok(n) });
+        let numbers = match checked {
+            Ok(n) => n,
+            Err(d) => {
+                diags.push(d);
+                continue;
             }
-        }
-        if bad {
-            continue;
-        }
+        };
         let Some(generator) = generator else {
             let at_bus: Vec<String> =
                 generators.iter().filter(|g| g.bus == bus).map(|g| format!("'{}'", g.id)).collect::<Vec<_>>();

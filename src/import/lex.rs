@@ -4,7 +4,8 @@
 //! blanks around it is one separator, two commas in a row leave the field between them empty,
 //! which means "the default"), strings are enclosed in single quotes (v35 system-wide records
 //! also use double quotes), and `/` outside a string starts a comment that runs to the end of
-//! the line.
+//! the line. A string whose closing quote is missing runs to the end of the line and is marked
+//! `unclosed`, for the reader to refuse.
 
 use crate::source::{FileId, Span};
 
@@ -17,6 +18,8 @@ pub(crate) struct Field<'a> {
     pub span: Span,
     /// True for a quoted string.
     pub quoted: bool,
+    /// True for a string whose closing quote is missing: it then runs to the end of the line.
+    pub unclosed: bool,
 }
 
 impl Field<'_> {
@@ -95,7 +98,12 @@ pub(crate) fn split_fields(text: &str, offset: usize, file: FileId) -> (Vec<Fiel
         }
         if c == b',' {
             if after_separator {
-                fields.push(Field { text: "", span: Span::new(file, offset + i, offset + i), quoted: false });
+                fields.push(Field {
+                    text: "",
+                    span: Span::new(file, offset + i, offset + i),
+                    quoted: false,
+                    unclosed: false,
+                });
             }
             after_separator = true;
             i += 1;
@@ -109,14 +117,18 @@ pub(crate) fn split_fields(text: &str, offset: usize, file: FileId) -> (Vec<Fiel
             while i < bytes.len() && bytes[i] != quote {
                 i += 1;
             }
-            let inner_end = i;
-            if i < bytes.len() {
+            let unclosed = i == bytes.len();
+            // An unclosed string is shown up to the last character of the line.
+            let inner_end = if unclosed { inner_start + text[inner_start..].trim_end().len() } else { i };
+            if !unclosed {
                 i += 1; // closing quote
             }
+            let end = if unclosed { inner_end } else { i };
             fields.push(Field {
                 text: &text[inner_start..inner_end],
-                span: Span::new(file, offset + begin, offset + i),
+                span: Span::new(file, offset + begin, offset + end),
                 quoted: true,
+                unclosed,
             });
         } else {
             let begin = i;
@@ -127,6 +139,7 @@ pub(crate) fn split_fields(text: &str, offset: usize, file: FileId) -> (Vec<Fiel
                 text: &text[begin..i],
                 span: Span::new(file, offset + begin, offset + i),
                 quoted: false,
+                unclosed: false,
             });
         }
         after_separator = false;
@@ -175,6 +188,17 @@ mod tests {
         assert_eq!(texts("RATING, 1, \"RATE1 \""), ["RATING", "1", "RATE1 "]);
         let (_, comment) = split_fields(" 0 /End of Bus data, Begin Load data", 0, FileId(0));
         assert_eq!(comment, Some("End of Bus data, Begin Load data"));
+    }
+
+    #[test]
+    fn an_unclosed_string_runs_to_the_end_of_the_line() {
+        let line = "202,'HV 2 , 138.0 / x  ";
+        let f = split_fields(line, 0, FileId(0)).0;
+        assert_eq!(f.len(), 2);
+        assert!(f[1].unclosed && !f[0].unclosed);
+        assert_eq!(f[1].text, "HV 2 , 138.0 / x");
+        assert_eq!((f[1].span.start, f[1].span.end), (4, 21));
+        assert!(!split_fields("1,'A',2", 0, FileId(0)).0.iter().any(|f| f.unclosed));
     }
 
     #[test]

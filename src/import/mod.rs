@@ -82,6 +82,11 @@ pub struct Imported {
     pub summary: String,
 }
 
+/// `n` with the noun in the number it takes: `1 line`, `5 lines`.
+pub(crate) fn plural(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 /// The last component of a path: the output must not depend on the directory it was run from.
 fn file_name(path: &str) -> &str {
     std::path::Path::new(path).file_name().and_then(|n| n.to_str()).unwrap_or(path)
@@ -102,7 +107,7 @@ pub fn import_psse(
     };
     write::skipped_warnings(&case, &mut diags);
     let dynamics = match dyr {
-        Some(id) => dyr::parse(&sources.file(id).text, id, &case.generators, opts.skip_unsupported, &mut diags),
+        Some(id) => dyr::parse(&sources.file(id).text, id, &case, opts.skip_unsupported, &mut diags),
         None => dyr::Dynamics::default(),
     };
     let inputs = write::Inputs {

@@ -18,18 +18,21 @@
 //! | winding lines | `WINDV NOMV ANG …` (2W winding 2: `WINDV2 NOMV2`) | same | same |
 //! | switched shunt | `I MODSW ADJM STAT VSWHI VSWLO SWREM RMPCT RMIDNT BINIT …` | same, NREG last | `I ID MODSW ADJM STAT VSWHI VSWLO SWREG NREG RMPCT RMIDNT BINIT …` |
 //!
-//! Sections follow each other in the revision's order, each ended by a record `0`; when the
-//! end record's comment names the next section (`0 / END OF BUS DATA, BEGIN LOAD DATA`), that
-//! name is used, so files that leave out empty sections still read correctly. `Q` ends the data.
+//! Sections follow each other in the revision's order, each ended by a record `0`, and are
+//! read by position, as PSS/E reads them: the end record's comment (`0 / END OF BUS DATA,
+//! BEGIN LOAD DATA`) is a comment. When it names a section other than the one its position
+//! gives, the file is refused (the data would be misread by one of the two). `Q` ends the data.
 //! Revisions 34 and 35 start with a system-wide data section (solution parameters, ignored);
 //! `@!` lines (column headings written by PSS/E 34 and 35) are skipped everywhere.
 
 use super::lex::{self, Field, Line, parse_f64, parse_i64};
+use super::plural;
 use crate::diagnostic::Diag;
 use crate::source::{FileId, Span};
+use std::collections::HashMap;
 
 /// A RAW section.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub(crate) enum Section {
     SystemWide,
     Bus,
@@ -355,6 +358,9 @@ pub(crate) struct RawCase {
     pub transformers: Vec<Transformer>,
     /// Sections read and left out, with their record (or line) counts and where they start.
     pub skipped: Vec<Skipped>,
+    /// The numbers of bus records refused with an error: the records that name these buses
+    /// are not reported again (as naming a bus the file does not define).
+    pub rejected_buses: Vec<i64>,
 }
 
 /// A non-empty section the importer does not convert.
@@ -387,14 +393,43 @@ impl<'a> Rec<'a> {
         let end = Span { start: self.span.end, ..self.span };
         Diag::error("freqstudy::import_short_record", format!("{} record has no {name} (field {})", self.what, i + 1))
             .label(end, format!("{name} expected here"))
-            .label(self.span, format!("this {} record has {} fields", self.what, self.fields.len()))
+            .label(self.span, format!("this {} record has {}", self.what, plural(self.fields.len(), "field", "fields")))
             .help(format!("{name} has no default in PSS/E; check the record against the RAW format of this revision"))
     }
 
     fn bad_number(&self, f: &Field<'_>, name: &str) -> Diag {
         Diag::error("freqstudy::import_bad_number", format!("{name} of a {} record is not a number", self.what))
-            .label(f.span, format!("`{}` is not a number", f.text))
+            .label(f.span, not_a("a number", f))
             .help(format!("{name} must be a number (PSS/E's format: 1.05, -2, 1.0E-3)"))
+    }
+
+    /// A value that reads but is not one PSS/E accepts for the field (`must`: "positive").
+    fn out_of_range(&self, i: usize, name: &str, must: &str, help: &str) -> Diag {
+        let value = self.fields.get(i).map_or("", |f| f.trimmed());
+        Diag::error(
+            "freqstudy::import_out_of_range",
+            format!("{name} of a {} record is {value}; it must be {must}", self.what),
+        )
+        .label(self.span_of(i), format!("{name} must be {must}"))
+        .help(help.to_string())
+    }
+
+    /// A real field that must be positive (a base in MVA); `default` when absent or empty.
+    fn positive(&self, i: usize, name: &str, default: f64, help: &str) -> Result<f64, Diag> {
+        let v = self.num(i, name, default)?;
+        if v > 0.0 { Ok(v) } else { Err(self.out_of_range(i, name, "positive", help)) }
+    }
+
+    /// A string without its closing quote takes the rest of the line, so the fields after it
+    /// would silently take their defaults; PSS/E refuses such a record.
+    fn closed_quotes(&self) -> Result<(), Diag> {
+        let Some(f) = self.fields.iter().find(|f| f.unclosed) else { return Ok(()) };
+        Err(Diag::error(
+            "freqstudy::import_unclosed_quote",
+            format!("a string of a {} record has no closing quote", self.what),
+        )
+        .label(f.span, "this string runs to the end of the line")
+        .help("close the string with the quote it opens with; a RAW string does not continue on the next line"))
     }
 
     /// A real field; `default` when absent or empty.
@@ -421,23 +456,24 @@ impl<'a> Rec<'a> {
         }
     }
 
-    /// A bus number (must be written, positive).
+    /// A bus number (must be written, 1 to 999997).
     fn bus(&self, i: usize, name: &str) -> Result<i64, Diag> {
         let Some(f) = self.get(i) else { return Err(self.missing(i, name)) };
         match parse_i64(f.text) {
-            Some(v) if v > 0 => Ok(v),
-            _ => Err(Diag::error(
+            Some(v) if BUS_NUMBERS.contains(&v) => Ok(v),
+            Some(_) => Err(self.out_of_range(i, name, "from 1 to 999997", "PSS/E numbers buses from 1 to 999997")),
+            None => Err(Diag::error(
                 "freqstudy::import_bad_number",
                 format!("{name} of a {} record is not a bus number", self.what),
             )
-            .label(f.span, format!("`{}` is not a bus number", f.text))
-            .help("bus numbers are positive integers (1 to 999997); extended bus names are not supported")),
+            .label(f.span, not_a("a bus number", f))
+            .help("bus numbers are integers from 1 to 999997; extended bus names are not supported")),
         }
     }
 
     fn bad_integer(&self, f: &Field<'_>, name: &str) -> Diag {
         Diag::error("freqstudy::import_bad_number", format!("{name} of a {} record is not an integer", self.what))
-            .label(f.span, format!("`{}` is not an integer", f.text))
+            .label(f.span, not_a("an integer", f))
             .help(format!("{name} is an integer code or number"))
     }
 
@@ -457,6 +493,19 @@ impl<'a> Rec<'a> {
     /// A status flag: 0 is out of service, anything else in service.
     fn status(&self, i: usize, name: &str) -> Result<bool, Diag> {
         Ok(self.int(i, name, 1)? != 0)
+    }
+}
+
+/// The bus numbers PSS/E accepts.
+const BUS_NUMBERS: std::ops::RangeInclusive<i64> = 1..=999_997;
+
+/// The label of a field that is not `what` ("a number"): a quoted value is a string, whatever
+/// it holds.
+fn not_a(what: &str, f: &Field<'_>) -> String {
+    if f.quoted {
+        format!("`{}` is quoted: a string, not {what}", f.text)
+    } else {
+        format!("`{}` is not {what}", f.text)
     }
 }
 
@@ -518,6 +567,7 @@ pub(crate) fn parse(text: &str, file: FileId, diags: &mut Vec<Diag>) -> Option<R
         branches: Vec::new(),
         transformers: Vec::new(),
         skipped: Vec::new(),
+        rejected_buses: Vec::new(),
     };
     let version = raw.case.version;
     let order = section_order(version);
@@ -542,6 +592,7 @@ pub(crate) fn parse(text: &str, file: FileId, diags: &mut Vec<Diag>) -> Option<R
 
     let mut seen_q = false;
     let mut counts: Vec<(Section, usize, Span)> = Vec::new();
+    let mut ids = Ids::new();
     let mut extra_reported = false;
     while i < lines.len() {
         let line = lines[i];
@@ -558,12 +609,7 @@ pub(crate) fn parse(text: &str, file: FileId, diags: &mut Vec<Diag>) -> Option<R
             break;
         }
         if is_end_marker(&fields) {
-            let next = begin_label(line.comment(file)).or_else(|| match current {
-                Some(Section::SystemWide) => Some(order[0]),
-                Some(s) => order.iter().position(|&o| o == s).and_then(|p| order.get(p + 1).copied()),
-                None => None,
-            });
-            current = next;
+            current = next_section(order, current, &line, file, version, diags);
             continue;
         }
         let Some(section) = current else {
@@ -582,26 +628,18 @@ pub(crate) fn parse(text: &str, file: FileId, diags: &mut Vec<Diag>) -> Option<R
         };
         let rec = Rec::new(&line, file, section_record_name(section));
         let result = match section {
-            Section::SystemWide => Ok(()),
-            Section::Bus => parse_bus(&rec).map(|b| raw.buses.push(b)),
-            Section::Load => parse_load(&rec).map(|l| raw.loads.push(l)),
-            Section::FixedShunt => parse_fixed_shunt(&rec).map(|s| raw.fixed_shunts.push(s)),
-            Section::Generator => parse_generator(&rec, version, raw.case.sbase).map(|g| raw.generators.push(g)),
-            Section::Branch => parse_branch(&rec, version).map(|b| raw.branches.push(b)),
-            Section::SwitchingDevice => parse_switching_device(&rec).map(|b| raw.branches.push(b)),
-            Section::SwitchedShunt => parse_switched_shunt(&rec, version).map(|s| raw.switched_shunts.push(s)),
+            // A transformer reads all of its lines before it checks them.
             Section::Transformer => {
                 parse_transformer(&rec, &lines, &mut i, file, raw.case.sbase).map(|t| raw.transformers.push(t))
             }
-            other => {
-                match counts.iter_mut().find(|c| c.0 == other) {
-                    Some(c) => c.1 += 1,
-                    None => counts.push((other, 1, line.span(file))),
-                }
-                Ok(())
-            }
+            _ => rec.closed_quotes().and_then(|()| read_record(&mut raw, section, &rec, &mut ids, &mut counts)),
         };
         if let Err(d) = result {
+            if section == Section::Bus
+                && let Some(n) = rec.get(0).and_then(|f| parse_i64(f.text))
+            {
+                raw.rejected_buses.push(n);
+            }
             diags.push(d);
         }
     }
@@ -621,6 +659,111 @@ pub(crate) fn parse(text: &str, file: FileId, diags: &mut Vec<Diag>) -> Option<R
         );
     }
     Some(raw)
+}
+
+const SECTION_MISMATCH: &str = "freqstudy::import_section_mismatch";
+
+/// Where each (section, bus, id in upper case) was first written.
+type Ids = HashMap<(Section, i64, String), Span>;
+
+/// Reads one record of a section other than the transformer data into `raw`; a record of a
+/// section left out is counted.
+fn read_record(
+    raw: &mut RawCase,
+    section: Section,
+    rec: &Rec<'_>,
+    ids: &mut Ids,
+    counts: &mut Vec<(Section, usize, Span)>,
+) -> Result<(), Diag> {
+    let (version, sbase) = (raw.case.version, raw.case.sbase);
+    match section {
+        Section::SystemWide | Section::Transformer => {}
+        Section::Bus => raw.buses.push(parse_bus(rec)?),
+        Section::Load => {
+            let l = parse_load(rec)?;
+            claim_id(ids, section, l.bus, &l.id, rec)?;
+            raw.loads.push(l);
+        }
+        Section::FixedShunt => {
+            let s = parse_fixed_shunt(rec)?;
+            claim_id(ids, section, s.bus, &s.id, rec)?;
+            raw.fixed_shunts.push(s);
+        }
+        Section::Generator => {
+            let g = parse_generator(rec, version, sbase)?;
+            claim_id(ids, section, g.bus, &g.id, rec)?;
+            raw.generators.push(g);
+        }
+        Section::Branch => raw.branches.push(parse_branch(rec, version)?),
+        Section::SwitchingDevice => raw.branches.push(parse_switching_device(rec)?),
+        Section::SwitchedShunt => raw.switched_shunts.push(parse_switched_shunt(rec, version)?),
+        other => match counts.iter_mut().find(|c| c.0 == other) {
+            Some(c) => c.1 += 1,
+            None => counts.push((other, 1, rec.span)),
+        },
+    }
+    Ok(())
+}
+
+/// A load, fixed shunt or generator is known by its bus and its id (in the RAW file and in the
+/// DYR records that refer to it), so PSS/E refuses a second one with the same id at one bus.
+fn claim_id(ids: &mut Ids, section: Section, bus: i64, id: &str, rec: &Rec<'_>) -> Result<(), Diag> {
+    let key = (section, bus, id.to_ascii_uppercase());
+    if let Some(first) = ids.get(&key) {
+        return Err(Diag::error(
+            "freqstudy::import_duplicate_id",
+            format!("bus {bus} has a second {} with id '{id}'", rec.what),
+        )
+        .label(rec.span_of(1), format!("a second {} '{id}' at bus {bus}", rec.what))
+        .label(*first, "the first")
+        .help(format!("a {} is known by its bus and its id: give each {} at a bus its own id", rec.what, rec.what)));
+    }
+    ids.insert(key, rec.span_of(1));
+    Ok(())
+}
+
+/// The section after an end record: the next one of the revision, as PSS/E reads them. A
+/// comment that names another section of the revision is an error (the first one only), and
+/// the rest of the file is read as the comment says: a file that leaves out a section then
+/// gets one error, not one for every section that follows.
+fn next_section(
+    order: &[Section],
+    current: Option<Section>,
+    line: &Line<'_>,
+    file: FileId,
+    version: u32,
+    diags: &mut Vec<Diag>,
+) -> Option<Section> {
+    let by_position = match current {
+        Some(Section::SystemWide) => Some(order[0]),
+        Some(s) => order.iter().position(|&o| o == s).and_then(|p| order.get(p + 1).copied()),
+        None => None,
+    };
+    let Some(named) = begin_label(line.comment(file)).filter(|&s| Some(s) != by_position) else {
+        return by_position;
+    };
+    let follow = if order.contains(&named) { Some(named) } else { by_position };
+    if diags.iter().any(|d| d.code == SECTION_MISMATCH) {
+        return follow;
+    }
+    let after = current.map_or("the last section".to_string(), |s| format!("the {}", s.describe()));
+    let follows = by_position.map_or("no section".to_string(), |s| format!("the {}", s.describe()));
+    diags.push(
+        Diag::error(
+            SECTION_MISMATCH,
+            format!(
+                "the end record's comment begins the {}, but in revision {version} {follows} follows {after}",
+                named.describe()
+            ),
+        )
+        .label(line.span(file), format!("PSS/E reads {follows} after this record"))
+        .help(format!(
+            "PSS/E reads the sections by position, not by the comment: write every section of revision \
+             {version} in its order (an empty one as a lone `0` record), or correct the comment, or the \
+             revision in the header"
+        )),
+    );
+    follow
 }
 
 fn section_record_name(s: Section) -> &'static str {
@@ -687,29 +830,44 @@ fn parse_header(rec: &Rec<'_>, file: FileId, diags: &mut Vec<Diag>) -> Option<Ca
             None
         }
     };
-    if rec.int(0, "IC", 0).unwrap_or(0) == 1 {
-        diags.push(
+    match rec.int(0, "IC", 0) {
+        Ok(1) => diags.push(
             Diag::warning(
                 "freqstudy::import_change_case",
                 "IC = 1: the RAW file holds changes to a working case, not a whole case",
             )
             .label(rec.span_of(0), "IC = 1")
             .help("the import converts what the file holds; a change file usually lacks most of the network"),
-        );
+        ),
+        Ok(_) => {}
+        Err(d) => diags.push(d.help("IC is 0 for a base case, 1 for a file of changes to a working case")),
     }
     let _ = file;
     Some(CaseId { sbase, version, frequency, titles: [String::new(), String::new()] })
 }
 
 fn parse_bus(rec: &Rec<'_>) -> Result<Bus, Diag> {
-    Ok(Bus {
+    let bus = Bus {
         number: rec.bus(0, "I")?,
         name: rec.text(1, ""),
         base_kv: rec.num(2, "BASKV", 0.0)?,
         ide: rec.int(3, "IDE", 1)?,
         vm: rec.num(7, "VM", 1.0)?,
         span: rec.span,
-    })
+    };
+    if bus.base_kv < 0.0 {
+        return Err(rec.out_of_range(
+            2,
+            "BASKV",
+            "0 or positive",
+            "BASKV is the bus base voltage in kV, 0 if not given",
+        ));
+    }
+    if !(1..=4).contains(&bus.ide) {
+        let help = "IDE is the bus type: 1 load bus, 2 generator bus, 3 swing bus, 4 isolated";
+        return Err(rec.out_of_range(3, "IDE", "from 1 to 4", help));
+    }
+    Ok(bus)
 }
 
 fn parse_load(rec: &Rec<'_>) -> Result<Load, Diag> {
@@ -761,7 +919,7 @@ fn parse_generator(rec: &Rec<'_>, version: u32, sbase: f64) -> Result<Generator,
         qb: rec.num(5, "QB", -9999.0)?,
         vs: rec.num(6, "VS", 1.0)?,
         ireg: rec.int(7, "IREG", 0)?,
-        mbase: rec.num(8 + o, "MBASE", sbase)?,
+        mbase: rec.positive(8 + o, "MBASE", sbase, "MBASE is the machine's base in MVA, SBASE when left out")?,
         zr: rec.num(9 + o, "ZR", 0.0)?,
         zx: rec.num(10 + o, "ZX", 1.0)?,
         rt: rec.num(11 + o, "RT", 0.0)?,
@@ -774,12 +932,31 @@ fn parse_generator(rec: &Rec<'_>, version: u32, sbase: f64) -> Result<Generator,
     })
 }
 
+/// A branch or transformer whose buses (fields `at`, in the record's order) include one
+/// twice: PSS/E refuses it.
+fn distinct_buses(rec: &Rec<'_>, buses: &[i64], at: &[usize]) -> Result<(), Diag> {
+    for (k, b) in buses.iter().enumerate().skip(1).filter(|&(_, &b)| b != 0) {
+        if let Some(j) = buses[..k].iter().position(|x| x == b) {
+            return Err(Diag::error(
+                "freqstudy::import_same_bus",
+                format!("a {} record connects bus {b} to itself", rec.what),
+            )
+            .label(rec.span_of(at[k]), format!("bus {b} again"))
+            .label(rec.span_of(at[j]), format!("bus {b}"))
+            .help(format!("a {} joins different buses; an element at one bus is a shunt", rec.what)));
+        }
+    }
+    Ok(())
+}
+
 fn parse_branch(rec: &Rec<'_>, version: u32) -> Result<Branch, Diag> {
     // v34/35: a NAME at 6 and twelve ratings push GI to 19 and STAT to 23.
     let (name, rate, gi, st) = if version >= 34 { (rec.text(6, ""), 7, 19, 23) } else { (String::new(), 6, 9, 13) };
+    let (from, to) = (rec.bus(0, "I")?, rec.bus(1, "J")?);
+    distinct_buses(rec, &[from, to], &[0, 1])?;
     Ok(Branch {
-        from: rec.bus(0, "I")?,
-        to: rec.bus(1, "J")?,
+        from,
+        to,
         ckt: rec.text(2, "1"),
         name,
         r: rec.num(3, "R", 0.0)?,
@@ -798,9 +975,11 @@ fn parse_branch(rec: &Rec<'_>, version: u32) -> Result<Branch, Diag> {
 }
 
 fn parse_switching_device(rec: &Rec<'_>) -> Result<Branch, Diag> {
+    let (from, to) = (rec.bus(0, "I")?, rec.bus(1, "J")?);
+    distinct_buses(rec, &[from, to], &[0, 1])?;
     Ok(Branch {
-        from: rec.bus(0, "I")?,
-        to: rec.bus(1, "J")?,
+        from,
+        to,
         ckt: rec.text(2, "1"),
         name: rec.text(20, ""),
         r: 0.0,
@@ -818,6 +997,103 @@ fn parse_switching_device(rec: &Rec<'_>) -> Result<Branch, Diag> {
     })
 }
 
+/// True for a line that ends the transformer data inside a record: `Q`, a lone `0` (what
+/// PSS/E reads as the end of the section, with or without a comment) or a `0` record whose
+/// comment says `END OF`.
+fn ends_transformer_data(line: &Line<'_>, fields: &[Field<'_>], file: FileId) -> bool {
+    is_q(fields)
+        || is_end_marker(fields)
+            && (fields.len() == 1 || line.comment(file).is_some_and(|c| c.to_ascii_uppercase().contains("END OF")))
+}
+
+/// True for a line shaped as a transformer's first line, `I, J, K, 'CKT', …`: the impedance
+/// and winding lines hold numbers only, so such a line starts the next record.
+fn is_first_line(fields: &[Field<'_>]) -> bool {
+    fields.len() > 3 && fields[..3].iter().all(|f| !f.quoted && parse_i64(f.text).is_some()) && fields[3].quoted
+}
+
+/// K of a transformer's first line: 0 for two windings, else the third bus.
+fn third_bus(first: &Rec<'_>) -> Result<i64, Diag> {
+    match first.int(2, "K", 0)? {
+        k if k == 0 || BUS_NUMBERS.contains(&k) => Ok(k),
+        _ => Err(first.out_of_range(
+            2,
+            "K",
+            "0 or a bus number",
+            "K is 0 for a two-winding transformer, else the bus of winding 3 (1 to 999997)",
+        )),
+    }
+}
+
+/// Whether a record whose K cannot be read has three windings: its impedance line (the next
+/// line with data) then holds the three pairs, not one.
+fn impedance_line_has_three_pairs(lines: &[Line<'_>], i: usize, file: FileId) -> bool {
+    lines.get(i..).unwrap_or_default().iter().find(|l| !is_skippable(l)).is_some_and(|l| l.fields(file).len() > 3)
+}
+
+/// The lines after a transformer's first line (3 for two windings, 4 for three). They are
+/// consumed even when the record has other errors, so that they are not read as records of
+/// their own; a record cut short by the end of the section or by the next transformer's first
+/// line is an error at the line where the missing one was expected.
+fn transformer_lines<'a>(
+    first: &Rec<'a>,
+    lines: &[Line<'a>],
+    i: &mut usize,
+    file: FileId,
+    three: bool,
+) -> Result<Vec<Rec<'a>>, Diag> {
+    let wanted = if three { 4 } else { 3 };
+    let mut more = Vec::with_capacity(wanted);
+    while more.len() < wanted {
+        let Some(next) = lines.get(*i) else {
+            return Err(incomplete_transformer(first, three, more.len(), None));
+        };
+        if is_skippable(next) {
+            *i += 1;
+            continue;
+        }
+        let fields = next.fields(file);
+        if ends_transformer_data(next, &fields, file) {
+            return Err(incomplete_transformer(
+                first,
+                three,
+                more.len(),
+                Some((next.span(file), "the section ends here")),
+            ));
+        }
+        if is_first_line(&fields) {
+            let label = (next.span(file), "the first line of the next transformer");
+            return Err(incomplete_transformer(first, three, more.len(), Some(label)));
+        }
+        *i += 1;
+        more.push(Rec::new(next, file, "transformer"));
+    }
+    Ok(more)
+}
+
+/// A transformer record with `read` of its lines after the first; `at` is the line found where
+/// the next one was expected.
+fn incomplete_transformer(first: &Rec<'_>, three: bool, read: usize, at: Option<(Span, &str)>) -> Diag {
+    let total = if three { 5 } else { 4 };
+    let missing = total - 1 - read;
+    let expected = ["its impedance line", "winding 1's line", "winding 2's line", "winding 3's line"][read.min(3)];
+    let d = Diag::error(
+        "freqstudy::import_bad_transformer",
+        format!(
+            "{} transformer record is incomplete: {} of its {total} lines {} missing",
+            if three { "a three-winding" } else { "a two-winding" },
+            missing,
+            if missing == 1 { "is" } else { "are" },
+        ),
+    )
+    .label(first.span, "this transformer record")
+    .help("a two-winding transformer takes 4 lines, a three-winding one (K ≠ 0) 5 lines");
+    match at {
+        Some((span, what)) => d.label(span, format!("{what}, where {expected} was expected")),
+        None => d,
+    }
+}
+
 fn parse_transformer(
     first: &Rec<'_>,
     lines: &[Line<'_>],
@@ -825,38 +1101,19 @@ fn parse_transformer(
     file: FileId,
     sbase: f64,
 ) -> Result<Transformer, Diag> {
-    let buses = [first.bus(0, "I")?, first.bus(1, "J")?, first.int(2, "K", 0)?];
-    if buses[2] < 0 {
-        return Err(first.bad_integer(&first.fields[2], "K"));
+    let third = third_bus(first);
+    let three = match third {
+        Ok(k) => k != 0,
+        Err(_) => impedance_line_has_three_pairs(lines, *i, file),
+    };
+    let more = transformer_lines(first, lines, i, file, three);
+    first.closed_quotes()?;
+    let buses = [first.bus(0, "I")?, first.bus(1, "J")?, third?];
+    let more = more?;
+    for line in &more {
+        line.closed_quotes()?;
     }
-    let three = buses[2] != 0;
-    let wanted = if three { 4 } else { 3 };
-    let mut more = Vec::with_capacity(wanted);
-    while more.len() < wanted {
-        let next = lines.get(*i).filter(|l| {
-            let f = l.fields(file);
-            !(is_q(&f)
-                || is_end_marker(&f) && l.comment(file).is_some_and(|c| c.to_ascii_uppercase().contains("END OF")))
-        });
-        let Some(next) = next else {
-            return Err(Diag::error(
-                "freqstudy::import_bad_transformer",
-                format!(
-                    "{} transformer record is incomplete: {} of its {} lines are missing",
-                    if three { "a three-winding" } else { "a two-winding" },
-                    wanted - more.len(),
-                    wanted + 1
-                ),
-            )
-            .label(first.span, "this transformer record")
-            .help("a two-winding transformer takes 4 lines, a three-winding one (K ≠ 0) 5 lines"));
-        };
-        *i += 1;
-        if is_skippable(next) {
-            continue;
-        }
-        more.push(Rec::new(next, file, "transformer"));
-    }
+    distinct_buses(first, &buses, &[0, 1, 2])?;
     let cw = first.int(4, "CW", 1)?;
     let cz = first.int(5, "CZ", 1)?;
     let cm = first.int(6, "CM", 1)?;
@@ -883,7 +1140,9 @@ fn parse_transformer(
             .enumerate()
             .take(pairs)
     {
-        z[k] = (zl.num(3 * k, r_name, 0.0)?, zl.req_num(3 * k + 1, x_name)?, zl.num(3 * k + 2, s_name, sbase)?);
+        let help = format!("{s_name} is the base in MVA of the pair's impedance, SBASE when left out");
+        let s = zl.positive(3 * k + 2, s_name, sbase, &help)?;
+        z[k] = (zl.num(3 * k, r_name, 0.0)?, zl.req_num(3 * k + 1, x_name)?, s);
     }
     let mut windings = Vec::new();
     for (k, w) in more[1..].iter().enumerate() {

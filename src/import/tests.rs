@@ -559,18 +559,14 @@ fn import_dyr_unterminated_on_a_last_record_without_slash() {
 
 #[test]
 fn import_extra_data_after_the_last_section() {
-    // A v33 file's last section is the induction machine data; two stray records follow it.
-    let raw = small_with(&[(
-        "0 / END OF TRANSFORMER DATA\n",
-        "0 / END OF TRANSFORMER DATA, BEGIN INDUCTION MACHINE DATA\n\
-         0 / END OF INDUCTION MACHINE DATA\n\
-         7, 'X', 1.0\n\
-         8, 'Y', 2.0\n",
-    )]);
+    // A v33 file's last section is the induction machine data, the 13th after the transformer
+    // data; two stray records follow it.
+    let ends = format!("0 / END OF TRANSFORMER DATA\n{}0 / END OF INDUCTION MACHINE DATA\n", "0\n".repeat(12));
+    let raw = small_with(&[("0 / END OF TRANSFORMER DATA\n", &format!("{ends}7, 'X', 1.0\n8, 'Y', 2.0\n"))]);
     let (sources, result, diags) = import_all(&raw, None);
     assert!(result.is_ok());
     let d = the(&diags, "freqstudy::import_extra_data", Severity::Warning, &sources);
-    assert_eq!(at(d, 0, &sources), (16, 1, "7, 'X', 1.0"), "the first stray record only");
+    assert_eq!(at(d, 0, &sources), (28, 1, "7, 'X', 1.0"), "the first stray record only");
     assert!(d.help.as_deref().unwrap().contains("revision 33"));
 }
 
@@ -739,4 +735,109 @@ fn import_zsorce_adjusted_when_zx_is_not_xdpp() {
     assert_eq!(d.labels[1].text, "X''d = 0.25");
     assert!(d.help.as_deref().unwrap().contains("G1_1 (ZX 0.3, X''d 0.25)"));
     assert!(study.contains("xs    0.25 pu"), "{study}");
+}
+
+/// The errors of importing `raw` (and `dyr`), with their sources.
+fn errors_of(raw: &str, dyr: Option<&str>) -> (SourceMap, Vec<Diag>) {
+    let (sources, _, diags) = import_all(raw, dyr);
+    (sources, diags.into_iter().filter(Diag::is_error).collect())
+}
+
+/// The one error of importing `raw` (and `dyr`); its message and label texts.
+fn one_error(raw: &str, dyr: Option<&str>, code: &str) -> (String, Vec<String>) {
+    let (sources, errors) = errors_of(raw, dyr);
+    assert_eq!(codes(&errors), [code], "{}", render_all(&errors, &sources));
+    (errors[0].message.clone(), errors[0].labels.iter().map(|l| l.text.clone()).collect())
+}
+
+const BRANCH: &str = "1, 2,'1 ', 0.01, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,1,1, 0.0, 1,1.0";
+const XF_LINE1: &str = "1, 2, 0,'T ',1,1,1, 0.0, 0.0,2,'T',1\n";
+
+#[test]
+fn counts_in_messages_agree_in_number() {
+    let (_, labels) = one_error(&small_with(&[(BRANCH, "1")]), None, "freqstudy::import_short_record");
+    assert_eq!(labels[1], "this branch record has 1 field");
+    let (_, labels) = one_error(&small_with(&[(BRANCH, "1, 2,'1 ', 0.01")]), None, "freqstudy::import_short_record");
+    assert_eq!(labels[1], "this branch record has 4 fields");
+
+    let end = "0 / END OF TRANSFORMER DATA\n";
+    let one_missing = format!("{XF_LINE1}0.0, 0.1, 100.0\n1.0, 0.0, 0.0\n{end}");
+    let (message, _) = one_error(&small_with(&[(end, &one_missing)]), None, "freqstudy::import_bad_transformer");
+    assert!(message.ends_with("1 of its 4 lines is missing"), "{message}");
+    let two_missing = format!("{XF_LINE1}0.0, 0.1, 100.0\n{end}");
+    let (message, _) = one_error(&small_with(&[(end, &two_missing)]), None, "freqstudy::import_bad_transformer");
+    assert!(message.ends_with("2 of its 4 lines are missing"), "{message}");
+
+    let (message, labels) = one_error(SMALL, Some("1 'GENCLS' 1  5.0 /\n"), "freqstudy::import_dyr_param_count");
+    assert_eq!(
+        (message.as_str(), labels[0].as_str()),
+        ("GENCLS record (line 1) has 1 value, the model has 2", "1 value after the machine id")
+    );
+    let (message, _) = one_error(SMALL, Some("1 'GENCLS' 1  5.0 0.0 0.0 /\n"), "freqstudy::import_dyr_param_count");
+    assert_eq!(message, "GENCLS record (line 1) has 3 values, the model has 2");
+}
+
+#[test]
+fn records_at_a_refused_bus_are_not_reported_again() {
+    // Bus 2's BASKV is not a number: its load and the line 1-2 are left out without an error.
+    let raw = small_with(&[("2,'B', 20.0,1,", "2,'B', 2O.0,1,")]);
+    let (message, _) = one_error(&raw, None, "freqstudy::import_bad_number");
+    assert_eq!(message, "BASKV of a bus record is not a number");
+}
+
+#[test]
+fn a_transformer_with_a_bad_first_line_is_read_to_its_end() {
+    // A two-winding record with a bad I, then a three-winding one with an unreadable K: its
+    // impedance line with three pairs tells that 5 lines are its own.
+    let bus3 =
+        ("2,'B', 20.0,1, 1, 1, 1,1.00,0.0\n", "2,'B', 20.0,1, 1, 1, 1,1.00,0.0\n3,'C', 20.0,1, 1, 1, 1,1.00,0.0\n");
+    let records = "1O, 2, 0,'T ',1,1,1, 0.0, 0.0,2,'BAD I',1\n0.0, 0.1, 100.0\n1.0, 0.0, 0.0\n1.0, 0.0\n\
+                   1, 2, 3O,'T ',1,1,1, 0.0, 0.0,2,'BAD K',1\n\
+                   0.0, 0.1, 100.0, 0.0, 0.1, 100.0, 0.0, 0.1, 100.0, 1.0, 0.0\n\
+                   1.0, 0.0, 0.0\n1.0, 0.0, 0.0\n1.0, 0.0, 0.0\n0 / END OF TRANSFORMER DATA\n";
+    let raw = small_with(&[bus3, ("0 / END OF TRANSFORMER DATA\n", records)]);
+    let (sources, errors) = errors_of(&raw, None);
+    assert_eq!(codes(&errors), ["freqstudy::import_bad_number"; 2], "{}", render_all(&errors, &sources));
+    assert_eq!(at(&errors[0], 0, &sources).2, "1O");
+    assert_eq!(at(&errors[1], 0, &sources).2, "3O");
+}
+
+#[test]
+fn an_unclosed_quote_in_a_transformer_is_reported_once() {
+    let end = "0 / END OF TRANSFORMER DATA\n";
+    let records = format!("1, 2, 0,'T ',1,1,1, 0.0, 0.0,2,'NO END,1\n0.0, 0.1, 100.0\n1.0, 0.0, 0.0\n1.0, 0.0\n{end}");
+    let (message, labels) = one_error(&small_with(&[(end, &records)]), None, "freqstudy::import_unclosed_quote");
+    assert_eq!(message, "a string of a transformer record has no closing quote");
+    assert_eq!(labels, ["this string runs to the end of the line"]);
+}
+
+#[test]
+fn sections_are_read_by_position_and_a_contradicting_comment_is_an_error() {
+    // The load data follows the bus data in revision 33, whatever the comment says; the file is
+    // then read as the comments say, so the next end record is not reported too.
+    let raw = small_with(&[("END OF BUS DATA, BEGIN LOAD DATA", "END OF BUS DATA, BEGIN FIXED SHUNT DATA")]);
+    let (sources, errors) = errors_of(&raw, None);
+    assert_eq!(codes(&errors), ["freqstudy::import_section_mismatch"], "{}", render_all(&errors, &sources));
+    let d = &errors[0];
+    assert_eq!(
+        d.message,
+        "the end record's comment begins the fixed shunt data, but in revision 33 the load data follows the bus data"
+    );
+    assert_eq!(at(d, 0, &sources), (6, 1, "0 / END OF BUS DATA, BEGIN FIXED SHUNT DATA"));
+    // A comment that names no section is not read.
+    let raw = small_with(&[("END OF BUS DATA, BEGIN LOAD DATA", "END OF THE BUSES")]);
+    assert!(import_all(&raw, None).1.is_ok());
+}
+
+#[test]
+fn dyr_lines_of_other_tools_are_skipped_and_mistyped_records_are_errors() {
+    // ANDES's own record: not a PSS/E record, a warning.
+    let dyr = "1 'GENCLS' 1  5.0 0.0 /\n   Line 'Toggler' Line_8     2.0  /\n";
+    let (sources, result, diags) = import_all(SMALL, Some(dyr));
+    assert!(result.is_ok());
+    let d = the(&diags, "freqstudy::import_dyr_not_a_record", Severity::Warning, &sources);
+    assert_eq!(at(d, 0, &sources).0, 2);
+    // A mistyped bus number before a model the importer converts: the record is an error.
+    let (message, _) = one_error(SMALL, Some("1O 'GENCLS' 1  5.0 0.0 /\n"), "freqstudy::import_bad_number");
+    assert_eq!(message, "the bus number of a DYR record is not an integer");
 }

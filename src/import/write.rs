@@ -5,7 +5,7 @@
 use super::convert::{self, WindingIn, Xfmr, XfmrError, XfmrIn};
 use super::dyr::Dynamics;
 use super::raw::{Generator, RawCase, Section, Transformer};
-use super::{ImportOptions, LoadConversion};
+use super::{ImportOptions, LoadConversion, plural};
 use crate::diagnostic::Diag;
 use crate::source::Span;
 use std::collections::{HashMap, HashSet};
@@ -227,9 +227,14 @@ pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String)
         }
         bus_table.push(vec!["bus".into(), name, format!("{} kV", num(b.base_kv))], Some(comment), active);
     }
+    // True when the element cannot be written for want of its bus; a bus whose record was
+    // refused has its error already, so the elements at it are left out without another.
     let unknown_bus = |n: i64, span: Span, what: &str, diags: &mut Vec<Diag>| -> bool {
         if buses.contains_key(&n) {
             return false;
+        }
+        if raw.rejected_buses.contains(&n) {
+            return true;
         }
         diags.push(
             Diag::error(
@@ -332,6 +337,10 @@ pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String)
     // Transformers (and the star buses of three-winding ones).
     let mut xf_table = Table::default();
     for t in &raw.transformers {
+        let n = if t.is_three_winding() { 3 } else { 2 };
+        if t.buses[..n].iter().any(|&b| unknown_bus(b, t.span, "a transformer", diags)) {
+            continue;
+        }
         write_transformer(t, &buses, sbase, &mut names, &mut xf_table, &mut bus_table, &mut counts, diags, &isolated);
     }
 
@@ -633,10 +642,6 @@ fn section(out: &mut String, title: &str, table: &Table) {
     table.render(out, "");
 }
 
-fn plural(n: usize, one: &str, many: &str) -> String {
-    format!("{n} {}", if n == 1 { one } else { many })
-}
-
 fn skipped_list(raw: &RawCase) -> Vec<String> {
     raw.skipped
         .iter()
@@ -766,24 +771,16 @@ fn write_transformer(
 ) {
     let n = if t.is_three_winding() { 3 } else { 2 };
     let ends = &t.buses[..n];
-    for &b in ends {
-        if !buses.contains_key(&b) {
-            diags.push(
-                Diag::error(
-                    "freqstudy::import_unknown_bus",
-                    format!("a transformer refers to bus {b}, which the RAW file does not define"),
-                )
-                .label(t.span, format!("bus {b}"))
-                .help("every bus a record names must be in the bus data"),
-            );
-            return;
-        }
-    }
     let windings: Vec<WindingIn> = t
         .windings
         .iter()
         .zip(ends)
-        .map(|(w, b)| WindingIn { windv: w.windv, nomv: w.nomv, ang: w.ang, bus_kv: buses[b].kv })
+        .map(|(w, b)| WindingIn {
+            windv: w.windv,
+            nomv: w.nomv,
+            ang: w.ang,
+            bus_kv: buses.get(b).map_or(0.0, |i| i.kv),
+        })
         .collect();
     let input =
         XfmrIn { cw: t.cw, cz: t.cz, cm: t.cm, mag1: t.mag1, mag2: t.mag2, z: &t.z, windings: &windings, sbase };
@@ -791,11 +788,12 @@ fn write_transformer(
     let fail = |e: XfmrError, diags: &mut Vec<Diag>| {
         let XfmrError::NoBaseVoltage(k) = e;
         let span = t.windings.get(k - 1).map(|w| w.span).unwrap_or(t.span);
+        let unit = if t.cw == 2 { "kV".to_string() } else { format!("pu of its nominal voltage NOMV{k}") };
         diags.push(
             Diag::error(
                 "freqstudy::import_bad_transformer",
                 format!(
-                    "winding {k}'s ratio is given in kV (CW = {}) but bus {} has no base voltage",
+                    "winding {k}'s ratio is given in {unit} (CW = {}) but bus {} has no base voltage",
                     t.cw,
                     t.buses[k - 1]
                 ),
