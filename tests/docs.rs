@@ -81,3 +81,43 @@ fn every_example_in_the_language_reference_checks() {
 fn every_step_of_the_tutorial_checks_and_runs() {
     assert_eq!(check_blocks("docs/tutorial.md"), 5, "the tutorial has five steps");
 }
+
+/// Every `"freqstudy::…"` code the sources can emit, from the text of `src/` (test code
+/// included: it names no code that production code does not).
+fn codes_in_sources() -> std::collections::BTreeSet<String> {
+    fn walk(dir: &Path, out: &mut std::collections::BTreeSet<String>) {
+        for entry in std::fs::read_dir(dir).expect("src readable").flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                walk(&path, out);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                let text = std::fs::read_to_string(&path).expect("source readable");
+                for piece in text.split("\"freqstudy::").skip(1) {
+                    let code: String = piece.chars().take_while(|c| c.is_ascii_lowercase() || *c == '_').collect();
+                    if piece[code.len()..].starts_with('"') && !code.is_empty() {
+                        out.insert(code);
+                    }
+                }
+            }
+        }
+    }
+    let mut out = std::collections::BTreeSet::new();
+    walk(Path::new("src"), &mut out);
+    out
+}
+
+#[test]
+fn every_diagnostic_code_is_listed_in_the_diagnostics_page() {
+    let page = std::fs::read_to_string("docs/diagnostics.md").expect("docs/diagnostics.md");
+    let codes = codes_in_sources();
+    assert!(codes.len() > 60, "found only {} codes", codes.len());
+    // A full row per code, or the short name in the row of the importer's warnings.
+    let missing: Vec<&String> = codes
+        .iter()
+        .filter(|c| {
+            !page.contains(&format!("`freqstudy::{c}`"))
+                && !c.strip_prefix("import_").is_some_and(|short| page.contains(&format!("`{short}`")))
+        })
+        .collect();
+    assert!(missing.is_empty(), "codes not in docs/diagnostics.md: {missing:?}");
+}
