@@ -1,6 +1,11 @@
 //! Up-front bounds on what an input may ask for: a study that would read a huge file, take
 //! more steps or sweep more points than a machine can hold is refused before any work starts
-//! (`freqstudy::too_large`), unless the user allows large inputs (`--allow-large`).
+//! (`freqstudy::too_large`), unless the user allows large inputs (`--allow-large`). Every
+//! input file — a study, an included file, a RAW or DYR file, a file to format — is read
+//! through [`read_file`].
+
+use crate::diagnostic::Diag;
+use std::path::Path;
 
 /// The bounds.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,4 +39,32 @@ impl Limits {
     pub fn way_out(&self) -> &'static str {
         if self.raised { "" } else { ", or pass `--allow-large`" }
     }
+}
+
+/// Why an input file was not read.
+#[derive(Debug)]
+pub enum ReadError {
+    /// Larger than the limit: a `too_large` diagnostic (without a span: the whole file).
+    TooLarge(Box<Diag>),
+    /// Missing, a directory, unreadable: the system's words.
+    Io(String),
+}
+
+/// Reads a whole input file, refusing it before reading when it is larger than `limits` allow.
+pub fn read_file(path: &Path, limits: &Limits) -> Result<Vec<u8>, ReadError> {
+    let io = |e: std::io::Error| ReadError::Io(e.to_string());
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if meta.is_dir() {
+        return Err(ReadError::Io("is a directory".into()));
+    }
+    if meta.len() > limits.file_bytes {
+        let d =
+            Diag::error("freqstudy::too_large", format!("`{}` is {} bytes", path.display(), meta.len())).help(format!(
+                "input files are limited to {} bytes; is it the right file{}?",
+                limits.file_bytes,
+                limits.way_out()
+            ));
+        return Err(ReadError::TooLarge(Box::new(d)));
+    }
+    std::fs::read(path).map_err(io)
 }

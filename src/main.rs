@@ -3,7 +3,7 @@
 use clap::{Parser, Subcommand};
 use freqstudy::diagnostic::{Diag, Severity};
 use freqstudy::import::{ImportOptions, LoadConversion};
-use freqstudy::limits::Limits;
+use freqstudy::limits::{Limits, ReadError, read_file};
 use freqstudy::report;
 use freqstudy::source::{FileId, SourceMap};
 use freqstudy::study::{self, CaseError, Selection};
@@ -200,7 +200,7 @@ fn main() -> ExitCode {
         Command::Sweep { file, sweep: name, out } => sweep(&file, name.as_deref(), &out, lim),
         Command::Tune { file, tune: name, out } => tune(&file, name.as_deref(), &out, lim),
         Command::Test { dir, golden, bless } => test(&dir, &golden, bless),
-        Command::Fmt { files, check } => fmt(&files, check),
+        Command::Fmt { files, check } => fmt(&files, check, lim),
         Command::Report { dir } => match report::html::write_reports(&dir) {
             Ok(pages) if !pages.is_empty() => {
                 for p in &pages {
@@ -226,7 +226,7 @@ fn main() -> ExitCode {
                 StageArg::Ast => report::emit::Stage::Ast,
                 StageArg::Ir => report::emit::Stage::Ir,
             };
-            emit(&file, stage, out.as_deref())
+            emit(&file, stage, out.as_deref(), lim)
         }
         Command::Import(ImportFormat::Psse { raw, dyr, out, skip_unsupported, loads }) => {
             let loads = match loads {
@@ -234,32 +234,36 @@ fn main() -> ExitCode {
                 LoadsArg::ConstantImpedance => LoadConversion::ConstantImpedance,
                 LoadsArg::ConstantCurrent => LoadConversion::ConstantCurrent,
             };
-            import_psse(&raw, dyr.as_deref(), &out, &ImportOptions { skip_unsupported, loads })
+            import_psse(&raw, dyr.as_deref(), &out, &ImportOptions { skip_unsupported, loads }, lim)
         }
     }
 }
 
 /// Reads a case file; PSS/E files are often Latin-1, so bytes that are not UTF-8 are replaced.
-fn read_case_file(path: &Path, sources: &mut SourceMap) -> Result<FileId, ExitCode> {
-    match std::fs::read(path) {
-        Ok(bytes) => {
-            let text = String::from_utf8_lossy(&bytes).into_owned();
-            Ok(sources.add(path.display().to_string(), path, text))
-        }
-        Err(e) => {
-            err(&format!("error: cannot read {}: {e}\n", path.display()));
-            Err(ExitCode::from(EXIT_INPUT))
-        }
-    }
+fn read_case_file(path: &Path, sources: &mut SourceMap, limits: &Limits) -> Result<FileId, ExitCode> {
+    let bytes = read_input(path, sources, limits)?;
+    let text = String::from_utf8_lossy(&bytes).into_owned();
+    Ok(sources.add(path.display().to_string(), path, text))
 }
 
-fn import_psse(raw: &Path, dyr: Option<&Path>, out_path: &Path, opts: &ImportOptions) -> ExitCode {
+/// An input file's bytes, or the reason printed and the exit status for bad input.
+fn read_input(path: &Path, sources: &SourceMap, limits: &Limits) -> Result<Vec<u8>, ExitCode> {
+    read_file(path, limits).map_err(|e| {
+        match e {
+            ReadError::TooLarge(d) => print_diags(&[*d], sources),
+            ReadError::Io(why) => err(&format!("error: cannot read {}: {why}\n", path.display())),
+        }
+        ExitCode::from(EXIT_INPUT)
+    })
+}
+
+fn import_psse(raw: &Path, dyr: Option<&Path>, out_path: &Path, opts: &ImportOptions, limits: &Limits) -> ExitCode {
     let mut sources = SourceMap::new();
-    let raw_id = match read_case_file(raw, &mut sources) {
+    let raw_id = match read_case_file(raw, &mut sources, limits) {
         Ok(id) => id,
         Err(code) => return code,
     };
-    let dyr_id = match dyr.map(|d| read_case_file(d, &mut sources)).transpose() {
+    let dyr_id = match dyr.map(|d| read_case_file(d, &mut sources, limits)).transpose() {
         Ok(id) => id,
         Err(code) => return code,
     };
@@ -306,15 +310,19 @@ fn test(dir: &Path, golden: &Path, bless: bool) -> ExitCode {
     if failed > 0 { ExitCode::from(EXIT_EXPECT) } else { ExitCode::SUCCESS }
 }
 
-fn fmt(files: &[PathBuf], check: bool) -> ExitCode {
+fn fmt(files: &[PathBuf], check: bool, limits: &Limits) -> ExitCode {
     let mut status = ExitCode::SUCCESS;
     for f in files {
         let mut sources = SourceMap::new();
-        let text = match std::fs::read_to_string(f) {
-            Ok(t) => t,
-            Err(e) => {
-                err(&format!("error: cannot read {}: {e}\n", f.display()));
+        let text = match read_input(f, &sources, limits).map(String::from_utf8) {
+            Ok(Ok(t)) => t,
+            Ok(Err(_)) => {
+                err(&format!("error: cannot read {}: the file is not UTF-8 text\n", f.display()));
                 status = ExitCode::from(EXIT_INPUT);
+                continue;
+            }
+            Err(code) => {
+                status = code;
                 continue;
             }
         };
@@ -343,8 +351,8 @@ fn fmt(files: &[PathBuf], check: bool) -> ExitCode {
     status
 }
 
-fn emit(file: &Path, stage: report::emit::Stage, to: Option<&Path>) -> ExitCode {
-    let json = match report::emit::emit(file, stage) {
+fn emit(file: &Path, stage: report::emit::Stage, to: Option<&Path>, limits: &Limits) -> ExitCode {
+    let json = match report::emit::emit(file, stage, limits) {
         Ok(j) => j,
         Err((diags, sources)) => {
             print_diags(&diags, &sources);

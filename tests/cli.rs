@@ -463,3 +463,28 @@ fn a_study_file_over_16_mib_is_refused_before_it_is_read_unless_allowed() {
     let r = freqstudy(&["check", "--allow-large", &root]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
 }
+
+#[test]
+fn raw_and_formatted_files_over_16_mib_are_refused_too_unless_allowed() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let raw = std::fs::read_to_string("tests/import/v33_case.raw").expect("case");
+    let (header, rest) = raw.split_once('\n').expect("a header line");
+    let big_raw = dir.path().join("big.raw");
+    std::fs::write(&big_raw, format!("{header} {}\n{rest}", "x".repeat(16 << 20))).expect("write");
+    let out = dir.path().join("big.study").to_string_lossy().into_owned();
+    let big_raw = big_raw.to_string_lossy().into_owned();
+    let r = freqstudy(&["import", "psse", &big_raw, "-o", &out]);
+    assert_eq!(r.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(stderr.contains("freqstudy::too_large") && stderr.contains("--allow-large"), "{stderr}");
+    assert!(!Path::new(&out).exists(), "nothing written");
+    let r = freqstudy(&["import", "psse", "--allow-large", &big_raw, "-o", &out]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let big_study = dir.path().join("padded.study");
+    let fig13 = std::fs::read_to_string("scenarios/hygov/fig13.study").expect("scenario");
+    std::fs::write(&big_study, format!("{fig13}{}", "# padding\n".repeat((16 << 20) / 10 + 1))).expect("write");
+    let big_study = big_study.to_string_lossy().into_owned();
+    let r = freqstudy(&["fmt", "--check", &big_study]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("freqstudy::too_large"));
+}

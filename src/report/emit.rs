@@ -3,6 +3,7 @@
 //! identical bytes and a diff of two emits shows what a change to a study did to its IR.
 
 use crate::diagnostic::Diag;
+use crate::limits::Limits;
 use crate::source::SourceMap;
 use crate::study;
 use crate::syntax::{self, ast};
@@ -30,11 +31,11 @@ struct EmittedFile<'a> {
 
 /// The JSON of `stage` for the study file at `path`, or the diagnostics that stopped it (with
 /// the sources to render them).
-pub fn emit(path: &Path, stage: Stage) -> Result<String, (Vec<Diag>, SourceMap)> {
+pub fn emit(path: &Path, stage: Stage, limits: &Limits) -> Result<String, (Vec<Diag>, SourceMap)> {
     match stage {
         Stage::Ast => {
             let mut sources = SourceMap::new();
-            let module = syntax::load(path, &mut sources).map_err(|d| (d, sources.clone()))?;
+            let module = syntax::load_within(path, &mut sources, limits).map_err(|d| (d, sources.clone()))?;
             let files: Vec<EmittedFile> = module
                 .files
                 .iter()
@@ -43,7 +44,7 @@ pub fn emit(path: &Path, stage: Stage) -> Result<String, (Vec<Diag>, SourceMap)>
             to_json(&files).map_err(|d| (vec![d], sources.clone()))
         }
         Stage::Ir => {
-            let c = study::check(path);
+            let c = study::check_within(path, limits);
             let Some(ir) = &c.ir else { return Err((c.diags, c.sources)) };
             to_json(ir).map_err(|d| (vec![d], c.sources.clone()))
         }

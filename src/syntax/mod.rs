@@ -9,7 +9,7 @@ pub mod format;
 mod parser;
 
 use crate::diagnostic::Diag;
-use crate::limits::Limits;
+use crate::limits::{Limits, ReadError, read_file};
 use crate::source::{FileId, SourceMap, Span};
 use std::path::{Path, PathBuf};
 
@@ -64,10 +64,10 @@ impl Loader<'_> {
         let text = match read_text(path, &self.limits) {
             Ok(t) => t,
             Err(ReadError::TooLarge(d)) => {
-                self.diags.push(d);
+                self.diags.push(*d);
                 return None;
             }
-            Err(ReadError::Other(why)) => {
+            Err(ReadError::Io(why)) => {
                 self.diags.push(
                     Diag::error("freqstudy::file_unreadable", format!("cannot read `{}`: {why}", path.display()))
                         .help("check the path; study files are plain UTF-8 text"),
@@ -134,10 +134,10 @@ impl Loader<'_> {
         let text = match read_text(&canonical, &self.limits) {
             Ok(t) => t,
             Err(ReadError::TooLarge(d)) => {
-                self.diags.push(d.label(u.path.span, "included here"));
+                self.diags.push((*d).label(u.path.span, "included here"));
                 return;
             }
-            Err(ReadError::Other(why)) => {
+            Err(ReadError::Io(why)) => {
                 self.diags.push(
                     Diag::error("freqstudy::include_missing", format!("cannot read included file `{}`", u.path.node))
                         .label(u.path.span, why)
@@ -158,26 +158,7 @@ fn file_name(p: &Path) -> String {
     p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
 }
 
-enum ReadError {
-    TooLarge(Diag),
-    Other(String),
-}
-
 fn read_text(path: &Path, limits: &Limits) -> Result<String, ReadError> {
-    let other = |e: std::io::Error| ReadError::Other(e.to_string());
-    let meta = std::fs::metadata(path).map_err(other)?;
-    if meta.is_dir() {
-        return Err(ReadError::Other("is a directory".into()));
-    }
-    if meta.len() > limits.file_bytes {
-        return Err(ReadError::TooLarge(
-            Diag::error("freqstudy::too_large", format!("`{}` is {} bytes", path.display(), meta.len())).help(format!(
-                "study files are limited to {} bytes; is it the right file{}?",
-                limits.file_bytes,
-                limits.way_out()
-            )),
-        ));
-    }
-    let bytes = std::fs::read(path).map_err(other)?;
-    String::from_utf8(bytes).map_err(|_| ReadError::Other("the file is not UTF-8 text".into()))
+    let bytes = read_file(path, limits)?;
+    String::from_utf8(bytes).map_err(|_| ReadError::Io("the file is not UTF-8 text".into()))
 }
