@@ -238,3 +238,66 @@ fn newton_tolerance_does_not_set_an_error_floor_at_small_steps() {
     eprintln!("1 ms with an absolute tolerance: {e1_absolute:e}");
     assert!(e1_absolute > e10, "the absolute tolerance should show its floor ({e1_absolute:e} vs {e10:e})");
 }
+
+/// An isolated diesel unit with DEGOV (no dead time, a control box bypassed as in the public
+/// test data of models.md §3.1; gains chosen for a stable isolated unit): the study text.
+fn diesel_study(end: f64, step_ms: f64, events: &str) -> String {
+    format!(
+        r#"generator DIESEL {{
+    rating 10 MVA
+    governor degov {{ T1 0 s  T2 0 s  T3 0 s  K 3  T4 3 s  T5 1 s  T6 0.1 s  TD 0 s  TMAX 2  TMIN -0.1 }}
+}}
+study diesel {{
+    isolated unit DIESEL {{ H 4 s  KD 1  load 0.7 pu }}
+    simulate {end} s step {step_ms} ms
+    {events}
+    record speed(DIESEL) pm(DIESEL)
+}}
+"#
+    )
+}
+
+#[test]
+fn an_isochronous_diesel_governor_brings_the_frequency_back_to_nominal() {
+    // No droop: after +0.1 pu of load the speed returns to exactly nominal and the engine
+    // carries the new load, PMECH = 0.8 pu (load damping KD·Δω is zero at nominal speed).
+    let ir = ir_of(&diesel_study(120.0, 10.0, "at 1 s load step +0.1 pu"));
+    let st = &ir.studies[0];
+    let out = study::run_case(st, &st.cases[0]).expect("runs");
+    let (dw, pm) = (out.trace.column(0), out.trace.column(1));
+    let s = metrics::summarize(&out.trace.t, &dw, 1.0).expect("non-empty");
+    assert!(s.nadir < -1e-3, "the step is felt: nadir {}", s.nadir);
+    let end = *dw.last().expect("rows");
+    assert!(end.abs() < 1e-7, "Δω returns to 0, got {end}");
+    assert!((pm.last().expect("rows") - 0.8).abs() < 1e-7, "PMECH {}", pm.last().expect("rows"));
+    // Halving the step moves the nadir by less than 1e-5 pu.
+    let ir = ir_of(&diesel_study(20.0, 5.0, "at 1 s load step +0.1 pu"));
+    let fine = study::run_case(&ir.studies[0], &ir.studies[0].cases[0]).expect("runs");
+    let s5 = metrics::summarize(&fine.trace.t, &fine.trace.column(0), 1.0).expect("non-empty");
+    assert!((s.nadir - s5.nadir).abs() < 1e-5, "10 ms {} vs 5 ms {}", s.nadir, s5.nadir);
+}
+
+#[test]
+fn the_diesel_units_modes_are_the_roots_of_its_characteristic_polynomial() {
+    // Linearised: (TM·s + KD − Pm0)·s·(1 + T5·s)(1 + T6·s) + K·(1 + T4·s) = 0, with TM = 2H,
+    // the −Pm0 from PMECH = τ·(1 + Δω) and from the rotor's division by speed cancelling to it
+    // (models.md §3.1, isolated unit). Degree 4: the rotor and DEGOV's xi, xl, y2.
+    let ir = ir_of(&diesel_study(20.0, 10.0, ""));
+    let e = study::eig_case(&ir.studies[0], 0).expect("linearises");
+    assert_eq!(e.modes.len(), 4);
+    let (tm, kd, pm0, k, t4, t5, t6) = (8.0, 1.0, 0.7, 3.0, 3.0, 1.0, 0.1);
+    for m in &e.modes {
+        let s = num_complex::Complex64::new(m.re, m.im);
+        let one = num_complex::Complex64::new(1.0, 0.0);
+        let p = (s * tm + kd - pm0) * s * (one + s * t5) * (one + s * t6) + (one + s * t4) * k;
+        // Relative to the size of the polynomial's terms at s.
+        let scale = (s.norm() * tm + 1.0) * s.norm() * (1.0 + s.norm() * t5) * (1.0 + s.norm() * t6)
+            + k * (1.0 + t4 * s.norm());
+        assert!(p.norm() < 1e-9 * scale, "λ = {s}: p(λ) = {p}");
+    }
+    assert!(
+        e.modes.iter().all(|m| m.re < -0.2),
+        "stable: {:?}",
+        e.modes.iter().map(|m| (m.re, m.im)).collect::<Vec<_>>()
+    );
+}

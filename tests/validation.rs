@@ -14,6 +14,8 @@ struct Column {
     reference: usize,
     channel: &'static str,
     tol: f64,
+    /// Subtracted from the reference (1 for a speed given as ω in pu, against our Δω).
+    offset: f64,
 }
 
 /// Rotor-angle tolerances, degrees.
@@ -24,7 +26,7 @@ const PU: f64 = 1e-3;
 const EFD: f64 = 1e-2;
 
 fn col(reference: usize, channel: &'static str, tol: f64) -> Column {
-    Column { reference, channel, tol }
+    Column { reference, channel, tol, offset: 0.0 }
 }
 
 /// `(t, row)` of a PSS/E CSV, keeping the first of each repeated time (t⁻ at an event).
@@ -58,6 +60,11 @@ fn at(ts: &[f64], ys: &[f64], t: f64) -> f64 {
 fn worst_errors(file: &str, case: &str, trace: &str, columns: &[Column]) -> Vec<f64> {
     let c = study::check(Path::new("scenarios/validation").join(file).as_path());
     let Some(ir) = c.ir else { panic!("{file} does not check:\n{}", render_all(&c.diags, &c.sources)) };
+    worst_errors_of(&ir, file, case, trace, columns)
+}
+
+/// [`worst_errors`] for a checked study.
+fn worst_errors_of(ir: &freqstudy::ir::Ir, file: &str, case: &str, trace: &str, columns: &[Column]) -> Vec<f64> {
     let st = &ir.studies[0];
     let k = st.cases.iter().position(|c| c.name == case).expect("case");
     let compiled = study::compile(st, &st.cases[k]).expect("compiles");
@@ -72,7 +79,7 @@ fn worst_errors(file: &str, case: &str, trace: &str, columns: &[Column]) -> Vec<
             let ys = out.trace.column(j);
             reference
                 .iter()
-                .map(|(t, row)| (at(&out.trace.t, &ys, *t) - row[c.reference - 1]).abs())
+                .map(|(t, row)| (at(&out.trace.t, &ys, *t) - (row[c.reference - 1] - c.offset)).abs())
                 .fold(0.0, f64::max)
         })
         .collect()
@@ -144,4 +151,32 @@ fn tgov1_and_gast_on_a_genrou_with_esac1a() {
         let columns = [col(1, "angle(G102_1)", ANGLE_GOVERNOR), col(2, "efd(G102_1)", EFD)];
         assert_within(file, "base", trace, &columns);
     }
+}
+
+/// DEGOV's reference is a speed trace of another tool (tests/reference/README.md), 5 s long,
+/// ω in pu. The governor moves the speed by only about 2e-4 pu in that time (the swing
+/// against the infinite bus dominates), so the usual 1e-3 pu would not test it: the bound here
+/// is 1e-4 pu, and the same case without its governor must miss the trace by far more.
+const DEGOV_SPEED: f64 = 1e-4;
+
+#[test]
+fn degov_without_dead_time_on_a_gencls() {
+    let trace = "DEGOV/degov_nodelay_speed_final.csv";
+    let columns = [Column { reference: 1, channel: "speed(G102_1)", tol: DEGOV_SPEED, offset: 1.0 }];
+    assert_within("psse_degov.study", "base", trace, &columns);
+    // The same study with the governor taken out of the imported module.
+    let module = std::fs::read_to_string("scenarios/validation/psse/degov.study").expect("module");
+    let (before, rest) = module.split_once("    governor degov {").expect("a DEGOV block");
+    let (_, after) = rest.split_once("    }\n").expect("its end");
+    let study = std::fs::read_to_string("scenarios/validation/psse_degov.study").expect("study");
+    let text = study.replace("use \"psse/degov.study\"", &format!("{before}{after}"));
+    let c = study::check_str("no_governor.study", &text, Path::new("scenarios/validation"));
+    let ir = c.ir.unwrap_or_else(|| panic!("{}", render_all(&c.diags, &c.sources)));
+    let without = worst_errors_of(&ir, "no governor", "base", trace, &columns)[0];
+    let with = worst_errors("psse_degov.study", "base", trace, &columns)[0];
+    eprintln!("DEGOV speed error {with:.3e}, without the governor {without:.3e}");
+    assert!(
+        without > 3.0 * with && without > DEGOV_SPEED,
+        "the governor is not what matches: {with:.3e} / {without:.3e}"
+    );
 }

@@ -29,6 +29,7 @@ pub(crate) const SUPPORTED: &[(&str, &str, usize)] = &[
     ("GAST", "gast", 0),
     ("IEESGO", "ieesgo", 0),
     ("HYGOV", "hygov", 0),
+    ("DEGOV", "degov", 0),
 ];
 
 /// One converted DYR record.

@@ -156,6 +156,13 @@ pub const MODELS: &[ModelSpec] = &[
         reference: "docs/models.md, IEESGO",
     },
     ModelSpec {
+        name: "degov",
+        kind: ComponentKind::Governor,
+        params: DEGOV_PARAMS,
+        optional: &[],
+        reference: "docs/models.md, DEGOV",
+    },
+    ModelSpec {
         name: "gencls",
         kind: ComponentKind::Machine,
         params: GENCLS_PARAMS,
@@ -215,8 +222,7 @@ pub const MODELS: &[ModelSpec] = &[
 
 /// Models of the reference documentation that later versions add; naming one gives a clear
 /// "not implemented" error instead of an unknown-name error.
-pub const PLANNED: &[(&str, ComponentKind)] =
-    &[("degov", ComponentKind::Governor), ("degov1", ComponentKind::Governor)];
+pub const PLANNED: &[(&str, ComponentKind)] = &[("degov1", ComponentKind::Governor)];
 
 /// Parameters of the isolated unit (`isolated unit NAME { … }`): the rotor and its load.
 /// `TM` and `H` are alternatives (TM = 2H).
@@ -443,6 +449,20 @@ pub const TGOV1_PARAMS: &[ParamSpec] = &[
     p("Dt", &[], Dim::PerUnit, NN, "turbine damping"),
 ];
 
+/// DEGOV (models.md §3.1), PSS/E DYR order.
+pub const DEGOV_PARAMS: &[ParamSpec] = &[
+    p("T1", &[], Dim::Time, T0, "control box time constant (0: box bypassed)"),
+    p("T2", &[], Dim::Time, T0, "control box time constant (0: first order)"),
+    p("T3", &[], Dim::Time, T0, "control box lead"),
+    p("K", &[], Dim::PerUnit, TP, "actuator gain"),
+    p("T4", &[], Dim::Time, T0, "actuator lead"),
+    p("T5", &[], Dim::Time, T0, "actuator lag (0: lead–lag bypassed)"),
+    p("T6", &[], Dim::Time, TP, "actuator output lag"),
+    p("TD", &[], Dim::Time, T0, "engine dead time (0 only, for now)"),
+    p("TMAX", &[], Dim::PerUnit, ANY, "maximum actuator output (torque)"),
+    p("TMIN", &[], Dim::PerUnit, ANY, "minimum actuator output (torque)"),
+];
+
 /// IEEEG1 (models.md §3.4).
 pub const IEEEG1_PARAMS: &[ParamSpec] = &[
     p("K", &[], Dim::PerUnit, NN, "governor gain (1/droop)"),
@@ -503,6 +523,7 @@ pub const ALL_PARAMS: &[(&str, ComponentKind, &[ParamSpec])] = &[
     ("ieeeg1", ComponentKind::Governor, IEEEG1_PARAMS),
     ("gast", ComponentKind::Governor, GAST_PARAMS),
     ("ieesgo", ComponentKind::Governor, IEESGO_PARAMS),
+    ("degov", ComponentKind::Governor, DEGOV_PARAMS),
     ("gencls", ComponentKind::Machine, GENCLS_PARAMS),
     ("genrou", ComponentKind::Machine, GENROU_PARAMS),
     ("gensal", ComponentKind::Machine, GENSAL_PARAMS),

@@ -16,6 +16,7 @@ pub mod bus_frequency;
 pub mod bypass;
 pub mod coi;
 pub mod dc_exciter;
+pub mod degov;
 pub mod esac1a;
 pub mod exciter;
 pub mod exdc2;
@@ -128,6 +129,8 @@ pub enum Device {
     Gast(gast::Gast),
     /// PSS/E IEESGO IEEE standard steam turbine–governor.
     Ieesgo(ieesgo::Ieesgo),
+    /// PSS/E DEGOV Woodward diesel governor.
+    Degov(degov::Degov),
     /// A bus of the network.
     Bus(bus::BusNode),
     /// GENCLS classical machine.
@@ -168,6 +171,7 @@ macro_rules! dispatch {
             Device::Ieeeg1($d) => $e,
             Device::Gast($d) => $e,
             Device::Ieesgo($d) => $e,
+            Device::Degov($d) => $e,
             Device::Bus($d) => $e,
             Device::Gencls($d) => $e,
             Device::Genrou($d) => $e,

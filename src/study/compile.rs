@@ -7,6 +7,7 @@ use crate::dae::{Dae, DaeBuilder, DeviceId};
 use crate::diagnostic::Diag;
 use crate::ir::catalog;
 use crate::ir::{self, ChannelKind, EventAction, SetTarget, UnitParam};
+use crate::models::degov::{Degov, DegovParams};
 use crate::models::fixed_power::FixedPower;
 use crate::models::gast::{Gast, GastParams};
 use crate::models::hydro_linear::{Form, HydroLinear};
@@ -188,6 +189,10 @@ pub(super) fn governor(g: &ir::ModelBlock, pm0: f64, case: &ir::Case, name: &str
             let p =
                 IeesgoParams::from_slice(&catalogue_values(g)?).ok_or_else(|| internal("IEESGO parameter count"))?;
             split(Device::Ieesgo, Ieesgo::init(p, pm0).map_err(|e| thermal_init_error(&e, e.param(), pm0, g)), g, name)
+        }
+        "degov" => {
+            let p = DegovParams::from_slice(&catalogue_values(g)?).ok_or_else(|| internal("DEGOV parameter count"))?;
+            split(Device::Degov, Degov::init(p, pm0).map_err(|e| thermal_init_error(&e, e.param(), pm0, g)), g, name)
         }
         other => Err(internal(&format!("no device for governor model {other}"))),
     }

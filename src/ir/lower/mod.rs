@@ -40,6 +40,7 @@ const ORDERED_LIMITS: &[(&str, &str, &str)] = &[
     ("gast", "VMIN", "VMAX"),
     ("ieeeg1", "PMIN", "PMAX"),
     ("ieesgo", "PMIN", "PMAX"),
+    ("degov", "TMIN", "TMAX"),
     ("sexs", "EMIN", "EMAX"),
     ("ieeet1", "VRMIN", "VRMAX"),
     ("exdc2", "VRMIN", "VRMAX"),
@@ -590,6 +591,18 @@ impl Lowerer {
                         .help(format!("the {} limits need {lo} < {hi}", model.to_uppercase())),
                 );
             }
+        }
+        if p.model == "degov"
+            && let Some(td) = p.get("TD").filter(|td| td.v != 0.0)
+        {
+            self.err(
+                Diag::error(
+                    "freqstudy::not_implemented",
+                    format!("the DEGOV engine dead time is not implemented yet{in_case}"),
+                )
+                .label(td.span, format!("TD = {} s", td.v))
+                .help("write `TD 0 s`: the response then lacks the engine's delay (docs/models.md, DEGOV)"),
+            );
         }
         if p.model == "hydro_linear" {
             let d = match (p.get("TG"), p.get("ks")) {

@@ -1,0 +1,539 @@
+//! PSS/E DEGOV: Woodward diesel governor, isochronous (reference models.md §3.1).
+//!
+//! Own variables `xa`, `xb` (electric control box), `xi` (actuator integrator), `xl` (actuator
+//! lead–lag), `y2` (actuator output lag) and `Pm`; input `Δω`.
+//!
+//! ```text
+//! u  = n_ref − Δω                                                          (speed error)
+//! dxa/dt = xb,  T1·T2·dxb/dt = u − xa − T1·xb,  y1 = xa + T3·xb   (eq. 1: (1 + sT3)/(1 + sT1 + s²T1T2))
+//! dxi/dt = K·y1                                 non-windup xi ∈ [TMIN, TMAX]  (eq. 2: actuator integrator)
+//! T5 dxl/dt = xi − xl,  y_ll = xl + (T4/T5)(xi − xl)                           (eq. 3: lead–lag)
+//! T6 dy2/dt = y_ll − y2                         non-windup y2 ∈ [TMIN, TMAX]  (eq. 4: lag)
+//! Pm = y2·(1 + Δω)                                                        (eq. 5: torque × speed)
+//! ```
+//!
+//! **Zero time constants.** `T2 = 0` makes the control box first order: `xb` becomes the
+//! algebraic `(u − xa)/T1` (the derivative of `xa`), so `y1 = xa + T3·(u − xa)/T1` is the
+//! lead–lag `(1 + sT3)/(1 + sT1)`; `T1 = 0` bypasses the box (`y1 = u`, `T3` must be 0);
+//! `T5 = 0` bypasses the lead–lag (`T4` must be 0). `T6 > 0` and `K > 0` (the catalogue).
+//!
+//! **Limits** (a decision, docs/models.md: PSS/E does not document the arrangement inside the
+//! actuator): the integrator and the output lag each have a non-windup limit `[TMIN, TMAX]`,
+//! so the integrator cannot wind up behind a saturated actuator and the output follows the
+//! lead's overshoot only up to the limit.
+//!
+//! **Dead time.** The engine's dead time `TD` must be 0 here (`τ = y2`); a non-zero `TD` is
+//! refused when the study is checked.
+
+use super::bypass::{self, lag};
+use super::nonwindup::Limit;
+use super::{Model, Scalar, c};
+
+/// DEGOV parameters, PSS/E DYR order (`ir::catalog::DEGOV_PARAMS`), on the unit's rating.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DegovParams {
+    /// Control box time constant T1 (0: box bypassed), s.
+    pub t1: f64,
+    /// Control box time constant T2 (0: first order), s.
+    pub t2: f64,
+    /// Control box lead T3, s.
+    pub t3: f64,
+    /// Actuator gain K (> 0).
+    pub k: f64,
+    /// Actuator lead T4, s.
+    pub t4: f64,
+    /// Actuator lag T5 (0: lead–lag bypassed), s.
+    pub t5: f64,
+    /// Actuator lag T6 (> 0), s.
+    pub t6: f64,
+    /// Engine dead time TD (0 here), s.
+    pub td: f64,
+    /// Maximum actuator output TMAX, pu torque.
+    pub tmax: f64,
+    /// Minimum actuator output TMIN, pu torque.
+    pub tmin: f64,
+}
+
+impl DegovParams {
+    /// From values in catalogue order (`ir::catalog::DEGOV_PARAMS`).
+    pub fn from_slice(v: &[f64]) -> Option<Self> {
+        let &[t1, t2, t3, k, t4, t5, t6, td, tmax, tmin] = v else {
+            return None;
+        };
+        Some(DegovParams { t1, t2, t3, k, t4, t5, t6, td, tmax, tmin })
+    }
+}
+
+/// Why a DEGOV cannot start at the requested power.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum DegovInitError {
+    /// The torque the power needs, `Pm0`, lies outside `[TMIN, TMAX]`.
+    #[error("DEGOV actuator y2 = Pm0 = {value} outside [TMIN, TMAX] = [{lo}, {hi}]")]
+    OutsideLimits {
+        /// The actuator output the power needs.
+        value: f64,
+        /// TMIN.
+        lo: f64,
+        /// TMAX.
+        hi: f64,
+    },
+    /// `T1 = 0` with `T3 ≠ 0`: a lead without a lag (models.md §0.3).
+    #[error("DEGOV T1 = 0 bypasses the control box, which needs T3 = 0 (T3 = {t3})")]
+    BoxLeadWithoutLag {
+        /// T3.
+        t3: f64,
+    },
+    /// `T5 = 0` with `T4 ≠ 0`: a lead without a lag.
+    #[error("DEGOV T5 = 0 bypasses the actuator lead–lag, which needs T4 = 0 (T4 = {t4})")]
+    ActuatorLeadWithoutLag {
+        /// T4.
+        t4: f64,
+    },
+}
+
+impl DegovInitError {
+    /// Catalogue name of the parameter the initial point violates.
+    pub fn param(&self) -> &'static str {
+        match *self {
+            DegovInitError::OutsideLimits { value, hi, .. } => {
+                if value > hi {
+                    "TMAX"
+                } else {
+                    "TMIN"
+                }
+            }
+            DegovInitError::BoxLeadWithoutLag { .. } => "T3",
+            DegovInitError::ActuatorLeadWithoutLag { .. } => "T4",
+        }
+    }
+}
+
+/// Index of the speed reference `n_ref` in [`Model::set`]: right after the 10 catalogue
+/// parameters.
+pub const NREF: usize = 10;
+
+/// A DEGOV instance.
+#[derive(Debug, Clone)]
+pub struct Degov {
+    /// Parameters.
+    pub p: DegovParams,
+    /// Speed reference, pu (0 at initialisation: isochronous).
+    pub nref: f64,
+    /// Limit mode of the integrator `xi`.
+    pub integrator: Limit,
+    /// Limit mode of the output `y2`.
+    pub output: Limit,
+    /// Which candidate states are bypassed (bit `k` for canonical index `k`), fixed at init.
+    bypass: usize,
+}
+
+/// Canonical indices.
+const XA: usize = 0;
+const XB: usize = 1;
+const XI: usize = 2;
+const XL: usize = 3;
+const Y2: usize = 4;
+/// Number of candidate states.
+const N: usize = 5;
+const NAMES: [&str; N] = ["xa", "xb", "xi", "xl", "y2"];
+const STATE_EQ: [&str; N] = [
+    "dxa/dt = xb, or T1 dxa/dt = u − xa when T2 = 0 (control box, models.md §3.1)",
+    "T1·T2 dxb/dt = u − xa − T1·xb (control box, second order, §3.1)",
+    "dxi/dt = K·y1, non-windup xi ∈ [TMIN, TMAX] (actuator integrator, §3.1)",
+    "T5 dxl/dt = xi − xl (actuator lead–lag, §3.1)",
+    "T6 dy2/dt = xl + (T4/T5)(xi − xl) − y2, non-windup y2 ∈ [TMIN, TMAX] (actuator lag, §3.1)",
+];
+const BYPASS_EQ: [&str; N] = [
+    "0 = xa − u (T1 = 0: control box bypassed, models.md §0.3)",
+    "0 = xb − (u − xa)/T1, or 0 = xb when T1 = 0 (control box first order or bypassed, §3.1)",
+    "",
+    "0 = xl − xi (T5 = 0: lead–lag bypassed, §0.3)",
+    "",
+];
+const PM_EQ: &str = "0 = Pm − y2·(1 + Δω) (torque × speed, §3.1)";
+
+/// Local layout of the own variables for one set of bypassed states.
+type Layout = bypass::Layout<N, { N + 1 }>;
+
+const SPEC: bypass::Spec<N> =
+    bypass::Spec { names: NAMES, state_eq: STATE_EQ, bypass_eq: BYPASS_EQ, fixed: &[("Pm", PM_EQ)] };
+
+/// Every layout, indexed by the bypass mask.
+static LAYOUTS: [Layout; 1 << N] = bypass::all::<N, { N + 1 }, { 1 << N }>(&SPEC);
+
+impl Degov {
+    /// Initialises for mechanical power `pm0` at `Δω = 0` (models.md §3.1, "Initialisation"):
+    /// `xi = xl = y2 = Pm0`, control box at rest, `n_ref = 0`. Returns the instance and the
+    /// initial values of its own variables in local order.
+    pub fn init(p: DegovParams, pm0: f64) -> Result<(Degov, Vec<f64>), DegovInitError> {
+        if p.t1 == 0.0 && p.t3 != 0.0 {
+            return Err(DegovInitError::BoxLeadWithoutLag { t3: p.t3 });
+        }
+        if p.t5 == 0.0 && p.t4 != 0.0 {
+            return Err(DegovInitError::ActuatorLeadWithoutLag { t4: p.t4 });
+        }
+        if !(p.tmin..=p.tmax).contains(&pm0) {
+            return Err(DegovInitError::OutsideLimits { value: pm0, lo: p.tmin, hi: p.tmax });
+        }
+        let mut bypass = 0;
+        if p.t1 == 0.0 {
+            bypass |= 1 << XA;
+        }
+        if p.t1 * p.t2 == 0.0 {
+            bypass |= 1 << XB;
+        }
+        if p.t5 == 0.0 {
+            bypass |= 1 << XL;
+        }
+        let gov = Degov { p, nref: 0.0, integrator: Limit::Free, output: Limit::Free, bypass };
+        let l = gov.layout();
+        let mut init = vec![0.0; N + 1];
+        for (k, value) in [0.0, 0.0, pm0, pm0, pm0].into_iter().enumerate() {
+            init[l.at[k]] = value;
+        }
+        init[l.n_states] = pm0;
+        Ok((gov, init))
+    }
+
+    fn is_bypassed(&self, k: usize) -> bool {
+        self.bypass & (1 << k) != 0
+    }
+
+    fn layout(&self) -> &'static Layout {
+        &LAYOUTS[self.bypass]
+    }
+
+    /// `(u, y1)`: the speed error and the control box output (eq. 1), from the local vector.
+    #[inline]
+    fn control_box<T: Scalar>(&self, v: &[T]) -> (T, T) {
+        let l = self.layout();
+        let u = c::<T>(self.nref) - v[N + 1];
+        (u, v[l.at[XA]] + v[l.at[XB]] * self.p.t3)
+    }
+
+    /// The free rates of the integrator (eq. 2) and of the output lag (eq. 4).
+    #[inline]
+    fn free_rates<T: Scalar>(&self, v: &[T]) -> (T, T) {
+        let p = &self.p;
+        let l = self.layout();
+        let (xi, xl, y2) = (v[l.at[XI]], v[l.at[XL]], v[l.at[Y2]]);
+        let lead = if self.is_bypassed(XL) { xi } else { xl + (xi - xl) * (p.t4 / p.t5) };
+        (self.control_box(v).1 * p.k, (lead - y2) / p.t6)
+    }
+}
+
+impl Model for Degov {
+    fn kind(&self) -> &'static str {
+        "degov"
+    }
+
+    fn states(&self) -> &'static [&'static str] {
+        self.layout().states()
+    }
+
+    fn algebraics(&self) -> &'static [&'static str] {
+        self.layout().algebraics()
+    }
+
+    fn inputs(&self) -> &'static [&'static str] {
+        &["dw"]
+    }
+
+    fn equations(&self) -> &'static [&'static str] {
+        &self.layout().equations
+    }
+
+    fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        let p = &self.p;
+        let l = self.layout();
+        let x = |k: usize| v[l.at[k]];
+        let (u, _) = self.control_box(v);
+        out[l.at[XA]] = match (self.is_bypassed(XA), self.is_bypassed(XB)) {
+            (true, _) => x(XA) - u,
+            (false, true) => (u - x(XA)) / p.t1,
+            (false, false) => x(XB),
+        };
+        out[l.at[XB]] = match (self.is_bypassed(XA), self.is_bypassed(XB)) {
+            (true, _) => x(XB),
+            (false, true) => x(XB) - (u - x(XA)) / p.t1,
+            (false, false) => (u - x(XA) - x(XB) * p.t1) / (p.t1 * p.t2),
+        };
+        let (integrator, output) = self.free_rates(v);
+        out[l.at[XI]] = self.integrator.rate(integrator);
+        out[l.at[XL]] = lag(self.is_bypassed(XL), p.t5, x(XI), x(XL));
+        out[l.at[Y2]] = self.output.rate(output);
+        let dw = v[N + 1];
+        out[l.n_states] = v[l.n_states] - x(Y2) * (c::<T>(1.0) + dw);
+    }
+
+    fn n_guards(&self) -> usize {
+        4
+    }
+
+    /// Guards (positive while the mode holds), models.md §0.3: the integrator's two, then the
+    /// output's two (`Limit::guards`).
+    fn guards(&self, v: &[f64], out: &mut [f64]) {
+        let p = &self.p;
+        let l = self.layout();
+        let (integrator, output) = self.free_rates(v);
+        out[..2].copy_from_slice(&self.integrator.guards(v[l.at[XI]], integrator, p.tmin, p.tmax));
+        out[2..4].copy_from_slice(&self.output.guards(v[l.at[Y2]], output, p.tmin, p.tmax));
+    }
+
+    fn cross(&mut self, k: usize, v: &mut [f64]) -> String {
+        let (lo, hi) = (self.p.tmin, self.p.tmax);
+        let l = self.layout();
+        let (what, mode, at) =
+            if k < 2 { ("integrator", &mut self.integrator, XI) } else { ("actuator", &mut self.output, Y2) };
+        let from = *mode;
+        *mode = from.cross(k % 2, &mut v[l.at[at]], lo, hi);
+        format!("{what} {} → {}", limit_name(from), limit_name(*mode))
+    }
+
+    fn mode(&self) -> &'static str {
+        use Limit::*;
+        match (self.integrator, self.output) {
+            (Free, Free) => "free",
+            (Free, AtMax) => "actuator at TMAX",
+            (Free, AtMin) => "actuator at TMIN",
+            (AtMax, Free) => "integrator at TMAX",
+            (AtMin, Free) => "integrator at TMIN",
+            (AtMax, AtMax) => "integrator and actuator at TMAX",
+            (AtMin, AtMin) => "integrator and actuator at TMIN",
+            (AtMax, AtMin) => "integrator at TMAX, actuator at TMIN",
+            (AtMin, AtMax) => "integrator at TMIN, actuator at TMAX",
+        }
+    }
+
+    /// Sets a parameter; refuses (false) to move a bypassable time constant (`T1`, `T2`, `T5`)
+    /// between zero and non-zero, which would change the layout, a lead (`T3`, `T4`) whose lag
+    /// is bypassed, and a dead time.
+    fn set(&mut self, param: usize, value: f64) -> bool {
+        let Some(old) = self.get(param) else { return false };
+        let bypassable = matches!(param, 0 | 1 | 5);
+        let lead_without_lag = (param == 2 && self.p.t1 == 0.0 || param == 4 && self.p.t5 == 0.0) && value != 0.0;
+        if (bypassable && (old == 0.0) != (value == 0.0)) || lead_without_lag || (param == 7 && value != 0.0) {
+            return false;
+        }
+        let p = &mut self.p;
+        let slot = match param {
+            0 => &mut p.t1,
+            1 => &mut p.t2,
+            2 => &mut p.t3,
+            3 => &mut p.k,
+            4 => &mut p.t4,
+            5 => &mut p.t5,
+            6 => &mut p.t6,
+            7 => &mut p.td,
+            8 => &mut p.tmax,
+            9 => &mut p.tmin,
+            _ => &mut self.nref,
+        };
+        *slot = value;
+        true
+    }
+
+    fn get(&self, param: usize) -> Option<f64> {
+        let p = &self.p;
+        Some(match param {
+            0 => p.t1,
+            1 => p.t2,
+            2 => p.t3,
+            3 => p.k,
+            4 => p.t4,
+            5 => p.t5,
+            6 => p.t6,
+            7 => p.td,
+            8 => p.tmax,
+            9 => p.tmin,
+            NREF => self.nref,
+            _ => return None,
+        })
+    }
+}
+
+fn limit_name(m: Limit) -> &'static str {
+    match m {
+        Limit::Free => "free",
+        Limit::AtMax => "at TMAX",
+        Limit::AtMin => "at TMIN",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::testing::model_jacobian_mismatch;
+
+    /// The public test case of models.md §3.1 without its dead time.
+    fn reference() -> DegovParams {
+        DegovParams::from_slice(&[0.0, 0.0, 0.0, 18.0, 12.0, 5.0, 0.2, 0.0, 2.0, -0.1]).expect("10 values")
+    }
+
+    /// Every block present: a second-order box with its lead, the lead–lag.
+    fn full() -> DegovParams {
+        DegovParams { t1: 0.2, t2: 0.1, t3: 0.05, ..reference() }
+    }
+
+    fn residual(gov: &Degov, v: &[f64]) -> Vec<f64> {
+        let mut out = vec![f64::NAN; gov.states().len() + gov.algebraics().len()];
+        gov.residual(v, &mut out);
+        out
+    }
+
+    /// A local vector from canonical values `[xa, xb, xi, xl, y2]`, `Pm` and `Δω`.
+    fn local(gov: &Degov, canonical: [f64; N], pm: f64, dw: f64) -> Vec<f64> {
+        let l = gov.layout();
+        let mut v = vec![0.0; N + 2];
+        for (k, x) in canonical.into_iter().enumerate() {
+            v[l.at[k]] = x;
+        }
+        v[l.n_states] = pm;
+        v[N + 1] = dw;
+        v
+    }
+
+    #[test]
+    fn from_slice_takes_catalogue_order() {
+        let p = reference();
+        assert_eq!((p.k, p.t4, p.t5, p.t6, p.tmax, p.tmin), (18.0, 12.0, 5.0, 0.2, 2.0, -0.1));
+        assert!(DegovParams::from_slice(&[0.0; 9]).is_none());
+        assert_eq!(crate::ir::catalog::DEGOV_PARAMS.len(), NREF);
+    }
+
+    #[test]
+    fn initialisation_is_a_steady_state_in_every_layout() {
+        for p in [reference(), full(), DegovParams { t2: 0.0, ..full() }, DegovParams { t4: 0.0, t5: 0.0, ..full() }] {
+            for pm0 in [-0.1, 0.0, 0.8, 2.0] {
+                let (gov, init) = Degov::init(p, pm0).expect("inside limits");
+                let mut v = init.clone();
+                v.push(0.0);
+                for (i, r) in residual(&gov, &v).iter().enumerate() {
+                    assert!(r.abs() < 1e-14, "{p:?}, pm0 {pm0}, equation {i}: {r}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn refuses_what_it_cannot_start_or_realise() {
+        let err = Degov::init(reference(), 2.1).expect_err("above TMAX");
+        assert_eq!((err.param(), err), ("TMAX", DegovInitError::OutsideLimits { value: 2.1, lo: -0.1, hi: 2.0 }));
+        assert_eq!(Degov::init(reference(), -0.2).expect_err("below TMIN").param(), "TMIN");
+        let lead = DegovParams { t3: 0.1, ..reference() };
+        assert_eq!(Degov::init(lead, 1.0).expect_err("T1 = 0").param(), "T3");
+        let lead = DegovParams { t5: 0.0, ..reference() };
+        assert_eq!(Degov::init(lead, 1.0).expect_err("T5 = 0").param(), "T4");
+    }
+
+    #[test]
+    fn bypassed_blocks_leave_their_variables_algebraic() {
+        let (gov, _) = Degov::init(reference(), 1.0).expect("inside limits");
+        // T1 = T2 = 0: the box is bypassed (xa, xb algebraic); xi, xl, y2 are states.
+        assert_eq!(gov.states(), ["xi", "xl", "y2"]);
+        assert_eq!(gov.algebraics(), ["Pm", "xa", "xb"]);
+        let (first, _) = Degov::init(DegovParams { t2: 0.0, ..full() }, 1.0).expect("inside limits");
+        assert_eq!(first.states(), ["xa", "xi", "xl", "y2"]);
+        let (all, _) = Degov::init(full(), 1.0).expect("inside limits");
+        assert_eq!(all.states(), NAMES);
+    }
+
+    #[test]
+    fn residual_is_the_control_box_the_actuator_and_the_speed_factor() {
+        // Hand-computed at a point off steady state, every block present.
+        let (gov, _) = Degov::init(full(), 0.8).expect("inside limits");
+        let (xa, xb, xi, xl, y2, pm, dw) = (0.01, -0.02, 0.9, 0.85, 0.82, 0.83, -0.004);
+        let out = residual(&gov, &local(&gov, [xa, xb, xi, xl, y2], pm, dw));
+        let u = 0.004;
+        let y1 = xa + 0.05 * xb;
+        let lead = xl + (xi - xl) * 12.0 / 5.0;
+        let expected = [xb, (u - xa - 0.2 * xb) / 0.02, 18.0 * y1, (xi - xl) / 5.0, (lead - y2) / 0.2];
+        let l = gov.layout();
+        for (k, e) in expected.iter().enumerate() {
+            assert!((out[l.at[k]] - e).abs() < 1e-12, "{}: {} against {e}", NAMES[k], out[l.at[k]]);
+        }
+        assert!((out[l.n_states] - (pm - y2 * (1.0 + dw))).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_first_order_box_is_the_lead_lag_of_t3_over_t1() {
+        // T2 = 0: y1 = xa + T3·(u − xa)/T1, with xb carrying (u − xa)/T1.
+        let (gov, _) = Degov::init(DegovParams { t2: 0.0, ..full() }, 0.8).expect("inside limits");
+        let (xa, dw) = (0.003, -0.01);
+        let xb = (0.01 - xa) / 0.2;
+        let out = residual(&gov, &local(&gov, [xa, xb, 0.8, 0.8, 0.8], 0.8 * 0.99, dw));
+        let l = gov.layout();
+        assert!((out[l.at[XA]] - xb).abs() < 1e-15 && out[l.at[XB]].abs() < 1e-15);
+        assert!((out[l.at[XI]] - 18.0 * (xa + 0.05 * xb)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn isochronous_only_zero_speed_error_is_a_steady_state() {
+        // With the unit on its own load, the integrator rests only at Δω = n_ref: no droop.
+        let (mut gov, _) = Degov::init(full(), 0.8).expect("inside limits");
+        let at = |gov: &Degov, dw: f64, u: f64| {
+            let v = local(gov, [u, 0.0, 0.9, 0.9, 0.9], 0.9 * (1.0 + dw), dw);
+            residual(gov, &v)[gov.layout().at[XI]]
+        };
+        assert!(at(&gov, 0.0, 0.0).abs() < 1e-15);
+        assert!(at(&gov, -0.01, 0.01) > 0.0, "below nominal speed the integrator opens");
+        assert!(gov.set(NREF, 0.02));
+        assert!(at(&gov, 0.02, 0.0).abs() < 1e-15, "at the new reference it rests again");
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences_in_every_layout_and_mode() {
+        for p in [reference(), full(), DegovParams { t2: 0.0, ..full() }, DegovParams { t4: 0.0, t5: 0.0, ..full() }] {
+            let (gov, _) = Degov::init(p, 0.8).expect("inside limits");
+            for (integrator, output) in
+                [(Limit::Free, Limit::Free), (Limit::AtMax, Limit::Free), (Limit::Free, Limit::AtMin)]
+            {
+                let g = Degov { integrator, output, ..gov.clone() };
+                let v = local(&g, [0.01, -0.02, 0.9, 0.85, 0.82], 0.83, -0.004);
+                let err = model_jacobian_mismatch(&g, &v);
+                assert!(err < 1e-7, "{p:?} {integrator:?}/{output:?}: {err}");
+            }
+        }
+    }
+
+    #[test]
+    fn limits_hold_the_integrator_and_the_output_separately() {
+        let (mut gov, _) = Degov::init(full(), 1.9).expect("inside limits");
+        let l = gov.layout();
+        let mut g = [0.0; 4];
+        // The integrator runs past TMAX while the speed is low: its guard trips, it snaps.
+        let mut v = local(&gov, [0.02, 0.0, 2.0 + 1e-9, 1.95, 1.95], 1.95, -0.02);
+        gov.guards(&v, &mut g);
+        assert!(g[0] < 0.0 && g[1] > 0.0 && g[2] > 0.0, "{g:?}");
+        assert_eq!(gov.cross(0, &mut v), "integrator free → at TMAX");
+        assert_eq!((gov.integrator, v[l.at[XI]]), (Limit::AtMax, 2.0));
+        assert_eq!(residual(&gov, &v)[l.at[XI]], 0.0, "held");
+        assert_eq!(gov.mode(), "integrator at TMAX");
+        // The output reaches TMAX behind it.
+        v[l.at[Y2]] = 2.0 + 1e-9;
+        gov.guards(&v, &mut g);
+        assert!(g[2] < 0.0, "{g:?}");
+        assert_eq!(gov.cross(2, &mut v), "actuator free → at TMAX");
+        assert_eq!(gov.mode(), "integrator and actuator at TMAX");
+        // Speed above the reference: the integrator's drive turns inwards and it is released.
+        v[N + 1] = 0.01;
+        v[l.at[XA]] = -0.01;
+        gov.guards(&v, &mut g);
+        assert!(g[0] < 0.0, "{g:?}");
+        gov.cross(0, &mut v);
+        assert_eq!(gov.integrator, Limit::Free);
+    }
+
+    #[test]
+    fn set_refuses_layout_changes_and_a_dead_time() {
+        let (mut gov, _) = Degov::init(full(), 0.8).expect("inside limits");
+        assert!(gov.set(3, 20.0) && gov.get(3) == Some(20.0));
+        assert!(gov.set(0, 0.3), "T1 stays non-zero");
+        assert!(!gov.set(1, 0.0), "T2 to 0 would change the layout");
+        assert!(!gov.set(7, 0.5), "no dead time");
+        assert!(gov.set(NREF, 0.01) && gov.get(NREF) == Some(0.01));
+        assert_eq!(gov.get(NREF + 1), None);
+        let (mut bypassed, _) = Degov::init(reference(), 0.8).expect("inside limits");
+        assert!(!bypassed.set(2, 0.1), "a lead on a bypassed box");
+    }
+}
