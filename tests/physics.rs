@@ -301,3 +301,34 @@ fn the_diesel_units_modes_are_the_roots_of_its_characteristic_polynomial() {
         e.modes.iter().map(|m| (m.re, m.im)).collect::<Vec<_>>()
     );
 }
+
+#[test]
+fn a_dead_time_holds_the_engine_torque_for_exactly_td_after_the_step() {
+    // τ = PMECH/(1 + Δω) is the actuator output TD earlier: after the load step at 1 s it stays
+    // at its initial value until 1 s + TD, then moves; the unit still returns to nominal speed.
+    let text = diesel_study(120.0, 10.0, "at 1 s load step +0.1 pu").replace("TD 0 s", "TD 0.1 s");
+    let ir = ir_of(&text);
+    let st = &ir.studies[0];
+    let out = study::run_case(st, &st.cases[0]).expect("runs");
+    let (t, dw, pm) = (&out.trace.t, out.trace.column(0), out.trace.column(1));
+    let tau: Vec<f64> = pm.iter().zip(&dw).map(|(p, w)| p / (1.0 + w)).collect();
+    for (i, &ti) in t.iter().enumerate() {
+        if ti <= 1.1 - 1e-9 {
+            assert!((tau[i] - 0.7).abs() < 1e-12, "τ moved at t = {ti}: {}", tau[i]);
+        }
+    }
+    let after = t.iter().position(|&ti| ti > 1.15).expect("rows after the dead time");
+    assert!(tau[after] > 0.7 + 1e-6, "τ moves after the dead time: {}", tau[after]);
+    assert!(dw.last().expect("rows").abs() < 1e-7 && (pm.last().expect("rows") - 0.8).abs() < 1e-7);
+    // Halving the step moves the nadir by less than 1e-5 pu.
+    let nadir = |text: &str| {
+        let ir = ir_of(text);
+        let out = study::run_case(&ir.studies[0], &ir.studies[0].cases[0]).expect("runs");
+        metrics::summarize(&out.trace.t, &out.trace.column(0), 1.0).expect("non-empty").nadir
+    };
+    let (n10, n5) = (nadir(&text), nadir(&text.replace("step 10 ms", "step 5 ms")));
+    assert!((n10 - n5).abs() < 1e-5, "10 ms {n10} vs 5 ms {n5}");
+    // The linear analysis cannot hold a dead time: it says so.
+    let e = study::eig_case(st, 0).expect_err("refused");
+    assert!(e.message.contains("dead time"), "{}", e.message);
+}

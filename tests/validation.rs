@@ -180,3 +180,15 @@ fn degov_without_dead_time_on_a_gencls() {
         "the governor is not what matches: {with:.3e} / {without:.3e}"
     );
 }
+
+#[test]
+fn degov_with_a_dead_time_of_one_second() {
+    let speed = [Column { reference: 1, channel: "speed(G102_1)", tol: DEGOV_SPEED, offset: 1.0 }];
+    assert_within("psse_degov_delay.study", "base", "DEGOV/degov_delay_speed_final.csv", &speed);
+    // The delay is what matches: the same run against the trace without the delay is far off.
+    let with = worst_errors("psse_degov_delay.study", "base", "DEGOV/degov_delay_speed_final.csv", &speed)[0];
+    let against_no_delay =
+        worst_errors("psse_degov_delay.study", "base", "DEGOV/degov_nodelay_speed_final.csv", &speed)[0];
+    eprintln!("DEGOV TD = 1 s: speed error {with:.3e}, against the trace without the delay {against_no_delay:.3e}");
+    assert!(against_no_delay > 3.0 * with, "{with:.3e} / {against_no_delay:.3e}");
+}

@@ -23,6 +23,9 @@ pub enum LinearError {
     /// The Jacobian holds NaN or infinity.
     #[error("the Jacobian at the operating point is not finite")]
     NotFinite,
+    /// A model has a dead time, which a state matrix cannot hold.
+    #[error("{0} has a dead time, which the linear analysis does not represent (set its TD to 0 for the eigenvalues)")]
+    DeadTime(String),
 }
 
 /// The reduced state matrix.
@@ -48,6 +51,9 @@ impl StateMatrix {
 
 /// Linearises `dae` at `z` and eliminates the algebraic variables.
 pub fn state_matrix(dae: &mut Dae, z: &[f64]) -> Result<StateMatrix, LinearError> {
+    if let Some(slot) = dae.slots.iter().find(|s| s.device.dead_time().is_some()) {
+        return Err(LinearError::DeadTime(format!("{} ({})", slot.name, slot.device.kind())));
+    }
     let n = dae.len();
     let nx = dae.n_states;
     let ny = n - nx;

@@ -9,7 +9,8 @@
 //! dxi/dt = K·y1                                 non-windup xi ∈ [TMIN, TMAX]  (eq. 2: actuator integrator)
 //! T5 dxl/dt = xi − xl,  y_ll = xl + (T4/T5)(xi − xl)                           (eq. 3: lead–lag)
 //! T6 dy2/dt = y_ll − y2                         non-windup y2 ∈ [TMIN, TMAX]  (eq. 4: lag)
-//! Pm = y2·(1 + Δω)                                                        (eq. 5: torque × speed)
+//! τ(t) = y2(t − TD)                                                       (eq. 5: engine dead time)
+//! Pm = τ·(1 + Δω)                                                         (eq. 6: torque × speed)
 //! ```
 //!
 //! **Zero time constants.** `T2 = 0` makes the control box first order: `xb` becomes the
@@ -22,12 +23,13 @@
 //! so the integrator cannot wind up behind a saturated actuator and the output follows the
 //! lead's overshoot only up to the limit.
 //!
-//! **Dead time.** The engine's dead time `TD` must be 0 here (`τ = y2`); a non-zero `TD` is
-//! refused when the study is checked.
+//! **Dead time.** With `TD > 0` the solver keeps the history of `y2` and sets `τ` before each
+//! solve ([`Model::dead_time`], `solver::delay`); `TD` must then be at least the step (checked
+//! when the case is compiled). `TD = 0` is `τ = y2`.
 
 use super::bypass::{self, lag};
 use super::nonwindup::Limit;
-use super::{Model, Scalar, c};
+use super::{DeadTime, Model, Scalar, c};
 
 /// DEGOV parameters, PSS/E DYR order (`ir::catalog::DEGOV_PARAMS`), on the unit's rating.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,7 +48,7 @@ pub struct DegovParams {
     pub t5: f64,
     /// Actuator lag T6 (> 0), s.
     pub t6: f64,
-    /// Engine dead time TD (0 here), s.
+    /// Engine dead time TD (0: none), s.
     pub td: f64,
     /// Maximum actuator output TMAX, pu torque.
     pub tmax: f64,
@@ -111,6 +113,8 @@ impl DegovInitError {
 /// Index of the speed reference `n_ref` in [`Model::set`]: right after the 10 catalogue
 /// parameters.
 pub const NREF: usize = 10;
+/// Index of the delayed torque `τ = y2(t − TD)`, which the solver sets (dead time only).
+pub const TAU: usize = 11;
 
 /// A DEGOV instance.
 #[derive(Debug, Clone)]
@@ -119,6 +123,8 @@ pub struct Degov {
     pub p: DegovParams,
     /// Speed reference, pu (0 at initialisation: isochronous).
     pub nref: f64,
+    /// The delayed actuator output `τ`, pu torque (set by the solver when `TD > 0`).
+    pub tau: f64,
     /// Limit mode of the integrator `xi`.
     pub integrator: Limit,
     /// Limit mode of the output `y2`.
@@ -150,7 +156,7 @@ const BYPASS_EQ: [&str; N] = [
     "0 = xl − xi (T5 = 0: lead–lag bypassed, §0.3)",
     "",
 ];
-const PM_EQ: &str = "0 = Pm − y2·(1 + Δω) (torque × speed, §3.1)";
+const PM_EQ: &str = "0 = Pm − τ·(1 + Δω), τ = y2(t − TD) (dead time, torque × speed, §3.1)";
 
 /// Local layout of the own variables for one set of bypassed states.
 type Layout = bypass::Layout<N, { N + 1 }>;
@@ -185,7 +191,7 @@ impl Degov {
         if p.t5 == 0.0 {
             bypass |= 1 << XL;
         }
-        let gov = Degov { p, nref: 0.0, integrator: Limit::Free, output: Limit::Free, bypass };
+        let gov = Degov { p, nref: 0.0, tau: pm0, integrator: Limit::Free, output: Limit::Free, bypass };
         let l = gov.layout();
         let mut init = vec![0.0; N + 1];
         for (k, value) in [0.0, 0.0, pm0, pm0, pm0].into_iter().enumerate() {
@@ -263,7 +269,8 @@ impl Model for Degov {
         out[l.at[XL]] = lag(self.is_bypassed(XL), p.t5, x(XI), x(XL));
         out[l.at[Y2]] = self.output.rate(output);
         let dw = v[N + 1];
-        out[l.n_states] = v[l.n_states] - x(Y2) * (c::<T>(1.0) + dw);
+        let tau = if p.td > 0.0 { c(self.tau) } else { x(Y2) };
+        out[l.n_states] = v[l.n_states] - tau * (c::<T>(1.0) + dw);
     }
 
     fn n_guards(&self) -> usize {
@@ -307,12 +314,12 @@ impl Model for Degov {
 
     /// Sets a parameter; refuses (false) to move a bypassable time constant (`T1`, `T2`, `T5`)
     /// between zero and non-zero, which would change the layout, a lead (`T3`, `T4`) whose lag
-    /// is bypassed, and a dead time.
+    /// is bypassed, and any change of the dead time (the solver's history is sized for it).
     fn set(&mut self, param: usize, value: f64) -> bool {
         let Some(old) = self.get(param) else { return false };
         let bypassable = matches!(param, 0 | 1 | 5);
         let lead_without_lag = (param == 2 && self.p.t1 == 0.0 || param == 4 && self.p.t5 == 0.0) && value != 0.0;
-        if (bypassable && (old == 0.0) != (value == 0.0)) || lead_without_lag || (param == 7 && value != 0.0) {
+        if (bypassable && (old == 0.0) != (value == 0.0)) || lead_without_lag || (param == 7 && value != old) {
             return false;
         }
         let p = &mut self.p;
@@ -327,6 +334,7 @@ impl Model for Degov {
             7 => &mut p.td,
             8 => &mut p.tmax,
             9 => &mut p.tmin,
+            TAU => &mut self.tau,
             _ => &mut self.nref,
         };
         *slot = value;
@@ -347,8 +355,13 @@ impl Model for Degov {
             8 => p.tmax,
             9 => p.tmin,
             NREF => self.nref,
+            TAU => self.tau,
             _ => return None,
         })
+    }
+
+    fn dead_time(&self) -> Option<DeadTime> {
+        (self.p.td > 0.0).then(|| DeadTime { var: self.layout().at[Y2], param: TAU, delay: self.p.td })
     }
 }
 
@@ -399,6 +412,21 @@ mod tests {
         assert_eq!((p.k, p.t4, p.t5, p.t6, p.tmax, p.tmin), (18.0, 12.0, 5.0, 0.2, 2.0, -0.1));
         assert!(DegovParams::from_slice(&[0.0; 9]).is_none());
         assert_eq!(crate::ir::catalog::DEGOV_PARAMS.len(), NREF);
+    }
+
+    #[test]
+    fn a_dead_time_reads_the_delayed_torque_from_its_parameter() {
+        let (mut gov, init) = Degov::init(DegovParams { td: 0.5, ..full() }, 0.8).expect("inside limits");
+        let d = gov.dead_time().expect("TD > 0");
+        assert_eq!((d.var, d.param, d.delay), (gov.layout().at[Y2], TAU, 0.5));
+        assert_eq!(gov.tau, 0.8, "the history starts at rest");
+        let mut v = init.clone();
+        v.push(0.01);
+        v[gov.layout().at[Y2]] = 0.9; // the actuator has moved, the engine has not yet
+        assert!((residual(&gov, &v)[gov.layout().n_states] - (0.8 - 0.8 * 1.01)).abs() < 1e-15);
+        assert!(gov.set(TAU, 0.85));
+        assert!((residual(&gov, &v)[gov.layout().n_states] - (0.8 - 0.85 * 1.01)).abs() < 1e-15);
+        assert!(Degov::init(full(), 0.8).expect("inside limits").0.dead_time().is_none());
     }
 
     #[test]
@@ -525,14 +553,15 @@ mod tests {
     }
 
     #[test]
-    fn set_refuses_layout_changes_and_a_dead_time() {
+    fn set_refuses_layout_changes_and_a_new_dead_time() {
         let (mut gov, _) = Degov::init(full(), 0.8).expect("inside limits");
         assert!(gov.set(3, 20.0) && gov.get(3) == Some(20.0));
         assert!(gov.set(0, 0.3), "T1 stays non-zero");
         assert!(!gov.set(1, 0.0), "T2 to 0 would change the layout");
-        assert!(!gov.set(7, 0.5), "no dead time");
+        assert!(!gov.set(7, 0.5), "the dead time is fixed");
+        assert!(gov.set(7, 0.0), "setting it to what it is changes nothing");
         assert!(gov.set(NREF, 0.01) && gov.get(NREF) == Some(0.01));
-        assert_eq!(gov.get(NREF + 1), None);
+        assert_eq!(gov.get(TAU + 1), None);
         let (mut bypassed, _) = Degov::init(reference(), 0.8).expect("inside limits");
         assert!(!bypassed.set(2, 0.1), "a lead on a bypassed box");
     }

@@ -107,6 +107,23 @@ pub trait Model {
     fn set(&mut self, param: usize, value: f64) -> bool;
     /// Reads a parameter by index.
     fn get(&self, param: usize) -> Option<f64>;
+    /// A dead time in the model, if any: the solver keeps the history of the own variable
+    /// `var` and, before every solve for time `t`, sets parameter `param` to its value at
+    /// `t − delay` (models.md §3.1; the residual stays free of memory).
+    fn dead_time(&self) -> Option<DeadTime> {
+        None
+    }
+}
+
+/// A delayed signal (see [`Model::dead_time`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeadTime {
+    /// Local index of the own variable whose history is kept.
+    pub var: usize,
+    /// Parameter that receives the delayed value.
+    pub param: usize,
+    /// The delay, s (at least the step: within a step the delayed value is known).
+    pub delay: f64,
 }
 
 /// Every model the DAE can hold. An enum rather than a trait object: the residual is generic
@@ -247,6 +264,10 @@ impl Device {
     /// See [`Model::n_injections`].
     pub fn n_injections(&self) -> usize {
         dispatch!(self, d => d.n_injections())
+    }
+    /// See [`Model::dead_time`].
+    pub fn dead_time(&self) -> Option<DeadTime> {
+        dispatch!(self, d => d.dead_time())
     }
     /// Number of own variables (states + algebraics).
     pub fn n_own(&self) -> usize {

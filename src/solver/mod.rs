@@ -1,6 +1,7 @@
 //! Time integration: implicit trapezoidal rule with Newton on the whole DAE, exact stops at
 //! scheduled events, limit crossings located inside the step (docs/models.md §11).
 
+pub mod delay;
 pub mod linalg;
 pub mod trapezoid;
 

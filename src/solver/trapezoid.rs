@@ -13,6 +13,7 @@
 //! Failures are values, never panics: the time, the equation row, the residual and the last
 //! good trace go back to the caller, which names the device and the source line.
 
+use super::delay::DelayLine;
 use super::linalg::{LinalgError, SparseLu, singular_direction};
 use crate::dae::Dae;
 
@@ -281,6 +282,8 @@ struct Run<'a> {
     trace: Trace,
     log: Vec<LogEntry>,
     stats: Stats,
+    /// Dead times: the histories of the delayed signals.
+    delays: Vec<DelayLine>,
 }
 
 impl<'a> Run<'a> {
@@ -303,6 +306,7 @@ impl<'a> Run<'a> {
         let lu = SparseLu::new(n, &pattern).map_err(|_| fail(FailureKind::Singular))?;
         let ng = dae.n_guards;
         let np = dae.pattern.len();
+        let delays = DelayLine::all(dae, z0);
         let mut run = Run {
             dae,
             opts,
@@ -332,6 +336,7 @@ impl<'a> Run<'a> {
             trace: Trace::new(record),
             log: Vec::new(),
             stats: Stats::default(),
+            delays,
         };
         run.check_steady().map_err(|e| Box::new(run.failure(e)))?;
         Ok(run)
@@ -453,7 +458,15 @@ impl<'a> Run<'a> {
         self.dae.guards(&self.zn, &mut self.gn);
         self.have_prev = false;
         self.factored_h = None;
+        self.remember();
         Ok(())
+    }
+
+    /// Adds the accepted point to the histories of the delayed signals.
+    fn remember(&mut self) {
+        for line in &mut self.delays {
+            line.remember(self.t, &self.zn);
+        }
     }
 
     /// Switches every device whose guard is already negative at `zn` (cascades are bounded).
@@ -539,6 +552,7 @@ impl<'a> Run<'a> {
         self.have_prev = true;
         self.t += h;
         self.stats.steps += 1;
+        self.remember();
     }
 
     /// A guard crossed zero inside a step of length `h` (`zfull`, `gtrial` hold the end
@@ -616,11 +630,15 @@ impl<'a> Run<'a> {
         self.zn.copy_from_slice(&self.zcross);
         self.t += b;
         self.stats.steps += 1;
+        self.remember();
     }
 
     /// Solves the trapezoidal step of length `h` from `zn` for `z` (starting at the current
     /// `z`). `h = 0` re-solves the algebraic variables with the states held.
     fn newton(&mut self, h: f64) -> Result<(), Fault> {
+        for line in &self.delays {
+            line.apply(self.dae, self.t + h);
+        }
         let mut fresh = false;
         if self.factored_h.is_none_or(|fh| (fh - h).abs() > 1e-9 * h.max(1e-12)) {
             self.factor(h)?;

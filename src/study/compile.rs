@@ -64,10 +64,30 @@ struct UnitDevices {
 
 /// Compiles one case of a study.
 pub fn compile(study: &ir::Study, case: &ir::Case) -> Result<Compiled, Diag> {
-    match &case.config {
+    let compiled = match &case.config {
         ir::Config::Isolated(unit) => compile_isolated(study, case, unit),
         ir::Config::Network(net) => super::network::compile_network(study, case, net),
+    }?;
+    check_dead_times(&compiled.dae, study.step, case)?;
+    Ok(compiled)
+}
+
+/// A dead time shorter than the step would need the signal at a time not yet solved for
+/// (solver::delay): refused, with the way out.
+fn check_dead_times(dae: &Dae, step: f64, case: &ir::Case) -> Result<(), Diag> {
+    for slot in &dae.slots {
+        let Some(d) = slot.device.dead_time() else { continue };
+        if d.delay < step * (1.0 - 1e-9) {
+            return Err(Diag::error(
+                "freqstudy::out_of_range",
+                format!("the dead time of {} ({} s) is shorter than the step ({step} s)", slot.name, d.delay),
+            )
+            .label(slot.span, "this model's TD")
+            .label(case.span, "in this case")
+            .help("shorten the step to at most the dead time, or set TD 0 s"));
+        }
     }
+    Ok(())
 }
 
 /// Compiles an isolated-unit case.

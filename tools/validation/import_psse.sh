@@ -18,6 +18,7 @@ for case in GENROU GENSAL SEXS HYGOV TGOV1 GAST; do
     $fs import psse "$ref/$case/ThreeBusMulti.raw" "$ref/$case/ThreeBus_$case.dyr" -o "$out/$lower.study"
 done
 $fs import psse "$ref/DEGOV/ThreeBusMulti.raw" "$ref/DEGOV/ThreeBus_DEGOV_nodelay.dyr" -o "$out/degov.study"
+$fs import psse "$ref/DEGOV/ThreeBusMulti.raw" "$ref/DEGOV/ThreeBus_DEGOV_delay.dyr" -o "$out/degov_delay.study"
 $fs import psse "$ref/LOAD/ThreeBusMulti.raw" "$ref/LOAD/ThreeBus_GENROU.dyr" -o "$out/load.study"
 # The canonical layout, as every shipped scenario (tests/fmt.rs checks it).
 $fs fmt "$out"/*.study

@@ -592,18 +592,6 @@ impl Lowerer {
                 );
             }
         }
-        if p.model == "degov"
-            && let Some(td) = p.get("TD").filter(|td| td.v != 0.0)
-        {
-            self.err(
-                Diag::error(
-                    "freqstudy::not_implemented",
-                    format!("the DEGOV engine dead time is not implemented yet{in_case}"),
-                )
-                .label(td.span, format!("TD = {} s", td.v))
-                .help("write `TD 0 s`: the response then lacks the engine's delay (docs/models.md, DEGOV)"),
-            );
-        }
         if p.model == "hydro_linear" {
             let d = match (p.get("TG"), p.get("ks")) {
                 (Some(tg), Some(ks)) => Diag::error(
