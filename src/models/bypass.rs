@@ -84,6 +84,34 @@ pub const fn all<const N: usize, const L: usize, const M: usize>(spec: &Spec<N>)
     t
 }
 
+/// The [`Model`](super::Model) methods of a governor whose own variables follow a bypass
+/// layout (its `layout()` method) and whose one input is `Δω`: `kind`, `states`, `algebraics`,
+/// `inputs`, `equations`.
+macro_rules! layout_governor {
+    ($kind:literal) => {
+        fn kind(&self) -> &'static str {
+            $kind
+        }
+
+        fn states(&self) -> &'static [&'static str] {
+            self.layout().states()
+        }
+
+        fn algebraics(&self) -> &'static [&'static str] {
+            self.layout().algebraics()
+        }
+
+        fn inputs(&self) -> &'static [&'static str] {
+            &["dw"]
+        }
+
+        fn equations(&self) -> &'static [&'static str] {
+            &self.layout().equations
+        }
+    };
+}
+pub(crate) use layout_governor;
+
 /// Equation of a lag `T dx/dt = u − x` (as `dx/dt`), or of its bypass `0 = x − u`.
 #[inline]
 pub fn lag<T: super::Scalar>(bypassed: bool, t: f64, u: T, x: T) -> T {

@@ -229,25 +229,7 @@ impl Degov {
 }
 
 impl Model for Degov {
-    fn kind(&self) -> &'static str {
-        "degov"
-    }
-
-    fn states(&self) -> &'static [&'static str] {
-        self.layout().states()
-    }
-
-    fn algebraics(&self) -> &'static [&'static str] {
-        self.layout().algebraics()
-    }
-
-    fn inputs(&self) -> &'static [&'static str] {
-        &["dw"]
-    }
-
-    fn equations(&self) -> &'static [&'static str] {
-        &self.layout().equations
-    }
+    bypass::layout_governor!("degov");
 
     fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
         let p = &self.p;

@@ -276,25 +276,7 @@ const SPEC: bypass::Spec<N> =
 static LAYOUTS: [Layout; 1 << N] = bypass::all::<N, { N + 1 }, { 1 << N }>(&SPEC);
 
 impl Model for Ieeeg1 {
-    fn kind(&self) -> &'static str {
-        "ieeeg1"
-    }
-
-    fn states(&self) -> &'static [&'static str] {
-        self.layout().states()
-    }
-
-    fn algebraics(&self) -> &'static [&'static str] {
-        self.layout().algebraics()
-    }
-
-    fn inputs(&self) -> &'static [&'static str] {
-        &["dw"]
-    }
-
-    fn equations(&self) -> &'static [&'static str] {
-        &self.layout().equations
-    }
+    bypass::layout_governor!("ieeeg1");
 
     fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
         let p = &self.p;
