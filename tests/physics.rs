@@ -275,6 +275,11 @@ fn an_isochronous_diesel_governor_brings_the_frequency_back_to_nominal() {
     let fine = study::run_case(&ir.studies[0], &ir.studies[0].cases[0]).expect("runs");
     let s5 = metrics::summarize(&fine.trace.t, &fine.trace.column(0), 1.0).expect("non-empty");
     assert!((s.nadir - s5.nadir).abs() < 1e-5, "10 ms {} vs 5 ms {}", s.nadir, s5.nadir);
+    // The same with the output lag bypassed (T6 = 0): still back to nominal.
+    let ir = ir_of(&diesel_study(120.0, 10.0, "at 1 s load step +0.1 pu").replace("T6 0.1 s", "T6 0 s"));
+    let out = study::run_case(&ir.studies[0], &ir.studies[0].cases[0]).expect("runs");
+    assert!(out.trace.column(0).last().expect("rows").abs() < 1e-7);
+    assert!((out.trace.column(1).last().expect("rows") - 0.8).abs() < 1e-7);
 }
 
 #[test]

@@ -457,7 +457,7 @@ pub const DEGOV_PARAMS: &[ParamSpec] = &[
     p("K", &[], Dim::PerUnit, TP, "actuator gain"),
     p("T4", &[], Dim::Time, T0, "actuator lead"),
     p("T5", &[], Dim::Time, T0, "actuator lag (0: lead–lag bypassed)"),
-    p("T6", &[], Dim::Time, TP, "actuator output lag"),
+    p("T6", &[], Dim::Time, T0, "actuator output lag (0: bypassed, the output a clamp)"),
     p("TD", &[], Dim::Time, T0, "engine dead time (0, or at least the step)"),
     p("TMAX", &[], Dim::PerUnit, ANY, "maximum actuator output (torque)"),
     p("TMIN", &[], Dim::PerUnit, ANY, "minimum actuator output (torque)"),

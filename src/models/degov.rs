@@ -16,7 +16,9 @@
 //! **Zero time constants.** `T2 = 0` makes the control box first order: `xb` becomes the
 //! algebraic `(u − xa)/T1` (the derivative of `xa`), so `y1 = xa + T3·(u − xa)/T1` is the
 //! lead–lag `(1 + sT3)/(1 + sT1)`; `T1 = 0` bypasses the box (`y1 = u`, `T3` must be 0);
-//! `T5 = 0` bypasses the lead–lag (`T4` must be 0). `T6 > 0` and `K > 0` (the catalogue).
+//! `T5 = 0` bypasses the lead–lag (`T4` must be 0); `T6 = 0` the output lag, `y2` then being
+//! the lead–lag's output clamped to `[TMIN, TMAX]` (the clamp as hybrid modes, so Newton sees
+//! a smooth equation in each). `K > 0` (the catalogue).
 //!
 //! **Limits** (a decision, docs/models.md: PSS/E does not document the arrangement inside the
 //! actuator): the integrator and the output lag each have a non-windup limit `[TMIN, TMAX]`,
@@ -154,7 +156,7 @@ const BYPASS_EQ: [&str; N] = [
     "0 = xb − (u − xa)/T1, or 0 = xb when T1 = 0 (control box first order or bypassed, §3.1)",
     "",
     "0 = xl − xi (T5 = 0: lead–lag bypassed, §0.3)",
-    "",
+    "0 = y2 − clamp(xl + (T4/T5)(xi − xl), TMIN, TMAX) (T6 = 0: lag bypassed, §3.1)",
 ];
 const PM_EQ: &str = "0 = Pm − τ·(1 + Δω), τ = y2(t − TD) (dead time, torque × speed, §3.1)";
 
@@ -191,6 +193,9 @@ impl Degov {
         if p.t5 == 0.0 {
             bypass |= 1 << XL;
         }
+        if p.t6 == 0.0 {
+            bypass |= 1 << Y2;
+        }
         let gov = Degov { p, nref: 0.0, tau: pm0, integrator: Limit::Free, output: Limit::Free, bypass };
         let l = gov.layout();
         let mut init = vec![0.0; N + 1];
@@ -217,14 +222,34 @@ impl Degov {
         (u, v[l.at[XA]] + v[l.at[XB]] * self.p.t3)
     }
 
-    /// The free rates of the integrator (eq. 2) and of the output lag (eq. 4).
+    /// The output of the actuator's lead–lag (eq. 3).
+    #[inline]
+    fn lead<T: Scalar>(&self, v: &[T]) -> T {
+        let l = self.layout();
+        let (xi, xl) = (v[l.at[XI]], v[l.at[XL]]);
+        if self.is_bypassed(XL) { xi } else { xl + (xi - xl) * (self.p.t4 / self.p.t5) }
+    }
+
+    /// The free rates of the integrator (eq. 2) and of the output lag (eq. 4; unused when the
+    /// lag is bypassed).
     #[inline]
     fn free_rates<T: Scalar>(&self, v: &[T]) -> (T, T) {
         let p = &self.p;
-        let l = self.layout();
-        let (xi, xl, y2) = (v[l.at[XI]], v[l.at[XL]], v[l.at[Y2]]);
-        let lead = if self.is_bypassed(XL) { xi } else { xl + (xi - xl) * (p.t4 / p.t5) };
-        (self.control_box(v).1 * p.k, (lead - y2) / p.t6)
+        let y2 = v[self.layout().at[Y2]];
+        let t6 = if self.is_bypassed(Y2) { 1.0 } else { p.t6 };
+        (self.control_box(v).1 * p.k, (self.lead(v) - y2) / t6)
+    }
+
+    /// The equation of a bypassed output lag: `y2` is the lead–lag's output, or the limit it
+    /// sits on.
+    #[inline]
+    fn clamped_output<T: Scalar>(&self, v: &[T]) -> T {
+        let y2 = v[self.layout().at[Y2]];
+        match self.output {
+            Limit::Free => y2 - self.lead(v),
+            Limit::AtMax => y2 - self.p.tmax,
+            Limit::AtMin => y2 - self.p.tmin,
+        }
     }
 }
 
@@ -249,7 +274,7 @@ impl Model for Degov {
         let (integrator, output) = self.free_rates(v);
         out[l.at[XI]] = self.integrator.rate(integrator);
         out[l.at[XL]] = lag(self.is_bypassed(XL), p.t5, x(XI), x(XL));
-        out[l.at[Y2]] = self.output.rate(output);
+        out[l.at[Y2]] = if self.is_bypassed(Y2) { self.clamped_output(v) } else { self.output.rate(output) };
         let dw = v[N + 1];
         let tau = if p.td > 0.0 { c(self.tau) } else { x(Y2) };
         out[l.n_states] = v[l.n_states] - tau * (c::<T>(1.0) + dw);
@@ -260,13 +285,24 @@ impl Model for Degov {
     }
 
     /// Guards (positive while the mode holds), models.md §0.3: the integrator's two, then the
-    /// output's two (`Limit::guards`).
+    /// output's two (`Limit::guards`; for a bypassed lag, a clamp of the lead–lag's output:
+    /// Free `TMAX − y_ll`, `y_ll − TMIN`; AtMax `y_ll − TMAX`; AtMin `TMIN − y_ll`).
     fn guards(&self, v: &[f64], out: &mut [f64]) {
         let p = &self.p;
         let l = self.layout();
         let (integrator, output) = self.free_rates(v);
         out[..2].copy_from_slice(&self.integrator.guards(v[l.at[XI]], integrator, p.tmin, p.tmax));
-        out[2..4].copy_from_slice(&self.output.guards(v[l.at[Y2]], output, p.tmin, p.tmax));
+        let clamp = if self.is_bypassed(Y2) {
+            let lead = self.lead(v);
+            match self.output {
+                Limit::Free => [p.tmax - lead, lead - p.tmin],
+                Limit::AtMax => [lead - p.tmax, f64::INFINITY],
+                Limit::AtMin => [p.tmin - lead, f64::INFINITY],
+            }
+        } else {
+            self.output.guards(v[l.at[Y2]], output, p.tmin, p.tmax)
+        };
+        out[2..4].copy_from_slice(&clamp);
     }
 
     fn cross(&mut self, k: usize, v: &mut [f64]) -> String {
@@ -294,12 +330,13 @@ impl Model for Degov {
         }
     }
 
-    /// Sets a parameter; refuses (false) to move a bypassable time constant (`T1`, `T2`, `T5`)
+    /// Sets a parameter; refuses (false) to move a bypassable time constant (`T1`, `T2`, `T5`,
+    /// `T6`)
     /// between zero and non-zero, which would change the layout, a lead (`T3`, `T4`) whose lag
     /// is bypassed, and any change of the dead time (the solver's history is sized for it).
     fn set(&mut self, param: usize, value: f64) -> bool {
         let Some(old) = self.get(param) else { return false };
-        let bypassable = matches!(param, 0 | 1 | 5);
+        let bypassable = matches!(param, 0 | 1 | 5 | 6);
         let lead_without_lag = (param == 2 && self.p.t1 == 0.0 || param == 4 && self.p.t5 == 0.0) && value != 0.0;
         if (bypassable && (old == 0.0) != (value == 0.0)) || lead_without_lag || (param == 7 && value != old) {
             return false;
@@ -370,6 +407,18 @@ mod tests {
         DegovParams { t1: 0.2, t2: 0.1, t3: 0.05, ..reference() }
     }
 
+    /// One data set per kind of layout: bypassed box, full, first-order box, bypassed
+    /// lead–lag, bypassed output lag.
+    fn layouts() -> [DegovParams; 5] {
+        [
+            reference(),
+            full(),
+            DegovParams { t2: 0.0, ..full() },
+            DegovParams { t4: 0.0, t5: 0.0, ..full() },
+            DegovParams { t6: 0.0, ..full() },
+        ]
+    }
+
     fn residual(gov: &Degov, v: &[f64]) -> Vec<f64> {
         let mut out = vec![f64::NAN; gov.states().len() + gov.algebraics().len()];
         gov.residual(v, &mut out);
@@ -413,7 +462,7 @@ mod tests {
 
     #[test]
     fn initialisation_is_a_steady_state_in_every_layout() {
-        for p in [reference(), full(), DegovParams { t2: 0.0, ..full() }, DegovParams { t4: 0.0, t5: 0.0, ..full() }] {
+        for p in layouts() {
             for pm0 in [-0.1, 0.0, 0.8, 2.0] {
                 let (gov, init) = Degov::init(p, pm0).expect("inside limits");
                 let mut v = init.clone();
@@ -532,6 +581,30 @@ mod tests {
         assert!(g[0] < 0.0, "{g:?}");
         gov.cross(0, &mut v);
         assert_eq!(gov.integrator, Limit::Free);
+    }
+
+    #[test]
+    fn a_bypassed_output_lag_is_a_clamp_of_the_lead_lag() {
+        // T6 = 0 (DEGOV1's public data has it): y2 follows y_ll, and sits on TMAX above it.
+        let (mut gov, _) = Degov::init(DegovParams { t6: 0.0, ..full() }, 1.9).expect("inside limits");
+        let l = gov.layout();
+        assert_eq!(gov.algebraics(), ["Pm", "y2"]);
+        let lead = |xi: f64, xl: f64| xl + (xi - xl) * 12.0 / 5.0;
+        let mut v = local(&gov, [0.0, 0.0, 1.99, 1.98, 1.9], 1.9, 0.0);
+        assert!((residual(&gov, &v)[l.at[Y2]] - (1.9 - lead(1.99, 1.98))).abs() < 1e-15);
+        let mut g = [0.0; 4];
+        v[l.at[XI]] = 2.0;
+        v[l.at[XL]] = 1.99;
+        gov.guards(&v, &mut g);
+        assert!(g[2] < 0.0 && g[3] > 0.0, "y_ll = {} above TMAX: {g:?}", lead(2.0, 1.99));
+        assert_eq!(gov.cross(2, &mut v), "actuator free → at TMAX");
+        assert_eq!(residual(&gov, &v)[l.at[Y2]], v[l.at[Y2]] - 2.0);
+        gov.guards(&v, &mut g);
+        assert!(g[2] > 0.0, "held while y_ll stays above: {g:?}");
+        v[l.at[XI]] = 1.9;
+        gov.guards(&v, &mut g);
+        assert!(g[2] < 0.0, "released when it falls below: {g:?}");
+        assert!(!gov.set(6, 0.1), "T6 stays bypassed");
     }
 
     #[test]
