@@ -249,12 +249,19 @@ fn read_case_file(path: &Path, sources: &mut SourceMap, limits: &Limits) -> Resu
 /// An input file's bytes, or the reason printed and the exit status for bad input.
 fn read_input(path: &Path, sources: &SourceMap, limits: &Limits) -> Result<Vec<u8>, ExitCode> {
     read_file(path, limits).map_err(|e| {
-        match e {
-            ReadError::TooLarge(d) => print_diags(&[*d], sources),
-            ReadError::Io(why) => err(&format!("error: cannot read {}: {why}\n", path.display())),
-        }
+        let d = match e {
+            ReadError::TooLarge(d) => *d,
+            ReadError::Io(why) => unreadable(path, &why),
+        };
+        print_diags(&[d], sources);
         ExitCode::from(EXIT_INPUT)
     })
+}
+
+/// A file that cannot be read, as a diagnostic (it has no span: the file is the problem).
+fn unreadable(path: &Path, why: &str) -> Diag {
+    Diag::error("freqstudy::file_unreadable", format!("cannot read `{}`: {why}", path.display()))
+        .help("check the path; study files are UTF-8 text, RAW and DYR files any text")
 }
 
 fn import_psse(raw: &Path, dyr: Option<&Path>, out_path: &Path, opts: &ImportOptions, limits: &Limits) -> ExitCode {
@@ -317,7 +324,7 @@ fn fmt(files: &[PathBuf], check: bool, limits: &Limits) -> ExitCode {
         let text = match read_input(f, &sources, limits).map(String::from_utf8) {
             Ok(Ok(t)) => t,
             Ok(Err(_)) => {
-                err(&format!("error: cannot read {}: the file is not UTF-8 text\n", f.display()));
+                print_diags(&[unreadable(f, "the file is not UTF-8 text")], &sources);
                 status = ExitCode::from(EXIT_INPUT);
                 continue;
             }

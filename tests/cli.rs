@@ -488,3 +488,21 @@ fn raw_and_formatted_files_over_16_mib_are_refused_too_unless_allowed() {
     assert_eq!(r.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&r.stderr).contains("freqstudy::too_large"));
 }
+
+#[test]
+fn a_missing_input_file_is_a_diagnostic_for_every_command() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("x.study").to_string_lossy().into_owned();
+    for args in [
+        vec!["check", "no_such.study"],
+        vec!["run", "no_such.study", "-o", &out],
+        vec!["fmt", "no_such.study"],
+        vec!["import", "psse", "no_such.raw", "-o", &out],
+    ] {
+        let r = freqstudy(&args);
+        assert_eq!(r.status.code(), Some(1), "{args:?}");
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert!(stderr.contains("freqstudy::file_unreadable") && stderr.contains("no_such"), "{args:?}: {stderr}");
+        assert!(!Path::new(&out).exists(), "{args:?} wrote something");
+    }
+}
