@@ -535,10 +535,7 @@ fn is_skippable(line: &Line<'_>) -> bool {
 /// an unusable header stops at once.
 pub(crate) fn parse(text: &str, file: FileId, diags: &mut Vec<Diag>) -> Option<RawCase> {
     let lines = lex::lines(text);
-    let mut i = 0;
-    while i < lines.len() && lines[i].text.trim_start().starts_with("@!") {
-        i += 1;
-    }
+    let mut i = lines.iter().take_while(|l| l.text.trim_start().starts_with("@!")).count();
     let Some(header_line) = lines.get(i) else {
         diags.push(
             Diag::error("freqstudy::import_bad_header", "the RAW file is empty")
@@ -569,31 +566,61 @@ pub(crate) fn parse(text: &str, file: FileId, diags: &mut Vec<Diag>) -> Option<R
         skipped: Vec::new(),
         rejected_buses: Vec::new(),
     };
+    let first = first_section(&lines[i.min(lines.len())..], file, raw.case.version);
+    let end = read_sections(&mut raw, &lines, i, first, file, diags);
+    if let Some(s) = end {
+        // The last line with text: an empty span at the very end of the file is not rendered.
+        let last = lines.iter().rev().find(|l| !l.text.trim().is_empty()).map_or(header.span, |l| l.span(file));
+        diags.push(
+            Diag::warning(
+                "freqstudy::import_missing_sections",
+                format!("the RAW file ends without a `Q` record, inside or before the {}", s.describe()),
+            )
+            .label(last, "the file ends after this line")
+            .help("sections after this point are taken as empty; check that the file is complete"),
+        );
+    }
+    Some(raw)
+}
+
+/// The section the data start in: the revision's first, or the system-wide data that v34/35
+/// write before it (recognised by its records, which start with a keyword, or by its end
+/// record).
+fn first_section(lines: &[Line<'_>], file: FileId, version: u32) -> Section {
+    let order = section_order(version);
+    let Some(first) = lines.iter().find(|l| !is_skippable(l)) else { return order[0] };
+    let fields = first.fields(file);
+    let starts_with_word = fields
+        .first()
+        .is_some_and(|f| !f.quoted && f.text.chars().next().is_some_and(|c| c.is_ascii_alphabetic()) && !is_q(&fields));
+    let comment_says = first.comment(file).is_some_and(|c| {
+        c.to_ascii_uppercase().contains("SYSTEM-WIDE") || c.to_ascii_uppercase().contains("SYSTEM WIDE")
+    });
+    let labelled_other = is_end_marker(&fields) && begin_label(first.comment(file)).is_some_and(|s| s != Section::Bus);
+    if starts_with_word || (is_end_marker(&fields) && (comment_says || (version >= 34 && !labelled_other))) {
+        Section::SystemWide
+    } else {
+        order[0]
+    }
+}
+
+/// Reads the records from line `i` on, section by section, into `raw`. Returns the section the
+/// file ended in when it has no `Q` record.
+fn read_sections(
+    raw: &mut RawCase,
+    lines: &[Line<'_>],
+    mut i: usize,
+    first: Section,
+    file: FileId,
+    diags: &mut Vec<Diag>,
+) -> Option<Section> {
     let version = raw.case.version;
     let order = section_order(version);
-
-    // Is there a system-wide data section? (v34/35 write one; it is recognised by its records,
-    // which start with a keyword, or by its end record.)
-    let mut current: Option<Section> = Some(order[0]);
-    if let Some(first) = lines[i.min(lines.len())..].iter().find(|l| !is_skippable(l)) {
-        let fields = first.fields(file);
-        let starts_with_word = fields.first().is_some_and(|f| {
-            !f.quoted && f.text.chars().next().is_some_and(|c| c.is_ascii_alphabetic()) && !is_q(&fields)
-        });
-        let comment_says = first.comment(file).is_some_and(|c| {
-            c.to_ascii_uppercase().contains("SYSTEM-WIDE") || c.to_ascii_uppercase().contains("SYSTEM WIDE")
-        });
-        let labelled_other =
-            is_end_marker(&fields) && begin_label(first.comment(file)).is_some_and(|s| s != Section::Bus);
-        if starts_with_word || (is_end_marker(&fields) && (comment_says || (version >= 34 && !labelled_other))) {
-            current = Some(Section::SystemWide);
-        }
-    }
-
-    let mut seen_q = false;
+    let mut current = Some(first);
     let mut counts: Vec<(Section, usize, Span)> = Vec::new();
     let mut ids = Ids::new();
     let mut extra_reported = false;
+    let mut seen_q = false;
     while i < lines.len() {
         let line = lines[i];
         i += 1;
@@ -615,14 +642,7 @@ pub(crate) fn parse(text: &str, file: FileId, diags: &mut Vec<Diag>) -> Option<R
         let Some(section) = current else {
             if !extra_reported {
                 extra_reported = true;
-                diags.push(
-                    Diag::warning(
-                        "freqstudy::import_extra_data",
-                        "data after the last section of the RAW file is ignored",
-                    )
-                    .label(line.span(file), "after the last section of this revision")
-                    .help(format!("a revision {version} RAW file ends with the `Q` record")),
-                );
+                diags.push(extra_data(&line, file, version));
             }
             continue;
         };
@@ -630,9 +650,9 @@ pub(crate) fn parse(text: &str, file: FileId, diags: &mut Vec<Diag>) -> Option<R
         let result = match section {
             // A transformer reads all of its lines before it checks them.
             Section::Transformer => {
-                parse_transformer(&rec, &lines, &mut i, file, raw.case.sbase).map(|t| raw.transformers.push(t))
+                parse_transformer(&rec, lines, &mut i, file, raw.case.sbase).map(|t| raw.transformers.push(t))
             }
-            _ => rec.closed_quotes().and_then(|()| read_record(&mut raw, section, &rec, &mut ids, &mut counts)),
+            _ => rec.closed_quotes().and_then(|()| read_record(raw, section, &rec, &mut ids, &mut counts)),
         };
         if let Err(d) = result {
             if section == Section::Bus
@@ -646,19 +666,14 @@ pub(crate) fn parse(text: &str, file: FileId, diags: &mut Vec<Diag>) -> Option<R
     for (section, count, first) in counts {
         raw.skipped.push(Skipped { section, count, lines_not_records: !section.one_line_records(), first });
     }
-    if !seen_q && let Some(s) = current {
-        // The last line with text: an empty span at the very end of the file is not rendered.
-        let last = lines.iter().rev().find(|l| !l.text.trim().is_empty()).map_or(header.span, |l| l.span(file));
-        diags.push(
-            Diag::warning(
-                "freqstudy::import_missing_sections",
-                format!("the RAW file ends without a `Q` record, inside or before the {}", s.describe()),
-            )
-            .label(last, "the file ends after this line")
-            .help("sections after this point are taken as empty; check that the file is complete"),
-        );
-    }
-    Some(raw)
+    if seen_q { None } else { current }
+}
+
+/// The warning for data after the last section of the revision.
+fn extra_data(line: &Line<'_>, file: FileId, version: u32) -> Diag {
+    Diag::warning("freqstudy::import_extra_data", "data after the last section of the RAW file is ignored")
+        .label(line.span(file), "after the last section of this revision")
+        .help(format!("a revision {version} RAW file ends with the `Q` record"))
 }
 
 const SECTION_MISMATCH: &str = "freqstudy::import_section_mismatch";
