@@ -256,10 +256,42 @@ pub(crate) fn parse(
     skip_unsupported: bool,
     diags: &mut Vec<Diag>,
 ) -> Dynamics {
-    let generators = &raw.generators;
+    let reader = Reader { text, raw, skip_unsupported };
     let mut dynamics = Dynamics::default();
     for rec in records(text, file, diags) {
-        let line = line_of(text, rec.span.start as usize);
+        reader.record(&rec, &mut dynamics, diags);
+    }
+    dynamics
+}
+
+/// What the records are read against: the DYR text (for line numbers and the records kept
+/// as comments), the RAW case, and what becomes of an unsupported model.
+struct Reader<'a> {
+    text: &'a str,
+    raw: &'a RawCase,
+    skip_unsupported: bool,
+}
+
+/// The start of a record, common to every model: its model, bus and machine id, and the
+/// RAW generator these name.
+struct Head<'r> {
+    line: usize,
+    /// Upper case.
+    model: String,
+    model_field: &'r Field<'r>,
+    bus: i64,
+    /// The bus number as written.
+    bus_span: Span,
+    id: String,
+    id_field: Option<&'r Field<'r>>,
+    generator: Option<usize>,
+}
+
+impl Reader<'_> {
+    /// One record: a block of its generator, a comment (an unsupported model), or a
+    /// diagnostic. Every record with a model name counts as read.
+    fn record(&self, rec: &Record<'_>, dynamics: &mut Dynamics, diags: &mut Vec<Diag>) {
+        let line = line_of(self.text, rec.span.start as usize);
         if !rec.terminated {
             diags.push(
                 Diag::warning("freqstudy::import_dyr_unterminated", "the last DYR record is not ended by `/`")
@@ -267,131 +299,170 @@ pub(crate) fn parse(
                     .help("end every DYR record with `/`"),
             );
         }
-        let (model, model_field) = match model_name(&rec) {
+        let (model, model_field) = match model_name(rec) {
             Ok(m) => m,
-            Err(d) => {
-                diags.push(d);
-                continue;
-            }
+            Err(d) => return diags.push(d),
         };
         dynamics.records += 1;
-        let bus = match bus_number(&rec) {
-            Ok(b) => b,
-            Err(d) => {
-                diags.push(d);
-                continue;
-            }
+        let head = match self.head(rec, line, model, model_field) {
+            Ok(h) => h,
+            Err(d) => return diags.push(d),
         };
-        let bus_span = rec.fields[0].span;
+        let Some(&supported) = SUPPORTED.iter().find(|s| s.0 == head.model) else {
+            diags.push(self.unsupported_diag(&head));
+            dynamics.unconverted.push(self.unconverted(rec, head));
+            return;
+        };
+        match self.block(rec, &head, supported, &dynamics.blocks) {
+            Ok(block) => {
+                if let Some(d) = cross_compound_warning(&head, &block, rec) {
+                    diags.push(d);
+                }
+                dynamics.blocks.push(block);
+            }
+            Err(d) => diags.push(d),
+        }
+    }
+
+    /// The rest of the head after the model: the bus number (an error unless an integer), the
+    /// machine id, and the generator they name, if the RAW file has it.
+    fn head<'r>(
+        &self,
+        rec: &'r Record<'_>,
+        line: usize,
+        model: String,
+        model_field: &'r Field<'r>,
+    ) -> Result<Head<'r>, Diag> {
+        let bus = bus_number(rec)?;
         let id_field = rec.fields.get(2);
         let id = id_field.map(|f| f.trimmed().to_string()).unwrap_or_default();
-        let generator = generators.iter().position(|g| g.bus == bus && g.id.eq_ignore_ascii_case(&id));
+        let generator = self.raw.generators.iter().position(|g| g.bus == bus && g.id.eq_ignore_ascii_case(&id));
+        Ok(Head { line, model, model_field, bus, bus_span: rec.fields[0].span, id, id_field, generator })
+    }
 
-        let Some(&(dyr_name, name, icons)) = SUPPORTED.iter().find(|s| s.0 == model) else {
-            let d = if skip_unsupported {
-                Diag::warning(
-                    "freqstudy::import_dyr_unsupported_model",
-                    format!("DYR model {model} (line {line}) is not supported; written as a comment"),
-                )
-            } else {
-                Diag::error(
-                    "freqstudy::import_dyr_unsupported_model",
-                    format!("DYR model {model} (line {line}) is not supported"),
-                )
-            };
-            diags.push(d.label(model_field.span, format!("{model} is not among the converted models")).help(format!(
-                "the importer converts {}; with `--skip-unsupported` the record becomes a comment and the generator runs without it",
-                SUPPORTED.iter().map(|s| s.0).collect::<Vec<_>>().join(", ")
-            )));
-            let src = &text[rec.span.start as usize..rec.span.end as usize];
-            dynamics.unconverted.push(Unconverted {
-                generator,
-                model,
-                text: src.lines().map(|l| l.trim().to_string()).filter(|l| !l.is_empty()).collect(),
-                line,
-            });
-            continue;
+    /// An unsupported model: a warning if it is to become a comment, else an error.
+    fn unsupported_diag(&self, head: &Head<'_>) -> Diag {
+        let Head { model, line, .. } = head;
+        let d = if self.skip_unsupported {
+            Diag::warning(
+                "freqstudy::import_dyr_unsupported_model",
+                format!("DYR model {model} (line {line}) is not supported; written as a comment"),
+            )
+        } else {
+            Diag::error(
+                "freqstudy::import_dyr_unsupported_model",
+                format!("DYR model {model} (line {line}) is not supported"),
+            )
         };
-        let Some(id_field) = id_field else {
-            diags.push(short(&rec, "a machine id"));
-            continue;
-        };
+        d.label(head.model_field.span, format!("{model} is not among the converted models")).help(format!(
+            "the importer converts {}; with `--skip-unsupported` the record becomes a comment and the generator runs without it",
+            SUPPORTED.iter().map(|s| s.0).collect::<Vec<_>>().join(", ")
+        ))
+    }
+
+    /// The record as written, one trimmed line each, for its comment.
+    fn unconverted(&self, rec: &Record<'_>, head: Head<'_>) -> Unconverted {
+        let src = &self.text[rec.span.start as usize..rec.span.end as usize];
+        Unconverted {
+            generator: head.generator,
+            model: head.model,
+            text: src.lines().map(|l| l.trim().to_string()).filter(|l| !l.is_empty()).collect(),
+            line: head.line,
+        }
+    }
+
+    /// The block of a supported model, checked in this order: a machine id, the catalogue's
+    /// table, the number of values, the values, the generator, a block of its kind before.
+    fn block(
+        &self,
+        rec: &Record<'_>,
+        head: &Head<'_>,
+        (dyr_name, name, icons): (&str, &'static str, usize),
+        blocks: &[Block],
+    ) -> Result<Block, Diag> {
+        let Some(id_field) = head.id_field else { return Err(short(rec, "a machine id")) };
         let Some(&(_, kind, params)) = ALL_PARAMS.iter().find(|p| p.0 == name) else {
-            diags.push(Diag::error("freqstudy::internal", format!("the catalogue has no parameter table for {name}")));
-            continue;
+            return Err(Diag::error("freqstudy::internal", format!("the catalogue has no parameter table for {name}")));
         };
         let values = &rec.fields[3..];
         if values.len() != icons + params.len() {
-            diags.push(count_error(&rec, dyr_name, line, icons, params));
-            continue;
+            return Err(count_error(rec, dyr_name, head.line, icons, params));
         }
-        let checked = numbers(values, icons, params, dyr_name)
-            .and_then(|n| if icons > 0 { check_jbus(n[0], &values[0], raw, line).map(|()| n) } else { Ok(n) });
-        let numbers = match checked {
-            Ok(n) => n,
-            Err(d) => {
-                diags.push(d);
-                continue;
-            }
-        };
-        let Some(generator) = generator else {
-            let at_bus: Vec<String> =
-                generators.iter().filter(|g| g.bus == bus).map(|g| format!("'{}'", g.id)).collect::<Vec<_>>();
-            let help = if at_bus.is_empty() {
-                format!("the RAW file has no generator at bus {bus}")
-            } else {
-                format!("the generators at bus {bus} are {}", at_bus.join(", "))
-            };
-            diags.push(
-                Diag::error(
-                    "freqstudy::import_dyr_unknown_generator",
-                    format!("{dyr_name} record (line {line}) is for generator '{id}' at bus {bus}, which the RAW file does not have"),
-                )
-                .label(bus_span.to(id_field.span), format!("bus {bus}, machine '{id}'"))
-                .help(help),
-            );
-            continue;
-        };
-        if let Some(other) = dynamics.blocks.iter().find(|b| b.generator == generator && b.kind == kind) {
-            diags.push(
-                Diag::error(
-                    "freqstudy::import_dyr_duplicate_block",
-                    format!(
-                        "generator '{id}' at bus {bus} gets a second {} ({dyr_name}, line {line}; the first is on line {})",
-                        kind.keyword(),
-                        other.line
-                    ),
-                )
-                .label(model_field.span, format!("a second {}", kind.keyword()))
-                .label(other.span, "the first")
-                .help("a generator has at most one machine, one exciter and one governor; remove one record"),
-            );
-            continue;
+        let numbers = numbers(values, icons, params, dyr_name)?;
+        if icons > 0 {
+            check_jbus(numbers[0], &values[0], self.raw, head.line)?;
+        }
+        let Some(generator) = head.generator else { return Err(self.unknown_generator(head, id_field, dyr_name)) };
+        if let Some(other) = blocks.iter().find(|b| b.generator == generator && b.kind == kind) {
+            return Err(duplicate_block(head, dyr_name, kind, other));
         }
         let (lead, rest) = numbers.split_at(icons);
-        let icon_values: Vec<(String, f64)> =
-            ["JBUS", "M"].iter().zip(lead).map(|(n, v)| (n.to_string(), *v)).collect();
-        if model == "IEEEG1" && lead.first().is_some_and(|&jbus| jbus != 0.0) {
-            diags.push(
-                Diag::warning(
-                    "freqstudy::import_cross_compound",
-                    format!("IEEEG1 (line {line}) drives a second machine (JBUS {}); its low-pressure outputs are left out", lead[0]),
-                )
-                .label(values[0].span, "JBUS ≠ 0: cross-compound unit")
-                .help("freqstudy applies K2, K4, K6, K8 to no machine; add them to K1, K3, K5, K7 if both shafts are one unit"),
-            );
-        }
-        dynamics.blocks.push(Block {
+        Ok(Block {
             generator,
             kind,
             model: name,
             params,
             values: rest.to_vec(),
-            icons: icon_values,
+            icons: ["JBUS", "M"].iter().zip(lead).map(|(n, v)| (n.to_string(), *v)).collect(),
             value_spans: values[icons..].iter().map(|f| f.span).collect(),
             span: rec.span,
-            line,
-        });
+            line: head.line,
+        })
     }
-    dynamics
+
+    /// A record for a generator the RAW file lacks; the help lists those at its bus.
+    fn unknown_generator(&self, head: &Head<'_>, id_field: &Field<'_>, dyr_name: &str) -> Diag {
+        let Head { bus, id, line, .. } = head;
+        let at_bus: Vec<String> =
+            self.raw.generators.iter().filter(|g| g.bus == *bus).map(|g| format!("'{}'", g.id)).collect::<Vec<_>>();
+        let help = if at_bus.is_empty() {
+            format!("the RAW file has no generator at bus {bus}")
+        } else {
+            format!("the generators at bus {bus} are {}", at_bus.join(", "))
+        };
+        Diag::error(
+            "freqstudy::import_dyr_unknown_generator",
+            format!(
+                "{dyr_name} record (line {line}) is for generator '{id}' at bus {bus}, which the RAW file does not have"
+            ),
+        )
+        .label(head.bus_span.to(id_field.span), format!("bus {bus}, machine '{id}'"))
+        .help(help)
+    }
+}
+
+/// A second block of a kind (machine, exciter, governor) for one generator.
+fn duplicate_block(head: &Head<'_>, dyr_name: &str, kind: ComponentKind, other: &Block) -> Diag {
+    let Head { bus, id, line, .. } = head;
+    Diag::error(
+        "freqstudy::import_dyr_duplicate_block",
+        format!(
+            "generator '{id}' at bus {bus} gets a second {} ({dyr_name}, line {line}; the first is on line {})",
+            kind.keyword(),
+            other.line
+        ),
+    )
+    .label(head.model_field.span, format!("a second {}", kind.keyword()))
+    .label(other.span, "the first")
+    .help("a generator has at most one machine, one exciter and one governor; remove one record")
+}
+
+/// An IEEEG1 whose JBUS is not 0 drives a second, low-pressure machine, left without its outputs.
+fn cross_compound_warning(head: &Head<'_>, block: &Block, rec: &Record<'_>) -> Option<Diag> {
+    let &(_, jbus) = block.icons.first()?;
+    let jbus_field = rec.fields.get(3)?;
+    if head.model != "IEEEG1" || jbus == 0.0 {
+        return None;
+    }
+    Some(
+        Diag::warning(
+            "freqstudy::import_cross_compound",
+            format!(
+                "IEEEG1 (line {}) drives a second machine (JBUS {jbus}); its low-pressure outputs are left out",
+                head.line
+            ),
+        )
+        .label(jbus_field.span, "JBUS ≠ 0: cross-compound unit")
+        .help("freqstudy applies K2, K4, K6, K8 to no machine; add them to K1, K3, K5, K7 if both shafts are one unit"),
+    )
 }

@@ -3,11 +3,12 @@
 //! `dispatch raw` block, each section in file order and aligned in columns.
 
 use super::convert::{self, WindingIn, Xfmr, XfmrError, XfmrIn};
-use super::dyr::Dynamics;
-use super::raw::{Generator, RawCase, Section, Transformer};
+use super::dyr::{Block, Dynamics, Unconverted};
+use super::raw::{Branch, FixedShunt, Generator, Load, RawCase, Section, SwitchedShunt, Transformer};
 use super::{ImportOptions, LoadConversion, plural};
 use crate::diagnostic::Diag;
 use crate::source::Span;
+use crate::syntax::ast::ComponentKind;
 use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
 
@@ -50,10 +51,14 @@ fn comment_text(s: &str) -> String {
     s.replace(['\n', '\r'], " ")
 }
 
+/// A row of a [`Table`]: its cells, its comment, and whether it is in service (written as a
+/// statement rather than as a comment).
+type Row = (Vec<String>, Option<String>, bool);
+
 /// Rows aligned in columns.
 #[derive(Default)]
 struct Table {
-    rows: Vec<(Vec<String>, Option<String>, bool)>,
+    rows: Vec<Row>,
 }
 
 impl Table {
@@ -193,47 +198,100 @@ struct BusInfo {
     vm: f64,
 }
 
+/// The sections of the output, filled in file order and written out at the end.
+#[derive(Default)]
+struct Sections {
+    buses: Table,
+    lines: Table,
+    transformers: Table,
+    shunts: Table,
+    loads: Table,
+    /// The lines' end shunts, kept aside to follow the fixed and switched shunts.
+    line_shunts: Vec<Row>,
+    /// The generators with their blocks, those out of service as comments.
+    generators: String,
+}
+
+/// The state of one conversion. Each section of the RAW file has its method, and `write`
+/// calls them in file order, which is the order the names are handed out and the
+/// diagnostics come in.
+struct Writer<'a> {
+    inp: &'a Inputs<'a>,
+    raw: &'a RawCase,
+    sbase: f64,
+    buses: HashMap<i64, BusInfo>,
+    /// Where each bus is defined (its first definition), for the diagnostics about it.
+    first_span: HashMap<i64, Span>,
+    names: Names,
+    counts: Counts,
+    sections: Sections,
+    /// Per RAW generator, its name if it is written in service: the dispatch lists only those.
+    gen_names: Vec<Option<String>>,
+}
+
 /// Converts and writes. Returns the study text and the summary.
 pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String) {
-    let raw = inp.raw;
-    let sbase = raw.case.sbase;
-    let mut names = Names::default();
-    let mut counts = Counts::default();
+    let mut writer = Writer::new(inp);
+    writer.buses(diags);
+    writer.lines(diags);
+    writer.transformers(diags);
+    writer.shunts(diags);
+    writer.loads(diags);
+    writer.generators(diags);
+    let slacks = writer.slacks(diags);
+    (writer.text(&slacks), summary(inp, &writer.counts))
+}
 
-    // Buses.
-    let mut buses: HashMap<i64, BusInfo> = HashMap::new();
-    let mut first_span: HashMap<i64, Span> = HashMap::new();
-    let mut bus_table = Table::default();
-    for b in &raw.buses {
-        if let Some(prev) = first_span.get(&b.number) {
-            diags.push(
-                Diag::error("freqstudy::import_duplicate_bus", format!("bus {} is defined twice", b.number))
-                    .label(b.span, "second definition")
-                    .label(*prev, "first definition")
-                    .help("bus numbers are unique in a RAW file"),
-            );
-            continue;
+impl<'a> Writer<'a> {
+    fn new(inp: &'a Inputs<'a>) -> Self {
+        Writer {
+            inp,
+            raw: inp.raw,
+            sbase: inp.raw.case.sbase,
+            buses: HashMap::new(),
+            first_span: HashMap::new(),
+            names: Names::default(),
+            counts: Counts::default(),
+            sections: Sections::default(),
+            gen_names: Vec::new(),
         }
-        first_span.insert(b.number, b.span);
-        buses.insert(b.number, BusInfo { kv: b.base_kv, ide: b.ide, vm: b.vm });
-        let name = names.take(bus_name(b.number), b.span, diags);
-        let active = b.ide != 4;
-        let mut comment = format!("'{}', {}", comment_text(&b.name), kind_of(b.ide));
-        if !active {
-            comment.push_str(", out of service");
-            counts.out_of_service += 1;
-        } else {
-            counts.buses += 1;
-        }
-        bus_table.push(vec!["bus".into(), name, format!("{} kV", num(b.base_kv))], Some(comment), active);
     }
-    // True when the element cannot be written for want of its bus; a bus whose record was
-    // refused has its error already, so the elements at it are left out without another.
-    let unknown_bus = |n: i64, span: Span, what: &str, diags: &mut Vec<Diag>| -> bool {
-        if buses.contains_key(&n) {
+
+    /// The bus data; of a bus defined twice, the first definition is kept.
+    fn buses(&mut self, diags: &mut Vec<Diag>) {
+        let raw = self.raw;
+        for b in &raw.buses {
+            if let Some(prev) = self.first_span.get(&b.number) {
+                diags.push(
+                    Diag::error("freqstudy::import_duplicate_bus", format!("bus {} is defined twice", b.number))
+                        .label(b.span, "second definition")
+                        .label(*prev, "first definition")
+                        .help("bus numbers are unique in a RAW file"),
+                );
+                continue;
+            }
+            self.first_span.insert(b.number, b.span);
+            self.buses.insert(b.number, BusInfo { kv: b.base_kv, ide: b.ide, vm: b.vm });
+            let name = self.names.take(bus_name(b.number), b.span, diags);
+            let active = b.ide != 4;
+            let mut comment = format!("'{}', {}", comment_text(&b.name), kind_of(b.ide));
+            if !active {
+                comment.push_str(", out of service");
+                self.counts.out_of_service += 1;
+            } else {
+                self.counts.buses += 1;
+            }
+            self.sections.buses.push(vec!["bus".into(), name, format!("{} kV", num(b.base_kv))], Some(comment), active);
+        }
+    }
+
+    /// True when the element cannot be written for want of its bus; a bus whose record was
+    /// refused has its error already, so the elements at it are left out without another.
+    fn unknown_bus(&self, n: i64, span: Span, what: &str, diags: &mut Vec<Diag>) -> bool {
+        if self.buses.contains_key(&n) {
             return false;
         }
-        if raw.rejected_buses.contains(&n) {
+        if self.raw.rejected_buses.contains(&n) {
             return true;
         }
         diags.push(
@@ -245,28 +303,42 @@ pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String)
             .help("every bus a record names must be in the bus data"),
         );
         true
-    };
-    let isolated = |n: i64| buses.get(&n).is_some_and(|b| b.ide == 4);
-    let state = |status: bool, bus_list: &[i64]| -> Option<String> {
+    }
+
+    /// True for a bus of type 4: the elements at it are written out of service.
+    fn isolated(&self, n: i64) -> bool {
+        self.buses.get(&n).is_some_and(|b| b.ide == 4)
+    }
+
+    /// Why an element is out of service (its own status, or an isolated bus among
+    /// `bus_list`), or `None` when it is in service.
+    fn state(&self, status: bool, bus_list: &[i64]) -> Option<String> {
         if !status {
             Some("out of service".to_string())
         } else {
-            bus_list.iter().find(|&&n| isolated(n)).map(|n| format!("out of service: bus {} is isolated", bus_name(*n)))
+            bus_list
+                .iter()
+                .find(|&&n| self.isolated(n))
+                .map(|n| format!("out of service: bus {} is isolated", bus_name(*n)))
         }
-    };
+    }
 
-    // Lines and line shunts.
-    let mut line_table = Table::default();
-    let mut line_shunts: Vec<(Vec<String>, Option<String>, bool)> = Vec::new();
-    for br in &raw.branches {
-        let what = if br.switch { "a system switching device" } else { "a branch" };
-        if unknown_bus(br.from, br.span, what, diags) || unknown_bus(br.to, br.span, what, diags) {
-            continue;
+    /// Lines and system switching devices, their line shunts kept for the shunt section.
+    fn lines(&mut self, diags: &mut Vec<Diag>) {
+        let raw = self.raw;
+        for br in &raw.branches {
+            let what = if br.switch { "a system switching device" } else { "a branch" };
+            if self.unknown_bus(br.from, br.span, what, diags) || self.unknown_bus(br.to, br.span, what, diags) {
+                continue;
+            }
+            self.line(br, diags);
         }
+    }
+
+    fn line(&mut self, br: &Branch, diags: &mut Vec<Diag>) {
         let ckt = ident_part(&br.ckt, "1");
-        let name = names.take(format!("L{}_{}_{}", br.from, br.to, ckt), br.span, diags);
-        let off = state(br.status, &[br.from, br.to]);
-        let active = off.is_none();
+        let name = self.names.take(format!("L{}_{}_{}", br.from, br.to, ckt), br.span, diags);
+        let off = self.state(br.status, &[br.from, br.to]);
         let mut x = br.x;
         if br.r == 0.0 && br.x == 0.0 {
             x = 1e-4;
@@ -300,64 +372,185 @@ pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String)
         }
         if let Some(o) = &off {
             notes.push(o.clone());
-            counts.out_of_service += 1;
+            self.counts.out_of_service += 1;
         } else if br.switch {
-            counts.switches += 1;
+            self.counts.switches += 1;
         } else {
-            counts.lines += 1;
+            self.counts.lines += 1;
         }
-        line_table.push(cells, (!notes.is_empty()).then(|| notes.join(", ")), active);
+        self.sections.lines.push(cells, (!notes.is_empty()).then(|| notes.join(", ")), off.is_none());
+        self.line_shunts(br, &name, off.as_deref(), diags);
+    }
+
+    /// The line shunts GI/BI and GJ/BJ of line `name`, as shunts at its ends.
+    fn line_shunts(&mut self, br: &Branch, name: &str, off: Option<&str>, diags: &mut Vec<Diag>) {
+        let active = off.is_none();
         for (bus, g, b, end) in [(br.from, br.gi, br.bi, "from"), (br.to, br.gj, br.bj, "to")] {
-            if g != 0.0 || b != 0.0 {
-                let sh = names.take(format!("SH{bus}_{name}"), br.span, diags);
-                if active {
-                    counts.line_shunts += 1;
+            if g == 0.0 && b == 0.0 {
+                continue;
+            }
+            let sh = self.names.take(format!("SH{bus}_{name}"), br.span, diags);
+            if active {
+                self.counts.line_shunts += 1;
+            }
+            self.sections.line_shunts.push((
+                vec![
+                    "shunt".into(),
+                    sh,
+                    "at".into(),
+                    bus_name(bus),
+                    "{".into(),
+                    format!("g {} MW", num(g * self.sbase)),
+                    format!("b {} Mvar", num(b * self.sbase)),
+                    "}".into(),
+                ],
+                Some(format!(
+                    "line shunt of {name} at its {end} end{}",
+                    off.map(|o| format!(", {o}")).unwrap_or_default()
+                )),
+                active,
+            ));
+        }
+    }
+
+    /// Transformers (and the star buses of three-winding ones, added to the bus section).
+    fn transformers(&mut self, diags: &mut Vec<Diag>) {
+        let raw = self.raw;
+        for t in &raw.transformers {
+            let n = if t.is_three_winding() { 3 } else { 2 };
+            if t.buses[..n].iter().any(|&b| self.unknown_bus(b, t.span, "a transformer", diags)) {
+                continue;
+            }
+            self.transformer(t, diags);
+        }
+    }
+
+    /// Converts a transformer's data to the system base, then writes it.
+    fn transformer(&mut self, t: &Transformer, diags: &mut Vec<Diag>) {
+        let n = if t.is_three_winding() { 3 } else { 2 };
+        let windings: Vec<WindingIn> = t
+            .windings
+            .iter()
+            .zip(&t.buses[..n])
+            .map(|(w, b)| WindingIn {
+                windv: w.windv,
+                nomv: w.nomv,
+                ang: w.ang,
+                bus_kv: self.buses.get(b).map_or(0.0, |i| i.kv),
+            })
+            .collect();
+        let input = XfmrIn {
+            cw: t.cw,
+            cz: t.cz,
+            cm: t.cm,
+            mag1: t.mag1,
+            mag2: t.mag2,
+            z: &t.z,
+            windings: &windings,
+            sbase: self.sbase,
+        };
+        let note = transformer_note(t);
+        if n == 2 {
+            match convert::two_winding(&input) {
+                Ok((xf, bad)) => {
+                    if bad {
+                        diags.push(impedance_magnitude_warning(t));
+                    }
+                    self.two_winding(t, xf, &note, diags);
                 }
-                line_shunts.push((
-                    vec![
-                        "shunt".into(),
-                        sh,
-                        "at".into(),
-                        bus_name(bus),
-                        "{".into(),
-                        format!("g {} MW", num(g * sbase)),
-                        format!("b {} Mvar", num(b * sbase)),
-                        "}".into(),
-                    ],
-                    Some(format!(
-                        "line shunt of {name} at its {end} end{}",
-                        off.as_deref().map(|o| format!(", {o}")).unwrap_or_default()
-                    )),
-                    active,
-                ));
+                Err(e) => diags.push(no_base_voltage_error(t, e)),
+            }
+            return;
+        }
+        match convert::three_winding(&input) {
+            Ok((xfs, bad)) => {
+                if bad {
+                    diags.push(impedance_magnitude_warning(t));
+                }
+                self.three_winding(t, &xfs, &note, diags);
+            }
+            Err(e) => diags.push(no_base_voltage_error(t, e)),
+        }
+    }
+
+    fn two_winding(&mut self, t: &Transformer, xf: Xfmr, note: &str, diags: &mut Vec<Diag>) {
+        let ckt = ident_part(&t.ckt, "1");
+        let name = self.names.take(format!("T{}_{}_{}", t.buses[0], t.buses[1], ckt), t.span, diags);
+        let off = self.state(t.stat != 0, &t.buses[..2]);
+        if off.is_some() {
+            self.counts.out_of_service += 1;
+        } else {
+            self.counts.two_winding += 1;
+        }
+        let comment = match &off {
+            Some(o) => format!("{note}, {o}"),
+            None => note.to_string(),
+        };
+        let xf = zero_guard(xf, &name, "R1-2 = X1-2 = 0", t, self.sbase, diags);
+        let cells = xfmr_cells(&name, t.buses[0], &bus_name(t.buses[1]), &xf);
+        self.sections.transformers.push(cells, Some(comment), off.is_none());
+    }
+
+    /// A three-winding transformer as its star bus and one transformer per winding, from its
+    /// bus to the star; all three out of service take the star bus with them.
+    fn three_winding(&mut self, t: &Transformer, xfs: &[Xfmr; 3], note: &str, diags: &mut Vec<Diag>) {
+        let ckt = ident_part(&t.ckt, "1");
+        let base = format!("{}_{}_{}_{}", t.buses[0], t.buses[1], t.buses[2], ckt);
+        let star = self.names.take(format!("B{base}_STAR"), t.span, diags);
+        let all_out = (0..3).all(|k| winding_out(t.stat, k) || self.isolated(t.buses[k]));
+        if all_out {
+            self.counts.out_of_service += 1;
+        } else {
+            self.counts.three_winding += 1;
+            self.counts.star_buses += 1;
+        }
+        self.sections.buses.push(
+            vec!["bus".into(), star.clone(), "1 kV".into()],
+            Some(format!(
+                "star point of three-winding transformer {base}{}",
+                if all_out { ", out of service" } else { "" }
+            )),
+            !all_out,
+        );
+        for (k, xf) in xfs.iter().enumerate() {
+            let name = self.names.take(format!("T{base}_W{}", k + 1), t.span, diags);
+            let off = self.state(!winding_out(t.stat, k), &[t.buses[k]]);
+            let comment =
+                format!("winding {} of {note}{}", k + 1, off.as_deref().map(|o| format!(", {o}")).unwrap_or_default());
+            // The star impedances are differences of the pairs' and can come out exactly 0.
+            let xf = zero_guard(*xf, &name, &format!("winding {}'s star impedance is 0", k + 1), t, self.sbase, diags);
+            let cells = xfmr_cells(&name, t.buses[k], &star, &xf);
+            self.sections.transformers.push(cells, Some(comment), off.is_none() && !all_out);
+        }
+    }
+
+    /// Fixed shunts, switched shunts, then the line shunts the lines left.
+    fn shunts(&mut self, diags: &mut Vec<Diag>) {
+        let raw = self.raw;
+        for s in &raw.fixed_shunts {
+            if !self.unknown_bus(s.bus, s.span, "a fixed shunt", diags) {
+                self.fixed_shunt(s, diags);
             }
         }
+        for s in &raw.switched_shunts {
+            if !self.unknown_bus(s.bus, s.span, "a switched shunt", diags) {
+                self.switched_shunt(s, diags);
+            }
+        }
+        for (cells, comment, active) in std::mem::take(&mut self.sections.line_shunts) {
+            self.sections.shunts.push(cells, comment, active);
+        }
     }
 
-    // Transformers (and the star buses of three-winding ones).
-    let mut xf_table = Table::default();
-    for t in &raw.transformers {
-        let n = if t.is_three_winding() { 3 } else { 2 };
-        if t.buses[..n].iter().any(|&b| unknown_bus(b, t.span, "a transformer", diags)) {
-            continue;
-        }
-        write_transformer(t, &buses, sbase, &mut names, &mut xf_table, &mut bus_table, &mut counts, diags, &isolated);
-    }
-
-    // Shunts.
-    let mut shunt_table = Table::default();
-    for s in &raw.fixed_shunts {
-        if unknown_bus(s.bus, s.span, "a fixed shunt", diags) {
-            continue;
-        }
-        let name = names.take(format!("SH{}_{}", s.bus, ident_part(&s.id, "1")), s.span, diags);
-        let off = state(s.status, &[s.bus]);
+    fn fixed_shunt(&mut self, s: &FixedShunt, diags: &mut Vec<Diag>) {
+        let name = self.names.take(format!("SH{}_{}", s.bus, ident_part(&s.id, "1")), s.span, diags);
+        let off = self.state(s.status, &[s.bus]);
         if off.is_some() {
-            counts.out_of_service += 1;
+            self.counts.out_of_service += 1;
         } else {
-            counts.fixed_shunts += 1;
+            self.counts.fixed_shunts += 1;
         }
-        shunt_table.push(
+        self.sections.shunts.push(
             vec![
                 "shunt".into(),
                 name,
@@ -375,22 +568,21 @@ pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String)
             off.is_none(),
         );
     }
-    for s in &raw.switched_shunts {
-        if unknown_bus(s.bus, s.span, "a switched shunt", diags) {
-            continue;
-        }
+
+    /// A switched shunt, fixed at its initial value BINIT.
+    fn switched_shunt(&mut self, s: &SwitchedShunt, diags: &mut Vec<Diag>) {
         let base = match &s.id {
             Some(id) if !id.trim().is_empty() && id.trim() != "1" => format!("SW{}_{}", s.bus, ident_part(id, "1")),
             _ => format!("SW{}", s.bus),
         };
-        let name = names.take(base, s.span, diags);
-        let off = state(s.status, &[s.bus]);
+        let name = self.names.take(base, s.span, diags);
+        let off = self.state(s.status, &[s.bus]);
         if off.is_some() {
-            counts.out_of_service += 1;
+            self.counts.out_of_service += 1;
         } else {
-            counts.switched_shunts += 1;
+            self.counts.switched_shunts += 1;
         }
-        shunt_table.push(
+        self.sections.shunts.push(
             vec![
                 "shunt".into(),
                 name,
@@ -402,49 +594,30 @@ pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String)
                 "}".into(),
             ],
             Some(format!("switched shunt, fixed at BINIT{}", off.map(|o| format!(", {o}")).unwrap_or_default())),
-            s.status && !isolated(s.bus),
+            s.status && !self.isolated(s.bus),
         );
     }
-    for (cells, comment, active) in line_shunts {
-        shunt_table.push(cells, comment, active);
+
+    fn loads(&mut self, diags: &mut Vec<Diag>) {
+        let raw = self.raw;
+        for l in &raw.loads {
+            if !self.unknown_bus(l.bus, l.span, "a load", diags) {
+                self.load(l, diags);
+            }
+        }
     }
 
-    // Loads.
-    let mut load_table = Table::default();
-    for l in &raw.loads {
-        if unknown_bus(l.bus, l.span, "a load", diags) {
-            continue;
-        }
-        let name = names.take(format!("LD{}_{}", l.bus, ident_part(&l.id, "1")), l.span, diags);
-        let off = state(l.status, &[l.bus]);
+    fn load(&mut self, l: &Load, diags: &mut Vec<Diag>) {
+        let name = self.names.take(format!("LD{}_{}", l.bus, ident_part(&l.id, "1")), l.span, diags);
+        let off = self.state(l.status, &[l.bus]);
         if off.is_some() {
-            counts.out_of_service += 1;
+            self.counts.out_of_service += 1;
         } else {
-            counts.loads += 1;
+            self.counts.loads += 1;
         }
-        // Study convention: yq > 0 absorbs (inductive); PSS/E's YQ is negative for inductive.
-        let (p, q, ip, iq, yp, yq) = match inp.opts.loads {
-            LoadConversion::AsWritten => (l.pl, l.ql, l.ip, l.iq, l.yp, -l.yq),
-            LoadConversion::ConstantImpedance => {
-                let v = buses.get(&l.bus).map(|b| b.vm).filter(|v| *v > 0.0).unwrap_or(1.0);
-                (0.0, 0.0, 0.0, 0.0, l.yp + l.ip / v + l.pl / (v * v), -l.yq + l.iq / v + l.ql / (v * v))
-            }
-            LoadConversion::ConstantCurrent => {
-                let v = buses.get(&l.bus).map(|b| b.vm).filter(|v| *v > 0.0).unwrap_or(1.0);
-                (0.0, 0.0, l.ip + l.pl / v + l.yp * v, l.iq + l.ql / v - l.yq * v, 0.0, 0.0)
-            }
-        };
         let mut cells = vec!["load".into(), name, "at".into(), bus_name(l.bus), "{".into()];
-        let parts = [
-            ("p", p, "MW"),
-            ("q", q, "Mvar"),
-            ("ip", ip, "MW"),
-            ("iq", iq, "Mvar"),
-            ("yp", yp, "MW"),
-            ("yq", yq, "Mvar"),
-        ];
         let mut any = false;
-        for (key, v, unit) in parts {
+        for (key, v, unit) in self.load_components(l) {
             if v != 0.0 {
                 cells.push(format!("{key} {} {unit}", num(v)));
                 any = true;
@@ -454,180 +627,277 @@ pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String)
             cells.push("p 0 MW".into());
         }
         cells.push("}".into());
-        load_table.push(cells, off, l.status && !isolated(l.bus));
+        self.sections.loads.push(cells, off, l.status && !self.isolated(l.bus));
     }
 
-    // Generators.
-    let mut gen_text = String::new();
-    let mut gen_names: Vec<Option<String>> = Vec::new();
-    let mut stepup: Vec<Span> = Vec::new();
-    let mut remote: Vec<Span> = Vec::new();
-    let mut zsorce: Vec<Zsorce> = Vec::new();
-    for (gi, g) in raw.generators.iter().enumerate() {
-        if unknown_bus(g.bus, g.span, "a generator", diags) {
-            gen_names.push(None);
-            continue;
-        }
-        let name = names.take(format!("G{}_{}", g.bus, ident_part(&g.id, "1")), g.span, diags);
-        let off = state(g.status, &[g.bus]);
-        if off.is_none() {
-            counts.generators += 1;
-            if g.rt != 0.0 || g.xt != 0.0 || g.gtap != 1.0 {
-                stepup.push(g.span);
+    /// A load's components (key, value, unit) as the chosen conversion writes them; those
+    /// converted are exact at the RAW file's bus voltage (1 pu where it gives none).
+    fn load_components(&self, l: &Load) -> [(&'static str, f64, &'static str); 6] {
+        let v = self.buses.get(&l.bus).map(|b| b.vm).filter(|v| *v > 0.0).unwrap_or(1.0);
+        // Study convention: yq > 0 absorbs (inductive); PSS/E's YQ is negative for inductive.
+        let (p, q, ip, iq, yp, yq) = match self.inp.opts.loads {
+            LoadConversion::AsWritten => (l.pl, l.ql, l.ip, l.iq, l.yp, -l.yq),
+            LoadConversion::ConstantImpedance => {
+                (0.0, 0.0, 0.0, 0.0, l.yp + l.ip / v + l.pl / (v * v), -l.yq + l.iq / v + l.ql / (v * v))
             }
-            if g.ireg != 0 && g.ireg != g.bus {
-                remote.push(g.span);
+            LoadConversion::ConstantCurrent => {
+                (0.0, 0.0, l.ip + l.pl / v + l.yp * v, l.iq + l.ql / v - l.yq * v, 0.0, 0.0)
             }
-        } else {
-            counts.out_of_service += 1;
-        }
-        let text = generator_text(g, gi, &name, off.as_deref(), inp, &mut counts, &mut zsorce);
-        if off.is_some() {
-            for l in text.lines() {
-                gen_text.push_str("# ");
-                gen_text.push_str(l);
-                gen_text.push('\n');
-            }
-        } else {
-            gen_text.push_str(&text);
-        }
-        gen_names.push(if off.is_none() { Some(name) } else { None });
-    }
-    if let Some(first) = stepup.first() {
-        diags.push(
-            Diag::warning(
-                "freqstudy::import_stepup_ignored",
-                format!(
-                    "{} generator record(s) carry step-up transformer data (RT, XT, GTAP); it is not converted",
-                    stepup.len()
-                ),
-            )
-            .label(*first, "the first of them")
-            .help("model the step-up transformer as a transformer record if it matters for the study"),
-        );
-    }
-    if let Some(first) = zsorce.first() {
-        let list: Vec<String> =
-            zsorce.iter().take(6).map(|z| format!("{} (ZX {}, X''d {})", z.name, num(z.zx), num(z.xdpp))).collect();
-        let more = if zsorce.len() > 6 { format!(" and {} more", zsorce.len() - 6) } else { String::new() };
-        diags.push(
-            Diag::warning(
-                "freqstudy::import_zsorce_adjusted",
-                format!(
-                    "{} generator(s) have a source reactance ZX other than X''d of their GENROU/GENSAL; xs is written as X''d",
-                    zsorce.len()
-                ),
-            )
-            .label(first.gen_span, format!("{}: ZX = {}", first.name, num(first.zx)))
-            .label(first.xdpp_span, format!("X''d = {}", num(first.xdpp)))
-            .help(format!(
-                "PSS/E requires ZSORCE = R_a + jX''d for GENROU and GENSAL, and so does the study: {}{more}",
-                list.join(", ")
-            )),
-        );
-    }
-    if let Some(first) = remote.first() {
-        diags.push(
-            Diag::warning(
-                "freqstudy::import_remote_regulation",
-                format!(
-                    "{} generator(s) regulate a remote bus (IREG); the study holds their own terminal voltage",
-                    remote.len()
-                ),
-            )
-            .label(*first, "the first of them")
-            .help("the dispatch's v is the generator's VS, applied at its own bus"),
-        );
-    }
-    let unconverted_free: Vec<&super::dyr::Unconverted> =
-        inp.dynamics.unconverted.iter().filter(|u| u.generator.is_none_or(|g| gen_names.get(g).is_none())).collect();
-
-    // Dispatch.
-    let mut dispatch = Table::default();
-    let mut slacks: Vec<String> = Vec::new();
-    let mut swing_buses: Vec<i64> = raw.buses.iter().filter(|b| b.ide == 3).map(|b| b.number).collect();
-    swing_buses.dedup();
-    for &sb in &swing_buses {
-        let found = raw
-            .generators
-            .iter()
-            .enumerate()
-            .find(|(i, g)| g.bus == sb && gen_names.get(*i).is_some_and(|n| n.is_some()));
-        match found {
-            Some((i, _)) => slacks.push(gen_names[i].clone().unwrap_or_default()),
-            None => {
-                let span = first_span.get(&sb).copied().unwrap_or(Span::new(raw_file(raw), 0, 0));
-                diags.push(
-                    Diag::warning(
-                        "freqstudy::import_no_slack",
-                        format!("swing bus {} has no generator in service", bus_name(sb)),
-                    )
-                    .label(span, "bus type 3")
-                    .help("the dispatch has no slack for this island; add a generator or pick another swing bus"),
-                );
-            }
-        }
-    }
-    if swing_buses.is_empty() && !raw.buses.is_empty() {
-        diags.push(
-            Diag::warning(
-                "freqstudy::import_no_slack",
-                "the RAW file has no swing bus (type 3); the dispatch has no slack",
-            )
-            .label(raw.buses[0].span, "no bus of type 3")
-            .help("set the type of the reference bus to 3"),
-        );
-    }
-    for (i, g) in raw.generators.iter().enumerate() {
-        let Some(Some(name)) = gen_names.get(i) else { continue };
-        let ide = buses.get(&g.bus).map(|b| b.ide).unwrap_or(1);
-        let entry = if ide == 2 || ide == 3 {
-            vec![name.clone(), "{".into(), format!("p {} MW", num(g.pg)), format!("v {} pu", num(g.vs)), "}".into()]
-        } else {
-            vec![name.clone(), "{".into(), format!("p {} MW", num(g.pg)), format!("q {} Mvar", num(g.qg)), "}".into()]
         };
-        let note = if ide == 1 { Some("at a PQ bus (type 1): fixed P and Q".to_string()) } else { None };
-        dispatch.push(entry, note, true);
+        [("p", p, "MW"), ("q", q, "Mvar"), ("ip", ip, "MW"), ("iq", iq, "Mvar"), ("yp", yp, "MW"), ("yq", yq, "Mvar")]
     }
 
-    // Assemble.
-    let mut out = String::new();
-    header(&mut out, inp, &counts);
-    let title = raw.case.titles[0].trim();
-    let title = if title.is_empty() { inp.raw_name } else { title };
-    let _ = writeln!(out, "system {} {{", quote(title));
-    let mut sys = Table::default();
-    if let Some(f) = raw.case.frequency {
-        sys.push(vec!["frequency".into(), format!("{} Hz", num(f))], None, true);
+    /// The generators with their blocks, then one warning per kind of data their records
+    /// carry that is not converted.
+    fn generators(&mut self, diags: &mut Vec<Diag>) {
+        let raw = self.raw;
+        let mut stepup: Vec<Span> = Vec::new();
+        let mut remote: Vec<Span> = Vec::new();
+        let mut zsorce: Vec<Zsorce> = Vec::new();
+        for (gi, g) in raw.generators.iter().enumerate() {
+            if self.unknown_bus(g.bus, g.span, "a generator", diags) {
+                self.gen_names.push(None);
+                continue;
+            }
+            let name = self.names.take(format!("G{}_{}", g.bus, ident_part(&g.id, "1")), g.span, diags);
+            let off = self.state(g.status, &[g.bus]);
+            if off.is_none() {
+                self.counts.generators += 1;
+                if g.rt != 0.0 || g.xt != 0.0 || g.gtap != 1.0 {
+                    stepup.push(g.span);
+                }
+                if g.ireg != 0 && g.ireg != g.bus {
+                    remote.push(g.span);
+                }
+            } else {
+                self.counts.out_of_service += 1;
+            }
+            let text = self.generator_text(g, gi, &name, off.as_deref(), &mut zsorce);
+            if off.is_some() {
+                for l in text.lines() {
+                    self.sections.generators.push_str("# ");
+                    self.sections.generators.push_str(l);
+                    self.sections.generators.push('\n');
+                }
+            } else {
+                self.sections.generators.push_str(&text);
+            }
+            self.gen_names.push(if off.is_none() { Some(name) } else { None });
+        }
+        stepup_warning(&stepup, diags);
+        zsorce_warning(&zsorce, diags);
+        remote_warning(&remote, diags);
     }
-    sys.push(vec!["base".into(), format!("{} MVA", num(sbase))], None, true);
-    sys.render(&mut out, "    ");
-    out.push_str("}\n");
-    section(&mut out, "Buses", &bus_table);
-    section(&mut out, "Lines", &line_table);
-    section(&mut out, "Transformers", &xf_table);
-    section(&mut out, "Shunts", &shunt_table);
-    section(&mut out, "Loads", &load_table);
-    if !gen_text.is_empty() {
-        out.push_str("\n# Generators\n");
-        out.push_str(&gen_text);
+
+    /// A generator's text: its machine data, its blocks (machine, exciter, governor) and
+    /// its DYR records not converted, as comments.
+    fn generator_text(
+        &mut self,
+        g: &Generator,
+        index: usize,
+        name: &str,
+        off: Option<&str>,
+        zsorce: &mut Vec<Zsorce>,
+    ) -> String {
+        let dynamics = self.inp.dynamics;
+        let mut out = String::new();
+        let mut comment = format!("RAW id '{}'", comment_text(&g.id));
+        if let Some(o) = off {
+            comment.push_str(", ");
+            comment.push_str(o);
+        }
+        let _ = writeln!(out, "generator {name} at {} {{  # {comment}", bus_name(g.bus));
+        let mut blocks: Vec<&Block> = dynamics.blocks.iter().filter(|b| b.generator == index).collect();
+        let xs = source_reactance(g, name, &blocks, zsorce);
+        machine_table(g, xs).render(&mut out, "    ");
+        blocks.sort_by_key(|b| match b.kind {
+            ComponentKind::Machine => 0,
+            ComponentKind::Exciter => 1,
+            ComponentKind::Governor => 2,
+        });
+        for b in blocks {
+            if off.is_none() {
+                self.counts.blocks += 1;
+            }
+            out.push_str(&block_text(b));
+        }
+        for u in dynamics.unconverted.iter().filter(|u| u.generator == Some(index)) {
+            let _ = writeln!(out, "    # {} (DYR line {}), not converted:", u.model, u.line);
+            for l in &u.text {
+                let _ = writeln!(out, "    #     {}", comment_text(l));
+            }
+        }
+        out.push_str("}\n");
+        out
     }
-    if !unconverted_free.is_empty() {
+
+    /// The slack of each swing bus: its first generator in service, in RAW order. A swing
+    /// bus without one, and a case without a swing bus, have a warning.
+    fn slacks(&self, diags: &mut Vec<Diag>) -> Vec<String> {
+        let raw = self.raw;
+        let mut slacks: Vec<String> = Vec::new();
+        let mut swing_buses: Vec<i64> = raw.buses.iter().filter(|b| b.ide == 3).map(|b| b.number).collect();
+        swing_buses.dedup();
+        for &sb in &swing_buses {
+            let found = raw
+                .generators
+                .iter()
+                .enumerate()
+                .find(|(i, g)| g.bus == sb && self.gen_names.get(*i).is_some_and(|n| n.is_some()));
+            match found {
+                Some((i, _)) => slacks.push(self.gen_names[i].clone().unwrap_or_default()),
+                None => {
+                    let span = self.first_span.get(&sb).copied().unwrap_or(Span::new(raw_file(raw), 0, 0));
+                    diags.push(
+                        Diag::warning(
+                            "freqstudy::import_no_slack",
+                            format!("swing bus {} has no generator in service", bus_name(sb)),
+                        )
+                        .label(span, "bus type 3")
+                        .help("the dispatch has no slack for this island; add a generator or pick another swing bus"),
+                    );
+                }
+            }
+        }
+        if swing_buses.is_empty() && !raw.buses.is_empty() {
+            diags.push(
+                Diag::warning(
+                    "freqstudy::import_no_slack",
+                    "the RAW file has no swing bus (type 3); the dispatch has no slack",
+                )
+                .label(raw.buses[0].span, "no bus of type 3")
+                .help("set the type of the reference bus to 3"),
+            );
+        }
+        slacks
+    }
+
+    /// The dispatch entries of the generators in service: P and V at PV and swing buses,
+    /// P and Q at PQ buses.
+    fn dispatch_table(&self) -> Table {
+        let mut dispatch = Table::default();
+        for (i, g) in self.raw.generators.iter().enumerate() {
+            let Some(Some(name)) = self.gen_names.get(i) else { continue };
+            let ide = self.buses.get(&g.bus).map(|b| b.ide).unwrap_or(1);
+            let entry = if ide == 2 || ide == 3 {
+                vec![name.clone(), "{".into(), format!("p {} MW", num(g.pg)), format!("v {} pu", num(g.vs)), "}".into()]
+            } else {
+                vec![
+                    name.clone(),
+                    "{".into(),
+                    format!("p {} MW", num(g.pg)),
+                    format!("q {} Mvar", num(g.qg)),
+                    "}".into(),
+                ]
+            };
+            let note = if ide == 1 { Some("at a PQ bus (type 1): fixed P and Q".to_string()) } else { None };
+            dispatch.push(entry, note, true);
+        }
+        dispatch
+    }
+
+    /// The whole text, from the sections written.
+    fn text(&self, slacks: &[String]) -> String {
+        let mut out = String::new();
+        header(&mut out, self.inp, &self.counts);
+        self.system(&mut out);
+        section(&mut out, "Buses", &self.sections.buses);
+        section(&mut out, "Lines", &self.sections.lines);
+        section(&mut out, "Transformers", &self.sections.transformers);
+        section(&mut out, "Shunts", &self.sections.shunts);
+        section(&mut out, "Loads", &self.sections.loads);
+        if !self.sections.generators.is_empty() {
+            out.push_str("\n# Generators\n");
+            out.push_str(&self.sections.generators);
+        }
+        self.unconverted_elsewhere(&mut out);
+        out.push_str("\n# The RAW file's power flow\ndispatch raw {\n");
+        for s in slacks {
+            let _ = writeln!(out, "    slack {s}");
+        }
+        self.dispatch_table().render(&mut out, "    ");
+        out.push_str("}\n");
+        out
+    }
+
+    /// The `system` block: the case's title (or the file name), frequency and base.
+    fn system(&self, out: &mut String) {
+        let title = self.raw.case.titles[0].trim();
+        let title = if title.is_empty() { self.inp.raw_name } else { title };
+        let _ = writeln!(out, "system {} {{", quote(title));
+        let mut sys = Table::default();
+        if let Some(f) = self.raw.case.frequency {
+            sys.push(vec!["frequency".into(), format!("{} Hz", num(f))], None, true);
+        }
+        sys.push(vec!["base".into(), format!("{} MVA", num(self.sbase))], None, true);
+        sys.render(out, "    ");
+        out.push_str("}\n");
+    }
+
+    /// The DYR records not converted that no written generator takes as comments.
+    fn unconverted_elsewhere(&self, out: &mut String) {
+        let free: Vec<&Unconverted> = self
+            .inp
+            .dynamics
+            .unconverted
+            .iter()
+            .filter(|u| u.generator.is_none_or(|g| self.gen_names.get(g).is_none()))
+            .collect();
+        if free.is_empty() {
+            return;
+        }
         out.push_str("\n# DYR records not converted\n");
-        for u in unconverted_free {
+        for u in free {
             let _ = writeln!(out, "# {} (line {}):", u.model, u.line);
             for l in &u.text {
                 let _ = writeln!(out, "#     {}", comment_text(l));
             }
         }
     }
-    out.push_str("\n# The RAW file's power flow\ndispatch raw {\n");
-    for s in &slacks {
-        let _ = writeln!(out, "    slack {s}");
+}
+
+/// The comment of a transformer: its name, if any, and its CW, CZ and CM codes.
+fn transformer_note(t: &Transformer) -> String {
+    let codes = format!("CW {} CZ {} CM {}", t.cw, t.cz, t.cm);
+    if t.name.is_empty() { codes } else { format!("'{}', {codes}", comment_text(&t.name)) }
+}
+
+/// True when winding `k` (from 0) of a three-winding transformer is out of service by its
+/// STAT: 0 all out, 1 all in, 2 winding 2 out, 3 winding 3 out, 4 winding 1 out.
+fn winding_out(stat: i64, k: usize) -> bool {
+    match stat {
+        0 => true,
+        2 => k == 1,
+        3 => k == 2,
+        4 => k == 0,
+        _ => false,
     }
-    dispatch.render(&mut out, "    ");
-    out.push_str("}\n");
-    (out, summary(inp, &counts))
+}
+
+fn no_base_voltage_error(t: &Transformer, e: XfmrError) -> Diag {
+    let XfmrError::NoBaseVoltage(k) = e;
+    let span = t.windings.get(k - 1).map(|w| w.span).unwrap_or(t.span);
+    let unit = if t.cw == 2 { "kV".to_string() } else { format!("pu of its nominal voltage NOMV{k}") };
+    Diag::error(
+        "freqstudy::import_bad_transformer",
+        format!(
+            "winding {k}'s ratio is given in {unit} (CW = {}) but bus {} has no base voltage",
+            t.cw,
+            t.buses[k - 1]
+        ),
+    )
+    .label(span, format!("winding {k}"))
+    .label(t.code_spans[0], format!("CW = {}", t.cw))
+    .help("give the bus a base voltage (BASKV), or write the ratio in pu of the bus base (CW = 1)")
+}
+
+fn impedance_magnitude_warning(t: &Transformer) -> Diag {
+    Diag::warning(
+        "freqstudy::import_impedance_magnitude",
+        "a transformer's |Z| is smaller than its R (CZ = 3); X taken as 0",
+    )
+    .label(t.z_span, "load loss and |Z|")
+    .help("with CZ = 3, R is the load loss in W and X the impedance magnitude |Z| in pu on the winding base")
 }
 
 fn raw_file(raw: &RawCase) -> crate::source::FileId {
@@ -757,141 +1027,6 @@ fn summary(inp: &Inputs<'_>, c: &Counts) -> String {
     s
 }
 
-#[allow(clippy::too_many_arguments)]
-fn write_transformer(
-    t: &Transformer,
-    buses: &HashMap<i64, BusInfo>,
-    sbase: f64,
-    names: &mut Names,
-    table: &mut Table,
-    bus_table: &mut Table,
-    counts: &mut Counts,
-    diags: &mut Vec<Diag>,
-    isolated: &dyn Fn(i64) -> bool,
-) {
-    let n = if t.is_three_winding() { 3 } else { 2 };
-    let ends = &t.buses[..n];
-    let windings: Vec<WindingIn> = t
-        .windings
-        .iter()
-        .zip(ends)
-        .map(|(w, b)| WindingIn {
-            windv: w.windv,
-            nomv: w.nomv,
-            ang: w.ang,
-            bus_kv: buses.get(b).map_or(0.0, |i| i.kv),
-        })
-        .collect();
-    let input =
-        XfmrIn { cw: t.cw, cz: t.cz, cm: t.cm, mag1: t.mag1, mag2: t.mag2, z: &t.z, windings: &windings, sbase };
-    let ckt = ident_part(&t.ckt, "1");
-    let fail = |e: XfmrError, diags: &mut Vec<Diag>| {
-        let XfmrError::NoBaseVoltage(k) = e;
-        let span = t.windings.get(k - 1).map(|w| w.span).unwrap_or(t.span);
-        let unit = if t.cw == 2 { "kV".to_string() } else { format!("pu of its nominal voltage NOMV{k}") };
-        diags.push(
-            Diag::error(
-                "freqstudy::import_bad_transformer",
-                format!(
-                    "winding {k}'s ratio is given in {unit} (CW = {}) but bus {} has no base voltage",
-                    t.cw,
-                    t.buses[k - 1]
-                ),
-            )
-            .label(span, format!("winding {k}"))
-            .label(t.code_spans[0], format!("CW = {}", t.cw))
-            .help("give the bus a base voltage (BASKV), or write the ratio in pu of the bus base (CW = 1)"),
-        );
-    };
-    let bad_z = |diags: &mut Vec<Diag>| {
-        diags.push(
-            Diag::warning(
-                "freqstudy::import_impedance_magnitude",
-                "a transformer's |Z| is smaller than its R (CZ = 3); X taken as 0",
-            )
-            .label(t.z_span, "load loss and |Z|")
-            .help("with CZ = 3, R is the load loss in W and X the impedance magnitude |Z| in pu on the winding base"),
-        );
-    };
-    let mut note = if t.name.is_empty() { String::new() } else { format!("'{}'", comment_text(&t.name)) };
-    let codes = format!("CW {} CZ {} CM {}", t.cw, t.cz, t.cm);
-    note = if note.is_empty() { codes } else { format!("{note}, {codes}") };
-    if n == 2 {
-        let (xf, bad) = match convert::two_winding(&input) {
-            Ok(v) => v,
-            Err(e) => return fail(e, diags),
-        };
-        if bad {
-            bad_z(diags);
-        }
-        let name = names.take(format!("T{}_{}_{}", t.buses[0], t.buses[1], ckt), t.span, diags);
-        let off = if t.stat == 0 {
-            Some("out of service".to_string())
-        } else {
-            ends.iter().find(|&&b| isolated(b)).map(|b| format!("out of service: bus B{b} is isolated"))
-        };
-        if off.is_some() {
-            counts.out_of_service += 1;
-        } else {
-            counts.two_winding += 1;
-        }
-        let comment = match &off {
-            Some(o) => format!("{note}, {o}"),
-            None => note,
-        };
-        let xf = zero_guard(xf, &name, "R1-2 = X1-2 = 0", t, sbase, diags);
-        table.push(xfmr_cells(&name, t.buses[0], &bus_name(t.buses[1]), &xf), Some(comment), off.is_none());
-        return;
-    }
-    let (xfs, bad) = match convert::three_winding(&input) {
-        Ok(v) => v,
-        Err(e) => return fail(e, diags),
-    };
-    if bad {
-        bad_z(diags);
-    }
-    let base = format!("{}_{}_{}_{}", t.buses[0], t.buses[1], t.buses[2], ckt);
-    let star = names.take(format!("B{base}_STAR"), t.span, diags);
-    // STAT: 0 all out, 1 all in, 2 winding 2 out, 3 winding 3 out, 4 winding 1 out.
-    let winding_out = |k: usize| match t.stat {
-        0 => true,
-        2 => k == 1,
-        3 => k == 2,
-        4 => k == 0,
-        _ => false,
-    };
-    let all_out = (0..3).all(|k| winding_out(k) || isolated(t.buses[k]));
-    if all_out {
-        counts.out_of_service += 1;
-    } else {
-        counts.three_winding += 1;
-        counts.star_buses += 1;
-    }
-    bus_table.push(
-        vec!["bus".into(), star.clone(), "1 kV".into()],
-        Some(format!(
-            "star point of three-winding transformer {base}{}",
-            if all_out { ", out of service" } else { "" }
-        )),
-        !all_out,
-    );
-    for (k, xf) in xfs.iter().enumerate() {
-        let name = names.take(format!("T{base}_W{}", k + 1), t.span, diags);
-        let off = if winding_out(k) {
-            Some("out of service".to_string())
-        } else if isolated(t.buses[k]) {
-            Some(format!("out of service: bus B{} is isolated", t.buses[k]))
-        } else {
-            None
-        };
-        let comment =
-            format!("winding {} of {note}{}", k + 1, off.as_deref().map(|o| format!(", {o}")).unwrap_or_default());
-        // The star impedances are differences of the pairs' and can come out exactly 0.
-        let xf = zero_guard(*xf, &name, &format!("winding {}'s star impedance is 0", k + 1), t, sbase, diags);
-        table.push(xfmr_cells(&name, t.buses[k], &star, &xf), Some(comment), off.is_none() && !all_out);
-    }
-}
-
 fn zero_guard(mut xf: Xfmr, name: &str, what: &str, t: &Transformer, sbase: f64, diags: &mut Vec<Diag>) -> Xfmr {
     if xf.r == 0.0 && xf.x == 0.0 {
         xf.x = 1e-4 * xf.rating / sbase;
@@ -962,26 +1097,11 @@ fn wrap(items: &[String], indent: &str, width: usize) -> Vec<String> {
     lines
 }
 
-fn generator_text(
-    g: &Generator,
-    index: usize,
-    name: &str,
-    off: Option<&str>,
-    inp: &Inputs<'_>,
-    counts: &mut Counts,
-    zsorce: &mut Vec<Zsorce>,
-) -> String {
-    let mut out = String::new();
-    let mut comment = format!("RAW id '{}'", comment_text(&g.id));
-    if let Some(o) = off {
-        comment.push_str(", ");
-        comment.push_str(o);
-    }
-    let _ = writeln!(out, "generator {name} at {} {{  # {comment}", bus_name(g.bus));
-    let blocks: Vec<&super::dyr::Block> = inp.dynamics.blocks.iter().filter(|b| b.generator == index).collect();
-    // GENROU and GENSAL need ZSORCE's X = X''d.
+/// The source reactance xs: ZX, unless a GENROU or GENSAL among `blocks` has another X''d,
+/// which PSS/E's ZSORCE must equal for them; then X''d, noted in `zsorce` for the warning.
+fn source_reactance(g: &Generator, name: &str, blocks: &[&Block], zsorce: &mut Vec<Zsorce>) -> f64 {
     let mut xs = g.zx;
-    for b in &blocks {
+    for b in blocks {
         if (b.model == "genrou" || b.model == "gensal")
             && let Some(k) = b.params.iter().position(|p| p.name == "Xd''")
         {
@@ -993,6 +1113,11 @@ fn generator_text(
             }
         }
     }
+    xs
+}
+
+/// The generator's own statements: rating, source impedance, reactive and active limits.
+fn machine_table(g: &Generator, xs: f64) -> Table {
     let mut t = Table::default();
     t.push(vec!["rating".into(), format!("{} MVA", num(g.mbase))], None, true);
     t.push(vec!["rs".into(), format!("{} pu", num(g.zr)), "xs".into(), format!("{} pu", num(xs))], None, true);
@@ -1002,55 +1127,95 @@ fn generator_text(
         true,
     );
     t.push(vec!["pmax".into(), format!("{} MW", num(g.pt)), "pmin".into(), format!("{} MW", num(g.pb))], None, true);
-    t.render(&mut out, "    ");
-    let mut ordered = blocks.clone();
-    ordered.sort_by_key(|b| match b.kind {
-        crate::syntax::ast::ComponentKind::Machine => 0,
-        crate::syntax::ast::ComponentKind::Exciter => 1,
-        crate::syntax::ast::ComponentKind::Governor => 2,
-    });
-    for b in ordered {
-        if off.is_none() {
-            counts.blocks += 1;
-        }
-        let items: Vec<String> = b
-            .params
-            .iter()
-            .zip(&b.values)
-            .map(|(p, v)| {
-                if p.dim.bare_ok() {
-                    format!("{} {}", p.name, num(*v))
-                } else {
-                    format!("{} {} {}", p.name, num(*v), p.dim.units()[0])
-                }
-            })
-            .collect();
-        let icons = if b.icons.is_empty() {
-            String::new()
-        } else {
-            format!("  # {}", b.icons.iter().map(|(n, v)| format!("{n} {}", num(*v))).collect::<Vec<_>>().join("  "))
-        };
-        let head = format!("    {} {} {{", b.kind.keyword(), b.model);
-        let one = format!("{head} {} }}{icons}", items.join("  "));
-        if one.len() <= 116 {
-            out.push_str(&one);
-            out.push('\n');
-        } else {
-            let _ = writeln!(out, "{head}{icons}");
-            for l in wrap(&items, "        ", 116) {
-                let _ = writeln!(out, "        {l}");
+    t
+}
+
+/// A block of a generator: on one line if it fits in 116 characters, else its parameters
+/// wrapped inside the braces. Leading ICONs follow as a comment.
+fn block_text(b: &Block) -> String {
+    let items: Vec<String> = b
+        .params
+        .iter()
+        .zip(&b.values)
+        .map(|(p, v)| {
+            if p.dim.bare_ok() {
+                format!("{} {}", p.name, num(*v))
+            } else {
+                format!("{} {} {}", p.name, num(*v), p.dim.units()[0])
             }
-            out.push_str("    }\n");
-        }
+        })
+        .collect();
+    let icons = if b.icons.is_empty() {
+        String::new()
+    } else {
+        format!("  # {}", b.icons.iter().map(|(n, v)| format!("{n} {}", num(*v))).collect::<Vec<_>>().join("  "))
+    };
+    let head = format!("    {} {} {{", b.kind.keyword(), b.model);
+    let one = format!("{head} {} }}{icons}", items.join("  "));
+    if one.len() <= 116 {
+        return one + "\n";
     }
-    for u in inp.dynamics.unconverted.iter().filter(|u| u.generator == Some(index)) {
-        let _ = writeln!(out, "    # {} (DYR line {}), not converted:", u.model, u.line);
-        for l in &u.text {
-            let _ = writeln!(out, "    #     {}", comment_text(l));
-        }
+    let mut out = format!("{head}{icons}\n");
+    for l in wrap(&items, "        ", 116) {
+        let _ = writeln!(out, "        {l}");
     }
-    out.push_str("}\n");
+    out.push_str("    }\n");
     out
+}
+
+/// One warning for the generators in service with step-up transformer data, at the first.
+fn stepup_warning(stepup: &[Span], diags: &mut Vec<Diag>) {
+    let Some(first) = stepup.first() else { return };
+    diags.push(
+        Diag::warning(
+            "freqstudy::import_stepup_ignored",
+            format!(
+                "{} generator record(s) carry step-up transformer data (RT, XT, GTAP); it is not converted",
+                stepup.len()
+            ),
+        )
+        .label(*first, "the first of them")
+        .help("model the step-up transformer as a transformer record if it matters for the study"),
+    );
+}
+
+/// One warning for the generators whose xs is written as X''d instead of ZX, listing the first six.
+fn zsorce_warning(zsorce: &[Zsorce], diags: &mut Vec<Diag>) {
+    let Some(first) = zsorce.first() else { return };
+    let list: Vec<String> =
+        zsorce.iter().take(6).map(|z| format!("{} (ZX {}, X''d {})", z.name, num(z.zx), num(z.xdpp))).collect();
+    let more = if zsorce.len() > 6 { format!(" and {} more", zsorce.len() - 6) } else { String::new() };
+    diags.push(
+        Diag::warning(
+            "freqstudy::import_zsorce_adjusted",
+            format!(
+                "{} generator(s) have a source reactance ZX other than X''d of their GENROU/GENSAL; xs is written as X''d",
+                zsorce.len()
+            ),
+        )
+        .label(first.gen_span, format!("{}: ZX = {}", first.name, num(first.zx)))
+        .label(first.xdpp_span, format!("X''d = {}", num(first.xdpp)))
+        .help(format!(
+            "PSS/E requires ZSORCE = R_a + jX''d for GENROU and GENSAL, and so does the study: {}{more}",
+            list.join(", ")
+        )),
+    );
+}
+
+/// One warning for the generators in service regulating a remote bus, at the first.
+fn remote_warning(remote: &[Span], diags: &mut Vec<Diag>) {
+    let Some(first) = remote.first() else { return };
+    diags.push(
+        Diag::warning(
+            "freqstudy::import_remote_regulation",
+            format!(
+                "{} generator(s) regulate a remote bus (IREG); the study holds their own terminal voltage",
+                remote.len()
+            ),
+        )
+        .label(*first, "the first of them")
+        .help("the dispatch's v is the generator's VS, applied at its own bus"),
+    );
 }
 
 /// Warnings for the sections left out.
