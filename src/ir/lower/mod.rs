@@ -677,19 +677,7 @@ impl Lowerer {
         if !unit_ok {
             return None;
         }
-        let study = Study {
-            name: s.name.node.clone(),
-            end,
-            step,
-            channels,
-            cases,
-            plots,
-            expects: Vec::new(),
-            tolerances: Vec::new(),
-            span: s.span,
-            in_root,
-        };
-        Some(self.with_checks(study, &checks))
+        Some(self.with_checks(Study::lowered(s, in_root, (end, step), (channels, cases, plots)), &checks))
     }
 
     fn one<'a, T: HasSpan>(&mut self, items: &[&'a T], s: &ast::StudyDecl, what: &str, example: &str) -> Option<&'a T> {
@@ -1358,6 +1346,30 @@ fn builtin_list() -> String {
         .map(|b| format!("{}({})", b.name, b.args.iter().map(|a| a.0).collect::<Vec<_>>().join(", ")))
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+impl Study {
+    /// A study from its lowered parts, isolated or network; its checks come after
+    /// ([`Lowerer::with_checks`]).
+    fn lowered(
+        s: &ast::StudyDecl,
+        in_root: bool,
+        (end, step): (f64, f64),
+        (channels, cases, plots): (Vec<Channel>, Vec<Case>, Vec<Plot>),
+    ) -> Study {
+        Study {
+            name: s.name.node.clone(),
+            end,
+            step,
+            channels,
+            cases,
+            plots,
+            expects: Vec::new(),
+            tolerances: Vec::new(),
+            span: s.span,
+            in_root,
+        }
+    }
 }
 
 trait HasSpan {

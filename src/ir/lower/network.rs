@@ -345,19 +345,7 @@ impl Lowerer {
         let cases = self.network_cases(&cases, s, &base, &base_events, ctx, end);
         let plots = self.plots(&plots, &channels, &cases, end);
         let (end, step) = (end_known?, step?);
-        let study = Study {
-            name: s.name.node.clone(),
-            end,
-            step,
-            channels,
-            cases,
-            plots,
-            expects: Vec::new(),
-            tolerances: Vec::new(),
-            span: s.span,
-            in_root,
-        };
-        Some(self.with_checks(study, &checks))
+        Some(self.with_checks(Study::lowered(s, in_root, (end, step), (channels, cases, plots)), &checks))
     }
 
     /// `loads constant impedance|current|power`.
