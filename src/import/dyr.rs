@@ -7,37 +7,34 @@ use super::lex::{self, Field, parse_f64, parse_i64};
 use super::plural;
 use super::raw::RawCase;
 use crate::diagnostic::Diag;
-use crate::ir::catalog::{ALL_PARAMS, ParamSpec};
+use crate::models::registry;
+use crate::models::spec::{Kind, ModelSpec, ParamSpec};
 use crate::source::{FileId, Span};
-use crate::syntax::ast::ComponentKind;
 
-/// The DYR models the importer converts: (DYR name, catalogue name, leading integer values
-/// before the catalogue's parameters).
-pub(crate) const SUPPORTED: &[(&str, &str, usize)] = &[
-    ("GENCLS", "gencls", 0),
-    ("GENROU", "genrou", 0),
-    ("GENSAL", "gensal", 0),
-    ("SEXS", "sexs", 0),
-    ("IEEET1", "ieeet1", 0),
-    ("ESAC1A", "esac1a", 0),
-    ("EXDC2", "exdc2", 0),
-    ("IEEEX1", "ieeex1", 0),
-    ("TGOV1", "tgov1", 0),
-    // IEEEG1's record starts with two ICONs, JBUS and M (the low-pressure unit of a
-    // cross-compound set), before its 20 CONs.
-    ("IEEEG1", "ieeeg1", 2),
-    ("GAST", "gast", 0),
-    ("IEESGO", "ieesgo", 0),
-    ("HYGOV", "hygov", 0),
-    ("DEGOV", "degov", 0),
-];
+/// The DYR models the importer converts, machines first, then exciters, then governors
+/// (registry order within each kind).
+pub(crate) fn supported() -> impl Iterator<Item = &'static ModelSpec> {
+    [Kind::Machine, Kind::Exciter, Kind::Governor]
+        .into_iter()
+        .flat_map(|k| registry::MODELS.iter().copied().filter(move |m| m.kind == k && !m.dyr.is_empty()))
+}
+
+/// The converted model a DYR record names (exact upper-case name, as PSS/E writes them).
+fn supported_model(dyr_name: &str) -> Option<&'static ModelSpec> {
+    supported().find(|m| m.dyr.contains(&dyr_name))
+}
+
+/// The DYR names of the converted models, for messages.
+fn supported_names() -> String {
+    supported().flat_map(|m| m.dyr.iter().copied()).collect::<Vec<_>>().join(", ")
+}
 
 /// One converted DYR record.
 #[derive(Debug, Clone)]
 pub(crate) struct Block {
     /// Index into the RAW generators.
     pub generator: usize,
-    pub kind: ComponentKind,
+    pub kind: Kind,
     /// Catalogue name (`genrou`).
     pub model: &'static str,
     pub params: &'static [ParamSpec],
@@ -130,9 +127,9 @@ fn starts_a_record(fields: &[Field<'_>]) -> bool {
         return true;
     }
     let number = !first.quoted && parse_f64(first.text).is_some();
-    fields
-        .get(1)
-        .is_some_and(|m| m.quoted && (number || SUPPORTED.iter().any(|s| s.0.eq_ignore_ascii_case(m.trimmed()))))
+    fields.get(1).is_some_and(|m| {
+        m.quoted && (number || supported().any(|s| s.dyr.iter().any(|d| d.eq_ignore_ascii_case(m.trimmed()))))
+    })
 }
 
 /// The bus number a record starts with.
@@ -308,7 +305,7 @@ impl Reader<'_> {
             Ok(h) => h,
             Err(d) => return diags.push(d),
         };
-        let Some(&supported) = SUPPORTED.iter().find(|s| s.0 == head.model) else {
+        let Some(supported) = supported_model(&head.model) else {
             diags.push(self.unsupported_diag(&head));
             dynamics.unconverted.push(self.unconverted(rec, head));
             return;
@@ -356,7 +353,7 @@ impl Reader<'_> {
         };
         d.label(head.model_field.span, format!("{model} is not among the converted models")).help(format!(
             "the importer converts {}; with `--skip-unsupported` the record becomes a comment and the generator runs without it",
-            SUPPORTED.iter().map(|s| s.0).collect::<Vec<_>>().join(", ")
+            supported_names()
         ))
     }
 
@@ -377,13 +374,12 @@ impl Reader<'_> {
         &self,
         rec: &Record<'_>,
         head: &Head<'_>,
-        (dyr_name, name, icons): (&str, &'static str, usize),
+        model: &'static ModelSpec,
         blocks: &[Block],
     ) -> Result<Block, Diag> {
         let Some(id_field) = head.id_field else { return Err(short(rec, "a machine id")) };
-        let Some(&(_, kind, params)) = ALL_PARAMS.iter().find(|p| p.0 == name) else {
-            return Err(Diag::error("freqstudy::internal", format!("the catalogue has no parameter table for {name}")));
-        };
+        let (dyr_name, name, icons, kind, params) =
+            (head.model.as_str(), model.name, model.dyr_icons, model.kind, model.params);
         let values = &rec.fields[3..];
         if values.len() != icons + params.len() {
             return Err(count_error(rec, dyr_name, head.line, icons, params));
@@ -432,7 +428,7 @@ impl Reader<'_> {
 }
 
 /// A second block of a kind (machine, exciter, governor) for one generator.
-fn duplicate_block(head: &Head<'_>, dyr_name: &str, kind: ComponentKind, other: &Block) -> Diag {
+fn duplicate_block(head: &Head<'_>, dyr_name: &str, kind: Kind, other: &Block) -> Diag {
     let Head { bus, id, line, .. } = head;
     Diag::error(
         "freqstudy::import_dyr_duplicate_block",

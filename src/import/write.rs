@@ -7,8 +7,8 @@ use super::dyr::{Block, Dynamics, Unconverted};
 use super::raw::{Branch, FixedShunt, Generator, Load, RawCase, Section, SwitchedShunt, Transformer};
 use super::{ImportOptions, LoadConversion, plural};
 use crate::diagnostic::Diag;
+use crate::models::spec::Kind;
 use crate::source::Span;
-use crate::syntax::ast::ComponentKind;
 use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
 
@@ -711,9 +711,9 @@ impl<'a> Writer<'a> {
         let xs = source_reactance(g, name, &blocks, zsorce);
         machine_table(g, xs).render(&mut out, "    ");
         blocks.sort_by_key(|b| match b.kind {
-            ComponentKind::Machine => 0,
-            ComponentKind::Exciter => 1,
-            ComponentKind::Governor => 2,
+            Kind::Machine => 0,
+            Kind::Exciter => 1,
+            Kind::Governor => 2,
         });
         for b in blocks {
             if off.is_none() {
@@ -1102,8 +1102,8 @@ fn wrap(items: &[String], indent: &str, width: usize) -> Vec<String> {
 fn source_reactance(g: &Generator, name: &str, blocks: &[&Block], zsorce: &mut Vec<Zsorce>) -> f64 {
     let mut xs = g.zx;
     for b in blocks {
-        if (b.model == "genrou" || b.model == "gensal")
-            && let Some(k) = b.params.iter().position(|p| p.name == "Xd''")
+        if let Some(x) = crate::models::registry::by_name(b.model).and_then(|m| m.source_reactance)
+            && let Some(k) = b.params.iter().position(|p| p.name == x)
         {
             let xdpp = b.values[k];
             if (xdpp - g.zx).abs() > 1e-9 * xdpp.abs().max(1.0) {

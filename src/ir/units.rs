@@ -3,32 +3,8 @@
 
 use crate::diagnostic::{Diag, did_you_mean};
 use crate::syntax::ast::Quantity;
-use serde::Serialize;
 
-/// What a number measures, and so which units it accepts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum Dim {
-    /// A time: `s`, `ms`. A unit is required.
-    Time,
-    /// A dimensionless per-unit ratio (droop, gain, gate): bare, `pu` or `%`.
-    PerUnit,
-    /// A rate in pu per second (gate velocity): `pu/s`, `%/s`. A unit is required.
-    Rate,
-    /// Active power on the device's rating: `pu`, `%` or `MW` (divided by the rating in MVA).
-    Power,
-    /// Apparent power: `MVA`.
-    ApparentPower,
-    /// Frequency: `Hz`.
-    Frequency,
-    /// A gain per second (a servo gain): `/s`.
-    InverseTime,
-    /// Reactive power: `Mvar` (divided by the base in MVA) or `pu`.
-    ReactivePower,
-    /// A nominal voltage: `kV`.
-    Voltage,
-    /// An angle: `deg`, `rad` (stored in radians).
-    Angle,
-}
+pub use crate::models::spec::Dim;
 
 /// Every unit the language knows, for "did you mean" help.
 pub const KNOWN_UNITS: &[&str] =

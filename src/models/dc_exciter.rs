@@ -45,68 +45,39 @@ use super::machine::Saturation;
 use super::nonwindup::Limit;
 use super::{Scalar, c};
 
-/// EXDC2 and IEEEX1 parameters, PSS/E DYR order (`ir::catalog::EXDC2_PARAMS`), on the
-/// machine's base.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Exdc2Params {
-    /// Transducer time constant TR (0: bypassed), s.
-    pub tr: f64,
-    /// Regulator gain KA (> 0).
-    pub ka: f64,
-    /// Regulator time constant TA (0: bypassed), s.
-    pub ta: f64,
-    /// Lead–lag lag TB (0: bypassed), s.
-    pub tb: f64,
-    /// Lead–lag lead TC (0 when TB = 0), s.
-    pub tc: f64,
-    /// Maximum regulator output VRMAX (times VT with VT-scaled limits), pu.
-    pub vrmax: f64,
-    /// Minimum regulator output VRMIN (times VT with VT-scaled limits), pu.
-    pub vrmin: f64,
-    /// Exciter constant KE (< 0: self-excited).
-    pub ke: f64,
-    /// Exciter time constant TE (> 0), s.
-    pub te: f64,
-    /// Rate feedback gain KF.
-    pub kf: f64,
-    /// Rate feedback time constant TF1 (> 0), s.
-    pub tf1: f64,
-    /// SWITCH, unused (PSS/E).
-    pub switch: f64,
-    /// First saturation point E1, pu.
-    pub e1: f64,
-    /// Saturation factor at E1, SE(E1).
-    pub se1: f64,
-    /// Second saturation point E2, pu.
-    pub e2: f64,
-    /// Saturation factor at E2, SE(E2).
-    pub se2: f64,
+crate::params! {
+    /// EXDC2 and IEEEX1 parameters, PSS/E DYR order, on the
+    /// machine's base.
+    pub struct Exdc2Params {
+        tr: "TR", Time, NonNegative, "voltage transducer time constant";
+        ka: "KA", PerUnit, Positive, "regulator gain";
+        ta: "TA", Time, NonNegative, "regulator time constant";
+        tb: "TB", Time, NonNegative, "lag time constant";
+        tc: "TC", Time, NonNegative, "lead time constant";
+        vrmax: "VRMAX", PerUnit, Any, "maximum regulator output";
+        vrmin: "VRMIN", PerUnit, Any, "minimum regulator output";
+        ke: "KE", PerUnit, Any, "exciter constant";
+        te: "TE", Time, Positive, "exciter time constant";
+        kf: "KF", PerUnit, NonNegative, "rate feedback gain";
+        tf1: "TF1", Time, Positive, "rate feedback time constant";
+        switch: "SWITCH", PerUnit, Any, "unused (PSS/E)";
+        e1: "E1", PerUnit, NonNegative, "first saturation point";
+        se1: "SE1", PerUnit, NonNegative, "saturation at E1";
+        e2: "E2", PerUnit, NonNegative, "second saturation point";
+        se2: "SE2", PerUnit, NonNegative, "saturation at E2";
+    }
 }
 
 /// Number of EXDC2/IEEEX1 catalogue parameters.
 const N_PARAMS: usize = 16;
 
 impl Exdc2Params {
-    /// From values in catalogue order (`ir::catalog::EXDC2_PARAMS`).
-    pub fn from_slice(v: &[f64]) -> Option<Self> {
-        let &[tr, ka, ta, tb, tc, vrmax, vrmin, ke, te, kf, tf1, switch, e1, se1, e2, se2] = v else {
-            return None;
-        };
-        Some(Exdc2Params { tr, ka, ta, tb, tc, vrmax, vrmin, ke, te, kf, tf1, switch, e1, se1, e2, se2 })
-    }
-
-    /// The values in catalogue order.
-    pub fn to_array(&self) -> [f64; N_PARAMS] {
-        let p = self;
-        [p.tr, p.ka, p.ta, p.tb, p.tc, p.vrmax, p.vrmin, p.ke, p.te, p.kf, p.tf1, p.switch, p.e1, p.se1, p.e2, p.se2]
-    }
-
     fn saturation(&self) -> Result<Saturation, ExciterInitError> {
         saturation_through(self.e1, self.se1, self.e2, self.se2)
     }
 }
 
-/// Index of `V_ref` in [`DcExciter::set`]: right after the 16 EXDC2 catalogue parameters.
+/// Index of `V_ref` in [`DcExciter::set`]: right after the EXDC2 parameters.
 pub const VREF: usize = N_PARAMS;
 
 /// Catalogue indices (EXDC2 order) the core treats specially.

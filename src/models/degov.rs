@@ -31,41 +31,50 @@
 
 use super::bypass::{self, lag};
 use super::nonwindup::Limit;
-use super::{DeadTime, Model, Scalar, c};
+use super::spec::{self, Build, GovernorStart, InitError, Kind, Limits, ModelSpec, Started, Values};
+use super::{DeadTime, Device, Model, Scalar, c};
 
-/// DEGOV parameters, PSS/E DYR order (`ir::catalog::DEGOV_PARAMS`), on the unit's rating.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DegovParams {
-    /// Control box time constant T1 (0: box bypassed), s.
-    pub t1: f64,
-    /// Control box time constant T2 (0: first order), s.
-    pub t2: f64,
-    /// Control box lead T3, s.
-    pub t3: f64,
-    /// Actuator gain K (> 0).
-    pub k: f64,
-    /// Actuator lead T4, s.
-    pub t4: f64,
-    /// Actuator lag T5 (0: lead–lag bypassed), s.
-    pub t5: f64,
-    /// Actuator lag T6 (> 0), s.
-    pub t6: f64,
-    /// Engine dead time TD (0: none), s.
-    pub td: f64,
-    /// Maximum actuator output TMAX, pu torque.
-    pub tmax: f64,
-    /// Minimum actuator output TMIN, pu torque.
-    pub tmin: f64,
+crate::params! {
+    /// DEGOV parameters, PSS/E DYR order, on the unit's rating.
+    pub struct DegovParams {
+        t1: "T1", Time, NonNegative, "control box time constant (0: box bypassed)";
+        t2: "T2", Time, NonNegative, "control box time constant (0: first order)";
+        t3: "T3", Time, NonNegative, "control box lead";
+        k: "K", PerUnit, Positive, "actuator gain";
+        t4: "T4", Time, NonNegative, "actuator lead";
+        t5: "T5", Time, NonNegative, "actuator lag (0: lead–lag bypassed)";
+        t6: "T6", Time, NonNegative, "actuator output lag (0: bypassed, the output a clamp)";
+        td: "TD", Time, NonNegative, "engine dead time (0, or at least the step)";
+        tmax: "TMAX", PerUnit, Any, "maximum actuator output (torque)";
+        tmin: "TMIN", PerUnit, Any, "minimum actuator output (torque)";
+    }
 }
 
-impl DegovParams {
-    /// From values in catalogue order (`ir::catalog::DEGOV_PARAMS`).
-    pub fn from_slice(v: &[f64]) -> Option<Self> {
-        let &[t1, t2, t3, k, t4, t5, t6, td, tmax, tmin] = v else {
-            return None;
-        };
-        Some(DegovParams { t1, t2, t3, k, t4, t5, t6, td, tmax, tmin })
-    }
+/// The declaration (models/spec.rs).
+pub const SPEC: ModelSpec = ModelSpec {
+    name: "degov",
+    dyr: &["DEGOV"],
+    dyr_icons: 0,
+    kind: Kind::Governor,
+    params: DegovParams::SPECS,
+    optional: &[],
+    one_of: None,
+    limits: &[Limits { lo: "TMIN", hi: "TMAX", zero_hi_computed: false }],
+    variables: &["xa", "xb", "xi", "xl", "y2", "Pm"],
+    channels: &[],
+    source_reactance: None,
+    reference: Some("nref"),
+    doc: "docs/models.md, DEGOV",
+    build: Build::Governor(build),
+};
+const _: () = spec::check(&SPEC);
+
+fn build(values: Values<'_>, at: GovernorStart) -> Result<Started, InitError> {
+    let p = DegovParams::from_slice(&spec::required(values, SPEC.name)?)
+        .ok_or_else(|| InitError::Internal("DEGOV parameter count".into()))?;
+    let (gov, own) =
+        Degov::init(p, at.pm0).map_err(|e| InitError::OutsideLimits { param: e.param(), reason: e.to_string() })?;
+    Ok(Started { device: Device::Degov(gov), own, note: String::new() })
 }
 
 /// Why a DEGOV cannot start at the requested power.
@@ -114,9 +123,9 @@ impl DegovInitError {
 
 /// Index of the speed reference `n_ref` in [`Model::set`]: right after the 10 catalogue
 /// parameters.
-pub const NREF: usize = 10;
+pub const NREF: usize = DegovParams::COUNT;
 /// Index of the delayed torque `τ = y2(t − TD)`, which the solver sets (dead time only).
-pub const TAU: usize = 11;
+pub const TAU: usize = NREF + 1;
 
 /// A DEGOV instance.
 #[derive(Debug, Clone)]
@@ -163,11 +172,11 @@ const PM_EQ: &str = "0 = Pm − τ·(1 + Δω), τ = y2(t − TD) (dead time, to
 /// Local layout of the own variables for one set of bypassed states.
 type Layout = bypass::Layout<N, { N + 1 }>;
 
-const SPEC: bypass::Spec<N> =
+const BLOCKS: bypass::Spec<N> =
     bypass::Spec { names: NAMES, state_eq: STATE_EQ, bypass_eq: BYPASS_EQ, fixed: &[("Pm", PM_EQ)] };
 
 /// Every layout, indexed by the bypass mask.
-static LAYOUTS: [Layout; 1 << N] = bypass::all::<N, { N + 1 }, { 1 << N }>(&SPEC);
+static LAYOUTS: [Layout; 1 << N] = bypass::all::<N, { N + 1 }, { 1 << N }>(&BLOCKS);
 
 impl Degov {
     /// Initialises for mechanical power `pm0` at `Δω = 0` (models.md §3.1, "Initialisation"):
@@ -341,42 +350,20 @@ impl Model for Degov {
         if (bypassable && (old == 0.0) != (value == 0.0)) || lead_without_lag || (param == 7 && value != old) {
             return false;
         }
-        let p = &mut self.p;
-        let slot = match param {
-            0 => &mut p.t1,
-            1 => &mut p.t2,
-            2 => &mut p.t3,
-            3 => &mut p.k,
-            4 => &mut p.t4,
-            5 => &mut p.t5,
-            6 => &mut p.t6,
-            7 => &mut p.td,
-            8 => &mut p.tmax,
-            9 => &mut p.tmin,
-            TAU => &mut self.tau,
-            _ => &mut self.nref,
-        };
-        *slot = value;
+        match param {
+            TAU => self.tau = value,
+            _ if self.p.set(param, value) => {}
+            _ => self.nref = value,
+        }
         true
     }
 
     fn get(&self, param: usize) -> Option<f64> {
-        let p = &self.p;
-        Some(match param {
-            0 => p.t1,
-            1 => p.t2,
-            2 => p.t3,
-            3 => p.k,
-            4 => p.t4,
-            5 => p.t5,
-            6 => p.t6,
-            7 => p.td,
-            8 => p.tmax,
-            9 => p.tmin,
-            NREF => self.nref,
-            TAU => self.tau,
-            _ => return None,
-        })
+        match param {
+            NREF => Some(self.nref),
+            TAU => Some(self.tau),
+            _ => self.p.get(param),
+        }
     }
 
     fn dead_time(&self) -> Option<DeadTime> {
@@ -442,7 +429,7 @@ mod tests {
         let p = reference();
         assert_eq!((p.k, p.t4, p.t5, p.t6, p.tmax, p.tmin), (18.0, 12.0, 5.0, 0.2, 2.0, -0.1));
         assert!(DegovParams::from_slice(&[0.0; 9]).is_none());
-        assert_eq!(crate::ir::catalog::DEGOV_PARAMS.len(), NREF);
+        assert_eq!(SPEC.params.len(), NREF);
     }
 
     #[test]

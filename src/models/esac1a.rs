@@ -36,69 +36,35 @@ use super::bypass::{self, lag};
 use super::exciter::{ExciterInitError, lead_lag, saturation_through};
 use super::machine::Saturation;
 use super::nonwindup::Limit;
-use super::{Model, Scalar, c};
+use super::spec::{self, Build, ExciterStart, InitError, Kind, Limits, ModelSpec, Started, Values};
+use super::{Device, Model, Scalar, c};
 
-/// ESAC1A parameters, PSS/E DYR order (`ir::catalog::ESAC1A_PARAMS`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Esac1aParams {
-    /// Voltage transducer time constant TR (0: bypassed), s.
-    pub tr: f64,
-    /// Regulator lag TB (0: lead–lag bypassed), s.
-    pub tb: f64,
-    /// Regulator lead TC, s.
-    pub tc: f64,
-    /// Regulator gain KA.
-    pub ka: f64,
-    /// Regulator time constant TA (0: a static gain), s.
-    pub ta: f64,
-    /// Maximum regulator output VAMAX, pu.
-    pub vamax: f64,
-    /// Minimum regulator output VAMIN, pu.
-    pub vamin: f64,
-    /// Alternator field time constant TE (> 0), s.
-    pub te: f64,
-    /// Rate feedback gain KF.
-    pub kf: f64,
-    /// Rate feedback time constant TF (> 0), s.
-    pub tf: f64,
-    /// Rectifier loading factor KC.
-    pub kc: f64,
-    /// Demagnetising factor KD.
-    pub kd: f64,
-    /// Exciter field constant KE.
-    pub ke: f64,
-    /// First saturation point E1, pu.
-    pub e1: f64,
-    /// Saturation SE(E1).
-    pub se1: f64,
-    /// Second saturation point E2, pu.
-    pub e2: f64,
-    /// Saturation SE(E2).
-    pub se2: f64,
-    /// Maximum exciter field voltage VRMAX, pu.
-    pub vrmax: f64,
-    /// Minimum exciter field voltage VRMIN, pu.
-    pub vrmin: f64,
+crate::params! {
+    /// ESAC1A parameters, PSS/E DYR order.
+    pub struct Esac1aParams {
+        tr: "TR", Time, NonNegative, "voltage transducer time constant";
+        tb: "TB", Time, NonNegative, "regulator lag time constant";
+        tc: "TC", Time, NonNegative, "regulator lead time constant";
+        ka: "KA", PerUnit, Positive, "regulator gain";
+        ta: "TA", Time, NonNegative, "regulator time constant";
+        vamax: "VAMAX", PerUnit, Any, "maximum regulator output";
+        vamin: "VAMIN", PerUnit, Any, "minimum regulator output";
+        te: "TE", Time, Positive, "alternator field time constant";
+        kf: "KF", PerUnit, NonNegative, "rate feedback gain";
+        tf: "TF", Time, Positive, "rate feedback time constant";
+        kc: "KC", PerUnit, NonNegative, "rectifier loading factor";
+        kd: "KD", PerUnit, NonNegative, "demagnetising factor";
+        ke: "KE", PerUnit, Any, "exciter field constant";
+        e1: "E1", PerUnit, NonNegative, "first saturation point";
+        se1: "SE1", PerUnit, NonNegative, "saturation at E1";
+        e2: "E2", PerUnit, NonNegative, "second saturation point";
+        se2: "SE2", PerUnit, NonNegative, "saturation at E2";
+        vrmax: "VRMAX", PerUnit, Any, "maximum exciter field voltage";
+        vrmin: "VRMIN", PerUnit, Any, "minimum exciter field voltage";
+    }
 }
 
 impl Esac1aParams {
-    /// From values in catalogue order (`ir::catalog::ESAC1A_PARAMS`).
-    pub fn from_slice(v: &[f64]) -> Option<Self> {
-        let &[tr, tb, tc, ka, ta, vamax, vamin, te, kf, tf, kc, kd, ke, e1, se1, e2, se2, vrmax, vrmin] = v else {
-            return None;
-        };
-        Some(Esac1aParams { tr, tb, tc, ka, ta, vamax, vamin, te, kf, tf, kc, kd, ke, e1, se1, e2, se2, vrmax, vrmin })
-    }
-
-    /// The values in catalogue order (the inverse of [`Esac1aParams::from_slice`]).
-    pub fn to_array(&self) -> [f64; VREF] {
-        let p = self;
-        [
-            p.tr, p.tb, p.tc, p.ka, p.ta, p.vamax, p.vamin, p.te, p.kf, p.tf, p.kc, p.kd, p.ke, p.e1, p.se1, p.e2,
-            p.se2, p.vrmax, p.vrmin,
-        ]
-    }
-
     /// Time constant of each bypassable canonical variable (`Vm`, `xLL`, `VA`).
     fn bypassable(&self) -> [(usize, f64); 3] {
         [(VM, self.tr), (XLL, self.tb), (VA, self.ta)]
@@ -127,8 +93,38 @@ impl Esac1aParams {
     }
 }
 
-/// Index of `V_ref` in [`Model::set`]: right after the 19 catalogue parameters.
-pub const VREF: usize = 19;
+/// The declaration (models/spec.rs).
+pub const SPEC: ModelSpec = ModelSpec {
+    name: "esac1a",
+    dyr: &["ESAC1A"],
+    dyr_icons: 0,
+    kind: Kind::Exciter,
+    params: Esac1aParams::SPECS,
+    optional: &[],
+    one_of: None,
+    limits: &[
+        Limits { lo: "VAMIN", hi: "VAMAX", zero_hi_computed: false },
+        Limits { lo: "VRMIN", hi: "VRMAX", zero_hi_computed: false },
+    ],
+    variables: &["Vm", "xLL", "VA", "VE", "xF", "VFE", "Efd"],
+    channels: &[],
+    source_reactance: None,
+    reference: Some("Vref"),
+    doc: "docs/models.md, ESAC1A",
+    build: Build::Exciter(build),
+};
+const _: () = spec::check(&SPEC);
+
+fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
+    let p = Esac1aParams::from_slice(&spec::required(values, SPEC.name)?)
+        .ok_or_else(|| InitError::Internal("ESAC1A parameter count".into()))?;
+    let (m, own) = Esac1a::init(p, at.efd0, at.vt0, at.ifd0)?;
+    let device = Device::Esac1a(m);
+    Ok(Started { device, own, note: String::new() })
+}
+
+/// Index of `V_ref` in [`Model::set`]: right after the parameters.
+pub const VREF: usize = Esac1aParams::COUNT;
 
 /// Branch of the rectifier regulation `FEX(I_N)` (models.md §5.3), `I_N = KC·ifd/VE`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -334,10 +330,10 @@ const FIXED: &[(&str, &str)] = &[
 /// Local layout of the own variables for one set of bypassed blocks.
 type Layout = bypass::Layout<N, L>;
 
-const SPEC: bypass::Spec<N> = bypass::Spec { names: NAMES, state_eq: STATE_EQ, bypass_eq: BYPASS_EQ, fixed: FIXED };
+const BLOCKS: bypass::Spec<N> = bypass::Spec { names: NAMES, state_eq: STATE_EQ, bypass_eq: BYPASS_EQ, fixed: FIXED };
 
 /// Every layout, indexed by the bypass mask (only `Vm`, `xLL`, `VA` are ever bypassed).
-static LAYOUTS: [Layout; 1 << N] = bypass::all::<N, L, { 1 << N }>(&SPEC);
+static LAYOUTS: [Layout; 1 << N] = bypass::all::<N, L, { 1 << N }>(&BLOCKS);
 
 /// An ESAC1A instance.
 #[derive(Debug, Clone)]
@@ -813,8 +809,8 @@ mod tests {
         let values: Vec<f64> = (0..19).map(|k| k as f64).collect();
         assert_eq!(Esac1aParams::from_slice(&values).map(|p| p.to_array().to_vec()), Some(values));
         assert!(Esac1aParams::from_slice(&[0.0; 18]).is_none());
-        assert_eq!(crate::ir::catalog::ESAC1A_PARAMS.len(), VREF);
-        let names: Vec<&str> = crate::ir::catalog::ESAC1A_PARAMS.iter().map(|s| s.name).collect();
+        assert_eq!(SPEC.params.len(), VREF);
+        let names: Vec<&str> = SPEC.params.iter().map(|s| s.name).collect();
         assert_eq!(names[..4], ["TR", "TB", "TC", "KA"]);
         assert_eq!(names[10..13], ["KC", "KD", "KE"]);
     }

@@ -41,6 +41,12 @@ impl ExciterInitError {
     }
 }
 
+impl From<ExciterInitError> for super::spec::InitError {
+    fn from(e: ExciterInitError) -> Self {
+        super::spec::InitError::OutsideLimits { param: e.param, reason: e.what }
+    }
+}
+
 /// The PSS/E quadratic saturation through `(E1, SE1)` and `(E2, SE2)` (models.md §4.3, general
 /// points): `Se(x) = B(x − A)²/x` for `x > A`. `E1·SE1 = 0` or `E2·SE2 = 0` means no saturation
 /// (PSS/E; fitting through a zero would give a large spurious curve, §5.4). `SE1` and `SE2`

@@ -20,12 +20,42 @@
 //! ANDES switches its saturation on when the output `ω·VP` (not `VP`) passes the knee, a change
 //! of order `Δω` in the switching point only.
 
+use super::Device;
 use super::dc_exciter::{DcExciter, dc_model};
 use super::exciter::ExciterInitError;
+use super::spec::{self, Build, Conventions, ExciterStart, InitError, Kind, Limits, ModelSpec, Started, Values};
 
 pub use super::dc_exciter::{DcLimits, DcVariant, Exdc2Params};
 
-/// Index of `V_ref` in [`super::Model::set`]: right after the 16 catalogue parameters.
+/// The declaration (models/spec.rs).
+pub const SPEC: ModelSpec = ModelSpec {
+    name: "exdc2",
+    dyr: &["EXDC2"],
+    dyr_icons: 0,
+    kind: Kind::Exciter,
+    params: Exdc2Params::SPECS,
+    optional: &[],
+    one_of: None,
+    limits: &[Limits { lo: "VRMIN", hi: "VRMAX", zero_hi_computed: true }],
+    variables: &["Vm", "xLL", "VR", "Efd", "xF", "VP"],
+    channels: &[],
+    source_reactance: None,
+    reference: Some("Vref"),
+    doc: "docs/models.md, EXDC2",
+    build: Build::Exciter(build),
+};
+const _: () = spec::check(&SPEC);
+
+fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
+    let p = Exdc2Params::from_slice(&spec::required(values, SPEC.name)?)
+        .ok_or_else(|| InitError::Internal("EXDC2 parameter count".into()))?;
+    let variant = if at.conventions == Conventions::Andes { ANDES } else { STANDARD };
+    let (m, own) = Exdc2::init(p, variant, at.efd0, at.vt0)?;
+    let device = Device::Exdc2(m);
+    Ok(Started { device, own, note: String::new() })
+}
+
+/// Index of `V_ref` in [`super::Model::set`]: right after the parameters.
 pub const VREF: usize = super::dc_exciter::VREF;
 
 /// models.md §5.4: limits `VRMIN·VT`, `VRMAX·VT`, no speed factor, PSS/E's special values.
@@ -96,7 +126,7 @@ mod tests {
             (0.83, 0.0754, 1.246, 0.0, 0.0, 0.0, 1.0, 1.0)
         );
         assert!(Exdc2Params::from_slice(&[0.0; 15]).is_none());
-        assert_eq!(crate::ir::catalog::EXDC2_PARAMS.len(), VREF);
+        assert_eq!(SPEC.params.len(), VREF);
     }
 
     #[test]

@@ -16,39 +16,49 @@
 //! steady state on the load limit `x3 = u = AT`, so `Pm` is capped at `AT − Dturb·Δω`. All time
 //! constants are positive (the catalogue refuses 0). `P_ref = Pm0` (power units).
 
-use super::{Model, Scalar, c};
+use super::spec::{self, Build, GovernorStart, InitError, Kind, Limits, ModelSpec, Started, Values};
+use super::{Device, Model, Scalar, c};
 
-/// GAST parameters, PSS/E DYR order (`ir::catalog::GAST_PARAMS`), on the unit's rating.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GastParams {
-    /// Droop R, pu.
-    pub r: f64,
-    /// Fuel valve time constant T1 (> 0), s.
-    pub t1: f64,
-    /// Fuel system time constant T2 (> 0), s.
-    pub t2: f64,
-    /// Load-limit time constant T3 (> 0), s.
-    pub t3: f64,
-    /// Ambient load limit AT, pu.
-    pub at: f64,
-    /// Load-limit gain KT.
-    pub kt: f64,
-    /// Maximum valve position VMAX, pu.
-    pub vmax: f64,
-    /// Minimum valve position VMIN, pu.
-    pub vmin: f64,
-    /// Turbine damping Dturb, pu.
-    pub dturb: f64,
+crate::params! {
+    /// GAST parameters, PSS/E DYR order, on the unit's rating.
+    pub struct GastParams {
+        r: "R", PerUnit, Positive, "droop";
+        t1: "T1", Time, Positive, "fuel valve time constant";
+        t2: "T2", Time, Positive, "fuel system time constant";
+        t3: "T3", Time, Positive, "load-limit time constant";
+        at: "AT", PerUnit, Any, "ambient load limit";
+        kt: "KT", PerUnit, NonNegative, "load-limit gain";
+        vmax: "VMAX", PerUnit, Any, "maximum valve position";
+        vmin: "VMIN", PerUnit, Any, "minimum valve position";
+        dturb: "Dturb", PerUnit, NonNegative, "turbine damping";
+    }
 }
 
-impl GastParams {
-    /// From values in catalogue order (`ir::catalog::GAST_PARAMS`).
-    pub fn from_slice(v: &[f64]) -> Option<Self> {
-        let &[r, t1, t2, t3, at, kt, vmax, vmin, dturb] = v else {
-            return None;
-        };
-        Some(GastParams { r, t1, t2, t3, at, kt, vmax, vmin, dturb })
-    }
+/// The declaration (models/spec.rs).
+pub const SPEC: ModelSpec = ModelSpec {
+    name: "gast",
+    dyr: &["GAST"],
+    dyr_icons: 0,
+    kind: Kind::Governor,
+    params: GastParams::SPECS,
+    optional: &[],
+    one_of: None,
+    limits: &[Limits { lo: "VMIN", hi: "VMAX", zero_hi_computed: false }],
+    variables: &["x1", "x2", "x3", "Pm"],
+    channels: &[],
+    source_reactance: None,
+    reference: Some("Pref"),
+    doc: "docs/models.md, GAST",
+    build: Build::Governor(build),
+};
+const _: () = spec::check(&SPEC);
+
+fn build(values: Values<'_>, at: GovernorStart) -> Result<Started, InitError> {
+    let p = GastParams::from_slice(&spec::required(values, SPEC.name)?)
+        .ok_or_else(|| InitError::Internal("GAST parameter count".into()))?;
+    let (gov, own) =
+        Gast::init(p, at.pm0).map_err(|e| InitError::OutsideLimits { param: e.param(), reason: e.to_string() })?;
+    Ok(Started { device: Device::Gast(gov), own, note: String::new() })
 }
 
 /// Where the valve `x1` is (non-windup limit, models.md §0.3).
@@ -93,8 +103,8 @@ impl GastInitError {
     }
 }
 
-/// Index of `P_ref` in [`Model::set`]: right after the 9 catalogue parameters.
-pub const PREF: usize = 9;
+/// Index of `P_ref` in [`Model::set`]: right after the parameters.
+pub const PREF: usize = GastParams::COUNT;
 
 /// A GAST instance.
 #[derive(Debug, Clone)]
@@ -204,39 +214,18 @@ impl Model for Gast {
     }
 
     fn set(&mut self, param: usize, value: f64) -> bool {
-        let p = &mut self.p;
-        let slot = match param {
-            0 => &mut p.r,
-            1 => &mut p.t1,
-            2 => &mut p.t2,
-            3 => &mut p.t3,
-            4 => &mut p.at,
-            5 => &mut p.kt,
-            6 => &mut p.vmax,
-            7 => &mut p.vmin,
-            8 => &mut p.dturb,
-            PREF => &mut self.pref,
-            _ => return false,
-        };
-        *slot = value;
+        match param {
+            PREF => self.pref = value,
+            _ => return self.p.set(param, value),
+        }
         true
     }
 
     fn get(&self, param: usize) -> Option<f64> {
-        let p = &self.p;
-        Some(match param {
-            0 => p.r,
-            1 => p.t1,
-            2 => p.t2,
-            3 => p.t3,
-            4 => p.at,
-            5 => p.kt,
-            6 => p.vmax,
-            7 => p.vmin,
-            8 => p.dturb,
-            PREF => self.pref,
-            _ => return None,
-        })
+        match param {
+            PREF => Some(self.pref),
+            _ => self.p.get(param),
+        }
     }
 }
 
@@ -280,7 +269,7 @@ mod tests {
             (0.05, 0.4, 0.1, 3.0, 0.9, 2.0, 1.0, -0.05, 0.0)
         );
         assert!(GastParams::from_slice(&[0.0; 10]).is_none());
-        assert_eq!(crate::ir::catalog::GAST_PARAMS.len(), PREF);
+        assert_eq!(SPEC.params.len(), PREF);
     }
 
     #[test]

@@ -11,8 +11,57 @@
 //! converted to the system base.
 
 use super::machine::{SwingForm, swing};
-use super::{Model, Scalar, c, magnitude};
+use super::spec::{
+    self, Bound, Build, Dim, InitError, Kind, MachineStart, ModelSpec, ParamSpec, Started, StartedMachine, Values,
+};
+use super::{Device, Model, Scalar, c, magnitude};
 use num_complex::Complex64;
+
+/// GENCLS parameters (models.md §4.2); the source impedance comes from the generator (`rs`, `xs`).
+pub const PARAMS: &[ParamSpec] = &[
+    spec::param("H", &[], Dim::Time, Bound::NonNegative, "inertia constant (0: infinite bus)"),
+    spec::param("D", &[], Dim::PerUnit, Bound::NonNegative, "damping"),
+];
+
+/// The declaration (models/spec.rs).
+pub const SPEC: ModelSpec = ModelSpec {
+    name: "gencls",
+    dyr: &["GENCLS"],
+    dyr_icons: 0,
+    kind: Kind::Machine,
+    params: PARAMS,
+    optional: &[],
+    one_of: None,
+    limits: &[],
+    variables: &["delta", "dw", "Pe", "vt", "angle"],
+    channels: &[],
+    source_reactance: None,
+    reference: None,
+    doc: "docs/models.md, GENCLS",
+    build: Build::Machine(build),
+};
+const _: () = spec::check(&SPEC);
+
+fn build(values: Values<'_>, at: MachineStart) -> Result<StartedMachine, InitError> {
+    let [h, d] = spec::required(values, SPEC.name)?[..] else {
+        return Err(InitError::Internal("GENCLS parameter count".into()));
+    };
+    let (ra, xd) = at.source;
+    let m = Gencls {
+        h,
+        d,
+        ra,
+        xd,
+        e: 0.0,
+        base_ratio: at.base_ratio,
+        wb: at.wb,
+        connected: true,
+        swing: SwingForm::of(at.conventions),
+    };
+    let (m, own, pm0) = init(m, at.v0, at.s0);
+    let started = Started { device: Device::Gencls(m), own: own.to_vec(), note: String::new() };
+    Ok(StartedMachine { started, pm0, efd0: None, inertia: h, connected: CONNECTED })
+}
 
 /// A GENCLS instance.
 #[derive(Debug, Clone, PartialEq)]

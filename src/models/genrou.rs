@@ -6,8 +6,65 @@
 //! bus on the system base.
 
 use super::machine::{Saturation, SwingForm, Terminal, get_param, set_param, stator_currents, swing, to_dq};
-use super::{Model, Scalar, c};
+use super::spec::{self, Build, InitError, Kind, MachineStart, ModelSpec, Started, StartedMachine, Values};
+use super::{Device, Model, Scalar, c};
 use num_complex::Complex64;
+
+crate::params! {
+    /// GENROU parameters, PSS/E DYR order, on the machine base.
+    pub struct GenrouParams {
+        tdo1: "Tdo'", Time, Positive, "d-axis transient open-circuit time constant";
+        tdo2: "Tdo''", Time, Positive, "d-axis subtransient open-circuit time constant";
+        tqo1: "Tqo'", Time, Positive, "q-axis transient open-circuit time constant";
+        tqo2: "Tqo''", Time, Positive, "q-axis subtransient open-circuit time constant";
+        h: "H", Time, Positive, "inertia constant";
+        d: "D", PerUnit, NonNegative, "damping";
+        xd: "Xd", PerUnit, Positive, "d-axis synchronous reactance";
+        xq: "Xq", PerUnit, Positive, "q-axis synchronous reactance";
+        xd1: "Xd'", PerUnit, Positive, "d-axis transient reactance";
+        xq1: "Xq'", PerUnit, Positive, "q-axis transient reactance";
+        x2: "Xd''", PerUnit, Positive, "subtransient reactance (X''q = X''d)";
+        xl: "Xl", PerUnit, NonNegative, "stator leakage reactance";
+        s10: "S10", PerUnit, NonNegative, "saturation at 1.0 pu flux";
+        s12: "S12", PerUnit, NonNegative, "saturation at 1.2 pu flux";
+    }
+}
+
+/// The declaration (models/spec.rs).
+pub const SPEC: ModelSpec = ModelSpec {
+    name: "genrou",
+    dyr: &["GENROU"],
+    dyr_icons: 0,
+    kind: Kind::Machine,
+    params: GenrouParams::SPECS,
+    optional: &[],
+    one_of: None,
+    limits: &[],
+    variables: &["delta", "dw", "Eq'", "Ed'", "psikd", "psikq", "Pe", "Qe", "vt", "angle", "XadIfd"],
+    channels: &[],
+    source_reactance: Some("Xd''"),
+    reference: None,
+    doc: "docs/models.md, GENROU",
+    build: Build::Machine(build),
+};
+const _: () = spec::check(&SPEC);
+
+fn build(values: Values<'_>, at: MachineStart) -> Result<StartedMachine, InitError> {
+    let p = GenrouParams::from_slice(&spec::required(values, SPEC.name)?)
+        .ok_or_else(|| InitError::Internal("GENROU parameter count".into()))?;
+    let mut m = Genrou::new(p.to_array(), at.source.0, at.base_ratio, at.wb).ok_or(NO_SATURATION_CURVE)?;
+    m.swing = SwingForm::of(at.conventions);
+    let (own, pm0, efd0) = init(&m, at.v0, at.s0);
+    let started = Started { device: Device::Genrou(m), own: own.to_vec(), note: String::new() };
+    Ok(StartedMachine { started, pm0, efd0: Some(efd0), inertia: p.h, connected: CONNECTED })
+}
+
+/// S12 ≤ S10 gives no quadratic curve (models.md §4.3).
+const NO_SATURATION_CURVE: InitError = InitError::Parameters {
+    param: "S12",
+    message: "S12 must exceed S10 (or both be 0)",
+    help: "the quadratic saturation passes through S(1.0) = S10 and S(1.2) = S12 with S12 > S10 ≥ 0 (models.md §4.3)",
+};
 
 /// A GENROU instance, parameters on the machine base.
 #[derive(Debug, Clone, PartialEq)]

@@ -2,8 +2,63 @@
 //! models.md §4.5), PSS/E's swing equation (§4.1). Stator as GENROU with `X'' = X''d`.
 
 use super::machine::{Saturation, SwingForm, Terminal, get_param, set_param, stator_currents, swing, to_dq};
-use super::{Model, Scalar, c};
+use super::spec::{self, Build, InitError, Kind, MachineStart, ModelSpec, Started, StartedMachine, Values};
+use super::{Device, Model, Scalar, c};
 use num_complex::Complex64;
+
+crate::params! {
+    /// GENSAL parameters, PSS/E DYR order, on the machine base.
+    pub struct GensalParams {
+        tdo1: "Tdo'", Time, Positive, "d-axis transient open-circuit time constant";
+        tdo2: "Tdo''", Time, Positive, "d-axis subtransient open-circuit time constant";
+        tqo2: "Tqo''", Time, Positive, "q-axis subtransient open-circuit time constant";
+        h: "H", Time, Positive, "inertia constant";
+        d: "D", PerUnit, NonNegative, "damping";
+        xd: "Xd", PerUnit, Positive, "d-axis synchronous reactance";
+        xq: "Xq", PerUnit, Positive, "q-axis synchronous reactance";
+        xd1: "Xd'", PerUnit, Positive, "d-axis transient reactance";
+        x2: "Xd''", PerUnit, Positive, "subtransient reactance (X''q = X''d)";
+        xl: "Xl", PerUnit, NonNegative, "stator leakage reactance";
+        s10: "S10", PerUnit, NonNegative, "saturation at 1.0 pu";
+        s12: "S12", PerUnit, NonNegative, "saturation at 1.2 pu";
+    }
+}
+
+/// The declaration (models/spec.rs).
+pub const SPEC: ModelSpec = ModelSpec {
+    name: "gensal",
+    dyr: &["GENSAL"],
+    dyr_icons: 0,
+    kind: Kind::Machine,
+    params: GensalParams::SPECS,
+    optional: &[],
+    one_of: None,
+    limits: &[],
+    variables: &["delta", "dw", "Eq'", "psikd", "Ed''", "Pe", "Qe", "vt", "angle", "XadIfd"],
+    channels: &[],
+    source_reactance: Some("Xd''"),
+    reference: None,
+    doc: "docs/models.md, GENSAL",
+    build: Build::Machine(build),
+};
+const _: () = spec::check(&SPEC);
+
+fn build(values: Values<'_>, at: MachineStart) -> Result<StartedMachine, InitError> {
+    let p = GensalParams::from_slice(&spec::required(values, SPEC.name)?)
+        .ok_or_else(|| InitError::Internal("GENSAL parameter count".into()))?;
+    let mut m = Gensal::new(p.to_array(), at.source.0, at.base_ratio, at.wb).ok_or(NO_SATURATION_CURVE)?;
+    m.swing = SwingForm::of(at.conventions);
+    let (own, pm0, efd0) = init(&m, at.v0, at.s0);
+    let started = Started { device: Device::Gensal(m), own: own.to_vec(), note: String::new() };
+    Ok(StartedMachine { started, pm0, efd0: Some(efd0), inertia: p.h, connected: CONNECTED })
+}
+
+/// S12 ≤ S10 gives no quadratic curve (models.md §4.3).
+const NO_SATURATION_CURVE: InitError = InitError::Parameters {
+    param: "S12",
+    message: "S12 must exceed S10 (or both be 0)",
+    help: "the quadratic saturation passes through S(1.0) = S10 and S(1.2) = S12 with S12 > S10 ≥ 0 (models.md §4.3)",
+};
 
 /// A GENSAL instance, parameters on the machine base.
 #[derive(Debug, Clone, PartialEq)]

@@ -22,7 +22,66 @@
 //! `ΔPm = −2ΔG + x_w`, `dx_w/dt = (2/TW)(3ΔG − x_w)`, and `Pm = P0 + ΔPm` to the rotor. The
 //! gate is reported as `g = G0 + ΔG`, with `G0 = P0` for the ideal turbine.
 
-use super::{Model, Scalar, c};
+use super::spec::{
+    self, Bound, Build, Dim, GovernorStart, InitError, Kind, ModelSpec, OneOf, ParamSpec, Started, Values,
+};
+use super::{Device, Model, Scalar, c};
+
+/// `hydro_linear` parameters, in the seed's notation (models.md, "hydro_linear"). `TG` selects
+/// the PI + servo-lag form (§2.1), `ks` the mechanical-hydraulic loop (§2.2); exactly one.
+pub const PARAMS: &[ParamSpec] = &[
+    spec::param("TW", &["Tw"], Dim::Time, Bound::Positive, "effective water starting time"),
+    spec::param("TG", &["Tg"], Dim::Time, Bound::Positive, "gate servo time constant (form §2.1)"),
+    spec::param("RP", &["Rp", "R"], Dim::PerUnit, Bound::Positive, "permanent droop"),
+    spec::param("RT", &["Rt", "r"], Dim::PerUnit, Bound::NonNegative, "temporary droop"),
+    spec::param("TR", &["Tr"], Dim::Time, Bound::Positive, "dashpot reset time"),
+    spec::param("ks", &["Ks", "KS"], Dim::InverseTime, Bound::Positive, "servo gain of the loop form (§2.2)"),
+];
+
+/// The declaration (models/spec.rs). Not a PSS/E model: no DYR name.
+pub const SPEC: ModelSpec = ModelSpec {
+    name: "hydro_linear",
+    dyr: &[],
+    dyr_icons: 0,
+    kind: Kind::Governor,
+    params: PARAMS,
+    optional: &[],
+    one_of: Some(OneOf {
+        params: ["TG", "ks"],
+        selects: ["the PI + servo-lag form (§2.1)", "the mechanical-hydraulic loop (§2.2)"],
+        help: "write `TG 0.2 s` for the linearised HYGOV form (models.md §2.1), or `ks 5 /s` for the loop form with that servo gain (§2.2)",
+    }),
+    limits: &[],
+    variables: &["xi", "dG", "z", "xw", "Pm", "g"],
+    channels: &[("gate", "g")],
+    source_reactance: None,
+    reference: Some("nref"),
+    doc: "docs/models.md, hydro_linear",
+    build: Build::Governor(build),
+};
+const _: () = spec::check(&SPEC);
+
+fn build(values: Values<'_>, at: GovernorStart) -> Result<Started, InitError> {
+    let value = |k: usize| values.get(k).copied().flatten();
+    let need =
+        |k: usize| value(k).ok_or_else(|| InitError::Internal(format!("hydro_linear without {}", PARAMS[k].name)));
+    let form = match (value(param::TG), value(param::KS)) {
+        (Some(tg), None) => Form::PiServo { tg },
+        (None, Some(ks)) => Form::Loop { ks },
+        _ => return Err(InitError::Internal("hydro_linear needs exactly one of TG and ks".into())),
+    };
+    let gov = HydroLinear {
+        tw: need(param::TW)?,
+        rp: need(param::RP)?,
+        rt: need(param::RT)?,
+        tr: need(param::TR)?,
+        form,
+        p0: at.pm0,
+        du: 0.0,
+    };
+    let note = format!(", {}", gov.describe());
+    Ok(Started { device: Device::HydroLinear(gov), own: vec![0.0, 0.0, 0.0, at.pm0, at.pm0], note })
+}
 
 /// Which form of the governor.
 #[derive(Debug, Clone, Copy, PartialEq)]

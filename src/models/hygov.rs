@@ -18,45 +18,54 @@
 //! rate-limited mode `dc/dt = ±VELM` exactly; at a position limit `dc/dt = 0` with `c` on the
 //! bound. The solver switches mode where a guard crosses zero, located inside the step.
 
-use super::{Model, Scalar, c};
+use super::spec::{self, Build, GovernorStart, InitError, Kind, Limits, ModelSpec, Started, Values};
+use super::{Device, Model, Scalar, c};
 
-/// HYGOV parameters, PSS/E DYR order (all on the unit's rating).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HygovParams {
-    /// Permanent droop R, pu.
-    pub r_perm: f64,
-    /// Temporary droop r, pu.
-    pub r_temp: f64,
-    /// Governor (dashpot reset) time constant Tr, s.
-    pub tr: f64,
-    /// Filter time constant Tf, s.
-    pub tf: f64,
-    /// Gate servo time constant Tg, s.
-    pub tg: f64,
-    /// Gate velocity limit VELM, pu/s.
-    pub velm: f64,
-    /// Maximum gate opening, pu.
-    pub gmax: f64,
-    /// Minimum gate opening, pu.
-    pub gmin: f64,
-    /// Water time constant Tw, s.
-    pub tw: f64,
-    /// Turbine gain At, pu.
-    pub at: f64,
-    /// Turbine damping Dturb, pu.
-    pub dturb: f64,
-    /// No-load flow qNL, pu.
-    pub qnl: f64,
+crate::params! {
+    /// HYGOV parameters, PSS/E DYR order (all on the unit's rating).
+    pub struct HygovParams {
+        r_perm: "R" | "Rp" | "RP", PerUnit, NonNegative, "permanent droop";
+        r_temp: "r" | "RT" | "Rt", PerUnit, Positive, "temporary droop";
+        tr: "Tr" | "TR", Time, Positive, "governor (dashpot reset) time constant";
+        tf: "Tf" | "TF", Time, Positive, "filter time constant";
+        tg: "Tg" | "TG", Time, Positive, "gate servo time constant";
+        velm: "VELM" | "Velm", Rate, Positive, "gate velocity limit";
+        gmax: "Gmax" | "GMAX", PerUnit, Positive, "maximum gate opening";
+        gmin: "Gmin" | "GMIN", PerUnit, NonNegative, "minimum gate opening";
+        tw: "Tw" | "TW", Time, Positive, "water time constant";
+        at: "At" | "AT", PerUnit, Positive, "turbine gain";
+        dturb: "Dturb" | "DTURB", PerUnit, NonNegative, "turbine damping";
+        qnl: "qNL" | "QNL", PerUnit, NonNegative, "no-load flow";
+    }
 }
 
-impl HygovParams {
-    /// From values in catalogue order (`ir::catalog::HYGOV_PARAMS`).
-    pub fn from_slice(v: &[f64]) -> Option<Self> {
-        let &[r_perm, r_temp, tr, tf, tg, velm, gmax, gmin, tw, at, dturb, qnl] = v else {
-            return None;
-        };
-        Some(HygovParams { r_perm, r_temp, tr, tf, tg, velm, gmax, gmin, tw, at, dturb, qnl })
-    }
+/// The declaration (models/spec.rs).
+pub const SPEC: ModelSpec = ModelSpec {
+    name: "hygov",
+    dyr: &["HYGOV"],
+    dyr_icons: 0,
+    kind: Kind::Governor,
+    params: HygovParams::SPECS,
+    optional: &[],
+    one_of: None,
+    limits: &[Limits { lo: "Gmin", hi: "Gmax", zero_hi_computed: false }],
+    variables: &["e", "c", "g", "q", "Pm"],
+    channels: &[("gate", "g"), ("flow", "q")],
+    source_reactance: None,
+    reference: Some("nref"),
+    doc: "docs/models.md, HYGOV",
+    build: Build::Governor(build),
+};
+const _: () = spec::check(&SPEC);
+
+fn build(values: Values<'_>, at: GovernorStart) -> Result<Started, InitError> {
+    let p = HygovParams::from_slice(&spec::required(values, SPEC.name)?)
+        .ok_or_else(|| InitError::Internal("HYGOV parameter count".into()))?;
+    let (gov, init) = Hygov::init(p, at.pm0)
+        .map_err(|HygovInitError::GateOutsideLimits { c0 }| InitError::GateOutsideLimits { c0 })?;
+    let mut own = init.states.to_vec();
+    own.push(at.pm0);
+    Ok(Started { device: Device::Hygov(gov), own, note: String::new() })
 }
 
 /// Where the gate command `c` is (models.md §0.3: rate limit plus non-windup position limit).
@@ -104,9 +113,9 @@ pub enum HygovInitError {
     },
 }
 
-/// Index of `nref` in [`Model::set`]: right after the 12 catalogue parameters (the convention
-/// of every governor model).
-pub const NREF: usize = 12;
+/// Index of `nref` in [`Model::set`]: right after the parameters (the convention of every
+/// governor model).
+pub const NREF: usize = HygovParams::COUNT;
 
 impl Hygov {
     /// Initialises for mechanical power `pm0` (models.md §1.2, "Initialisation"):
@@ -137,7 +146,7 @@ const G_FLOOR: f64 = 1e-6;
 
 impl Model for Hygov {
     fn kind(&self) -> &'static str {
-        "hygov"
+        SPEC.name
     }
 
     fn states(&self) -> &'static [&'static str] {
@@ -231,45 +240,20 @@ impl Model for Hygov {
     }
 
     fn set(&mut self, param: usize, value: f64) -> bool {
-        let p = &mut self.p;
-        let slot = match param {
-            0 => &mut p.r_perm,
-            1 => &mut p.r_temp,
-            2 => &mut p.tr,
-            3 => &mut p.tf,
-            4 => &mut p.tg,
-            5 => &mut p.velm,
-            6 => &mut p.gmax,
-            7 => &mut p.gmin,
-            8 => &mut p.tw,
-            9 => &mut p.at,
-            10 => &mut p.dturb,
-            11 => &mut p.qnl,
-            NREF => &mut self.nref,
-            _ => return false,
-        };
-        *slot = value;
-        true
+        match param {
+            NREF => {
+                self.nref = value;
+                true
+            }
+            _ => self.p.set(param, value),
+        }
     }
 
     fn get(&self, param: usize) -> Option<f64> {
-        let p = &self.p;
-        Some(match param {
-            0 => p.r_perm,
-            1 => p.r_temp,
-            2 => p.tr,
-            3 => p.tf,
-            4 => p.tg,
-            5 => p.velm,
-            6 => p.gmax,
-            7 => p.gmin,
-            8 => p.tw,
-            9 => p.at,
-            10 => p.dturb,
-            11 => p.qnl,
-            NREF => self.nref,
-            _ => return None,
-        })
+        match param {
+            NREF => Some(self.nref),
+            _ => self.p.get(param),
+        }
     }
 }
 

@@ -23,62 +23,63 @@
 //! a bypassable time constant from zero to non-zero or back.
 
 use super::bypass::{self, lag};
-use super::{Model, Scalar, c};
+use super::spec::{self, Build, GovernorStart, InitError, Kind, Limits, ModelSpec, Started, Values};
+use super::{Device, Model, Scalar, c};
 
-/// IEEEG1 parameters, PSS/E DYR order (`ir::catalog::IEEEG1_PARAMS`), on the unit's rating.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Ieeeg1Params {
-    /// Governor gain K (1/droop), pu.
-    pub k: f64,
-    /// Governor lag T1 (0: lead–lag bypassed), s.
-    pub t1: f64,
-    /// Governor lead T2, s.
-    pub t2: f64,
-    /// Servo time constant T3 (> 0), s.
-    pub t3: f64,
-    /// Maximum valve opening rate UO, pu/s.
-    pub uo: f64,
-    /// Maximum valve closing rate UC (< 0), pu/s.
-    pub uc: f64,
-    /// Maximum valve position PMAX, pu.
-    pub pmax: f64,
-    /// Minimum valve position PMIN, pu.
-    pub pmin: f64,
-    /// Steam chest time constant T4 (0: bypassed), s.
-    pub t4: f64,
-    /// HP fraction after T4.
-    pub k1: f64,
-    /// LP fraction after T4.
-    pub k2: f64,
-    /// Second stage time constant T5 (0: bypassed), s.
-    pub t5: f64,
-    /// HP fraction after T5.
-    pub k3: f64,
-    /// LP fraction after T5.
-    pub k4: f64,
-    /// Third stage time constant T6 (0: bypassed), s.
-    pub t6: f64,
-    /// HP fraction after T6.
-    pub k5: f64,
-    /// LP fraction after T6.
-    pub k6: f64,
-    /// Fourth stage time constant T7 (0: bypassed), s.
-    pub t7: f64,
-    /// HP fraction after T7.
-    pub k7: f64,
-    /// LP fraction after T7.
-    pub k8: f64,
+crate::params! {
+    /// IEEEG1 parameters, PSS/E DYR order, on the unit's rating.
+    pub struct Ieeeg1Params {
+        k: "K", PerUnit, NonNegative, "governor gain (1/droop)";
+        t1: "T1", Time, NonNegative, "governor lag";
+        t2: "T2", Time, NonNegative, "governor lead";
+        t3: "T3", Time, Positive, "servo time constant";
+        uo: "UO", Rate, Any, "maximum valve opening rate";
+        uc: "UC", Rate, Any, "maximum valve closing rate (< 0)";
+        pmax: "PMAX", PerUnit, Any, "maximum valve position";
+        pmin: "PMIN", PerUnit, Any, "minimum valve position";
+        t4: "T4", Time, NonNegative, "steam chest time constant";
+        k1: "K1", PerUnit, Any, "HP fraction after T4";
+        k2: "K2", PerUnit, Any, "LP fraction after T4";
+        t5: "T5", Time, NonNegative, "second stage time constant";
+        k3: "K3", PerUnit, Any, "HP fraction after T5";
+        k4: "K4", PerUnit, Any, "LP fraction after T5";
+        t6: "T6", Time, NonNegative, "third stage time constant";
+        k5: "K5", PerUnit, Any, "HP fraction after T6";
+        k6: "K6", PerUnit, Any, "LP fraction after T6";
+        t7: "T7", Time, NonNegative, "fourth stage time constant";
+        k7: "K7", PerUnit, Any, "HP fraction after T7";
+        k8: "K8", PerUnit, Any, "LP fraction after T7";
+    }
+}
+
+/// The declaration (models/spec.rs).
+pub const SPEC: ModelSpec = ModelSpec {
+    name: "ieeeg1",
+    dyr: &["IEEEG1"],
+    dyr_icons: 2,
+    kind: Kind::Governor,
+    params: Ieeeg1Params::SPECS,
+    optional: &[],
+    one_of: None,
+    limits: &[Limits { lo: "PMIN", hi: "PMAX", zero_hi_computed: false }],
+    variables: &["x1", "GV", "x4", "x5", "x6", "x7", "Pm"],
+    channels: &[],
+    source_reactance: None,
+    reference: Some("Pref"),
+    doc: "docs/models.md, IEEEG1",
+    build: Build::Governor(build),
+};
+const _: () = spec::check(&SPEC);
+
+fn build(values: Values<'_>, at: GovernorStart) -> Result<Started, InitError> {
+    let p = Ieeeg1Params::from_slice(&spec::required(values, SPEC.name)?)
+        .ok_or_else(|| InitError::Internal("IEEEG1 parameter count".into()))?;
+    let (gov, own) =
+        Ieeeg1::init(p, at.pm0).map_err(|e| InitError::OutsideLimits { param: e.param(), reason: e.to_string() })?;
+    Ok(Started { device: Device::Ieeeg1(gov), own, note: String::new() })
 }
 
 impl Ieeeg1Params {
-    /// From values in catalogue order (`ir::catalog::IEEEG1_PARAMS`).
-    pub fn from_slice(v: &[f64]) -> Option<Self> {
-        let &[k, t1, t2, t3, uo, uc, pmax, pmin, t4, k1, k2, t5, k3, k4, t6, k5, k6, t7, k7, k8] = v else {
-            return None;
-        };
-        Some(Ieeeg1Params { k, t1, t2, t3, uo, uc, pmax, pmin, t4, k1, k2, t5, k3, k4, t6, k5, k6, t7, k7, k8 })
-    }
-
     /// `ΣK = K1 + … + K8`, grouped by stage as eq. 4.
     fn fraction_sum(&self) -> f64 {
         (self.k1 + self.k2) + (self.k3 + self.k4) + (self.k5 + self.k6) + (self.k7 + self.k8)
@@ -161,8 +162,8 @@ impl Ieeeg1InitError {
     }
 }
 
-/// Index of `P_ref` in [`Model::set`]: right after the 20 catalogue parameters.
-pub const PREF: usize = 20;
+/// Index of `P_ref` in [`Model::set`]: right after the parameters.
+pub const PREF: usize = Ieeeg1Params::COUNT;
 
 /// An IEEEG1 instance.
 #[derive(Debug, Clone)]
@@ -269,11 +270,11 @@ const PM_EQ: &str = "0 = Pm − ((K1 + K2)x4 + (K3 + K4)x5 + (K5 + K6)x6 + (K7 +
 /// Local layout of the own variables for one set of bypassed states.
 type Layout = bypass::Layout<N, { N + 1 }>;
 
-const SPEC: bypass::Spec<N> =
+const BLOCKS: bypass::Spec<N> =
     bypass::Spec { names: NAMES, state_eq: STATE_EQ, bypass_eq: BYPASS_EQ, fixed: &[("Pm", PM_EQ)] };
 
 /// Every layout, indexed by the bypass mask.
-static LAYOUTS: [Layout; 1 << N] = bypass::all::<N, { N + 1 }, { 1 << N }>(&SPEC);
+static LAYOUTS: [Layout; 1 << N] = bypass::all::<N, { N + 1 }, { 1 << N }>(&BLOCKS);
 
 impl Model for Ieeeg1 {
     bypass::layout_governor!("ieeeg1");
@@ -359,60 +360,18 @@ impl Model for Ieeeg1 {
         if (bypassable && (old == 0.0) != (value == 0.0)) || (param == 2 && self.p.t1 == 0.0 && value != 0.0) {
             return false;
         }
-        let p = &mut self.p;
-        let slot = match param {
-            0 => &mut p.k,
-            1 => &mut p.t1,
-            2 => &mut p.t2,
-            3 => &mut p.t3,
-            4 => &mut p.uo,
-            5 => &mut p.uc,
-            6 => &mut p.pmax,
-            7 => &mut p.pmin,
-            8 => &mut p.t4,
-            9 => &mut p.k1,
-            10 => &mut p.k2,
-            11 => &mut p.t5,
-            12 => &mut p.k3,
-            13 => &mut p.k4,
-            14 => &mut p.t6,
-            15 => &mut p.k5,
-            16 => &mut p.k6,
-            17 => &mut p.t7,
-            18 => &mut p.k7,
-            19 => &mut p.k8,
-            _ => &mut self.pref,
-        };
-        *slot = value;
+        match param {
+            _ if self.p.set(param, value) => {}
+            _ => self.pref = value,
+        }
         true
     }
 
     fn get(&self, param: usize) -> Option<f64> {
-        let p = &self.p;
-        Some(match param {
-            0 => p.k,
-            1 => p.t1,
-            2 => p.t2,
-            3 => p.t3,
-            4 => p.uo,
-            5 => p.uc,
-            6 => p.pmax,
-            7 => p.pmin,
-            8 => p.t4,
-            9 => p.k1,
-            10 => p.k2,
-            11 => p.t5,
-            12 => p.k3,
-            13 => p.k4,
-            14 => p.t6,
-            15 => p.k5,
-            16 => p.k6,
-            17 => p.t7,
-            18 => p.k7,
-            19 => p.k8,
-            PREF => self.pref,
-            _ => return None,
-        })
+        match param {
+            PREF => Some(self.pref),
+            _ => self.p.get(param),
+        }
     }
 }
 
@@ -491,7 +450,7 @@ mod tests {
         assert_eq!((p.k, p.t1, p.t3, p.uo, p.uc, p.pmax), (20.0, 0.15, 0.2, 0.1, -0.1, 0.903));
         assert_eq!((p.t4, p.k1, p.t5, p.k3, p.t6, p.k5, p.t7), (0.25, 0.25, 7.5, 0.25, 0.4, 0.5, 9999.0));
         assert!(Ieeeg1Params::from_slice(&[0.0; 19]).is_none());
-        assert_eq!(crate::ir::catalog::IEEEG1_PARAMS.len(), PREF);
+        assert_eq!(SPEC.params.len(), PREF);
     }
 
     #[test]

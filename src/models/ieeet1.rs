@@ -18,50 +18,30 @@
 
 use super::dc_exciter::{self, DcExciter, DcLimits, DcVariant, Exdc2Params};
 use super::exciter::ExciterInitError;
-use super::{Model, Scalar};
+use super::spec::{self, Build, ExciterStart, InitError, Kind, Limits, ModelSpec, Started, Values};
+use super::{Device, Model, Scalar};
 
-/// IEEET1 parameters, PSS/E DYR order (`ir::catalog::IEEET1_PARAMS`), on the machine's base.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Ieeet1Params {
-    /// Transducer time constant TR (0: bypassed), s.
-    pub tr: f64,
-    /// Regulator gain KA (> 0).
-    pub ka: f64,
-    /// Regulator time constant TA (0: bypassed), s.
-    pub ta: f64,
-    /// Maximum regulator output VRMAX (0: computed at initialisation), pu.
-    pub vrmax: f64,
-    /// Minimum regulator output VRMIN, pu.
-    pub vrmin: f64,
-    /// Exciter constant KE (0: computed at initialisation; < 0: self-excited).
-    pub ke: f64,
-    /// Exciter time constant TE (> 0), s.
-    pub te: f64,
-    /// Rate feedback gain KF.
-    pub kf: f64,
-    /// Rate feedback time constant TF (> 0), s.
-    pub tf: f64,
-    /// SWITCH, unused (PSS/E).
-    pub switch: f64,
-    /// First saturation point E1, pu.
-    pub e1: f64,
-    /// Saturation factor at E1, SE(E1).
-    pub se1: f64,
-    /// Second saturation point E2, pu.
-    pub e2: f64,
-    /// Saturation factor at E2, SE(E2).
-    pub se2: f64,
+crate::params! {
+    /// IEEET1 parameters, PSS/E DYR order, on the machine's base.
+    pub struct Ieeet1Params {
+        tr: "TR", Time, NonNegative, "voltage transducer time constant";
+        ka: "KA", PerUnit, Positive, "regulator gain";
+        ta: "TA", Time, NonNegative, "regulator time constant";
+        vrmax: "VRMAX", PerUnit, Any, "maximum regulator output";
+        vrmin: "VRMIN", PerUnit, Any, "minimum regulator output";
+        ke: "KE", PerUnit, Any, "exciter constant";
+        te: "TE", Time, Positive, "exciter time constant";
+        kf: "KF", PerUnit, NonNegative, "rate feedback gain";
+        tf: "TF", Time, Positive, "rate feedback time constant";
+        switch: "SWITCH", PerUnit, Any, "unused (PSS/E)";
+        e1: "E1", PerUnit, NonNegative, "first saturation point";
+        se1: "SE1", PerUnit, NonNegative, "saturation at E1";
+        e2: "E2", PerUnit, NonNegative, "second saturation point";
+        se2: "SE2", PerUnit, NonNegative, "saturation at E2";
+    }
 }
 
 impl Ieeet1Params {
-    /// From values in catalogue order (`ir::catalog::IEEET1_PARAMS`).
-    pub fn from_slice(v: &[f64]) -> Option<Self> {
-        let &[tr, ka, ta, vrmax, vrmin, ke, te, kf, tf, switch, e1, se1, e2, se2] = v else {
-            return None;
-        };
-        Some(Ieeet1Params { tr, ka, ta, vrmax, vrmin, ke, te, kf, tf, switch, e1, se1, e2, se2 })
-    }
-
     /// The same data in the EXDC2 order of the shared core, with no lead–lag.
     fn core(&self) -> Exdc2Params {
         let p = self;
@@ -105,8 +85,35 @@ impl Ieeet1Params {
     }
 }
 
-/// Index of `V_ref` in [`Model::set`]: right after the 14 catalogue parameters.
-pub const VREF: usize = 14;
+/// The declaration (models/spec.rs).
+pub const SPEC: ModelSpec = ModelSpec {
+    name: "ieeet1",
+    dyr: &["IEEET1"],
+    dyr_icons: 0,
+    kind: Kind::Exciter,
+    params: Ieeet1Params::SPECS,
+    optional: &[],
+    one_of: None,
+    limits: &[Limits { lo: "VRMIN", hi: "VRMAX", zero_hi_computed: true }],
+    variables: &["Vm", "VR", "Efd", "xf"],
+    channels: &[],
+    source_reactance: None,
+    reference: Some("Vref"),
+    doc: "docs/models.md, IEEET1",
+    build: Build::Exciter(build),
+};
+const _: () = spec::check(&SPEC);
+
+fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
+    let p = Ieeet1Params::from_slice(&spec::required(values, SPEC.name)?)
+        .ok_or_else(|| InitError::Internal("IEEET1 parameter count".into()))?;
+    let (m, own) = Ieeet1::init(p, at.efd0, at.vt0)?;
+    let device = Device::Ieeet1(m);
+    Ok(Started { device, own, note: String::new() })
+}
+
+/// Index of `V_ref` in [`Model::set`]: right after the parameters.
+pub const VREF: usize = Ieeet1Params::COUNT;
 
 /// IEEET1 catalogue index (then `V_ref`) → the core's EXDC2 index (no `TB`, `TC`).
 const TO_CORE: [usize; VREF + 1] = [0, 1, 2, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, dc_exciter::VREF];
@@ -227,7 +234,7 @@ mod tests {
         assert_eq!((p.tr, p.ka, p.ta, p.vrmax, p.vrmin, p.ke, p.te), (0.02, 200.0, 0.001, 2.0, -2.0, 0.1, 0.55));
         assert_eq!((p.kf, p.tf, p.switch, p.e1, p.se1, p.e2, p.se2), (0.06, 1.0, 0.0, 2.85, 0.3, 3.8, 0.6));
         assert!(Ieeet1Params::from_slice(&[0.0; 13]).is_none());
-        assert_eq!(crate::ir::catalog::IEEET1_PARAMS.len(), VREF);
+        assert_eq!(SPEC.params.len(), VREF);
         assert_eq!(Ieeet1::init(p, 1.5, 1.0).expect("inside").0.params(), p);
     }
 

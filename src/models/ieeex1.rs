@@ -12,15 +12,45 @@
 //! `VRMAX·VT`, no special values. ANDES puts `VR` exactly on a moving bound at every
 //! evaluation, where ours follows it with the lag `TA` (see `dc_exciter.rs`).
 
+use super::Device;
 use super::dc_exciter::{DcExciter, dc_model};
 use super::exciter::ExciterInitError;
+use super::spec::{self, Build, Conventions, ExciterStart, InitError, Kind, Limits, ModelSpec, Started, Values};
 
 pub use super::dc_exciter::{DcLimits, DcVariant, Exdc2Params};
 
-/// IEEEX1 parameters: EXDC2's, same order (`ir::catalog::EXDC2_PARAMS`).
+/// IEEEX1 parameters: EXDC2's, same order.
 pub type Ieeex1Params = Exdc2Params;
 
-/// Index of `V_ref` in [`super::Model::set`]: right after the 16 catalogue parameters.
+/// The declaration (models/spec.rs).
+pub const SPEC: ModelSpec = ModelSpec {
+    name: "ieeex1",
+    dyr: &["IEEEX1"],
+    dyr_icons: 0,
+    kind: Kind::Exciter,
+    params: Ieeex1Params::SPECS,
+    optional: &[],
+    one_of: None,
+    limits: &[Limits { lo: "VRMIN", hi: "VRMAX", zero_hi_computed: true }],
+    variables: &["Vm", "xLL", "VR", "Efd", "xF"],
+    channels: &[],
+    source_reactance: None,
+    reference: Some("Vref"),
+    doc: "docs/models.md, IEEEX1",
+    build: Build::Exciter(build),
+};
+const _: () = spec::check(&SPEC);
+
+fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
+    let p = Ieeex1Params::from_slice(&spec::required(values, SPEC.name)?)
+        .ok_or_else(|| InitError::Internal("IEEEX1 parameter count".into()))?;
+    let variant = if at.conventions == Conventions::Andes { ANDES } else { STANDARD };
+    let (m, own) = Ieeex1::init(p, variant, at.efd0, at.vt0)?;
+    let device = Device::Ieeex1(m);
+    Ok(Started { device, own, note: String::new() })
+}
+
+/// Index of `V_ref` in [`super::Model::set`]: right after the parameters.
 pub const VREF: usize = super::dc_exciter::VREF;
 
 /// models.md §5.5: fixed limits, no speed factor, PSS/E's special values.
@@ -108,7 +138,7 @@ mod tests {
             (p.tr, p.ka, p.ta, p.vrmax, p.ke, p.te, p.kf, p.e2, p.se2),
             (0.0, 50.0, 0.06, 1.0, -0.02, 0.5, 0.08, 3.0, 1.73)
         );
-        assert_eq!(crate::ir::catalog::EXDC2_PARAMS.len(), VREF);
+        assert_eq!(SPEC.params.len(), VREF);
         let (ex, _) = Ieeex1::init(p, STANDARD, 1.5, 1.0).expect("inside limits");
         assert_eq!((ex.kind(), ex.inputs()), ("ieeex1", &["vt", "dw"][..]));
         assert_eq!((ex.states(), ex.algebraics()), (&["VR", "Efd", "xF"][..], &["Vm", "xLL"][..]));

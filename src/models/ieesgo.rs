@@ -27,44 +27,54 @@
 //! back.
 
 use super::bypass::{self, lag};
-use super::{Model, Scalar, c};
+use super::spec::{self, Build, GovernorStart, InitError, Kind, Limits, ModelSpec, Started, Values};
+use super::{Device, Model, Scalar, c};
 
-/// IEESGO parameters, PSS/E DYR order (`ir::catalog::IEESGO_PARAMS`), on the unit's rating.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct IeesgoParams {
-    /// Controller lag T1 (0: bypassed), s.
-    pub t1: f64,
-    /// Controller lead T2, s.
-    pub t2: f64,
-    /// Governor lag T3 (0: lead–lag bypassed, then T2 = 0), s.
-    pub t3: f64,
-    /// Steam chest and inlet piping T4 (0: bypassed), s.
-    pub t4: f64,
-    /// Reheater T5 (0: bypassed), s.
-    pub t5: f64,
-    /// Crossover and LP T6 (0: bypassed), s.
-    pub t6: f64,
-    /// Governor gain K1 (1/droop), pu power per pu speed.
-    pub k1: f64,
-    /// Fraction of the power developed after the reheater.
-    pub k2: f64,
-    /// Fraction of that developed after the crossover.
-    pub k3: f64,
-    /// Maximum valve position PMAX, pu.
-    pub pmax: f64,
-    /// Minimum valve position PMIN, pu.
-    pub pmin: f64,
+crate::params! {
+    /// IEESGO parameters, PSS/E DYR order, on the unit's rating.
+    pub struct IeesgoParams {
+        t1: "T1", Time, NonNegative, "controller lag";
+        t2: "T2", Time, NonNegative, "controller lead";
+        t3: "T3", Time, NonNegative, "governor lag";
+        t4: "T4", Time, NonNegative, "steam chest time constant";
+        t5: "T5", Time, NonNegative, "reheater time constant";
+        t6: "T6", Time, NonNegative, "crossover time constant";
+        k1: "K1", PerUnit, NonNegative, "governor gain (1/droop)";
+        k2: "K2", PerUnit, NonNegative, "fraction after the reheater";
+        k3: "K3", PerUnit, NonNegative, "fraction after the crossover";
+        pmax: "PMAX", PerUnit, Any, "maximum valve position";
+        pmin: "PMIN", PerUnit, Any, "minimum valve position";
+    }
+}
+
+/// The declaration (models/spec.rs).
+pub const SPEC: ModelSpec = ModelSpec {
+    name: "ieesgo",
+    dyr: &["IEESGO"],
+    dyr_icons: 0,
+    kind: Kind::Governor,
+    params: IeesgoParams::SPECS,
+    optional: &[],
+    one_of: None,
+    limits: &[Limits { lo: "PMIN", hi: "PMAX", zero_hi_computed: false }],
+    variables: &["x1", "x2", "x3", "x4", "x5", "Pm", "g"],
+    channels: &[],
+    source_reactance: None,
+    reference: Some("P0"),
+    doc: "docs/models.md, IEESGO",
+    build: Build::Governor(build),
+};
+const _: () = spec::check(&SPEC);
+
+fn build(values: Values<'_>, at: GovernorStart) -> Result<Started, InitError> {
+    let p = IeesgoParams::from_slice(&spec::required(values, SPEC.name)?)
+        .ok_or_else(|| InitError::Internal("IEESGO parameter count".into()))?;
+    let (gov, own) =
+        Ieesgo::init(p, at.pm0).map_err(|e| InitError::OutsideLimits { param: e.param(), reason: e.to_string() })?;
+    Ok(Started { device: Device::Ieesgo(gov), own, note: String::new() })
 }
 
 impl IeesgoParams {
-    /// From values in catalogue order (`ir::catalog::IEESGO_PARAMS`).
-    pub fn from_slice(v: &[f64]) -> Option<Self> {
-        let &[t1, t2, t3, t4, t5, t6, k1, k2, k3, pmax, pmin] = v else {
-            return None;
-        };
-        Some(IeesgoParams { t1, t2, t3, t4, t5, t6, k1, k2, k3, pmax, pmin })
-    }
-
     /// Time constant of each candidate state, in canonical order.
     fn time_constants(&self) -> [f64; N] {
         [self.t1, self.t3, self.t4, self.t5, self.t6]
@@ -108,8 +118,8 @@ impl IeesgoInitError {
     }
 }
 
-/// Index of the reference `P0` in [`Model::set`]: right after the 11 catalogue parameters.
-pub const PREF: usize = 11;
+/// Index of the reference `P0` in [`Model::set`]: right after the parameters.
+pub const PREF: usize = IeesgoParams::COUNT;
 
 /// An IEESGO instance.
 #[derive(Debug, Clone)]
@@ -201,11 +211,11 @@ const G_EQ: &str = "0 = g − clamp(P0 − y, PMIN, PMAX), y = x2 + (T2/T3)(x1 �
 /// Local layout of the own variables for one set of bypassed states.
 type Layout = bypass::Layout<N, { N + 2 }>;
 
-const SPEC: bypass::Spec<N> =
+const BLOCKS: bypass::Spec<N> =
     bypass::Spec { names: NAMES, state_eq: STATE_EQ, bypass_eq: BYPASS_EQ, fixed: &[("Pm", PM_EQ), ("g", G_EQ)] };
 
 /// Every layout, indexed by the bypass mask.
-static LAYOUTS: [Layout; 1 << N] = bypass::all::<N, { N + 2 }, { 1 << N }>(&SPEC);
+static LAYOUTS: [Layout; 1 << N] = bypass::all::<N, { N + 2 }, { 1 << N }>(&BLOCKS);
 
 impl Model for Ieesgo {
     bypass::layout_governor!("ieesgo");
@@ -245,42 +255,18 @@ impl Model for Ieesgo {
         if (bypassable && (old == 0.0) != (value == 0.0)) || (param == 1 && self.p.t3 == 0.0 && value != 0.0) {
             return false;
         }
-        let p = &mut self.p;
-        let slot = match param {
-            0 => &mut p.t1,
-            1 => &mut p.t2,
-            2 => &mut p.t3,
-            3 => &mut p.t4,
-            4 => &mut p.t5,
-            5 => &mut p.t6,
-            6 => &mut p.k1,
-            7 => &mut p.k2,
-            8 => &mut p.k3,
-            9 => &mut p.pmax,
-            10 => &mut p.pmin,
-            _ => &mut self.p0,
-        };
-        *slot = value;
+        match param {
+            _ if self.p.set(param, value) => {}
+            _ => self.p0 = value,
+        }
         true
     }
 
     fn get(&self, param: usize) -> Option<f64> {
-        let p = &self.p;
-        Some(match param {
-            0 => p.t1,
-            1 => p.t2,
-            2 => p.t3,
-            3 => p.t4,
-            4 => p.t5,
-            5 => p.t6,
-            6 => p.k1,
-            7 => p.k2,
-            8 => p.k3,
-            9 => p.pmax,
-            10 => p.pmin,
-            PREF => self.p0,
-            _ => return None,
-        })
+        match param {
+            PREF => Some(self.p0),
+            _ => self.p.get(param),
+        }
     }
 }
 
@@ -340,7 +326,7 @@ mod tests {
         assert_eq!((p.t1, p.t2, p.t3, p.t4, p.t5, p.t6), (0.2, 0.0, 0.5, 0.12, 5.0, 0.5));
         assert_eq!((p.k1, p.k2, p.k3, p.pmax, p.pmin), (20.0, 0.59, 0.43, 0.98, 0.0));
         assert!(IeesgoParams::from_slice(&[0.0; 12]).is_none());
-        assert_eq!(crate::ir::catalog::IEESGO_PARAMS.len(), PREF);
+        assert_eq!(SPEC.params.len(), PREF);
     }
 
     #[test]

@@ -70,6 +70,16 @@ pub enum SwingForm {
     Andes,
 }
 
+impl SwingForm {
+    /// The swing equation of a study's conventions (models.md §4.1).
+    pub fn of(conventions: super::spec::Conventions) -> Self {
+        match conventions {
+            super::spec::Conventions::Psse => SwingForm::Psse,
+            super::spec::Conventions::Andes => SwingForm::Andes,
+        }
+    }
+}
+
 /// The swing equation (models.md §4.1), `dΔω/dt`, with the air-gap torque `te`.
 #[inline]
 pub fn swing<T: Scalar>(form: SwingForm, h: f64, damping: f64, pm: T, dw: T, te: T) -> T {

@@ -36,9 +36,14 @@ pub mod machine;
 pub mod nonwindup;
 #[cfg(test)]
 pub mod probe;
+pub mod registry;
 pub mod sexs;
+pub mod spec;
 pub mod tgov1;
 pub mod zip_load;
+
+use registry::dispatch;
+pub use registry::{Device, MODELS};
 
 use num_dual::DualNum;
 
@@ -126,87 +131,6 @@ pub struct DeadTime {
     pub delay: f64,
 }
 
-/// Every model the DAE can hold. An enum rather than a trait object: the residual is generic
-/// over the scalar, which a trait object cannot be.
-#[derive(Debug, Clone)]
-pub enum Device {
-    /// Rotor of a unit feeding its own load.
-    IsolatedRotor(isolated_rotor::IsolatedRotor),
-    /// PSS/E HYGOV.
-    Hygov(hygov::Hygov),
-    /// Constant mechanical power (a unit without governor).
-    FixedPower(fixed_power::FixedPower),
-    /// Kundur's linear hydro governor and turbine.
-    HydroLinear(hydro_linear::HydroLinear),
-    /// PSS/E TGOV1 steam turbine–governor.
-    Tgov1(tgov1::Tgov1),
-    /// PSS/E IEEEG1 IEEE type 1 steam turbine–governor.
-    Ieeeg1(ieeeg1::Ieeeg1),
-    /// PSS/E GAST gas turbine–governor.
-    Gast(gast::Gast),
-    /// PSS/E IEESGO IEEE standard steam turbine–governor.
-    Ieesgo(ieesgo::Ieesgo),
-    /// PSS/E DEGOV Woodward diesel governor.
-    Degov(degov::Degov),
-    /// A bus of the network.
-    Bus(bus::BusNode),
-    /// GENCLS classical machine.
-    Gencls(gencls::Gencls),
-    /// GENROU round-rotor machine.
-    Genrou(genrou::Genrou),
-    /// GENSAL salient-pole machine.
-    Gensal(gensal::Gensal),
-    /// A ZIP load.
-    Load(zip_load::ZipLoad),
-    /// Bus frequency measurement.
-    BusFrequency(bus_frequency::BusFrequency),
-    /// Centre-of-inertia frequency.
-    Coi(coi::Coi),
-    /// PSS/E SEXS simplified excitation system.
-    Sexs(sexs::Sexs),
-    /// PSS/E ESAC1A IEEE type AC1A alternator–rectifier exciter.
-    Esac1a(esac1a::Esac1a),
-    /// PSS/E IEEET1 IEEE type 1 DC exciter.
-    Ieeet1(ieeet1::Ieeet1),
-    /// PSS/E EXDC2 IEEE type DC2 exciter (bus-fed regulator).
-    Exdc2(exdc2::Exdc2),
-    /// PSS/E IEEEX1 IEEE type 1 / DC1 exciter.
-    Ieeex1(ieeex1::Ieeex1),
-    /// A device that fails on purpose (solver tests).
-    #[cfg(test)]
-    Probe(probe::Probe),
-}
-
-macro_rules! dispatch {
-    ($self:expr, $d:ident => $e:expr) => {
-        match $self {
-            Device::IsolatedRotor($d) => $e,
-            Device::Hygov($d) => $e,
-            Device::FixedPower($d) => $e,
-            Device::HydroLinear($d) => $e,
-            Device::Tgov1($d) => $e,
-            Device::Ieeeg1($d) => $e,
-            Device::Gast($d) => $e,
-            Device::Ieesgo($d) => $e,
-            Device::Degov($d) => $e,
-            Device::Bus($d) => $e,
-            Device::Gencls($d) => $e,
-            Device::Genrou($d) => $e,
-            Device::Gensal($d) => $e,
-            Device::Load($d) => $e,
-            Device::BusFrequency($d) => $e,
-            Device::Coi($d) => $e,
-            Device::Sexs($d) => $e,
-            Device::Esac1a($d) => $e,
-            Device::Ieeet1($d) => $e,
-            Device::Exdc2($d) => $e,
-            Device::Ieeex1($d) => $e,
-            #[cfg(test)]
-            Device::Probe($d) => $e,
-        }
-    };
-}
-
 impl Device {
     /// See [`Model::kind`].
     pub fn kind(&self) -> &'static str {
@@ -287,7 +211,7 @@ impl Device {
 pub(crate) mod testing {
     //! Shared checks for every model: the dual-number Jacobian against central differences.
 
-    use super::{Device, Model};
+    use super::{Device, Model, dispatch};
     use num_dual::Dual64;
 
     /// Max |J_ad − J_fd| / (1 + |J_fd|) at `v`, for any model.

@@ -18,44 +18,57 @@
 use super::bypass::{self, lag};
 use super::exciter::{ExciterInitError, lead_lag};
 use super::nonwindup::Limit;
-use super::{Model, Scalar, c};
+use super::spec::{self, Build, ExciterStart, InitError, Kind, Limits, ModelSpec, Started, Values};
+use super::{Device, Model, Scalar, c};
 
-/// SEXS parameters, PSS/E DYR order (`ir::catalog::SEXS_PARAMS`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SexsParams {
-    /// Lead/lag ratio TA/TB.
-    pub ta_tb: f64,
-    /// Lag TB (0: lead–lag bypassed), s.
-    pub tb: f64,
-    /// Gain K, pu.
-    pub k: f64,
-    /// Exciter time constant TE (0: static exciter), s.
-    pub te: f64,
-    /// Minimum field voltage EMIN, pu.
-    pub emin: f64,
-    /// Maximum field voltage EMAX, pu.
-    pub emax: f64,
-}
-
-impl SexsParams {
-    /// From values in catalogue order (`ir::catalog::SEXS_PARAMS`).
-    pub fn from_slice(v: &[f64]) -> Option<Self> {
-        let &[ta_tb, tb, k, te, emin, emax] = v else {
-            return None;
-        };
-        Some(SexsParams { ta_tb, tb, k, te, emin, emax })
+crate::params! {
+    /// SEXS parameters, PSS/E DYR order.
+    pub struct SexsParams {
+        ta_tb: "TA_TB", PerUnit, NonNegative, "lead/lag ratio TA/TB";
+        tb: "TB", Time, NonNegative, "lag time constant";
+        k: "K", PerUnit, Positive, "gain";
+        te: "TE", Time, NonNegative, "exciter time constant";
+        emin: "EMIN", PerUnit, Any, "minimum field voltage";
+        emax: "EMAX", PerUnit, Any, "maximum field voltage";
     }
 }
 
-/// Index of `V_ref` in [`Model::set`]: right after the 6 catalogue parameters.
-pub const VREF: usize = 6;
+/// The declaration (models/spec.rs).
+pub const SPEC: ModelSpec = ModelSpec {
+    name: "sexs",
+    dyr: &["SEXS"],
+    dyr_icons: 0,
+    kind: Kind::Exciter,
+    params: SexsParams::SPECS,
+    optional: &[],
+    one_of: None,
+    limits: &[Limits { lo: "EMIN", hi: "EMAX", zero_hi_computed: false }],
+    variables: &["x", "Efd"],
+    channels: &[],
+    source_reactance: None,
+    reference: Some("Vref"),
+    doc: "docs/models.md, SEXS",
+    build: Build::Exciter(build),
+};
+const _: () = spec::check(&SPEC);
+
+fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
+    let p = SexsParams::from_slice(&spec::required(values, SPEC.name)?)
+        .ok_or_else(|| InitError::Internal("SEXS parameter count".into()))?;
+    let (m, own) = Sexs::init(p, at.efd0, at.vt0)?;
+    let device = Device::Sexs(m);
+    Ok(Started { device, own, note: String::new() })
+}
+
+/// Index of `V_ref` in [`Model::set`]: right after the parameters.
+pub const VREF: usize = SexsParams::COUNT;
 
 /// Canonical index of the lead–lag state.
 const X: usize = 0;
 /// Canonical index of the field voltage.
 const EFD: usize = 1;
 const N: usize = 2;
-const SPEC: bypass::Spec<N> = bypass::Spec {
+const BLOCKS: bypass::Spec<N> = bypass::Spec {
     names: ["x", "Efd"],
     state_eq: [
         "TB dx/dt = (V_ref − vt) − x (lag of the lead–lag, models.md §5.1)",
@@ -68,7 +81,7 @@ const SPEC: bypass::Spec<N> = bypass::Spec {
     fixed: &[],
 };
 type Layout = bypass::Layout<N, N>;
-static LAYOUTS: [Layout; 1 << N] = bypass::all::<N, N, { 1 << N }>(&SPEC);
+static LAYOUTS: [Layout; 1 << N] = bypass::all::<N, N, { 1 << N }>(&BLOCKS);
 
 /// A SEXS instance.
 #[derive(Debug, Clone)]
@@ -293,7 +306,7 @@ mod tests {
         let p = reference();
         assert_eq!((p.ta_tb, p.tb, p.k, p.te, p.emin, p.emax), (0.1, 1.0, 100.0, 0.1, -10.0, 10.0));
         assert!(SexsParams::from_slice(&[0.0; 5]).is_none());
-        assert_eq!(crate::ir::catalog::SEXS_PARAMS.len(), VREF);
+        assert_eq!(SPEC.params.len(), VREF);
     }
 
     #[test]

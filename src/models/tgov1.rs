@@ -14,35 +14,47 @@
 //! points inwards. `T1` and `T3` are positive (the catalogue refuses 0); `T2 = 0` is a plain
 //! lag. `P_ref` is in speed units (`(P_ref − Δω)/R` is the valve demand), `P_ref = R·Pm0`.
 
-use super::{Model, Scalar, c};
+use super::spec::{self, Build, GovernorStart, InitError, Kind, Limits, ModelSpec, Started, Values};
+use super::{Device, Model, Scalar, c};
 
-/// TGOV1 parameters, PSS/E DYR order (`ir::catalog::TGOV1_PARAMS`), on the unit's rating.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Tgov1Params {
-    /// Droop R, pu.
-    pub r: f64,
-    /// Governor lag T1 (> 0), s.
-    pub t1: f64,
-    /// Maximum valve position VMAX, pu.
-    pub vmax: f64,
-    /// Minimum valve position VMIN, pu.
-    pub vmin: f64,
-    /// Reheater lead T2, s.
-    pub t2: f64,
-    /// Reheater lag T3 (> 0), s.
-    pub t3: f64,
-    /// Turbine damping Dt, pu.
-    pub dt: f64,
+crate::params! {
+    /// TGOV1 parameters, PSS/E DYR order, on the unit's rating.
+    pub struct Tgov1Params {
+        r: "R", PerUnit, Positive, "droop";
+        t1: "T1", Time, Positive, "governor lag";
+        vmax: "VMAX", PerUnit, Any, "maximum valve position";
+        vmin: "VMIN", PerUnit, Any, "minimum valve position";
+        t2: "T2", Time, NonNegative, "reheater lead";
+        t3: "T3", Time, Positive, "reheater lag";
+        dt: "Dt", PerUnit, NonNegative, "turbine damping";
+    }
 }
 
-impl Tgov1Params {
-    /// From values in catalogue order (`ir::catalog::TGOV1_PARAMS`).
-    pub fn from_slice(v: &[f64]) -> Option<Self> {
-        let &[r, t1, vmax, vmin, t2, t3, dt] = v else {
-            return None;
-        };
-        Some(Tgov1Params { r, t1, vmax, vmin, t2, t3, dt })
-    }
+/// The declaration (models/spec.rs).
+pub const SPEC: ModelSpec = ModelSpec {
+    name: "tgov1",
+    dyr: &["TGOV1"],
+    dyr_icons: 0,
+    kind: Kind::Governor,
+    params: Tgov1Params::SPECS,
+    optional: &[],
+    one_of: None,
+    limits: &[Limits { lo: "VMIN", hi: "VMAX", zero_hi_computed: false }],
+    variables: &["x1", "x2", "Pm"],
+    channels: &[],
+    source_reactance: None,
+    reference: Some("Pref"),
+    doc: "docs/models.md, TGOV1",
+    build: Build::Governor(build),
+};
+const _: () = spec::check(&SPEC);
+
+fn build(values: Values<'_>, at: GovernorStart) -> Result<Started, InitError> {
+    let p = Tgov1Params::from_slice(&spec::required(values, SPEC.name)?)
+        .ok_or_else(|| InitError::Internal("TGOV1 parameter count".into()))?;
+    let (gov, own) =
+        Tgov1::init(p, at.pm0).map_err(|e| InitError::OutsideLimits { param: e.param(), reason: e.to_string() })?;
+    Ok(Started { device: Device::Tgov1(gov), own, note: String::new() })
 }
 
 /// Where the valve `x1` is (non-windup limit, models.md §0.3).
@@ -78,8 +90,8 @@ impl Tgov1InitError {
     }
 }
 
-/// Index of `P_ref` in [`Model::set`]: right after the 7 catalogue parameters.
-pub const PREF: usize = 7;
+/// Index of `P_ref` in [`Model::set`]: right after the parameters.
+pub const PREF: usize = Tgov1Params::COUNT;
 
 /// A TGOV1 instance.
 #[derive(Debug, Clone)]
@@ -170,35 +182,18 @@ impl Model for Tgov1 {
     }
 
     fn set(&mut self, param: usize, value: f64) -> bool {
-        let p = &mut self.p;
-        let slot = match param {
-            0 => &mut p.r,
-            1 => &mut p.t1,
-            2 => &mut p.vmax,
-            3 => &mut p.vmin,
-            4 => &mut p.t2,
-            5 => &mut p.t3,
-            6 => &mut p.dt,
-            PREF => &mut self.pref,
-            _ => return false,
-        };
-        *slot = value;
+        match param {
+            PREF => self.pref = value,
+            _ => return self.p.set(param, value),
+        }
         true
     }
 
     fn get(&self, param: usize) -> Option<f64> {
-        let p = &self.p;
-        Some(match param {
-            0 => p.r,
-            1 => p.t1,
-            2 => p.vmax,
-            3 => p.vmin,
-            4 => p.t2,
-            5 => p.t3,
-            6 => p.dt,
-            PREF => self.pref,
-            _ => return None,
-        })
+        match param {
+            PREF => Some(self.pref),
+            _ => self.p.get(param),
+        }
     }
 }
 
@@ -236,7 +231,7 @@ mod tests {
         let p = typical();
         assert_eq!((p.r, p.t1, p.vmax, p.vmin, p.t2, p.t3, p.dt), (0.05, 0.5, 1.0, 0.0, 3.0, 10.0, 0.0));
         assert!(Tgov1Params::from_slice(&[0.0; 6]).is_none());
-        assert_eq!(crate::ir::catalog::TGOV1_PARAMS.len(), PREF);
+        assert_eq!(SPEC.params.len(), PREF);
     }
 
     #[test]

@@ -5,18 +5,12 @@
 
 use crate::dae::{Dae, DaeBuilder, DeviceId};
 use crate::diagnostic::Diag;
-use crate::ir::catalog;
 use crate::ir::{self, ChannelKind, EventAction, SetTarget, UnitParam};
-use crate::models::degov::{Degov, DegovParams};
+use crate::models::Device;
 use crate::models::fixed_power::FixedPower;
-use crate::models::gast::{Gast, GastParams};
-use crate::models::hydro_linear::{Form, HydroLinear};
-use crate::models::hygov::{Hygov, HygovInitError, HygovParams};
-use crate::models::ieeeg1::{Ieeeg1, Ieeeg1Params};
-use crate::models::ieesgo::{Ieesgo, IeesgoParams};
 use crate::models::isolated_rotor::{self, IsolatedRotor};
-use crate::models::tgov1::{Tgov1, Tgov1Params};
-use crate::models::{Device, Model};
+use crate::models::registry;
+use crate::models::spec::{Build, Conventions, GovernorStart, InitError, ModelSpec};
 use crate::solver::{Action, Options, Scheduled};
 
 /// A case ready to integrate.
@@ -60,6 +54,9 @@ struct UnitDevices {
     /// Parameter index of the governor's reference: models number their parameters in
     /// catalogue order and put `nref` right after them.
     nref: usize,
+    /// The governor's variables behind the `gate` and `flow` channels, if it has them.
+    gate: Option<&'static str>,
+    flow: Option<&'static str>,
 }
 
 /// Compiles one case of a study.
@@ -119,9 +116,15 @@ fn compile_isolated(study: &ir::Study, case: &ir::Case, unit: &ir::IsolatedUnit)
         b.connect(gov_id, 0, dw).map_err(|e| internal(&e.to_string()))?;
     }
     let dae = b.build().map_err(|e| internal(&e.to_string()))?;
-    let nref =
-        unit.generator.governor.as_ref().and_then(|g| catalog::model_params(g.params.model)).map_or(0, <[_]>::len);
-    let ids = UnitDevices { rotor: rotor_id, governor: gov_id, has_governor, nref };
+    let spec = unit.generator.governor.as_ref().and_then(|g| registry::by_name(g.params.model));
+    let ids = UnitDevices {
+        rotor: rotor_id,
+        governor: gov_id,
+        has_governor,
+        nref: spec.map_or(0, |s| s.params.len()),
+        gate: spec.and_then(|s| s.channel("gate")),
+        flow: spec.and_then(|s| s.channel("flow")),
+    };
     let mut z0 = vec![0.0; dae.len()];
     for (k, v) in gov_states.iter().chain(&gov.algebraics).enumerate() {
         let i = dae.index(crate::dae::VarRef { device: gov_id, local: k }).ok_or_else(|| internal("state"))?;
@@ -152,100 +155,68 @@ pub(super) struct Governor {
     pub note: String,
 }
 
-/// Builds and initialises the governor for mechanical power `pm0`.
+/// Builds and initialises the governor for mechanical power `pm0`, through its declaration.
 pub(super) fn governor(g: &ir::ModelBlock, pm0: f64, case: &ir::Case, name: &str) -> Result<Governor, Diag> {
-    let value = |p: &str| g.params.get(p).map(|v| v.v);
-    let need = |p: &str| value(p).ok_or_else(|| internal(&format!("{} without {p}", g.params.model)));
-    match g.params.model {
-        "hygov" => {
-            let values: Vec<f64> = catalog::HYGOV_PARAMS.iter().map(|p| need(p.name)).collect::<Result<_, _>>()?;
-            let p = HygovParams::from_slice(&values).ok_or_else(|| internal("HYGOV parameter count"))?;
-            let (gov, init) = Hygov::init(p, pm0).map_err(|e| init_error(e, case, g))?;
-            Ok(Governor {
-                device: Device::Hygov(gov),
-                states: init.states.to_vec(),
-                algebraics: vec![pm0],
-                span: g.span,
-                note: format!("{name}: hygov"),
-            })
-        }
-        "hydro_linear" => {
-            let form = match (value("TG"), value("ks")) {
-                (Some(tg), None) => Form::PiServo { tg },
-                (None, Some(ks)) => Form::Loop { ks },
-                _ => return Err(internal("hydro_linear needs exactly one of TG and ks")),
-            };
-            let gov = HydroLinear {
-                tw: need("TW")?,
-                rp: need("RP")?,
-                rt: need("RT")?,
-                tr: need("TR")?,
-                form,
-                p0: pm0,
-                du: 0.0,
-            };
-            Ok(Governor {
-                note: format!("{name}: hydro_linear, {}", gov.describe()),
-                device: Device::HydroLinear(gov),
-                states: vec![0.0; 3],
-                algebraics: vec![pm0, pm0],
-                span: g.span,
-            })
-        }
-        "tgov1" => {
-            let p = Tgov1Params::from_slice(&catalogue_values(g)?).ok_or_else(|| internal("TGOV1 parameter count"))?;
-            split(Device::Tgov1, Tgov1::init(p, pm0).map_err(|e| thermal_init_error(&e, e.param(), pm0, g)), g, name)
-        }
-        "ieeeg1" => {
-            let p =
-                Ieeeg1Params::from_slice(&catalogue_values(g)?).ok_or_else(|| internal("IEEEG1 parameter count"))?;
-            split(Device::Ieeeg1, Ieeeg1::init(p, pm0).map_err(|e| thermal_init_error(&e, e.param(), pm0, g)), g, name)
-        }
-        "gast" => {
-            let p = GastParams::from_slice(&catalogue_values(g)?).ok_or_else(|| internal("GAST parameter count"))?;
-            split(Device::Gast, Gast::init(p, pm0).map_err(|e| thermal_init_error(&e, e.param(), pm0, g)), g, name)
-        }
-        "ieesgo" => {
-            let p =
-                IeesgoParams::from_slice(&catalogue_values(g)?).ok_or_else(|| internal("IEESGO parameter count"))?;
-            split(Device::Ieesgo, Ieesgo::init(p, pm0).map_err(|e| thermal_init_error(&e, e.param(), pm0, g)), g, name)
-        }
-        "degov" => {
-            let p = DegovParams::from_slice(&catalogue_values(g)?).ok_or_else(|| internal("DEGOV parameter count"))?;
-            split(Device::Degov, Degov::init(p, pm0).map_err(|e| thermal_init_error(&e, e.param(), pm0, g)), g, name)
-        }
-        other => Err(internal(&format!("no device for governor model {other}"))),
-    }
-}
-
-/// Every catalogue parameter of a block, in order (all required).
-pub(super) fn catalogue_values(g: &ir::ModelBlock) -> Result<Vec<f64>, Diag> {
-    g.params
-        .values
-        .iter()
-        .map(|v| v.map(|v| v.v).ok_or_else(|| internal(&format!("{} parameter missing", g.params.model))))
-        .collect()
-}
-
-/// A governor whose `init` returns its own values in layout order (states, then algebraics).
-fn split<G: Model>(
-    wrap: fn(G) -> Device,
-    init: Result<(G, Vec<f64>), Diag>,
-    g: &ir::ModelBlock,
-    name: &str,
-) -> Result<Governor, Diag> {
-    let (gov, values) = init?;
-    let n = gov.states().len();
-    if values.len() != n + gov.algebraics().len() {
-        return Err(internal(&format!("{} initial values", g.params.model)));
-    }
+    let spec = declaration(g)?;
+    let Build::Governor(build) = spec.build else {
+        return Err(internal(&format!("{} is not a governor", spec.name)));
+    };
+    let started = build(&block_values(g), GovernorStart { pm0 }).map_err(|e| governor_init_error(e, pm0, case, g))?;
+    let (device, own) = own_values(started.device, started.own, spec.name)?;
+    let n = device.states().len();
     Ok(Governor {
-        states: values[..n].to_vec(),
-        algebraics: values[n..].to_vec(),
-        device: wrap(gov),
+        states: own[..n].to_vec(),
+        algebraics: own[n..].to_vec(),
+        device,
         span: g.span,
-        note: format!("{name}: {}", g.params.model),
+        note: format!("{name}: {}{}", spec.name, started.note),
     })
+}
+
+/// The declaration of a block's model.
+pub(super) fn declaration(g: &ir::ModelBlock) -> Result<&'static ModelSpec, Diag> {
+    registry::by_name(g.params.model).ok_or_else(|| internal(&format!("no declaration for model {}", g.params.model)))
+}
+
+/// A block's values in declaration order (`None` for an optional parameter not written).
+pub(super) fn block_values(g: &ir::ModelBlock) -> Vec<Option<f64>> {
+    g.params.values.iter().map(|v| v.map(|v| v.v)).collect()
+}
+
+/// A device with one initial value per own variable, or an internal error.
+pub(super) fn own_values(device: Device, own: Vec<f64>, model: &str) -> Result<(Device, Vec<f64>), Diag> {
+    if own.len() == device.n_own() { Ok((device, own)) } else { Err(internal(&format!("{model} initial values"))) }
+}
+
+/// The models' conventions of a study's (models.md, "Conventions").
+pub(super) fn conventions(c: ir::Conventions) -> Conventions {
+    match c {
+        ir::Conventions::Psse => Conventions::Psse,
+        ir::Conventions::Andes => Conventions::Andes,
+    }
+}
+
+/// A governor that cannot start at `Pm0`, as a diagnostic pointing at the values responsible.
+fn governor_init_error(e: InitError, pm0: f64, case: &ir::Case, g: &ir::ModelBlock) -> Diag {
+    match e {
+        InitError::GateOutsideLimits { c0 } => init_error(c0, case, g),
+        InitError::OutsideLimits { param, reason } => thermal_init_error(&reason, param, pm0, g),
+        other => parameter_error(other, g),
+    }
+}
+
+/// Values a model cannot run with, or an internal error.
+pub(super) fn parameter_error(e: InitError, block: &ir::ModelBlock) -> Diag {
+    match e {
+        InitError::Parameters { param, message, help } => {
+            let span = block.params.get(param).map_or(block.span, |v| v.span);
+            Diag::error("freqstudy::out_of_range", format!("{}: {message}", block.params.model))
+                .label(span, "here")
+                .help(help)
+        }
+        InitError::OutsideLimits { reason, .. } | InitError::Internal(reason) => internal(&reason),
+        InitError::GateOutsideLimits { c0 } => internal(&format!("gate c0 = {c0}")),
+    }
 }
 
 /// A thermal governor that cannot start at `Pm0`: the limit it violates.
@@ -265,8 +236,8 @@ fn channel_index(dae: &Dae, ids: &UnitDevices, c: &ir::Channel) -> Result<usize,
     let (device, var) = match c.kind {
         ChannelKind::Speed => (ids.rotor, "dw"),
         ChannelKind::Pm => (ids.governor, "Pm"),
-        ChannelKind::Gate => (ids.governor, "g"),
-        ChannelKind::Flow => (ids.governor, "q"),
+        ChannelKind::Gate => (ids.governor, ids.gate.unwrap_or("")),
+        ChannelKind::Flow => (ids.governor, ids.flow.unwrap_or("")),
         _ => return Err(internal("a network channel in an isolated-unit study")),
     };
     dae.index_of(device, var).ok_or_else(|| {
@@ -305,8 +276,7 @@ fn schedule_entry(e: &ir::Event, ids: &UnitDevices) -> Result<Scheduled, Diag> {
     Ok(Scheduled { t: e.t, actions: vec![action], label })
 }
 
-fn init_error(e: HygovInitError, case: &ir::Case, gov: &ir::ModelBlock) -> Diag {
-    let HygovInitError::GateOutsideLimits { c0 } = e;
+fn init_error(c0: f64, case: &ir::Case, gov: &ir::ModelBlock) -> Diag {
     let at = |n: &str| gov.params.get(n);
     let (gmin, gmax) = (at("Gmin"), at("Gmax"));
     let (lo, hi) = (gmin.map_or(f64::NAN, |v| v.v), gmax.map_or(f64::NAN, |v| v.v));

@@ -33,22 +33,6 @@ pub fn lower_within(module: &Module, limits: &Limits) -> (Option<Ir>, Vec<Diag>)
     (ok.then_some(ir), cx.diags)
 }
 
-/// Limit pairs that must be ordered `lo < hi`, by model (`(model, lo, hi)`).
-const ORDERED_LIMITS: &[(&str, &str, &str)] = &[
-    ("hygov", "Gmin", "Gmax"),
-    ("tgov1", "VMIN", "VMAX"),
-    ("gast", "VMIN", "VMAX"),
-    ("ieeeg1", "PMIN", "PMAX"),
-    ("ieesgo", "PMIN", "PMAX"),
-    ("degov", "TMIN", "TMAX"),
-    ("sexs", "EMIN", "EMAX"),
-    ("ieeet1", "VRMIN", "VRMAX"),
-    ("exdc2", "VRMIN", "VRMAX"),
-    ("ieeex1", "VRMIN", "VRMAX"),
-    ("esac1a", "VAMIN", "VAMAX"),
-    ("esac1a", "VRMIN", "VRMAX"),
-];
-
 #[derive(Default)]
 struct Lowerer {
     diags: Vec<Diag>,
@@ -243,7 +227,7 @@ impl Lowerer {
             .params
             .iter()
             .zip(&written)
-            .filter(|(p, w)| !**w && !spec.optional.contains(&p.name))
+            .filter(|(p, w)| !**w && !spec.is_optional(p.name))
             .map(|(p, _)| p.name)
             .collect();
         if !missing.is_empty() {
@@ -252,7 +236,7 @@ impl Lowerer {
                     .label(c.model.span, format!("needs {}", missing.join(", ")))
                     .help(format!(
                         "every {} parameter is written out (no hidden defaults); see {}",
-                        spec.name, spec.reference
+                        spec.name, spec.doc
                     )),
             );
         }
@@ -280,7 +264,7 @@ impl Lowerer {
             );
             return;
         }
-        let all = catalog::MODELS.iter().map(|m| m.name).chain(catalog::PLANNED.iter().map(|(n, _)| *n));
+        let all = catalog::models().map(|m| m.name).chain(catalog::PLANNED.iter().map(|(n, _)| *n));
         let help = match did_you_mean(name, all) {
             Some(s) => format!("did you mean `{s}`? {}", implemented_help(kind)),
             None => implemented_help(kind),
@@ -561,7 +545,9 @@ impl Lowerer {
     /// GENROU and GENSAL inject through `X''d`; PSS/E requires ZSORCE's reactance to equal it
     /// (the importer adjusts it with a warning).
     fn check_source_reactance(&mut self, m: &ModelBlock, xs: Value) {
-        let Some(x2) = m.params.get("Xd''").filter(|_| matches!(m.params.model, "genrou" | "gensal")) else {
+        let Some(x2) =
+            catalog::model_spec(m.params.model).and_then(|s| s.source_reactance).and_then(|x| m.params.get(x))
+        else {
             return;
         };
         if (xs.v - x2.v).abs() > 1e-9 * x2.v.abs().max(1.0) {
@@ -579,36 +565,37 @@ impl Lowerer {
     fn check_block(&mut self, g: &ModelBlock, case: Option<&str>) {
         let p = &g.params;
         let in_case = case.map(|c| format!(" in case `{c}`")).unwrap_or_default();
-        for &(model, lo, hi) in ORDERED_LIMITS {
+        let Some(spec) = catalog::model_spec(p.model) else { return };
+        for lim in spec.limits {
+            let (lo, hi) = (lim.lo, lim.hi);
             let (Some(l), Some(h)) = (p.get(lo), p.get(hi)) else { continue };
-            // VRMAX = 0 asks PSS/E to compute both limits at initialisation (models.md §5.2).
-            let computed = hi == "VRMAX" && h.v == 0.0 && model != "esac1a";
-            if p.model == model && l.v >= h.v && !computed {
+            // `hi = 0` asks PSS/E to compute both limits at initialisation (models.md §5.2).
+            let computed = lim.zero_hi_computed && h.v == 0.0;
+            if l.v >= h.v && !computed {
                 self.err(
                     Diag::error("freqstudy::out_of_range", format!("{lo} must be below {hi}{in_case}"))
                         .label(l.span, format!("{lo} = {}", l.v))
                         .label(h.span, format!("{hi} = {}", h.v))
-                        .help(format!("the {} limits need {lo} < {hi}", model.to_uppercase())),
+                        .help(format!("the {} limits need {lo} < {hi}", spec.name.to_uppercase())),
                 );
             }
         }
-        if p.model == "hydro_linear" {
-            let d = match (p.get("TG"), p.get("ks")) {
-                (Some(tg), Some(ks)) => Diag::error(
+        if let Some(one) = spec.one_of {
+            let [a, b] = one.params;
+            let d = match (p.get(a), p.get(b)) {
+                (Some(va), Some(vb)) => Diag::error(
                     "freqstudy::conflicting_parameters",
-                    format!("hydro_linear takes TG or ks, not both{in_case}"),
+                    format!("{} takes {a} or {b}, not both{in_case}", spec.name),
                 )
-                .label(tg.span, "TG: the PI + servo-lag form (§2.1)")
-                .label(ks.span, "ks: the mechanical-hydraulic loop (§2.2)"),
+                .label(va.span, format!("{a}: {}", one.selects[0]))
+                .label(vb.span, format!("{b}: {}", one.selects[1])),
                 (None, None) => {
-                    Diag::error("freqstudy::missing_parameter", format!("hydro_linear needs TG or ks{in_case}"))
-                        .label(g.span, "no TG and no ks")
+                    Diag::error("freqstudy::missing_parameter", format!("{} needs {a} or {b}{in_case}", spec.name))
+                        .label(g.span, format!("no {a} and no {b}"))
                 }
                 _ => return,
             };
-            self.err(d.help(
-                "write `TG 0.2 s` for the linearised HYGOV form (models.md §2.1), or `ks 5 /s` for the loop form with that servo gain (§2.2)",
-            ));
+            self.err(d.help(one.help));
         }
     }
 
@@ -1008,18 +995,30 @@ impl Lowerer {
     fn channel(&mut self, c: &ast::ChannelRef, unit: &IsolatedUnit) -> Vec<Channel> {
         let Some(kind) = self.channel_kind(&c.kind) else { return Vec::new() };
         let model = unit.generator.governor.as_ref().map(|g| g.params.model);
+        let offers = |channel: &str| model.and_then(catalog::model_spec).is_some_and(|m| m.channel(channel).is_some());
         let available = match kind {
             ChannelKind::Speed | ChannelKind::Pm => true,
-            ChannelKind::Gate => matches!(model, Some("hygov" | "hydro_linear")),
-            ChannelKind::Flow => model == Some("hygov"),
+            ChannelKind::Gate => offers("gate"),
+            ChannelKind::Flow => offers("flow"),
             _ => false,
         };
         if !available && !self.broken.contains(&unit.generator.name) {
             let has = model.map_or_else(|| "has no governor".to_string(), |m| format!("has a {m} governor"));
+            let with = |channel: &str| {
+                catalog::models()
+                    .filter(|m| m.channel(channel).is_some())
+                    .map(|m| m.name)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
             self.err(
                 Diag::error("freqstudy::not_available", format!("`{}` is not available for this unit", c.kind.node))
                     .label(c.span, format!("{} {has}", unit.generator.name))
-                    .help("gate needs a hydro governor (hygov, hydro_linear), flow the nonlinear hygov; record speed or pm"),
+                    .help(format!(
+                        "gate needs a hydro governor ({}), flow {}; record speed or pm",
+                        with("gate"),
+                        with("flow")
+                    )),
             );
             return Vec::new();
         }
@@ -1398,7 +1397,7 @@ fn names_list<'a>(names: impl Iterator<Item = &'a str>) -> String {
 }
 
 fn implemented_help(kind: ComponentKind) -> String {
-    let have: Vec<&str> = catalog::MODELS.iter().filter(|m| m.kind == kind).map(|m| m.name).collect();
+    let have: Vec<&str> = catalog::models().filter(|m| m.kind == catalog::kind(kind)).map(|m| m.name).collect();
     if have.is_empty() {
         format!("no {} model is implemented in this version; the isolated-unit form needs none", kind.keyword())
     } else {

@@ -580,19 +580,17 @@ impl Lowerer {
     }
 
     /// `efd(…)`: a pattern keeps the generators whose machine has a field winding; a name of a
-    /// GENCLS generator is an error.
+    /// generator without one (a classical machine) is an error.
     fn with_field<'a>(&mut self, matched: Vec<&'a str>, c: &ast::ChannelRef, ctx: &Context) -> Vec<&'a str> {
-        let classical = |name: &str| {
-            ctx.generators
-                .iter()
-                .any(|g| g.name == name && g.machine.as_ref().is_some_and(|m| m.params.model == "gencls"))
-        };
+        let without_field = |m: &ModelBlock| catalog::model_spec(m.params.model).is_some_and(|s| !s.has_field());
+        let classical =
+            |name: &str| ctx.generators.iter().any(|g| g.name == name && g.machine.as_ref().is_some_and(without_field));
         let pattern = c.target.node.contains(['*', '?', '[']);
         if !pattern && matched.iter().any(|d| classical(d)) {
             self.err(
                 Diag::error("freqstudy::not_available", format!("`efd({})` does not exist", c.target.node))
-                    .label(c.target.span, "a GENCLS machine: constant EMF, no field voltage")
-                    .help("record efd of a generator with genrou or gensal"),
+                    .label(c.target.span, "a classical machine: constant EMF, no field voltage")
+                    .help(format!("record efd of a generator with {}", catalog::field_machines())),
             );
         }
         matched.into_iter().filter(|d| !classical(d)).collect()

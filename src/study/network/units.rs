@@ -5,21 +5,12 @@
 use super::{Build, wiring};
 use crate::dae::DeviceId;
 use crate::diagnostic::Diag;
-use crate::ir;
+use crate::ir::{self, catalog};
 use crate::models::Device;
-use crate::models::esac1a::{Esac1a, Esac1aParams};
-use crate::models::exciter::ExciterInitError;
-use crate::models::exdc2::{self, Exdc2, Exdc2Params};
 use crate::models::fixed_power::FixedPower;
-use crate::models::gencls::{self, Gencls};
-use crate::models::genrou::{self, Genrou};
-use crate::models::gensal::{self, Gensal};
-use crate::models::ieeet1::{Ieeet1, Ieeet1Params};
-use crate::models::ieeex1::{self, Ieeex1};
-use crate::models::machine::SwingForm;
-use crate::models::sexs::{Sexs, SexsParams};
+use crate::models::spec::{self, ExciterStart, InitError, MachineStart};
 use crate::network::powerflow::Flow;
-use crate::study::compile::{catalogue_values, governor, internal};
+use crate::study::compile::{block_values, conventions, declaration, governor, internal, own_values, parameter_error};
 use num_complex::Complex64;
 
 /// The devices of one generator in service.
@@ -46,11 +37,6 @@ struct Machine {
     efd0: Option<f64>,
     inertia: f64,
     connected: usize,
-}
-
-/// Catalogue-order values of a model block (every one required).
-fn values<const N: usize>(block: &ir::ModelBlock) -> Result<[f64; N], Diag> {
-    catalogue_values(block)?.try_into().map_err(|_| internal(&format!("{} parameter count", block.params.model)))
 }
 
 impl Machine {
@@ -102,53 +88,21 @@ impl Build<'_> {
         v0: Complex64,
         s0: Complex64,
     ) -> Result<Machine, Diag> {
-        let (ra, xs) = generator.source;
-        match block.params.model {
-            "gencls" => {
-                let [h, d] = values::<2>(block)?;
-                let m = Gencls {
-                    h,
-                    d,
-                    ra,
-                    xd: xs,
-                    e: 0.0,
-                    base_ratio: ratio,
-                    wb: self.wb,
-                    connected: true,
-                    swing: self.swing(),
-                };
-                let (m, own, pm0) = gencls::init(m, v0, s0);
-                let connected = gencls::CONNECTED;
-                Ok(Machine { device: Device::Gencls(m), own: own.to_vec(), pm0, efd0: None, inertia: h, connected })
-            }
-            "genrou" => {
-                let p = values::<14>(block)?;
-                let mut m = Genrou::new(p, ra, ratio, self.wb).ok_or_else(|| saturation_error(block))?;
-                m.swing = self.swing();
-                let (own, pm0, efd0) = genrou::init(&m, v0, s0);
-                let connected = genrou::CONNECTED;
-                let inertia = p[4];
-                Ok(Machine { device: Device::Genrou(m), own: own.to_vec(), pm0, efd0: Some(efd0), inertia, connected })
-            }
-            "gensal" => {
-                let p = values::<12>(block)?;
-                let mut m = Gensal::new(p, ra, ratio, self.wb).ok_or_else(|| saturation_error(block))?;
-                m.swing = self.swing();
-                let (own, pm0, efd0) = gensal::init(&m, v0, s0);
-                let connected = gensal::CONNECTED;
-                let inertia = p[3];
-                Ok(Machine { device: Device::Gensal(m), own: own.to_vec(), pm0, efd0: Some(efd0), inertia, connected })
-            }
-            other => Err(internal(&format!("no device for machine model {other}"))),
-        }
-    }
-
-    /// The machines' swing equation under the study's conventions (models.md §4.1).
-    fn swing(&self) -> SwingForm {
-        match self.conventions {
-            ir::Conventions::Psse => SwingForm::Psse,
-            ir::Conventions::Andes => SwingForm::Andes,
-        }
+        let model = declaration(block)?;
+        let spec::Build::Machine(build) = model.build else {
+            return Err(internal(&format!("{} is not a machine", model.name)));
+        };
+        let at = MachineStart {
+            v0,
+            s0,
+            source: generator.source,
+            base_ratio: ratio,
+            wb: self.wb,
+            conventions: conventions(self.conventions),
+        };
+        let m = build(&block_values(block), at).map_err(|e| parameter_error(e, block))?;
+        let (device, own) = own_values(m.started.device, m.started.own, model.name)?;
+        Ok(Machine { device, own, pm0: m.pm0, efd0: m.efd0, inertia: m.inertia, connected: m.connected })
     }
 
     /// The governor (or a constant mechanical power) reading the machine's speed.
@@ -222,48 +176,28 @@ fn exciter(
     [efd0, vt0, ifd0]: [f64; 3],
     conventions: ir::Conventions,
 ) -> Result<(Device, Vec<f64>), Diag> {
-    let andes = conventions == ir::Conventions::Andes;
-    let v = catalogue_values(block)?;
-    let model = block.params.model;
-    let bad_count = || internal(&format!("{model} parameter count"));
-    let started = match model {
-        "sexs" => {
-            let p = SexsParams::from_slice(&v).ok_or_else(bad_count)?;
-            Sexs::init(p, efd0, vt0).map(|(m, own)| (Device::Sexs(m), own))
-        }
-        "esac1a" => {
-            let p = Esac1aParams::from_slice(&v).ok_or_else(bad_count)?;
-            Esac1a::init(p, efd0, vt0, ifd0).map(|(m, own)| (Device::Esac1a(m), own))
-        }
-        "ieeet1" => {
-            let p = Ieeet1Params::from_slice(&v).ok_or_else(bad_count)?;
-            Ieeet1::init(p, efd0, vt0).map(|(m, own)| (Device::Ieeet1(m), own))
-        }
-        "exdc2" => {
-            let p = Exdc2Params::from_slice(&v).ok_or_else(bad_count)?;
-            let variant = if andes { exdc2::ANDES } else { exdc2::STANDARD };
-            Exdc2::init(p, variant, efd0, vt0).map(|(m, own)| (Device::Exdc2(m), own))
-        }
-        "ieeex1" => {
-            let p = Exdc2Params::from_slice(&v).ok_or_else(bad_count)?;
-            let variant = if andes { ieeex1::ANDES } else { ieeex1::STANDARD };
-            Ieeex1::init(p, variant, efd0, vt0).map(|(m, own)| (Device::Ieeex1(m), own))
-        }
-        other => return Err(internal(&format!("no device for exciter model {other}"))),
+    let model = declaration(block)?;
+    let spec::Build::Exciter(build) = model.build else {
+        return Err(internal(&format!("{} is not an exciter", model.name)));
     };
-    started.map_err(|e| exciter_init_error(&e, efd0, block))
+    let at = ExciterStart { efd0, vt0, ifd0, conventions: super::super::compile::conventions(conventions) };
+    let started = build(&block_values(block), at).map_err(|e| match e {
+        InitError::OutsideLimits { param, reason } => exciter_init_error(&reason, param, efd0, block),
+        other => parameter_error(other, block),
+    })?;
+    own_values(started.device, started.own, model.name)
 }
 
 /// An exciter that cannot start at the machine's field voltage: what it violates, where.
-fn exciter_init_error(e: &ExciterInitError, efd0: f64, block: &ir::ModelBlock) -> Diag {
+fn exciter_init_error(e: &str, param: &str, efd0: f64, block: &ir::ModelBlock) -> Diag {
     let model = block.params.model.to_uppercase();
     let mut d = Diag::error(
         "freqstudy::init_outside_limits",
         format!("the initial operating point is outside the {model} limits"),
     )
     .label(block.span, format!("the machine's initial field voltage is Efd0 = {efd0:.4} pu: {e}"));
-    if let Some(v) = block.params.get(e.param) {
-        d = d.label(v.span, format!("{} here", e.param));
+    if let Some(v) = block.params.get(param) {
+        d = d.label(v.span, format!("{param} here"));
     }
     d.help("change this generator's dispatch or voltage set-point, or the exciter's limits (PSS/E refuses the same initial point)")
 }
@@ -271,25 +205,25 @@ fn exciter_init_error(e: &ExciterInitError, efd0: f64, block: &ir::ModelBlock) -
 fn no_machine(generator: &ir::Generator) -> Diag {
     Diag::error("freqstudy::missing_parameter", format!("generator `{}` has no machine model", generator.name))
         .label(generator.span, "a generator of the network needs a machine")
-        .help("add `machine gencls { H … D … }` (or genrou, gensal) to the generator")
+        .help(machine_help())
 }
 
 fn exciter_without_field(generator: &ir::Generator, machine: &ir::ModelBlock) -> Diag {
     let exciter = generator.exciter.as_ref().map_or(generator.span, |e| e.span);
     Diag::error(
         "freqstudy::conflicting_parameters",
-        format!("generator `{}`: GENCLS has no field winding", generator.name),
+        format!("generator `{}`: {} has no field winding", generator.name, machine.params.model.to_uppercase()),
     )
     .label(exciter, "an exciter")
     .label(machine.span, "on a classical machine (constant EMF)")
-    .help("use genrou or gensal for a machine with an exciter, or remove the exciter")
+    .help(format!("use {} for a machine with an exciter, or remove the exciter", catalog::field_machines()))
 }
 
-fn saturation_error(block: &ir::ModelBlock) -> Diag {
-    let span = block.params.get("S12").map_or(block.span, |v| v.span);
-    Diag::error("freqstudy::out_of_range", format!("{}: S12 must exceed S10 (or both be 0)", block.params.model))
-        .label(span, "here")
-        .help(
-            "the quadratic saturation passes through S(1.0) = S10 and S(1.2) = S12 with S12 > S10 ≥ 0 (models.md §4.3)",
-        )
+/// `add `machine gencls { H … D … }` (or genrou, gensal) to the generator`, from the registry.
+fn machine_help() -> String {
+    let mut machines = catalog::models().filter(|m| m.kind == catalog::Kind::Machine);
+    let Some(first) = machines.next() else { return "no machine model is implemented".into() };
+    let params: Vec<String> = first.params.iter().map(|p| format!("{} …", p.name)).collect();
+    let others: Vec<&str> = machines.map(|m| m.name).collect();
+    format!("add `machine {} {{ {} }}` (or {}) to the generator", first.name, params.join(" "), others.join(", "))
 }

@@ -1,0 +1,509 @@
+//! What a model declares about itself, once, in its own file: its name and DYR names, its kind,
+//! its parameters in DYR order (name, unit, admissible range, meaning), the variables it owns,
+//! the channels a study may record from it, the checks the front end makes on its values, and
+//! the function that builds and initialises it. The registry (`models/registry.rs`) lists the
+//! declarations; the catalogue, the lowering, the compile stage, the PSS/E importer, the
+//! reference tables of docs/models.md and the editor grammar all read them from there.
+//!
+//! Parameter structs come from [`params!`](crate::models::params): one line per parameter
+//! gives the field, its PSS/E name and aliases, unit, range and meaning, and the macro writes
+//! the struct, `from_slice`, `get`, `set` and the [`ParamSpec`] table in the same order, so an
+//! index can never be kept by hand in two places.
+
+use super::Device;
+use num_complex::Complex64;
+use serde::Serialize;
+
+/// What a number measures, and so which units it accepts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Dim {
+    /// A time: `s`, `ms`. A unit is required.
+    Time,
+    /// A dimensionless per-unit ratio (droop, gain, gate): bare, `pu` or `%`.
+    PerUnit,
+    /// A rate in pu per second (gate velocity): `pu/s`, `%/s`. A unit is required.
+    Rate,
+    /// Active power on the device's rating: `pu`, `%` or `MW` (divided by the rating in MVA).
+    Power,
+    /// Apparent power: `MVA`.
+    ApparentPower,
+    /// Frequency: `Hz`.
+    Frequency,
+    /// A gain per second (a servo gain): `/s`.
+    InverseTime,
+    /// Reactive power: `Mvar` (divided by the base in MVA) or `pu`.
+    ReactivePower,
+    /// A nominal voltage: `kV`.
+    Voltage,
+    /// An angle: `deg`, `rad` (stored in radians).
+    Angle,
+}
+
+/// Admissible range of one parameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Bound {
+    /// Strictly positive (time constants the model divides by).
+    Positive,
+    /// Zero or more.
+    NonNegative,
+    /// Any finite value.
+    Any,
+}
+
+impl Bound {
+    /// True when `v` lies in the range.
+    pub fn admits(self, v: f64) -> bool {
+        v.is_finite()
+            && match self {
+                Bound::Positive => v > 0.0,
+                Bound::NonNegative => v >= 0.0,
+                Bound::Any => true,
+            }
+    }
+
+    /// The range as a reader writes it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Bound::Positive => "> 0",
+            Bound::NonNegative => ">= 0",
+            Bound::Any => "finite",
+        }
+    }
+}
+
+/// One parameter of a model.
+#[derive(Debug, Clone, Copy)]
+pub struct ParamSpec {
+    /// Canonical name (PSS/E spelling).
+    pub name: &'static str,
+    /// Other accepted spellings (the seed's notation, upper case).
+    pub aliases: &'static [&'static str],
+    /// Unit family.
+    pub dim: Dim,
+    /// Admissible range.
+    pub bound: Bound,
+    /// What it is, for messages and the reference.
+    pub meaning: &'static str,
+}
+
+impl ParamSpec {
+    /// True when `name` is this parameter's name or one of its aliases.
+    pub fn is_called(&self, name: &str) -> bool {
+        self.name == name || self.aliases.contains(&name)
+    }
+}
+
+/// What a model is, and so where a study may name it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// A synchronous machine (`machine MODEL { … }`).
+    Machine,
+    /// An excitation system (`exciter MODEL { … }`).
+    Exciter,
+    /// A turbine–governor (`governor MODEL { … }`).
+    Governor,
+}
+
+impl Kind {
+    /// The block keyword of the language.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            Kind::Machine => "machine",
+            Kind::Exciter => "exciter",
+            Kind::Governor => "governor",
+        }
+    }
+}
+
+/// A pair of limits the front end checks for order (`lo < hi`).
+#[derive(Debug, Clone, Copy)]
+pub struct Limits {
+    /// The lower limit's parameter.
+    pub lo: &'static str,
+    /// The upper limit's parameter.
+    pub hi: &'static str,
+    /// `hi = 0` asks PSS/E to compute both limits at initialisation (models.md §5.2): no order
+    /// check then.
+    pub zero_hi_computed: bool,
+}
+
+/// Two optional parameters of which exactly one must be written (they select the form).
+#[derive(Debug, Clone, Copy)]
+pub struct OneOf {
+    /// The two parameters.
+    pub params: [&'static str; 2],
+    /// What each selects, for the message.
+    pub selects: [&'static str; 2],
+    /// How to fix a block that has both or neither.
+    pub help: &'static str,
+}
+
+/// The conventions a study's machines and exciters follow (models.md, "Conventions").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Conventions {
+    /// PSS/E's.
+    Psse,
+    /// ANDES's.
+    Andes,
+}
+
+/// Why a model cannot start where the operating point puts it. The compile stage turns it
+/// into a diagnostic with the spans of the values named.
+#[derive(Debug, Clone, PartialEq)]
+pub enum InitError {
+    /// An initial value lies outside a limit: `param` is the limit, `reason` says how.
+    OutsideLimits {
+        /// The limit violated (a parameter of the model).
+        param: &'static str,
+        /// The model's own words (`VMIN = 0.3 > Pm0/… `).
+        reason: String,
+    },
+    /// The hydro gate command the power needs, `c0`, lies outside `[Gmin, Gmax]`.
+    GateOutsideLimits {
+        /// The gate the power needs.
+        c0: f64,
+    },
+    /// Values the equations cannot run with (beyond their one-value ranges).
+    Parameters {
+        /// The parameter to point at.
+        param: &'static str,
+        /// What is wrong.
+        message: &'static str,
+        /// How to fix it.
+        help: &'static str,
+    },
+    /// A value the front end should have refused or filled (a bug).
+    Internal(String),
+}
+
+/// The operating point a governor starts from.
+#[derive(Debug, Clone, Copy)]
+pub struct GovernorStart {
+    /// Initial mechanical power, pu on the unit's rating.
+    pub pm0: f64,
+}
+
+/// The operating point an exciter starts from (the machine's initial values).
+#[derive(Debug, Clone, Copy)]
+pub struct ExciterStart {
+    /// Field voltage.
+    pub efd0: f64,
+    /// Terminal voltage magnitude.
+    pub vt0: f64,
+    /// Field current `XadIfd`.
+    pub ifd0: f64,
+    /// The study's conventions.
+    pub conventions: Conventions,
+}
+
+/// The operating point a machine starts from (the power flow at its bus).
+#[derive(Debug, Clone, Copy)]
+pub struct MachineStart {
+    /// Bus voltage, pu.
+    pub v0: Complex64,
+    /// Complex power injected, pu on the machine's rating.
+    pub s0: Complex64,
+    /// Source impedance `(rs, xs)` on the rating.
+    pub source: (f64, f64),
+    /// Rating over the system base.
+    pub base_ratio: f64,
+    /// Base angular frequency, rad/s.
+    pub wb: f64,
+    /// The study's conventions.
+    pub conventions: Conventions,
+}
+
+/// A device built and initialised: its own initial values, in layout order.
+#[derive(Debug, Clone)]
+pub struct Started {
+    /// The device.
+    pub device: Device,
+    /// Initial values of its states, then its algebraics.
+    pub own: Vec<f64>,
+    /// What the run uses beyond the model's name (a form), for run reports; empty if nothing.
+    pub note: String,
+}
+
+/// A machine built and initialised.
+#[derive(Debug, Clone)]
+pub struct StartedMachine {
+    /// The device and its initial values.
+    pub started: Started,
+    /// Mechanical power at the operating point, pu on the rating.
+    pub pm0: f64,
+    /// Initial field voltage, for a machine with a field winding.
+    pub efd0: Option<f64>,
+    /// Inertia constant H, s.
+    pub inertia: f64,
+    /// Parameter index of the in-service flag.
+    pub connected: usize,
+}
+
+/// Values of a block in declaration order; `None` only for an optional parameter not written.
+pub type Values<'a> = &'a [Option<f64>];
+
+/// How a model is built from its values and the operating point.
+#[derive(Debug, Clone, Copy)]
+pub enum Build {
+    /// A governor, from the initial mechanical power.
+    Governor(fn(Values<'_>, GovernorStart) -> Result<Started, InitError>),
+    /// An exciter, from the machine's initial values.
+    Exciter(fn(Values<'_>, ExciterStart) -> Result<Started, InitError>),
+    /// A machine, from the power flow.
+    Machine(fn(Values<'_>, MachineStart) -> Result<StartedMachine, InitError>),
+}
+
+/// A model as the rest of the program sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct ModelSpec {
+    /// Name as written after `governor`/`machine`/`exciter` (`hygov`).
+    pub name: &'static str,
+    /// Record names in a PSS/E DYR file (none for a model PSS/E does not have).
+    pub dyr: &'static [&'static str],
+    /// Integer values a DYR record holds before the parameters (IEEEG1's JBUS and M).
+    pub dyr_icons: usize,
+    /// Which block it belongs in.
+    pub kind: Kind,
+    /// Parameters in PSS/E DYR order.
+    pub params: &'static [ParamSpec],
+    /// Parameters that may be left out (all others are required).
+    pub optional: &'static [&'static str],
+    /// Two optional parameters of which exactly one is required.
+    pub one_of: Option<OneOf>,
+    /// Limit pairs whose order the front end checks.
+    pub limits: &'static [Limits],
+    /// Every own variable the model may have, states first (a zero time constant turns a
+    /// state algebraic, a form or a convention picks some: `Model::states` and
+    /// `Model::algebraics` give an instance's).
+    pub variables: &'static [&'static str],
+    /// Channels a study may record from it beyond the unit's own: `(channel, own variable)`.
+    pub channels: &'static [(&'static str, &'static str)],
+    /// A machine whose stator injects through this reactance parameter, which PSS/E's
+    /// ZSORCE must equal.
+    pub source_reactance: Option<&'static str>,
+    /// Name of the parameter index after the model's parameters that events may set (the
+    /// reference, `nref`/`Pref`/`Vref`), if any.
+    pub reference: Option<&'static str>,
+    /// Section of docs/models.md.
+    pub doc: &'static str,
+    /// Construction and initialisation.
+    pub build: Build,
+}
+
+impl ModelSpec {
+    /// Index of the parameter called `name` (canonical or alias).
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.params.iter().position(|p| p.is_called(name))
+    }
+
+    /// True when the block may leave `name` out.
+    pub fn is_optional(&self, name: &str) -> bool {
+        self.optional.contains(&name) || self.one_of.is_some_and(|o| o.params.contains(&name))
+    }
+
+    /// The model's own variable that a study channel (`gate`) reads, if it has one.
+    pub fn channel(&self, channel: &str) -> Option<&'static str> {
+        self.channels.iter().find(|(c, _)| *c == channel).map(|(_, v)| *v)
+    }
+
+    /// True when the machine has a field winding (it reads `Efd`).
+    pub fn has_field(&self) -> bool {
+        self.kind == Kind::Machine && self.variables.contains(&"XadIfd")
+    }
+}
+
+/// Every value of a block, in order, when all are required.
+pub fn required(values: Values<'_>, model: &str) -> Result<Vec<f64>, InitError> {
+    values.iter().map(|v| v.ok_or_else(|| InitError::Internal(format!("{model}: a parameter is missing")))).collect()
+}
+
+// ---- compile-time checks of a declaration -----------------------------------------------------
+
+/// `a == b` for strings, in a constant.
+pub const fn str_eq(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+const fn has_param(params: &[ParamSpec], name: &str) -> bool {
+    let mut i = 0;
+    while i < params.len() {
+        if str_eq(params[i].name, name) {
+            return true;
+        }
+        i += 1;
+    }
+    false
+}
+
+const fn has_var(vars: &[&str], name: &str) -> bool {
+    let mut i = 0;
+    while i < vars.len() {
+        if str_eq(vars[i], name) {
+            return true;
+        }
+        i += 1;
+    }
+    false
+}
+
+/// Checks a declaration while the program compiles (`const _: () = spec::check(&SPEC);` in
+/// every model file): every name it refers to exists, no parameter is declared twice, the
+/// name is the lower-case form of a DYR name. A failure stops the build with the message.
+pub const fn check(spec: &ModelSpec) {
+    let p = spec.params;
+    let mut i = 0;
+    while i < p.len() {
+        let mut j = i + 1;
+        while j < p.len() {
+            assert!(!str_eq(p[i].name, p[j].name), "a parameter is declared twice");
+            j += 1;
+        }
+        i += 1;
+    }
+    let mut k = 0;
+    while k < spec.optional.len() {
+        assert!(has_param(p, spec.optional[k]), "an optional parameter is not declared");
+        k += 1;
+    }
+    if let Some(o) = spec.one_of {
+        assert!(has_param(p, o.params[0]) && has_param(p, o.params[1]), "a one-of parameter is not declared");
+    }
+    let mut l = 0;
+    while l < spec.limits.len() {
+        let lim = spec.limits[l];
+        assert!(has_param(p, lim.lo) && has_param(p, lim.hi), "a limit is not a declared parameter");
+        l += 1;
+    }
+    let mut c = 0;
+    while c < spec.channels.len() {
+        let v = spec.channels[c].1;
+        assert!(has_var(spec.variables, v), "a channel reads an undeclared variable");
+        c += 1;
+    }
+    if let Some(x) = spec.source_reactance {
+        assert!(has_param(p, x), "the source reactance is not a declared parameter");
+    }
+    let mut d = 0;
+    while d < spec.dyr.len() {
+        let (dyr, name) = (spec.dyr[d].as_bytes(), spec.name.as_bytes());
+        let mut same = dyr.len() == name.len();
+        let mut b = 0;
+        while same && b < dyr.len() {
+            same = dyr[b].to_ascii_lowercase() == name[b];
+            b += 1;
+        }
+        d += 1;
+        // A model may have other DYR names; the first one is its own.
+        if d == 1 {
+            assert!(same, "the model's name is not its first DYR name in lower case");
+        }
+    }
+    match spec.kind {
+        Kind::Governor => assert!(has_var(spec.variables, "Pm"), "a governor owns Pm"),
+        Kind::Exciter => assert!(has_var(spec.variables, "Efd"), "an exciter owns Efd"),
+        Kind::Machine => assert!(has_var(spec.variables, "dw"), "a machine owns dw"),
+    }
+}
+
+/// Declares a model's parameter struct and its table in one list (see the module docs):
+///
+/// ```ignore
+/// params! {
+///     /// TGOV1 parameters, PSS/E DYR order.
+///     pub struct Tgov1Params {
+///         r: "R", PerUnit, Positive, "droop";
+///         t1: "T1" | "t1", Time, Positive, "governor lag";
+///     }
+/// }
+/// ```
+///
+/// gives `pub struct Tgov1Params { pub r: f64, pub t1: f64 }` with `SPECS` (the
+/// [`ParamSpec`] table), `COUNT`, `from_slice`, `to_array`, `get` and `set`, all in that order.
+#[macro_export]
+macro_rules! params {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident {
+            $( $field:ident : $pname:literal $(| $alias:literal)* , $dim:ident , $bound:ident , $meaning:literal ; )*
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub struct $name {
+            $(
+                #[doc = concat!("`", $pname, "`: ", $meaning, ".")]
+                pub $field: f64,
+            )*
+        }
+
+        impl $name {
+            /// The parameters, in declaration (PSS/E DYR) order.
+            pub const SPECS: &'static [$crate::models::spec::ParamSpec] = &[
+                $(
+                    $crate::models::spec::ParamSpec {
+                        name: $pname,
+                        aliases: &[$($alias),*],
+                        dim: $crate::models::spec::Dim::$dim,
+                        bound: $crate::models::spec::Bound::$bound,
+                        meaning: $meaning,
+                    },
+                )*
+            ];
+
+            /// Number of parameters.
+            pub const COUNT: usize = [$(stringify!($field)),*].len();
+
+            /// From values in declaration order; `None` unless there is exactly one per
+            /// parameter.
+            pub fn from_slice(v: &[f64]) -> Option<Self> {
+                let mut it = v.iter().copied();
+                let p = Self { $( $field: it.next()?, )* };
+                it.next().is_none().then_some(p)
+            }
+
+            /// The values in declaration order.
+            pub fn to_array(&self) -> [f64; Self::COUNT] {
+                [$(self.$field),*]
+            }
+
+            /// Parameter `i` (declaration order).
+            pub fn get(&self, i: usize) -> Option<f64> {
+                self.to_array().get(i).copied()
+            }
+
+            /// Sets parameter `i`; false when there is none.
+            pub fn set(&mut self, i: usize, value: f64) -> bool {
+                let slots: [&mut f64; Self::COUNT] = [$(&mut self.$field),*];
+                match slots.into_iter().nth(i) {
+                    Some(slot) => {
+                        *slot = value;
+                        true
+                    }
+                    None => false,
+                }
+            }
+        }
+    };
+}
+
+/// One parameter, for a table written by hand (a model whose values are not one struct).
+pub const fn param(
+    name: &'static str,
+    aliases: &'static [&'static str],
+    dim: Dim,
+    bound: Bound,
+    meaning: &'static str,
+) -> ParamSpec {
+    ParamSpec { name, aliases, dim, bound, meaning }
+}
