@@ -121,3 +121,88 @@ fn every_diagnostic_code_is_listed_in_the_diagnostics_page() {
         .collect();
     assert!(missing.is_empty(), "codes not in docs/diagnostics.md: {missing:?}");
 }
+
+// ---- docs/models.md's parameter tables, generated from the declarations ----------------------
+
+const TABLES_BEGIN: &str = "<!-- parameter tables: generated from the model declarations by tests/docs.rs; FREQSTUDY_BLESS=1 cargo test --release --test docs rewrites them -->";
+const TABLES_END: &str = "<!-- end of the generated parameter tables -->";
+
+fn code_list(names: impl IntoIterator<Item = impl std::fmt::Display>) -> String {
+    names.into_iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+}
+
+/// One section per registered model: what it is, its variables and checks, and its parameters
+/// in DYR order with their units, ranges and meanings.
+fn parameter_tables() -> String {
+    use freqstudy::models::spec::Bound;
+    let mut out = String::new();
+    for m in freqstudy::models::MODELS {
+        let dyr = if m.dyr.is_empty() { "not a PSS/E model".to_string() } else { format!("DYR {}", code_list(m.dyr)) };
+        out.push_str(&format!("\n### `{}` — {}, {dyr}\n\n", m.name, m.kind.keyword()));
+        out.push_str(&format!("Variables: {}.", code_list(m.variables)));
+        if !m.dyr_icons.is_empty() {
+            out.push_str(&format!(" The DYR record starts with the integers {}.", code_list(m.dyr_icons)));
+        }
+        if !m.channels.is_empty() {
+            let ch: Vec<String> = m.channels.iter().map(|(c, v)| format!("`{c}` (`{v}`)")).collect();
+            out.push_str(&format!(" Channels: {}.", ch.join(", ")));
+        }
+        for l in m.limits {
+            let zero = if l.zero_hi_computed {
+                format!(" (`{} 0`: both computed at initialisation)", l.hi)
+            } else {
+                String::new()
+            };
+            out.push_str(&format!(" Checked: `{}` < `{}`{zero}.", l.lo, l.hi));
+        }
+        if let Some(o) = m.one_of {
+            out.push_str(&format!(
+                " Exactly one of `{}` ({}) and `{}` ({}).",
+                o.params[0], o.selects[0], o.params[1], o.selects[1]
+            ));
+        }
+        if let Some(x) = m.source_reactance {
+            out.push_str(&format!(" The generator's `xs` must equal `{x}`."));
+        }
+        if let Some(r) = m.reference {
+            out.push_str(&format!(" Its reference `{r}`, set at initialisation, is parameter {}.", m.params.len()));
+        }
+        out.push_str("\n\n| # | parameter | also | units | range | meaning |\n|---|---|---|---|---|---|\n");
+        for (i, p) in m.params.iter().enumerate() {
+            let range = match p.bound {
+                Bound::Positive => "> 0",
+                Bound::NonNegative => "≥ 0",
+                Bound::Any => "any",
+            };
+            let optional = if m.is_optional(p.name) { " (optional)" } else { "" };
+            out.push_str(&format!(
+                "| {i} | `{}` | {} | {} | {range} | {}{optional} |\n",
+                p.name,
+                code_list(p.aliases),
+                code_list(p.dim.units()),
+                p.meaning
+            ));
+        }
+    }
+    out
+}
+
+#[test]
+fn the_parameter_tables_of_the_models_page_are_the_declarations() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/models.md");
+    let md = std::fs::read_to_string(&path).expect("docs/models.md");
+    let (Some(begin), Some(end)) = (md.find(TABLES_BEGIN), md.find(TABLES_END)) else {
+        panic!("docs/models.md has no generated parameter tables (markers {TABLES_BEGIN} … {TABLES_END})");
+    };
+    let generated = format!("{TABLES_BEGIN}\n{}\n{TABLES_END}", parameter_tables());
+    let current = &md[begin..end + TABLES_END.len()];
+    if std::env::var_os("FREQSTUDY_BLESS").is_some() {
+        let updated = format!("{}{generated}{}", &md[..begin], &md[end + TABLES_END.len()..]);
+        std::fs::write(&path, updated).expect("docs/models.md is writable");
+        return;
+    }
+    assert!(
+        current == generated,
+        "docs/models.md's parameter tables differ from the declarations; run FREQSTUDY_BLESS=1 cargo test --release --test docs"
+    );
+}

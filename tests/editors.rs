@@ -302,3 +302,14 @@ fn the_grammar_is_well_formed() {
     }
     assert!(regexes > 20, "found only {regexes} regexes");
 }
+
+#[test]
+fn the_model_names_are_the_registrys() {
+    let grammar = textmate();
+    let pattern = grammar["repository"]["component"]["match"].as_str().expect("the component rule has a match");
+    let start = pattern.find("|(").expect("a group of model names") + 2;
+    let end = start + pattern[start..].find(')').expect("the group closes");
+    let in_grammar: BTreeSet<&str> = pattern[start..end].split('|').collect();
+    let in_registry: BTreeSet<&str> = freqstudy::models::MODELS.iter().map(|m| m.name).collect();
+    assert_eq!(in_grammar, in_registry, "editors/study.tmLanguage.json's model names against src/models/mod.rs");
+}

@@ -170,9 +170,9 @@ fn is_machine_id(f: &Field<'_>) -> bool {
 
 /// A record with the wrong number of values; one short with a value where the machine id
 /// belongs lacks the id.
-fn count_error(rec: &Record<'_>, dyr_name: &str, line: usize, icons: usize, params: &[ParamSpec]) -> Diag {
+fn count_error(rec: &Record<'_>, dyr_name: &str, line: usize, icons: &[&str], params: &[ParamSpec]) -> Diag {
     let values = rec.fields.len().saturating_sub(3);
-    let expected = icons + params.len();
+    let expected = icons.len() + params.len();
     if let Some(id) = rec.fields.get(2).filter(|f| !is_machine_id(f) && values + 1 == expected) {
         return Diag::error(
             "freqstudy::import_short_record",
@@ -182,7 +182,7 @@ fn count_error(rec: &Record<'_>, dyr_name: &str, line: usize, icons: usize, para
         .help("a DYR record reads `BUS 'MODEL' ID value… /`, ID the generator's id in the RAW file ('1')");
     }
     let names = params.iter().map(|p| p.name).collect::<Vec<_>>().join(" ");
-    let lead = if icons > 0 { "JBUS M " } else { "" };
+    let lead: String = icons.iter().map(|n| format!("{n} ")).collect();
     let has = plural(values, "value", "values");
     Diag::error(
         "freqstudy::import_dyr_param_count",
@@ -193,13 +193,13 @@ fn count_error(rec: &Record<'_>, dyr_name: &str, line: usize, icons: usize, para
 }
 
 /// The values as numbers; the leading ICONs (IEEEG1's JBUS and M) must be integers.
-fn numbers(values: &[Field<'_>], icons: usize, params: &[ParamSpec], dyr_name: &str) -> Result<Vec<f64>, Diag> {
+fn numbers(values: &[Field<'_>], icons: &[&str], params: &[ParamSpec], dyr_name: &str) -> Result<Vec<f64>, Diag> {
     let mut out = Vec::with_capacity(values.len());
     for (k, f) in values.iter().enumerate() {
         let (pname, what) =
-            if k < icons { (["JBUS", "M"][k.min(1)], "an integer") } else { (params[k - icons].name, "a number") };
+            if k < icons.len() { (icons[k], "an integer") } else { (params[k - icons.len()].name, "a number") };
         match parse_f64(f.text) {
-            Some(v) if !f.quoted && (k >= icons || v.fract() == 0.0) => out.push(v),
+            Some(v) if !f.quoted && (k >= icons.len() || v.fract() == 0.0) => out.push(v),
             _ => {
                 let (label, quotes) = if f.quoted {
                     (format!("the value is quoted: `'{}'` is a string", f.text), ", written without quotes")
@@ -218,15 +218,16 @@ fn numbers(values: &[Field<'_>], icons: usize, params: &[ParamSpec], dyr_name: &
     Ok(out)
 }
 
-/// IEEEG1's JBUS, when not 0, names the bus of the low-pressure machine: a bus of the RAW file.
-fn check_jbus(jbus: f64, field: &Field<'_>, raw: &RawCase, line: usize) -> Result<(), Diag> {
+/// A JBUS (IEEEG1's), when not 0, names the bus of the low-pressure machine: a bus of the RAW
+/// file.
+fn check_jbus(jbus: f64, field: &Field<'_>, raw: &RawCase, (dyr_name, line): (&str, usize)) -> Result<(), Diag> {
     let known = |n: i64| raw.buses.iter().any(|b| b.number == n) || raw.rejected_buses.contains(&n);
     if jbus == 0.0 || known(jbus as i64) {
         return Ok(());
     }
     Err(Diag::error(
         "freqstudy::import_unknown_bus",
-        format!("IEEEG1 record (line {line}) names JBUS {}, which the RAW file does not define", field.trimmed()),
+        format!("{dyr_name} record (line {line}) names JBUS {}, which the RAW file does not define", field.trimmed()),
     )
     .label(field.span, format!("bus {}", field.trimmed()))
     .help("JBUS is the bus of the low-pressure machine of a cross-compound unit, 0 for a single shaft"))
@@ -381,26 +382,26 @@ impl Reader<'_> {
         let (dyr_name, name, icons, kind, params) =
             (head.model.as_str(), model.name, model.dyr_icons, model.kind, model.params);
         let values = &rec.fields[3..];
-        if values.len() != icons + params.len() {
+        if values.len() != icons.len() + params.len() {
             return Err(count_error(rec, dyr_name, head.line, icons, params));
         }
         let numbers = numbers(values, icons, params, dyr_name)?;
-        if icons > 0 {
-            check_jbus(numbers[0], &values[0], self.raw, head.line)?;
+        if icons.first() == Some(&"JBUS") {
+            check_jbus(numbers[0], &values[0], self.raw, (dyr_name, head.line))?;
         }
         let Some(generator) = head.generator else { return Err(self.unknown_generator(head, id_field, dyr_name)) };
         if let Some(other) = blocks.iter().find(|b| b.generator == generator && b.kind == kind) {
             return Err(duplicate_block(head, dyr_name, kind, other));
         }
-        let (lead, rest) = numbers.split_at(icons);
+        let (lead, rest) = numbers.split_at(icons.len());
         Ok(Block {
             generator,
             kind,
             model: name,
             params,
             values: rest.to_vec(),
-            icons: ["JBUS", "M"].iter().zip(lead).map(|(n, v)| (n.to_string(), *v)).collect(),
-            value_spans: values[icons..].iter().map(|f| f.span).collect(),
+            icons: icons.iter().zip(lead).map(|(n, v)| (n.to_string(), *v)).collect(),
+            value_spans: values[icons.len()..].iter().map(|f| f.span).collect(),
             span: rec.span,
             line: head.line,
         })
@@ -443,19 +444,20 @@ fn duplicate_block(head: &Head<'_>, dyr_name: &str, kind: Kind, other: &Block) -
     .help("a generator has at most one machine, one exciter and one governor; remove one record")
 }
 
-/// An IEEEG1 whose JBUS is not 0 drives a second, low-pressure machine, left without its outputs.
+/// A governor whose JBUS is not 0 (IEEEG1's) drives a second, low-pressure machine, left
+/// without its outputs.
 fn cross_compound_warning(head: &Head<'_>, block: &Block, rec: &Record<'_>) -> Option<Diag> {
-    let &(_, jbus) = block.icons.first()?;
+    let (icon, jbus) = block.icons.first()?;
     let jbus_field = rec.fields.get(3)?;
-    if head.model != "IEEEG1" || jbus == 0.0 {
+    if icon != "JBUS" || *jbus == 0.0 {
         return None;
     }
     Some(
         Diag::warning(
             "freqstudy::import_cross_compound",
             format!(
-                "IEEEG1 (line {}) drives a second machine (JBUS {jbus}); its low-pressure outputs are left out",
-                head.line
+                "{} (line {}) drives a second machine (JBUS {jbus}); its low-pressure outputs are left out",
+                head.model, head.line
             ),
         )
         .label(jbus_field.span, "JBUS ≠ 0: cross-compound unit")

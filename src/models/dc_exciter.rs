@@ -48,7 +48,7 @@ use super::{Scalar, c};
 crate::params! {
     /// EXDC2 and IEEEX1 parameters, PSS/E DYR order, on the
     /// machine's base.
-    pub struct Exdc2Params {
+    pub struct DcParams {
         tr: "TR", Time, NonNegative, "voltage transducer time constant";
         ka: "KA", PerUnit, Positive, "regulator gain";
         ta: "TA", Time, NonNegative, "regulator time constant";
@@ -71,7 +71,7 @@ crate::params! {
 /// Number of EXDC2/IEEEX1 catalogue parameters.
 const N_PARAMS: usize = 16;
 
-impl Exdc2Params {
+impl DcParams {
     fn saturation(&self) -> Result<Saturation, ExciterInitError> {
         saturation_through(self.e1, self.se1, self.e2, self.se2)
     }
@@ -202,7 +202,7 @@ struct Frame {
 #[derive(Debug, Clone)]
 pub struct DcExciter {
     /// Parameters, with PSS/E's special values resolved (`KE`, `VRMAX`, `VRMIN`).
-    pub p: Exdc2Params,
+    pub p: DcParams,
     /// Voltage reference, set at initialisation (`V_ref = VT0 + VR0/KA`), pu.
     pub vref: f64,
     /// Convention, fixed at initialisation (the speed factor decides the layout).
@@ -224,14 +224,14 @@ impl DcExciter {
     /// `lead_lag = false` is IEEET1 (no `xLL`; `TB`, `TC` ignored). Returns the instance and its
     /// own values in local order.
     pub(crate) fn init(
-        p: Exdc2Params,
+        p: DcParams,
         variant: DcVariant,
         lead_lag: bool,
         efd0: f64,
         vt0: f64,
     ) -> Result<(DcExciter, Vec<f64>), ExciterInitError> {
         // IEEET1 has neither a lead–lag nor the speed input.
-        let mut p = if lead_lag { p } else { Exdc2Params { tb: 0.0, tc: 0.0, ..p } };
+        let mut p = if lead_lag { p } else { DcParams { tb: 0.0, tc: 0.0, ..p } };
         let variant = if lead_lag { variant } else { DcVariant { speed_factor: false, ..variant } };
         validate(&p, lead_lag)?;
         let sat = p.saturation()?;
@@ -437,7 +437,7 @@ impl DcExciter {
         }
         let mut values = self.p.to_array();
         values[param] = value;
-        let Some(p) = Exdc2Params::from_slice(&values) else { return false };
+        let Some(p) = DcParams::from_slice(&values) else { return false };
         let Ok(sat) = p.saturation() else { return false };
         (self.p, self.sat) = (p, sat);
         true
@@ -450,7 +450,7 @@ impl DcExciter {
 }
 
 /// Refuses what the equations cannot run with (the catalogue refuses most of it already).
-fn validate(p: &Exdc2Params, lead_lag: bool) -> Result<(), ExciterInitError> {
+fn validate(p: &DcParams, lead_lag: bool) -> Result<(), ExciterInitError> {
     let tf = if lead_lag { "TF1" } else { "TF" };
     let checks = [
         ("KA", p.ka, p.ka > 0.0, "positive"),
@@ -476,7 +476,7 @@ fn validate(p: &Exdc2Params, lead_lag: bool) -> Result<(), ExciterInitError> {
 
 /// PSS/E's special values (models.md §5.2; OpenIPSL's order): `VRMAX = 0` first, from the
 /// entered `KE`; then `KE = 0` from the resulting `VRMAX`, so that `VR0 = VRMAX/10`.
-fn special_values(p: &mut Exdc2Params, sat: &Saturation, efd0: f64) -> Result<(), ExciterInitError> {
+fn special_values(p: &mut DcParams, sat: &Saturation, efd0: f64) -> Result<(), ExciterInitError> {
     let ke_entered = p.ke;
     if p.vrmax == 0.0 {
         let se2 = sat.of(p.e2);
@@ -633,9 +633,9 @@ pub(crate) mod testing {
 
     /// Every bypass combination of the EXDC2 family over a base data set (`TR`, `TB`/`TC`,
     /// `TA` zeroed or not).
-    pub fn bypass_combinations(p: Exdc2Params) -> Vec<Exdc2Params> {
+    pub fn bypass_combinations(p: DcParams) -> Vec<DcParams> {
         (0..8)
-            .map(|m| Exdc2Params {
+            .map(|m| DcParams {
                 tr: if m & 1 != 0 { 0.0 } else { p.tr.max(0.02) },
                 tb: if m & 2 != 0 { 0.0 } else { p.tb.max(0.5) },
                 tc: if m & 2 != 0 { 0.0 } else { p.tc.max(0.2) },
@@ -652,8 +652,8 @@ mod tests {
     use super::*;
 
     /// Kundur EXDC2 data with a real lead–lag and saturation, to exercise every term.
-    fn full() -> Exdc2Params {
-        let mut p = Exdc2Params::from_slice(&[
+    fn full() -> DcParams {
+        let mut p = DcParams::from_slice(&[
             0.02, 20.0, 0.02, 1.0, 0.4, 5.2, -4.16, 1.0, 0.83, 0.0754, 1.246, 0.0, 2.0, 0.0016, 3.0, 1.73,
         ])
         .expect("16 values");
@@ -674,7 +674,7 @@ mod tests {
         assert_eq!(ex.states(), ["Vm", "xLL", "VR", "Efd", "xF"]);
         assert!(ex.algebraics().is_empty());
         assert_eq!(own.len(), 5);
-        let p = Exdc2Params { tr: 0.0, tb: 0.0, tc: 0.0, ta: 0.0, ..full() };
+        let p = DcParams { tr: 0.0, tb: 0.0, tc: 0.0, ta: 0.0, ..full() };
         let (ex, own) = DcExciter::init(p, VARIANTS[2], true, 2.1, 1.0).expect("inside limits");
         assert_eq!(ex.states(), ["VP", "xF"]);
         assert_eq!(ex.algebraics(), ["Efd", "Vm", "xLL", "VR"]);
@@ -734,7 +734,7 @@ mod tests {
     #[test]
     fn set_refuses_layout_changes_and_keeps_saturation_consistent() {
         let (mut ex, _) =
-            DcExciter::init(Exdc2Params { tr: 0.0, ..full() }, VARIANTS[0], true, 2.1, 1.0).expect("inside limits");
+            DcExciter::init(DcParams { tr: 0.0, ..full() }, VARIANTS[0], true, 2.1, 1.0).expect("inside limits");
         assert!(!ex.set(TR_P, 0.02), "TR 0 → 0.02 adds a state");
         assert!(!ex.set(TA_P, 0.0) && !ex.set(TB_P, 0.0), "TA, TB → 0 remove a state");
         assert!(!ex.set(TE_P, 0.0) && !ex.set(TF_P, -1.0));

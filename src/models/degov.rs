@@ -54,7 +54,7 @@ crate::params! {
 pub const SPEC: ModelSpec = ModelSpec {
     name: "degov",
     dyr: &["DEGOV"],
-    dyr_icons: 0,
+    dyr_icons: &[],
     kind: Kind::Governor,
     params: DegovParams::SPECS,
     optional: &[],

@@ -97,7 +97,7 @@ impl Esac1aParams {
 pub const SPEC: ModelSpec = ModelSpec {
     name: "esac1a",
     dyr: &["ESAC1A"],
-    dyr_icons: 0,
+    dyr_icons: &[],
     kind: Kind::Exciter,
     params: Esac1aParams::SPECS,
     optional: &[],

@@ -25,13 +25,16 @@ use super::dc_exciter::{DcExciter, dc_model};
 use super::exciter::ExciterInitError;
 use super::spec::{self, Build, Conventions, ExciterStart, InitError, Kind, Limits, ModelSpec, Started, Values};
 
-pub use super::dc_exciter::{DcLimits, DcVariant, Exdc2Params};
+pub use super::dc_exciter::{DcLimits, DcParams, DcVariant};
+
+/// EXDC2 parameters: the DC exciter core's, PSS/E DYR order.
+pub type Exdc2Params = DcParams;
 
 /// The declaration (models/spec.rs).
 pub const SPEC: ModelSpec = ModelSpec {
     name: "exdc2",
     dyr: &["EXDC2"],
-    dyr_icons: 0,
+    dyr_icons: &[],
     kind: Kind::Exciter,
     params: Exdc2Params::SPECS,
     optional: &[],

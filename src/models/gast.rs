@@ -38,7 +38,7 @@ crate::params! {
 pub const SPEC: ModelSpec = ModelSpec {
     name: "gast",
     dyr: &["GAST"],
-    dyr_icons: 0,
+    dyr_icons: &[],
     kind: Kind::Governor,
     params: GastParams::SPECS,
     optional: &[],

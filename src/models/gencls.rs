@@ -27,7 +27,7 @@ pub const PARAMS: &[ParamSpec] = &[
 pub const SPEC: ModelSpec = ModelSpec {
     name: "gencls",
     dyr: &["GENCLS"],
-    dyr_icons: 0,
+    dyr_icons: &[],
     kind: Kind::Machine,
     params: PARAMS,
     optional: &[],

@@ -34,7 +34,7 @@ crate::params! {
 pub const SPEC: ModelSpec = ModelSpec {
     name: "genrou",
     dyr: &["GENROU"],
-    dyr_icons: 0,
+    dyr_icons: &[],
     kind: Kind::Machine,
     params: GenrouParams::SPECS,
     optional: &[],

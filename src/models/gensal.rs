@@ -28,7 +28,7 @@ crate::params! {
 pub const SPEC: ModelSpec = ModelSpec {
     name: "gensal",
     dyr: &["GENSAL"],
-    dyr_icons: 0,
+    dyr_icons: &[],
     kind: Kind::Machine,
     params: GensalParams::SPECS,
     optional: &[],

@@ -42,7 +42,7 @@ pub const PARAMS: &[ParamSpec] = &[
 pub const SPEC: ModelSpec = ModelSpec {
     name: "hydro_linear",
     dyr: &[],
-    dyr_icons: 0,
+    dyr_icons: &[],
     kind: Kind::Governor,
     params: PARAMS,
     optional: &[],

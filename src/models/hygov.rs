@@ -43,7 +43,7 @@ crate::params! {
 pub const SPEC: ModelSpec = ModelSpec {
     name: "hygov",
     dyr: &["HYGOV"],
-    dyr_icons: 0,
+    dyr_icons: &[],
     kind: Kind::Governor,
     params: HygovParams::SPECS,
     optional: &[],

@@ -56,7 +56,9 @@ crate::params! {
 pub const SPEC: ModelSpec = ModelSpec {
     name: "ieeeg1",
     dyr: &["IEEEG1"],
-    dyr_icons: 2,
+    // The record starts with two ICONs: JBUS and M (the low-pressure unit of a
+    // cross-compound set), before the 20 CONs.
+    dyr_icons: &["JBUS", "M"],
     kind: Kind::Governor,
     params: Ieeeg1Params::SPECS,
     optional: &[],

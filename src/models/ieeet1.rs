@@ -16,7 +16,7 @@
 //! `TA = 0` gives a windup clamp `VR = clamp(KA·u, VRMIN, VRMAX)`) and PSS/E's special values
 //! for `KE = 0` and `VRMAX = 0`, resolved at [`Ieeet1::init`] and stored in the instance.
 
-use super::dc_exciter::{self, DcExciter, DcLimits, DcVariant, Exdc2Params};
+use super::dc_exciter::{self, DcExciter, DcLimits, DcVariant, DcParams};
 use super::exciter::ExciterInitError;
 use super::spec::{self, Build, ExciterStart, InitError, Kind, Limits, ModelSpec, Started, Values};
 use super::{Device, Model, Scalar};
@@ -43,9 +43,9 @@ crate::params! {
 
 impl Ieeet1Params {
     /// The same data in the EXDC2 order of the shared core, with no lead–lag.
-    fn core(&self) -> Exdc2Params {
+    fn core(&self) -> DcParams {
         let p = self;
-        Exdc2Params {
+        DcParams {
             tr: p.tr,
             ka: p.ka,
             ta: p.ta,
@@ -65,7 +65,7 @@ impl Ieeet1Params {
         }
     }
 
-    fn from_core(p: &Exdc2Params) -> Self {
+    fn from_core(p: &DcParams) -> Self {
         Ieeet1Params {
             tr: p.tr,
             ka: p.ka,
@@ -89,7 +89,7 @@ impl Ieeet1Params {
 pub const SPEC: ModelSpec = ModelSpec {
     name: "ieeet1",
     dyr: &["IEEET1"],
-    dyr_icons: 0,
+    dyr_icons: &[],
     kind: Kind::Exciter,
     params: Ieeet1Params::SPECS,
     optional: &[],

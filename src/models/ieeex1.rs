@@ -4,7 +4,7 @@
 //! terminals: fixed non-windup limits `VR ∈ [VRMIN, VRMAX]`. Own variables `Vm`, `xLL`, `VR`,
 //! `Efd`, `xF`; inputs `vt` (terminal voltage magnitude, pu) and `dw` (unused: no variant of
 //! IEEEX1 has a speed factor). Same 16 parameters as EXDC2 ([`Ieeex1Params`] is
-//! [`Exdc2Params`]). With `TB = TC = 0` it is IEEET1 (§5.2).
+//! [`DcParams`]). With `TB = TC = 0` it is IEEET1 (§5.2).
 //!
 //! The code is the DC exciter core (`dc_exciter.rs`). [`STANDARD`] is models.md's choice, the
 //! IEEE DC1 definition and OpenIPSL's IEEEX1: fixed limits, PSS/E's special values (`KE = 0`,
@@ -17,16 +17,16 @@ use super::dc_exciter::{DcExciter, dc_model};
 use super::exciter::ExciterInitError;
 use super::spec::{self, Build, Conventions, ExciterStart, InitError, Kind, Limits, ModelSpec, Started, Values};
 
-pub use super::dc_exciter::{DcLimits, DcVariant, Exdc2Params};
+pub use super::dc_exciter::{DcLimits, DcVariant, DcParams};
 
 /// IEEEX1 parameters: EXDC2's, same order.
-pub type Ieeex1Params = Exdc2Params;
+pub type Ieeex1Params = DcParams;
 
 /// The declaration (models/spec.rs).
 pub const SPEC: ModelSpec = ModelSpec {
     name: "ieeex1",
     dyr: &["IEEEX1"],
-    dyr_icons: 0,
+    dyr_icons: &[],
     kind: Kind::Exciter,
     params: Ieeex1Params::SPECS,
     optional: &[],
@@ -99,7 +99,7 @@ mod tests {
     /// The NPCC data (models.md §5.5): TR 0, KA 50, TA 0.06, TB 0, TC 0, VRMAX 1, VRMIN −1,
     /// KE −0.02, TE 0.5, KF 0.08, TF1 1, SWITCH 0, E1 2, SE1 0.0016, E2 3, SE2 1.73.
     fn npcc() -> Ieeex1Params {
-        Exdc2Params::from_slice(&[
+        DcParams::from_slice(&[
             0.0, 50.0, 0.06, 0.0, 0.0, 1.0, -1.0, -0.02, 0.5, 0.08, 1.0, 0.0, 2.0, 0.0016, 3.0, 1.73,
         ])
         .expect("16 values")
@@ -109,7 +109,7 @@ mod tests {
     /// VRMAX 3.9, VRMIN −3.9, KE 0, TE 0.5, KF 0.07, TF1 1, SWITCH 0, E1 2.47, SE1 0.035,
     /// E2 4.5, SE2 0.47.
     fn psse() -> Ieeex1Params {
-        Exdc2Params::from_slice(&[
+        DcParams::from_slice(&[
             0.04, 75.0, 0.05, 1.0, 1.0, 3.9, -3.9, 0.0, 0.5, 0.07, 1.0, 0.0, 2.47, 0.035, 4.5, 0.47,
         ])
         .expect("16 values")
@@ -201,7 +201,7 @@ mod tests {
                 .expect("14 values");
         for tr in [0.02, 0.0] {
             let t1 = Ieeet1Params { tr, ..t1 };
-            let x1 = Exdc2Params::from_slice(&[
+            let x1 = DcParams::from_slice(&[
                 tr, 200.0, 0.001, 0.0, 0.0, 2.0, -2.0, 0.1, 0.55, 0.06, 1.0, 0.0, 2.85, 0.3, 3.8, 0.6,
             ])
             .expect("16 values");

@@ -51,7 +51,7 @@ crate::params! {
 pub const SPEC: ModelSpec = ModelSpec {
     name: "ieesgo",
     dyr: &["IEESGO"],
-    dyr_icons: 0,
+    dyr_icons: &[],
     kind: Kind::Governor,
     params: IeesgoParams::SPECS,
     optional: &[],

@@ -11,39 +11,14 @@
 //! The residual writes one equation per own variable: `dx/dt` for a state, `0 = g` for an
 //! algebraic.
 
-pub mod bus;
-pub mod bus_frequency;
 pub mod bypass;
-pub mod coi;
 pub mod dc_exciter;
-pub mod degov;
-pub mod esac1a;
 pub mod exciter;
-pub mod exdc2;
-pub mod fixed_power;
-pub mod gast;
-pub mod gencls;
-pub mod genrou;
-pub mod gensal;
-pub mod hydro_linear;
-pub mod hygov;
-pub mod ieeeg1;
-pub mod ieeet1;
-pub mod ieeex1;
-pub mod ieesgo;
-pub mod isolated_rotor;
 pub mod machine;
 pub mod nonwindup;
-#[cfg(test)]
-pub mod probe;
+#[macro_use]
 pub mod registry;
-pub mod sexs;
 pub mod spec;
-pub mod tgov1;
-pub mod zip_load;
-
-use registry::dispatch;
-pub use registry::{Device, MODELS};
 
 use num_dual::DualNum;
 
@@ -63,6 +38,56 @@ pub fn magnitude<T: Scalar>(re: T, im: T) -> T {
 #[inline]
 pub fn c<T: Scalar>(v: f64) -> T {
     T::from(v)
+}
+
+// The registry: one line per device. A model a study may name ends in `: SPEC`, its
+// declaration in its own file (models/spec.rs).
+registry! { $
+    /// Rotor of a unit feeding its own load.
+    IsolatedRotor(isolated_rotor::IsolatedRotor),
+    /// Constant mechanical power or field voltage (a unit without governor or exciter).
+    FixedPower(fixed_power::FixedPower),
+    /// A bus of the network.
+    Bus(bus::BusNode),
+    /// A ZIP load.
+    Load(zip_load::ZipLoad),
+    /// Bus frequency measurement.
+    BusFrequency(bus_frequency::BusFrequency),
+    /// Centre-of-inertia frequency.
+    Coi(coi::Coi),
+    /// A device that fails on purpose (solver tests).
+    #[cfg(test)]
+    Probe(probe::Probe),
+    /// PSS/E HYGOV.
+    Hygov(hygov::Hygov): SPEC,
+    /// Kundur's linear hydro governor and turbine.
+    HydroLinear(hydro_linear::HydroLinear): SPEC,
+    /// PSS/E TGOV1 steam turbine–governor.
+    Tgov1(tgov1::Tgov1): SPEC,
+    /// PSS/E IEEEG1 IEEE type 1 steam turbine–governor.
+    Ieeeg1(ieeeg1::Ieeeg1): SPEC,
+    /// PSS/E GAST gas turbine–governor.
+    Gast(gast::Gast): SPEC,
+    /// PSS/E IEESGO IEEE standard steam turbine–governor.
+    Ieesgo(ieesgo::Ieesgo): SPEC,
+    /// PSS/E DEGOV Woodward diesel governor.
+    Degov(degov::Degov): SPEC,
+    /// GENCLS classical machine.
+    Gencls(gencls::Gencls): SPEC,
+    /// GENROU round-rotor machine.
+    Genrou(genrou::Genrou): SPEC,
+    /// GENSAL salient-pole machine.
+    Gensal(gensal::Gensal): SPEC,
+    /// PSS/E SEXS simplified excitation system.
+    Sexs(sexs::Sexs): SPEC,
+    /// PSS/E ESAC1A IEEE type AC1A alternator–rectifier exciter.
+    Esac1a(esac1a::Esac1a): SPEC,
+    /// PSS/E IEEET1 IEEE type 1 DC exciter.
+    Ieeet1(ieeet1::Ieeet1): SPEC,
+    /// PSS/E EXDC2 IEEE type DC2 exciter (bus-fed regulator).
+    Exdc2(exdc2::Exdc2): SPEC,
+    /// PSS/E IEEEX1 IEEE type 1 / DC1 exciter.
+    Ieeex1(ieeex1::Ieeex1): SPEC,
 }
 
 /// A dynamic model.
@@ -211,7 +236,7 @@ impl Device {
 pub(crate) mod testing {
     //! Shared checks for every model: the dual-number Jacobian against central differences.
 
-    use super::{Device, Model, dispatch};
+    use super::{Device, Model};
     use num_dual::Dual64;
 
     /// Max |J_ad − J_fd| / (1 + |J_fd|) at `v`, for any model.

@@ -37,7 +37,7 @@ crate::params! {
 pub const SPEC: ModelSpec = ModelSpec {
     name: "sexs",
     dyr: &["SEXS"],
-    dyr_icons: 0,
+    dyr_icons: &[],
     kind: Kind::Exciter,
     params: SexsParams::SPECS,
     optional: &[],

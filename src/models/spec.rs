@@ -260,8 +260,9 @@ pub struct ModelSpec {
     pub name: &'static str,
     /// Record names in a PSS/E DYR file (none for a model PSS/E does not have).
     pub dyr: &'static [&'static str],
-    /// Integer values a DYR record holds before the parameters (IEEEG1's JBUS and M).
-    pub dyr_icons: usize,
+    /// Names of the integer values a DYR record holds before the parameters (IEEEG1's JBUS
+    /// and M). A first one named `JBUS` is a bus number the importer checks.
+    pub dyr_icons: &'static [&'static str],
     /// Which block it belongs in.
     pub kind: Kind,
     /// Parameters in PSS/E DYR order.

@@ -34,7 +34,7 @@ crate::params! {
 pub const SPEC: ModelSpec = ModelSpec {
     name: "tgov1",
     dyr: &["TGOV1"],
-    dyr_icons: 0,
+    dyr_icons: &[],
     kind: Kind::Governor,
     params: Tgov1Params::SPECS,
     optional: &[],

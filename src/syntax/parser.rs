@@ -763,7 +763,7 @@ fn rule_phrase(r: Rule) -> &'static str {
         Rule::kw_in => "`in`",
         Rule::generator_entry | Rule::component => "a parameter or a `governor`/`machine`/`exciter` block",
         Rule::component_kind => "`governor`, `machine` or `exciter`",
-        Rule::model_name => "a model name such as `hygov`",
+        Rule::model_name => "a model name (docs/models.md lists them)",
         Rule::study_stmt | Rule::isolated | Rule::simulate | Rule::event | Rule::record | Rule::case | Rule::plot => {
             "a study statement (`isolated unit`, `simulate`, `at`, `record`, `case`, `plot`)"
         }
