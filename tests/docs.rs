@@ -121,3 +121,12 @@ fn every_diagnostic_code_is_listed_in_the_diagnostics_page() {
         .collect();
     assert!(missing.is_empty(), "codes not in docs/diagnostics.md: {missing:?}");
 }
+
+#[test]
+fn the_language_reference_lists_every_keyword() {
+    let page = std::fs::read_to_string("docs/language.md").expect("docs/language.md");
+    let start = page.find("Keywords cannot be names:").expect("docs/language.md lists the keywords");
+    let list = page[start..].split('`').nth(1).expect("the keywords in one code span");
+    let listed: Vec<&str> = list.split_whitespace().collect();
+    assert_eq!(listed, freqstudy::syntax::keywords(), "docs/language.md's keyword list is not the grammar's");
+}

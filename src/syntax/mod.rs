@@ -13,7 +13,7 @@ use crate::limits::{Limits, ReadError, read_file};
 use crate::source::{FileId, SourceMap, Span};
 use std::path::{Path, PathBuf};
 
-pub use parser::parse;
+pub use parser::{keywords, parse};
 
 /// A root file and its includes, parsed, in load order (includes before the file using them).
 #[derive(Debug, Clone)]

@@ -5,6 +5,7 @@ use crate::diagnostic::Diag;
 use crate::source::{FileId, Span, Spanned};
 use pest::Parser as _;
 use pest::iterators::Pair;
+use std::sync::LazyLock;
 
 #[derive(pest_derive::Parser)]
 #[grammar = "../grammar/study.pest"]
@@ -678,29 +679,39 @@ fn syntax_help(text: &str, pos: usize) -> String {
     }
 }
 
-/// The grammar's keywords (grammar/study.pest, `keyword`).
-const KEYWORDS: &[&str] = &[
-    "generator",
-    "governor",
-    "machine",
-    "exciter",
-    "isolated",
-    "simulate",
-    "record",
-    "system",
-    "study",
-    "cases",
-    "case",
-    "plot",
-    "unit",
-    "step",
-    "load",
-    "from",
-    "use",
-    "set",
-    "at",
-    "to",
-];
+/// The grammar the parser is generated from (the same file `#[grammar]` names).
+const GRAMMAR: &str = include_str!("../../grammar/study.pest");
+
+/// The grammar's keywords: the alternatives of its `keyword` rule, read from the grammar text
+/// itself so that the hints cannot drift from what the parser refuses as a name.
+static KEYWORDS: LazyLock<Vec<&'static str>> = LazyLock::new(|| keyword_alternatives(GRAMMAR));
+
+/// The words that cannot be names: the alternatives of the grammar's `keyword` rule, in its order.
+pub fn keywords() -> &'static [&'static str] {
+    &KEYWORDS
+}
+
+/// The string literals of the `keyword` rule's first group (`keyword = @{ ("a" | "b" …) ~ !(…) }`),
+/// in the grammar's order. Empty if the rule is missing (a unit test rules that out).
+fn keyword_alternatives(grammar: &'static str) -> Vec<&'static str> {
+    let mut offset = 0;
+    let mut body = "";
+    for line in grammar.split_inclusive('\n') {
+        if line.strip_prefix("keyword").is_some_and(|rest| rest.trim_start().starts_with('=')) {
+            let rest = &grammar[offset..];
+            // The alternatives end where the rule's tail (`~ !(…)`) starts.
+            body = rest.find('~').map_or(rest, |end| &rest[..end]);
+            break;
+        }
+        offset += line.len();
+    }
+    body.split('"').skip(1).step_by(2).filter(|s| is_identifier(s)).collect()
+}
+
+/// A word as a name or keyword spells it: a letter, then letters, digits and `_`.
+fn is_identifier(s: &str) -> bool {
+    s.starts_with(|c: char| c.is_ascii_alphabetic()) && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
 
 fn rule_phrase(r: Rule) -> &'static str {
     match r {
@@ -807,5 +818,83 @@ fn rule_phrase(r: Rule) -> &'static str {
         Rule::kw_to => "`to`",
         Rule::file => "a study file",
         Rule::WHITESPACE | Rule::COMMENT => "whitespace",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeSet;
+
+    /// Every string literal of the grammar, in order (comments skipped, escapes kept as written).
+    fn literals(text: &str) -> Vec<&str> {
+        let mut out = Vec::new();
+        for line in text.lines() {
+            let mut chars = line.char_indices();
+            while let Some((i, c)) = chars.next() {
+                match c {
+                    '/' if line[i..].starts_with("//") => break,
+                    '"' => {
+                        let mut end = line.len();
+                        while let Some((j, c)) = chars.next() {
+                            match c {
+                                '\\' => {
+                                    chars.next();
+                                }
+                                '"' => {
+                                    end = j;
+                                    break;
+                                }
+                                _ => {}
+                            }
+                        }
+                        out.push(&line[i + 1..end]);
+                    }
+                    _ => {}
+                }
+            }
+        }
+        out
+    }
+
+    /// The whole of `text` is one `rule`.
+    fn parses_as(rule: Rule, text: &str) -> bool {
+        StudyParser::parse(rule, text).is_ok_and(|mut p| p.next().is_some_and(|p| p.as_str() == text))
+    }
+
+    #[test]
+    fn the_keyword_list_is_the_grammars_keyword_rule() {
+        let keywords: BTreeSet<&str> = KEYWORDS.iter().copied().collect();
+        assert_eq!(keywords.len(), KEYWORDS.len(), "a keyword is listed twice: {:?}", *KEYWORDS);
+        assert!(keywords.len() >= 40, "only {} keywords read from the grammar: {keywords:?}", keywords.len());
+        // Every identifier-like literal of the grammar (`"line"`, `"e"` of an exponent, `"abs"`
+        // if it were one) is in the list exactly when the parser accepts it as a keyword.
+        let identifiers: BTreeSet<&str> = literals(GRAMMAR).into_iter().filter(|s| is_identifier(s)).collect();
+        for word in &identifiers {
+            assert_eq!(
+                parses_as(Rule::keyword, word),
+                keywords.contains(word),
+                "`{word}`: the parser's `keyword` rule and the hint list disagree"
+            );
+        }
+        for word in &keywords {
+            assert!(identifiers.contains(word), "`{word}` is listed but is no literal of the grammar");
+            assert!(parses_as(Rule::keyword, word), "`{word}` is listed but is not a keyword");
+            assert!(!parses_as(Rule::name, word), "`{word}` is listed but is accepted as a name");
+        }
+        // Each keyword has its `kw_` rule, and each `kw_` rule's word is a keyword.
+        let kw_rules: BTreeSet<&str> =
+            GRAMMAR.lines().filter(|l| l.starts_with("kw_")).filter_map(|l| l.split('"').nth(1)).collect();
+        assert_eq!(kw_rules, keywords, "the `kw_` rules and the `keyword` rule list different words");
+    }
+
+    #[test]
+    fn a_keyword_where_a_name_belongs_gets_the_keyword_hint() {
+        for word in KEYWORDS.iter() {
+            let text = format!("generator {word} {{ }}\n");
+            let Err(d) = parse(FileId(0), &text) else { panic!("`{text}` was accepted") };
+            let help = d.help.unwrap_or_default();
+            assert!(help.contains("is a keyword"), "`{text}`: {help}");
+        }
     }
 }
