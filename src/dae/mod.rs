@@ -326,6 +326,37 @@ impl Dae {
         Some((slot.name.clone(), text))
     }
 
+    /// The local name of variable `i` (`dw`), without its device and model.
+    pub fn local_name(&self, i: usize) -> &'static str {
+        let (s, local) = self.owner[i];
+        let d = &self.slots[s].device;
+        d.states().iter().chain(d.algebraics()).nth(local).copied().unwrap_or("?")
+    }
+
+    /// The devices whose outputs are added into row `i`: its owner first, then the devices
+    /// that inject into it, in device order.
+    pub fn row_sources(&self, i: usize) -> Vec<usize> {
+        let owner = self.owner[i].0;
+        let injectors = self.slots.iter().enumerate().filter(|&(s, slot)| {
+            s != owner && slot.rows.get(slot.device.n_own()..).is_some_and(|inj| inj.contains(&i))
+        });
+        std::iter::once(owner).chain(injectors.map(|(s, _)| s)).collect()
+    }
+
+    /// The Jacobian's structure by row: the distinct columns of each row, ascending (the
+    /// union of [`Dae::pattern`]'s entries, which repeat where devices share a row).
+    pub fn row_columns(&self) -> Vec<Vec<usize>> {
+        let mut rows = vec![Vec::new(); self.len()];
+        for &(r, c) in &self.pattern {
+            rows[r].push(c);
+        }
+        for cols in &mut rows {
+            cols.sort_unstable();
+            cols.dedup();
+        }
+        rows
+    }
+
     /// Which device and equation row `i` belongs to.
     pub fn describe_row(&self, i: usize) -> (&Slot, &'static str) {
         let (s, local) = self.owner[i];
@@ -362,6 +393,22 @@ mod tests {
             |r, c| dae.pattern.iter().zip(&jac).filter(|((i, j), _)| (*i, *j) == (r, c)).map(|(_, v)| v).sum::<f64>();
         assert_eq!(at(1, 1), 1.0);
         assert!((at(0, 1) - 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn names_rows_and_structure() {
+        let span = Span::new(FileId(0), 0, 0);
+        let mut b = DaeBuilder::new();
+        let pm = b.add("G", span, Device::FixedPower(FixedPower { p0: 0.7, field: false }));
+        let rotor = b.add("G", span, Device::IsolatedRotor(IsolatedRotor { tm: 2.0, kd: 1.0, pl: 0.8 }));
+        let pm_var = b.var(pm, "Pm").expect("Pm exists");
+        b.connect(rotor, 0, pm_var).expect("input 0 exists");
+        let dae = b.build().expect("connected");
+        assert_eq!((dae.local_name(0), dae.local_name(1)), ("dw", "Pm"));
+        assert_eq!(dae.row_sources(0), [1]);
+        assert_eq!(dae.row_sources(1), [0]);
+        // dΔω/dt depends on Δω and Pm; Pm − P0 on Pm only (its pattern entry is still kept).
+        assert_eq!(dae.row_columns(), [vec![0, 1], vec![1]]);
     }
 
     #[test]
