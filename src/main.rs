@@ -101,13 +101,20 @@ enum Command {
         #[arg(long)]
         check: bool,
     },
-    /// Print a middle stage as JSON: the parsed files (`ast`) or the validated IR (`ir`).
+    /// Print a middle stage: the parsed files (`ast`) or the validated IR (`ir`) as JSON, or
+    /// the compiled DAE of each case (`dae`) as text.
     Emit {
         /// Which stage.
         #[arg(value_enum)]
         stage: StageArg,
         /// Study file.
         file: PathBuf,
+        /// Only this study (`dae` only).
+        #[arg(long)]
+        study: Option<String>,
+        /// Only this case (`dae` only).
+        #[arg(long)]
+        case: Option<String>,
         /// Write to this file instead of standard output.
         #[arg(short, long)]
         out: Option<PathBuf>,
@@ -121,6 +128,8 @@ enum StageArg {
     Ast,
     /// The lowered, per-unit IR, every case expanded.
     Ir,
+    /// Each case's DAE: variables, equations, Jacobian pattern, events, channels.
+    Dae,
 }
 
 /// Formats `import` reads.
@@ -221,12 +230,19 @@ fn main() -> ExitCode {
                 ExitCode::from(EXIT_IO)
             }
         },
-        Command::Emit { stage, file, out } => {
+        Command::Emit { stage, file, study, case, out } => {
             let stage = match stage {
                 StageArg::Ast => report::emit::Stage::Ast,
                 StageArg::Ir => report::emit::Stage::Ir,
+                StageArg::Dae => report::emit::Stage::Dae,
             };
-            emit(&file, stage, out.as_deref(), lim)
+            if stage != report::emit::Stage::Dae && (study.is_some() || case.is_some()) {
+                err(
+                    "error: --study and --case select the cases of `emit dae`; `emit ast` and `emit ir` print the whole file\n",
+                );
+                return ExitCode::from(EXIT_INPUT);
+            }
+            emit(&file, stage, &Selection { study, case }, out.as_deref(), lim)
         }
         Command::Import(ImportFormat::Psse { raw, dyr, out, skip_unsupported, loads }) => {
             let loads = match loads {
@@ -358,8 +374,8 @@ fn fmt(files: &[PathBuf], check: bool, limits: &Limits) -> ExitCode {
     status
 }
 
-fn emit(file: &Path, stage: report::emit::Stage, to: Option<&Path>, limits: &Limits) -> ExitCode {
-    let json = match report::emit::emit(file, stage, limits) {
+fn emit(file: &Path, stage: report::emit::Stage, sel: &Selection, to: Option<&Path>, limits: &Limits) -> ExitCode {
+    let json = match report::emit::emit(file, stage, sel, limits) {
         Ok(j) => j,
         Err((diags, sources)) => {
             print_diags(&diags, &sources);
