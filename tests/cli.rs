@@ -237,11 +237,34 @@ fn emit_prints_the_ast_and_the_ir_as_json_the_same_bytes_every_time() {
 }
 
 #[test]
+fn emit_dae_prints_the_selected_cases_named_by_device() {
+    let all = freqstudy(&["emit", "dae", "scenarios/validation/psse_sexs.study"]);
+    assert!(all.status.success(), "{}", String::from_utf8_lossy(&all.stderr));
+    let all = String::from_utf8_lossy(&all.stdout).into_owned();
+    let headers: Vec<&str> = all.lines().filter(|l| l.starts_with("study ")).collect();
+    assert_eq!(headers, ["study sexs case te1 \"TE 1 s\"", "study sexs case te0 \"TE 0\""]);
+    for section in ["\ndevices", "\nvariables", "\nequations", "\njacobian pattern", "\nevents", "\nchannels"] {
+        assert!(all.contains(section), "no {section:?} section:\n{all}");
+    }
+    assert!(all.contains("G102_1.sexs."), "variables are named by device and model");
+    let one = freqstudy(&["emit", "dae", "scenarios/validation/psse_sexs.study", "--case", "te0"]);
+    assert!(one.status.success(), "{}", String::from_utf8_lossy(&one.stderr));
+    let one = String::from_utf8_lossy(&one.stdout).into_owned();
+    assert_eq!(one.lines().filter(|l| l.starts_with("study ")).collect::<Vec<_>>(), ["study sexs case te0 \"TE 0\""]);
+    let unknown = freqstudy(&["emit", "dae", "scenarios/validation/psse_sexs.study", "--case", "nope"]);
+    assert_eq!(unknown.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&unknown.stderr).contains("no case `nope`"));
+    let misplaced = freqstudy(&["emit", "ast", "scenarios/validation/psse_sexs.study", "--case", "te0"]);
+    assert_eq!(misplaced.status.code(), Some(1), "--case only selects the cases of `emit dae`");
+    assert!(misplaced.stdout.is_empty());
+}
+
+#[test]
 fn emit_of_bad_input_prints_the_diagnostics_and_nothing_else() {
     let out = tempfile::tempdir().expect("tempdir");
     let target = out.path().join("ir.json");
     let target_s = target.to_string_lossy().into_owned();
-    for stage in ["ast", "ir"] {
+    for stage in ["ast", "ir", "dae"] {
         let bad = freqstudy(&["emit", stage, "tests/bad/syntax_error.study", "-o", &target_s]);
         assert_eq!(bad.status.code(), Some(1), "{stage}");
         assert!(String::from_utf8_lossy(&bad.stderr).contains("freqstudy::syntax"));
@@ -250,6 +273,10 @@ fn emit_of_bad_input_prints_the_diagnostics_and_nothing_else() {
     let semantic = freqstudy(&["emit", "ir", "tests/bad/network_unknown_bus.study"]);
     assert_eq!(semantic.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&semantic.stderr).contains("freqstudy::unknown_bus"));
+    // A case that cannot be initialised is bad input for `emit dae` as for `check`.
+    let init = freqstudy(&["emit", "dae", "tests/bad/init_outside_limits.study"]);
+    assert_eq!(init.status.code(), Some(1));
+    assert!(init.stdout.is_empty());
 }
 
 #[test]
