@@ -206,3 +206,12 @@ fn the_parameter_tables_of_the_models_page_are_the_declarations() {
         "docs/models.md's parameter tables differ from the declarations; run FREQSTUDY_BLESS=1 cargo test --release --test docs"
     );
 }
+
+#[test]
+fn the_language_reference_lists_every_keyword() {
+    let page = std::fs::read_to_string("docs/language.md").expect("docs/language.md");
+    let start = page.find("Keywords cannot be names:").expect("docs/language.md lists the keywords");
+    let list = page[start..].split('`').nth(1).expect("the keywords in one code span");
+    let listed: Vec<&str> = list.split_whitespace().collect();
+    assert_eq!(listed, freqstudy::syntax::keywords(), "docs/language.md's keyword list is not the grammar's");
+}
