@@ -311,5 +311,19 @@ fn the_model_names_are_the_registrys() {
     let end = start + pattern[start..].find(')').expect("the group closes");
     let in_grammar: BTreeSet<&str> = pattern[start..end].split('|').collect();
     let in_registry: BTreeSet<&str> = freqstudy::models::MODELS.iter().map(|m| m.name).collect();
-    assert_eq!(in_grammar, in_registry, "editors/study.tmLanguage.json's model names against src/models/mod.rs");
+    if std::env::var_os("FREQSTUDY_BLESS").is_some() && in_grammar != in_registry {
+        // Regenerate the list in place: the registry's names, in registry order.
+        let names: Vec<&str> = freqstudy::models::MODELS.iter().map(|m| m.name).collect();
+        let file = read("editors/study.tmLanguage.json");
+        let old = format!("|({})\\\\b", &pattern[start..end]);
+        let new = format!("|({})\\\\b", names.join("|"));
+        assert!(file.contains(&old), "the model group as written in the file: {old}");
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("editors/study.tmLanguage.json");
+        std::fs::write(path, file.replace(&old, &new)).expect("editors/study.tmLanguage.json is writable");
+        return;
+    }
+    assert_eq!(
+        in_grammar, in_registry,
+        "editors/study.tmLanguage.json's model names against src/models/mod.rs (FREQSTUDY_BLESS=1 rewrites them)"
+    );
 }
