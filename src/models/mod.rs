@@ -66,6 +66,8 @@ registry! { $
     Tgov1(tgov1::Tgov1): SPEC,
     /// PSS/E IEEEG1 IEEE type 1 steam turbine–governor.
     Ieeeg1(ieeeg1::Ieeeg1): SPEC,
+    /// PSS/E IEEEG2 IEEE type 2 hydro governor.
+    Ieeeg2(ieeeg2::Ieeeg2): SPEC,
     /// PSS/E GAST gas turbine–governor.
     Gast(gast::Gast): SPEC,
     /// PSS/E IEESGO IEEE standard steam turbine–governor.
