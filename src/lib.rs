@@ -10,6 +10,7 @@ pub mod diagnostic;
 pub mod import;
 pub mod ir;
 pub mod limits;
+pub mod linalg;
 pub mod linear;
 pub mod models;
 pub mod network;

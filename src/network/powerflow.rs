@@ -5,7 +5,7 @@
 
 use super::{Topology, islands, rows, ybus};
 use crate::ir::{Control, Dispatch, Generator, Network};
-use crate::solver::linalg::SparseLu;
+use crate::linalg::SparseLu;
 use num_complex::Complex64;
 
 /// Settings.

@@ -2,7 +2,6 @@
 //! scheduled events, limit crossings located inside the step (docs/models.md §11).
 
 pub mod delay;
-pub mod linalg;
 pub mod trapezoid;
 
 pub use trapezoid::*;

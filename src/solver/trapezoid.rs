@@ -14,8 +14,8 @@
 //! good trace go back to the caller, which names the device and the source line.
 
 use super::delay::DelayLine;
-use super::linalg::{LinalgError, SparseLu, singular_direction};
 use crate::dae::Dae;
+use crate::linalg::{LinalgError, SparseLu, singular_direction};
 
 /// Solver settings.
 #[derive(Debug, Clone, Copy, PartialEq)]

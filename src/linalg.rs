@@ -3,6 +3,9 @@
 //!
 //! The pattern is analysed once (fill-reducing column order and elimination structure); every
 //! refactorisation is numeric only, with fresh partial pivoting, into buffers sized once.
+//!
+//! Shared by the power flow (`network::powerflow`) and the integrator (`solver`), so neither
+//! imports the other; it uses nothing else of the crate.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::lu::{LuRef, NumericLu, SymbolicLu, factorize_symbolic_lu};
