@@ -5,6 +5,7 @@
 //! (the hybrid DAE) → [`solver`] (implicit trapezoid) and [`linear`] (eigenvalues) →
 //! [`study`] (drivers, metrics) → [`report`] (CSV, summary, SVG).
 
+pub mod compile;
 pub mod dae;
 pub mod diagnostic;
 pub mod import;

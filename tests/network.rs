@@ -6,6 +6,7 @@
 mod common;
 
 use common::{assert_jacobian_matches, ir_of};
+use freqstudy::compile;
 use freqstudy::ir::Study;
 use freqstudy::solver;
 use freqstudy::study;
@@ -31,7 +32,7 @@ fn with_conventions(conventions: &str) -> freqstudy::ir::Ir {
 
 /// Speeds of every machine (the recorded `speed(G*)` channels) over the run.
 fn speeds(st: &Study) -> (Vec<f64>, Vec<Vec<f64>>) {
-    let c = study::compile(st, &st.cases[0]).expect("compiles");
+    let c = compile::compile(st, &st.cases[0]).expect("compiles");
     let mut dae = c.dae;
     let out = solver::simulate(&mut dae, &c.z0, &c.schedule, &c.channels, c.options).expect("simulates");
     let cols = st.channels.iter().enumerate().filter(|(_, ch)| ch.name.starts_with("speed(")).map(|(j, _)| j);
@@ -47,7 +48,7 @@ fn every_model_starts_at_rest_at_the_power_flow_point() {
     for conventions in ["psse", "andes"] {
         let ir = with_conventions(conventions);
         let st = &ir.studies[0];
-        let c = study::compile(st, &st.cases[0]).expect("compiles");
+        let c = compile::compile(st, &st.cases[0]).expect("compiles");
         let mut dae = c.dae.clone();
         let mut f = vec![f64::NAN; dae.len()];
         dae.residual(&c.z0, &mut f);
@@ -67,7 +68,7 @@ fn network_jacobian_matches_finite_differences() {
     for conventions in ["psse", "andes"] {
         let ir = with_conventions(conventions);
         let st = &ir.studies[0];
-        let c = study::compile(st, &st.cases[0]).expect("compiles");
+        let c = compile::compile(st, &st.cases[0]).expect("compiles");
         let mut dae = c.dae;
         let z: Vec<f64> = c.z0.iter().enumerate().map(|(i, v)| v * (1.0 + 0.003 * ((i % 7) as f64 - 3.0))).collect();
         assert_jacobian_matches(&mut dae, &z, 1e-5);

@@ -4,6 +4,7 @@
 mod common;
 
 use common::*;
+use freqstudy::compile;
 use freqstudy::study::{self, metrics};
 
 const VELM: f64 = 0.0333;
@@ -12,7 +13,7 @@ const VELM: f64 = 0.0333;
 fn initialisation_gives_zero_derivatives_and_a_flat_run() {
     let ir = ir_of(&unit_study(20.0, 10.0, ""));
     let st = &ir.studies[0];
-    let c = study::compile(st, &st.cases[0]).expect("compiles");
+    let c = compile::compile(st, &st.cases[0]).expect("compiles");
     let mut dae = c.dae.clone();
     let mut f = vec![f64::NAN; dae.len()];
     dae.residual(&c.z0, &mut f);
@@ -168,7 +169,7 @@ fn events_off_the_grid_are_hit_exactly_with_rows_before_and_after() {
 fn dae_jacobian_matches_finite_differences() {
     let ir = ir_of(&unit_study(10.0, 10.0, ""));
     let st = &ir.studies[0];
-    let c = study::compile(st, &st.cases[0]).expect("compiles");
+    let c = compile::compile(st, &st.cases[0]).expect("compiles");
     let mut dae = c.dae;
     // A point away from equilibrium.
     let z: Vec<f64> =
@@ -201,7 +202,7 @@ fn tail_speed(h_ms: f64, deriv_tol: Option<f64>) -> Vec<f64> {
     let body = "at 1 s load step +0.1 pu\n case c { governor G { r 1.0  Tr 1.2 s } }";
     let ir = ir_of(&unit_study(30.0, h_ms, body));
     let st = &ir.studies[0];
-    let c = study::compile(st, &st.cases[0]).expect("compiles");
+    let c = compile::compile(st, &st.cases[0]).expect("compiles");
     let mut opts = c.options;
     if let Some(d) = deriv_tol {
         opts.deriv_tol = d;

@@ -4,6 +4,7 @@
 //! traces: 1e-3 pu on voltage and speed, 1e-2 rad on rotor angle for the governor cases and
 //! 1e-1 rad for the machine cases. The worst errors measured are in docs/validation.md.
 
+use freqstudy::compile;
 use freqstudy::diagnostic::render_all;
 use freqstudy::solver;
 use freqstudy::study;
@@ -67,7 +68,7 @@ fn worst_errors(file: &str, case: &str, trace: &str, columns: &[Column]) -> Vec<
 fn worst_errors_of(ir: &freqstudy::ir::Ir, file: &str, case: &str, trace: &str, columns: &[Column]) -> Vec<f64> {
     let st = &ir.studies[0];
     let k = st.cases.iter().position(|c| c.name == case).expect("case");
-    let compiled = study::compile(st, &st.cases[k]).expect("compiles");
+    let compiled = compile::compile(st, &st.cases[k]).expect("compiles");
     let mut dae = compiled.dae;
     let out = solver::simulate(&mut dae, &compiled.z0, &compiled.schedule, &compiled.channels, compiled.options)
         .unwrap_or_else(|f| panic!("{file} {case}: {:?} at t = {}", f.kind, f.t));

@@ -14,7 +14,7 @@ use crate::solver::Action;
 use crate::source::SourceMap;
 use crate::study::{self, Selection};
 // The IR → DAE compiler: the one place `emit dae` names it.
-use crate::study::{Compiled, compile};
+use crate::compile::{Compiled, compile};
 use crate::syntax::{self, ast};
 use serde::Serialize;
 use std::fmt::Write as _;

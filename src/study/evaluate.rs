@@ -1,7 +1,8 @@
 //! One point of a sweep or one trial of a tune: a case with some parameters replaced, and the
 //! metrics computed for it.
 
-use super::{compile, disturbance_time, metrics};
+use super::{disturbance_time, metrics};
+use crate::compile::compile;
 use crate::ir::{Case, Metric, NamedMetric, ParamTarget, Study, TraceMetric, UnitParam, Value};
 use crate::{linear, solver};
 

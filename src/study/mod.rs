@@ -3,17 +3,16 @@
 //! The whole front end runs before anything is simulated, and everything is simulated before
 //! anything is written, so bad input never leaves a partial output.
 
-pub mod compile;
 pub mod evaluate;
 pub mod expect;
 pub mod flow;
 pub mod golden;
 pub mod metrics;
-pub mod network;
 pub mod optimize;
 pub mod sweep;
 pub mod tune;
 
+use crate::compile::{Compiled, Hazard, compile};
 use crate::diagnostic::{Diag, has_errors};
 use crate::ir::{self, Ir};
 use crate::limits::Limits;
@@ -22,8 +21,6 @@ use crate::source::SourceMap;
 use crate::syntax;
 use rayon::prelude::*;
 use std::path::Path;
-
-pub use compile::{Compiled, compile};
 
 /// A checked module: the IR plus every diagnostic (warnings included).
 #[derive(Debug)]
@@ -165,7 +162,7 @@ pub struct FailureReport {
     /// `name = value` of the device's variables at the last accepted step.
     pub last_good: Vec<String>,
     /// The event that made the failure certain, when one is known.
-    pub hazard: Option<Box<compile::Hazard>>,
+    pub hazard: Option<Box<Hazard>>,
 }
 
 impl FailureReport {

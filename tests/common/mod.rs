@@ -1,6 +1,7 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+use freqstudy::compile;
 use freqstudy::dae::Dae;
 use freqstudy::diagnostic::render_all;
 use freqstudy::ir::{Ir, Study};
@@ -34,7 +35,7 @@ pub fn ir_of(text: &str) -> Ir {
 /// Runs case `case` of the first study, recording every DAE variable. Returns the outcome
 /// and the variable names.
 pub fn run_all_vars(study: &Study, case: usize) -> (Outcome, Vec<String>) {
-    let c = study::compile(study, &study.cases[case]).expect("compiles");
+    let c = compile::compile(study, &study.cases[case]).expect("compiles");
     let mut dae = c.dae;
     let all: Vec<usize> = (0..dae.len()).collect();
     let out = solver::simulate(&mut dae, &c.z0, &c.schedule, &all, c.options).expect("simulates");

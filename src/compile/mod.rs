@@ -2,6 +2,12 @@
 //! variables. Initialisation follows models.md §0.4: the operating point fixes the mechanical
 //! power, each device sets its states from it, and a state outside its limits is an error
 //! that points at the values responsible.
+//!
+//! This is the stage between the IR and the numerics: it reads `ir`, builds devices of
+//! `models` into a `dae`, solves the power flow of a network case (`network`) and hands the
+//! solver its schedule; the drivers in `study` call it for every case they run.
+
+mod network;
 
 use crate::dae::{Dae, DaeBuilder, DeviceId};
 use crate::diagnostic::Diag;
@@ -63,7 +69,7 @@ struct UnitDevices {
 pub fn compile(study: &ir::Study, case: &ir::Case) -> Result<Compiled, Diag> {
     let compiled = match &case.config {
         ir::Config::Isolated(unit) => compile_isolated(study, case, unit),
-        ir::Config::Network(net) => super::network::compile_network(study, case, net),
+        ir::Config::Network(net) => network::compile_network(study, case, net),
     }?;
     check_dead_times(&compiled.dae, study.step, case)?;
     Ok(compiled)

@@ -5,13 +5,13 @@
 //! so the solver only ever sets numbers and the Jacobian pattern never changes.
 
 use super::{Layout, admittance_rows};
+use crate::compile::{Hazard, internal};
 use crate::diagnostic::Diag;
 use crate::ir::{self, Element, EventAction, Grid};
 use crate::models::bus::{self, BusNode};
 use crate::models::{bus_frequency, zip_load};
 use crate::network::{Topology, islands};
 use crate::solver::{Action, Scheduled};
-use crate::study::compile::{Hazard, internal};
 use num_complex::Complex64;
 
 /// The schedule of a case's events, and the hazard of an event that leaves no source.

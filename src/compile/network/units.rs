@@ -3,6 +3,7 @@
 //! power flow (models.md §0.4 steps 2–3).
 
 use super::{Build, wiring};
+use crate::compile::{block_values, conventions, declaration, governor, internal, own_values, parameter_error};
 use crate::dae::DeviceId;
 use crate::diagnostic::Diag;
 use crate::ir::{self, catalog};
@@ -10,7 +11,6 @@ use crate::models::Device;
 use crate::models::fixed_power::FixedPower;
 use crate::models::spec::{self, ExciterStart, InitError, MachineStart};
 use crate::network::powerflow::Flow;
-use crate::study::compile::{block_values, conventions, declaration, governor, internal, own_values, parameter_error};
 use num_complex::Complex64;
 
 /// The devices of one generator in service.
@@ -180,7 +180,7 @@ fn exciter(
     let spec::Build::Exciter(build) = model.build else {
         return Err(internal(&format!("{} is not an exciter", model.name)));
     };
-    let at = ExciterStart { efd0, vt0, ifd0, conventions: super::super::compile::conventions(conventions) };
+    let at = ExciterStart { efd0, vt0, ifd0, conventions: crate::compile::conventions(conventions) };
     let started = build(&block_values(block), at).map_err(|e| match e {
         InitError::OutsideLimits { param, reason } => exciter_init_error(&reason, param, efd0, block),
         other => parameter_error(other, block),
