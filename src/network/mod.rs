@@ -5,6 +5,7 @@
 //! impedance, its magnetising admittance at the from side; shunts at 1 pu voltage. Faults add
 //! a shunt admittance at their bus.
 
+pub mod flow;
 pub mod powerflow;
 
 use crate::ir::{Branch, Network};

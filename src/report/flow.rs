@@ -3,8 +3,8 @@
 use super::csv_out::{field, value};
 use crate::ir::Ir;
 use crate::network::Topology;
+use crate::network::flow::branch_flows;
 use crate::network::powerflow::{BusType, Flow};
-use crate::study::flow::branch_flows;
 use std::fmt::Write;
 
 /// The report as text, in MW, Mvar, pu and degrees.

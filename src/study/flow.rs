@@ -1,43 +1,11 @@
-//! `flow`: the power flow of a dispatch, as results and as a diagnostic when it fails.
+//! The `flow` driver: the power flow of a dispatch of the IR, or the diagnostic at the
+//! dispatch when it fails. Branch flows and the diagnostic itself are in `network::flow`.
 
 use crate::diagnostic::Diag;
-use crate::ir::{Dispatch, Ir, Network};
-use crate::network::powerflow::{self, Flow, FlowError, FlowOptions};
-use crate::network::{Topology, branch_stamps};
-use num_complex::Complex64;
-
-/// The flow on one branch, system base.
-#[derive(Debug, Clone, PartialEq)]
-pub struct BranchFlow {
-    /// Index into the network's branches.
-    pub branch: usize,
-    /// Power leaving the from bus into the branch.
-    pub from: Complex64,
-    /// Power leaving the to bus into the branch.
-    pub to: Complex64,
-}
-
-impl BranchFlow {
-    /// Losses in the branch (active and reactive).
-    pub fn losses(&self) -> Complex64 {
-        self.from + self.to
-    }
-}
-
-/// Branch flows of a solved power flow.
-pub fn branch_flows(net: &Network, top: &Topology, f: &Flow) -> Vec<BranchFlow> {
-    net.branches
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| top.branch_in[*i])
-        .map(|(i, b)| {
-            let (ff, ft, tf, tt) = branch_stamps(b);
-            let (vf, vt) = (f.v[b.from], f.v[b.to]);
-            let (i_f, i_t) = (ff * vf + ft * vt, tf * vf + tt * vt);
-            BranchFlow { branch: i, from: vf * i_f.conj(), to: vt * i_t.conj() }
-        })
-        .collect()
-}
+use crate::ir::Ir;
+use crate::network::Topology;
+use crate::network::flow::flow_diag;
+use crate::network::powerflow::{self, Flow, FlowOptions};
 
 /// Solves dispatch `index` of `ir` with everything in service.
 pub fn solve_dispatch(ir: &Ir, index: usize) -> Result<Flow, Diag> {
@@ -45,37 +13,4 @@ pub fn solve_dispatch(ir: &Ir, index: usize) -> Result<Flow, Diag> {
     let top = Topology::intact(&ir.network);
     powerflow::solve(&ir.network, &ir.generators, d, &top, &FlowOptions::default())
         .map_err(|e| flow_diag(&ir.network, d, &e))
-}
-
-/// A power-flow failure as a diagnostic at the dispatch.
-pub fn flow_diag(net: &Network, d: &Dispatch, e: &FlowError) -> Diag {
-    let bus_names = |b: &[usize]| {
-        let names: Vec<&str> = b.iter().take(8).map(|&i| net.buses[i].name.as_str()).collect();
-        let more = if b.len() > 8 { format!(" and {} more", b.len() - 8) } else { String::new() };
-        format!("{}{more}", names.join(", "))
-    };
-    match e {
-        FlowError::NoSlack(buses) => Diag::error("freqstudy::no_slack", format!("an island of dispatch `{}` has no slack", d.name))
-            .label(d.span, format!("island: {}", bus_names(buses)))
-            .help("add `slack GENERATOR` for a generator of that island, or connect it to the rest"),
-        FlowError::TwoSlacks(buses) => Diag::error("freqstudy::two_slacks", format!("an island of dispatch `{}` has two slacks", d.name))
-            .label(d.span, format!("island: {}", bus_names(buses)))
-            .help("keep one slack per island"),
-        FlowError::Diverged { iterations, bus, mismatch, reactive } => Diag::error(
-            "freqstudy::flow_diverged",
-            format!("the power flow of dispatch `{}` did not converge in {iterations} iterations", d.name),
-        )
-        .label(
-            d.span,
-            format!(
-                "largest mismatch {mismatch:.3e} pu in the {} balance of bus {}",
-                if *reactive { "reactive" } else { "active" },
-                net.buses[*bus].name
-            ),
-        )
-        .help("check the loads and set-points near that bus, line impedances and transformer taps; a load beyond what the network can carry has no solution"),
-        FlowError::Singular => Diag::error("freqstudy::flow_singular", format!("the power-flow Jacobian of dispatch `{}` is singular", d.name))
-            .label(d.span, "the operating point of this dispatch")
-            .help("a bus whose only connections have no reactance (x = 0) has no angle coupling at the flat start; give those branches a reactance"),
-    }
 }

@@ -58,7 +58,7 @@ pub fn compile_network(study: &ir::Study, case: &ir::Case, net: &ir::NetworkCase
     let dispatch = &grid.dispatches[net.dispatch];
     let top = Topology::intact(&grid.network);
     let flow = powerflow::solve(&grid.network, &net.generators, dispatch, &top, &FlowOptions::default())
-        .map_err(|e| crate::study::flow::flow_diag(&grid.network, dispatch, &e).label(case.span, "in this case"))?;
+        .map_err(|e| crate::network::flow::flow_diag(&grid.network, dispatch, &e).label(case.span, "in this case"))?;
     let mut measured = recorded_buses(study, ChannelKind::Voltage, grid);
     measured.extend(recorded_buses(study, ChannelKind::BusAngle, grid));
     let mut build = Build::new(grid, &flow, &measured)?;
