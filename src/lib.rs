@@ -15,6 +15,7 @@ pub mod linalg;
 pub mod linear;
 pub mod models;
 pub mod network;
+pub mod optimize;
 pub mod report;
 pub mod solver;
 pub mod source;

@@ -1,6 +1,6 @@
 //! The tune driver end to end: its optimum is feasible, re-evaluates to the value it reports,
 //! beats every point the search tried, and does not depend on the thread count. (The
-//! optimiser's accuracy on functions with known minima is tested in src/study/optimize.rs.)
+//! optimiser's accuracy on functions with known minima is tested in src/optimize.rs.)
 
 mod common;
 

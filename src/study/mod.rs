@@ -8,7 +8,6 @@ pub mod expect;
 pub mod flow;
 pub mod golden;
 pub mod metrics;
-pub mod optimize;
 pub mod sweep;
 pub mod tune;
 

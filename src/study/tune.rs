@@ -1,11 +1,11 @@
 //! `tune` blocks: for every case of the target, the parameter values within bounds that
 //! minimise the objective subject to the constraints (a coarse grid, then a local search;
-//! `optimize.rs`). Deterministic: the same input gives the same optimum, evaluation count and
-//! history on any number of threads.
+//! `crate::optimize`). Deterministic: the same input gives the same optimum, evaluation count
+//! and history on any number of threads.
 
 use super::evaluate::{evaluate, variant};
-use super::optimize::{self, Optimum, Settings};
 use crate::ir::{Ir, NamedMetric, ParamTarget, Tune};
+use crate::optimize::{self, Optimum, Settings};
 use crate::solver::Outcome;
 use rayon::prelude::*;
 

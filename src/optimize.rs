@@ -1,5 +1,7 @@
 //! Bounded minimisation of a simulation objective over a box of parameters (e.g. the temporary
 //! droop and the reset time of a hydro governor against a settling time or an ITAE).
+//! Plain numerics that know nothing of studies (`study::tune` drives it; its result is part of
+//! `results::tune`), so it sits at the bottom of the module layers.
 //!
 //! The method, in the unit box `u ∈ [0, 1]ⁿ` (`x = lower + u·(upper − lower)`):
 //!
