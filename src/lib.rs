@@ -17,6 +17,7 @@ pub mod models;
 pub mod network;
 pub mod optimize;
 pub mod report;
+pub mod results;
 pub mod solver;
 pub mod source;
 pub mod study;

@@ -5,8 +5,9 @@ use freqstudy::diagnostic::{Diag, Severity};
 use freqstudy::import::{ImportOptions, LoadConversion};
 use freqstudy::limits::{Limits, ReadError, read_file};
 use freqstudy::report;
+use freqstudy::results::{self, CaseError};
 use freqstudy::source::{FileId, SourceMap};
-use freqstudy::study::{self, CaseError, Selection};
+use freqstudy::study::{self, Selection};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -455,7 +456,7 @@ fn run(file: &Path, sel: Selection, dir: &Path, limits: &Limits) -> ExitCode {
                 if !w.failed.is_empty() {
                     err(&format!("failed cases: {}\n", w.failed.join(", ")));
                 }
-                let checked = study::expect::check(st, r);
+                let checked = results::expect::check(st, r);
                 let (table, failed) = report::expect::table(st, &checked, &sources);
                 out(&table);
                 let base = dir.join(&st.name);

@@ -45,9 +45,9 @@ fn check_blocks(doc: &str) -> usize {
                 for r in runs {
                     assert!(r.cases.iter().all(|c| c.result.is_ok()), "{doc}:{line}: a case failed");
                     let st = &ir.studies[r.study];
-                    let failed = study::expect::check(st, &r)
+                    let failed = freqstudy::results::expect::check(st, &r)
                         .iter()
-                        .filter(|e| e.verdict != study::expect::Verdict::Pass)
+                        .filter(|e| e.verdict != freqstudy::results::expect::Verdict::Pass)
                         .count();
                     assert_eq!(failed, 0, "{doc}:{line}: an expect does not hold");
                 }

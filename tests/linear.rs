@@ -167,7 +167,8 @@ fn a_sweep_gives_the_same_numbers_on_one_and_two_threads() {
     let (one, two) = (run(1), run(2));
     assert_eq!(one.points.len(), 99 * 146);
     // Bit-identical, NaNs included.
-    let bits = |r: &study::sweep::SweepResult| r.values.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
+    let bits =
+        |r: &freqstudy::results::sweep::SweepResult| r.values.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
     assert_eq!(bits(&one), bits(&two));
     assert_eq!(one.points, two.points);
 }
@@ -198,7 +199,7 @@ fn a_time_domain_sweep_matches_single_runs() {
     for (k, rt) in [0.38, 0.7167, 1.0].iter().enumerate() {
         let single = ir_of(&text.replace("RT 0.38", &format!("RT {rt}")));
         let out = study::run_case(&single.studies[0], &single.studies[0].cases[0]).expect("runs");
-        let s = freqstudy::study::metrics::summarize(&out.trace.t, &out.trace.column(0), 1.0).expect("trace");
+        let s = freqstudy::results::metrics::summarize(&out.trace.t, &out.trace.column(0), 1.0).expect("trace");
         assert_eq!(r.values[k][0], s.nadir, "RT {rt}");
         assert_eq!(r.values[k][1].to_bits(), s.settling_time.to_bits(), "RT {rt}");
     }

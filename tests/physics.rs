@@ -5,7 +5,8 @@ mod common;
 
 use common::*;
 use freqstudy::compile;
-use freqstudy::study::{self, metrics};
+use freqstudy::results::metrics;
+use freqstudy::study;
 
 const VELM: f64 = 0.0333;
 

@@ -31,8 +31,11 @@ fn the_optimum_is_feasible_reproducible_and_the_best_point_tried() {
     // Re-evaluating the optimum gives the reported objective and meets the constraint.
     let study = &ir.studies[0];
     let targets: Vec<_> = t.vars.iter().map(|v| &v.target).collect();
-    let (values, why) =
-        evaluate::evaluate(study, &evaluate::variant(&study.cases[0], &targets, &o.x), &tune::tune_metrics(t));
+    let (values, why) = evaluate::evaluate(
+        study,
+        &evaluate::variant(&study.cases[0], &targets, &o.x),
+        &freqstudy::results::tune::tune_metrics(t),
+    );
     assert!(why.is_none());
     assert_eq!(values[0], o.value);
     assert!(values[1] <= 0.01, "overshoot {} above the limit", values[1]);

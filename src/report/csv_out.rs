@@ -3,8 +3,8 @@
 //! platforms and diffs of golden files stay small.
 
 use crate::ir::Study;
+use crate::results::metrics::Summary;
 use crate::solver::Trace;
-use crate::study::metrics::Summary;
 
 /// Significant digits of values in CSV files.
 pub const DIGITS: usize = 10;

@@ -3,7 +3,7 @@
 use super::csv_out::{field, value};
 use crate::ir::Study;
 use crate::linear::Mode;
-use crate::study::Eig;
+use crate::results::Eig;
 use std::fmt::Write;
 
 /// Participations below this are left out of the lists.

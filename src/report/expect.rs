@@ -2,8 +2,8 @@
 //! `expects.csv`.
 
 use crate::ir::{ExpectTarget, Study};
+use crate::results::expect::{Checked, Verdict};
 use crate::source::{SourceMap, Span};
-use crate::study::expect::{Checked, Verdict};
 use std::fmt::Write;
 
 /// The 1-based line a span starts on.

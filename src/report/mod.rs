@@ -15,7 +15,7 @@ pub mod sweep;
 pub mod tune;
 
 use crate::ir::Study;
-use crate::study::{CaseError, StudyRun, disturbance_time, metrics};
+use crate::results::{CaseError, StudyRun, disturbance_time, metrics};
 use std::io;
 use std::path::{Path, PathBuf};
 

@@ -1,7 +1,7 @@
 //! SVG plots (plotters, SVG backend only: no fonts or system libraries needed).
 
 use crate::ir::{Plot, Study};
-use crate::study::StudyRun;
+use crate::results::StudyRun;
 use plotters::prelude::*;
 
 /// Colours for successive lines, chosen to stay distinguishable (Tableau 10).

@@ -5,7 +5,7 @@ use super::contour::{self, ContourPlot, Grid};
 use super::csv_out::{field, value};
 use super::write_atomic;
 use crate::ir::{Ir, Metric, Sweep, SweepPlot};
-use crate::study::sweep::SweepResult;
+use crate::results::sweep::SweepResult;
 use std::path::{Path, PathBuf};
 
 /// One row per point: the varied parameters as written, then the metrics.

@@ -4,7 +4,7 @@
 use super::csv_out::{field, trace_csv, value};
 use super::{plot, write_atomic};
 use crate::ir::{Ir, Metric};
-use crate::study::tune::{TunedCase, tune_metrics};
+use crate::results::tune::{TunedCase, tune_metrics};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 

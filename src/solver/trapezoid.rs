@@ -746,7 +746,6 @@ mod tests {
     use crate::models::Device;
     use crate::models::probe::{Fault as ProbeFault, Probe};
     use crate::source::{FileId, Span};
-    use crate::study::FailureReport;
 
     /// One probe, started at `x = 0` with a consistent `y0`, run for 1 s at 10 ms.
     fn run_probe(fault: ProbeFault, t_fault: f64, y0: f64, schedule: &[Scheduled]) -> (Dae, Box<Failure>) {
@@ -768,9 +767,10 @@ mod tests {
         assert!((0.48..=0.5).contains(&f.t), "t = {}", f.t);
         assert!((f.last_good[0] - f.t).abs() < 1e-9, "the clock at the last good step: {:?}", f.last_good);
         assert_eq!(f.trace.t.last().copied(), Some(f.t), "the trace runs up to the failure");
-        let r = FailureReport::new(&dae, &f);
-        assert_eq!(r.location.as_deref(), Some("`0 = y − output (probe output)` of P (probe, mode off)"));
-        assert_eq!(r.last_good[0], format!("P.probe.x = {:.6}", f.t));
+        // The row names its device and equation (results::FailureReport puts them in words).
+        let (slot, equation) = dae.describe_row(1);
+        assert_eq!((slot.name.as_str(), equation), ("P", "0 = y − output (probe output)"));
+        assert_eq!(dae.names[slot.vars[0]], "P.probe.x");
     }
 
     #[test]

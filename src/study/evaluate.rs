@@ -1,9 +1,10 @@
 //! One point of a sweep or one trial of a tune: a case with some parameters replaced, and the
 //! metrics computed for it.
 
-use super::{disturbance_time, metrics};
 use crate::compile::compile;
-use crate::ir::{Case, Metric, NamedMetric, ParamTarget, Study, TraceMetric, UnitParam, Value};
+use crate::ir::{Case, Metric, NamedMetric, ParamTarget, Study, UnitParam, Value};
+use crate::results::disturbance_time;
+use crate::results::metrics::trace_metric;
 use crate::{linear, solver};
 
 /// `case` with the varied parameters set to `values` (same order as `targets`).
@@ -76,17 +77,4 @@ fn least_damped_frequency(ev: &[(f64, f64)]) -> f64 {
         if m == 0.0 { 0.0 } else { -re / m }
     };
     ev.iter().min_by(|a, b| damping(a).total_cmp(&damping(b))).map_or(f64::NAN, |e| e.1.abs() / std::f64::consts::TAU)
-}
-
-pub(crate) fn trace_metric(kind: TraceMetric, t: &[f64], x: &[f64], td: f64) -> f64 {
-    let Some(s) = metrics::summarize(t, x, td) else { return f64::NAN };
-    match kind {
-        TraceMetric::Nadir => s.nadir,
-        TraceMetric::Zenith => s.zenith,
-        TraceMetric::Final => s.final_value,
-        TraceMetric::Overshoot => s.overshoot,
-        TraceMetric::RelativeOvershoot => metrics::relative_overshoot(&s, x),
-        TraceMetric::SettlingTime => s.settling_time,
-        TraceMetric::Itae => metrics::itae(t, x, td),
-    }
 }

@@ -1,10 +1,11 @@
 //! `freqstudy test`: every study of every scenario file under a directory, run and compared
 //! with its golden traces; `--bless` rewrites them (docs/testing.md).
 
-use super::{CaseError, CaseRun, Selection, expect};
+use super::Selection;
 use crate::diagnostic::render_all;
 use crate::ir::Study;
 use crate::report::{golden, write_atomic};
+use crate::results::{CaseError, CaseRun, expect};
 use std::path::{Path, PathBuf};
 
 /// What testing one scenario file found.

@@ -4,17 +4,16 @@
 //! anything is written, so bad input never leaves a partial output.
 
 pub mod evaluate;
-pub mod expect;
 pub mod flow;
 pub mod golden;
-pub mod metrics;
 pub mod sweep;
 pub mod tune;
 
-use crate::compile::{Compiled, Hazard, compile};
+use crate::compile::{Compiled, compile};
 use crate::diagnostic::{Diag, has_errors};
 use crate::ir::{self, Ir};
 use crate::limits::Limits;
+use crate::results::{CaseError, CaseRun, Eig, FailureReport, StudyRun};
 use crate::solver::{self, Failure, FailureKind, Outcome};
 use crate::source::SourceMap;
 use crate::syntax;
@@ -71,26 +70,6 @@ fn finish_check(sources: SourceMap, module: Result<syntax::Module, Vec<Diag>>, l
     Checked { sources, ir, diags }
 }
 
-/// The result of one case.
-#[derive(Debug, Clone)]
-pub struct CaseRun {
-    /// Index into the study's cases.
-    pub case: usize,
-    /// The trace, or how it failed.
-    pub result: Result<Outcome, CaseError>,
-    /// What the case uses, in words (model forms).
-    pub notes: Vec<String>,
-}
-
-/// All cases of one study.
-#[derive(Debug, Clone)]
-pub struct StudyRun {
-    /// Index into the IR's studies.
-    pub study: usize,
-    /// One per selected case, in the study's order.
-    pub cases: Vec<CaseRun>,
-}
-
 /// Which studies and cases to run.
 #[derive(Debug, Clone, Default)]
 pub struct Selection {
@@ -128,15 +107,6 @@ fn unknown_selection(message: String, name: &str, names: &[&str], what: &str) ->
     Diag::error("freqstudy::unknown_name", message).help(help)
 }
 
-/// Why a case produced no result.
-#[derive(Debug, Clone)]
-pub enum CaseError {
-    /// The case could not be compiled (caught by `check` already; kept for direct callers).
-    Compile(Diag),
-    /// The solver stopped.
-    Solve(Box<Failure>, FailureReport),
-}
-
 /// Compiles and integrates one case.
 pub fn run_case(study: &ir::Study, case: &ir::Case) -> Result<Outcome, CaseError> {
     let Compiled { mut dae, z0, schedule, channels, options, hazards, .. } =
@@ -146,56 +116,6 @@ pub fn run_case(study: &ir::Study, case: &ir::Case) -> Result<Outcome, CaseError
         report.hazard = hazards.into_iter().rfind(|h| h.t <= f.t + 1e-9 * options.step).map(Box::new);
         CaseError::Solve(f, report)
     })
-}
-
-/// A solver failure in words: what went wrong, in which equation of which device, and the
-/// device's last good values.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FailureReport {
-    /// What went wrong.
-    pub what: String,
-    /// `equation` of `DEVICE (model, mode …)`, when the failing equation is known.
-    pub location: Option<String>,
-    /// Where the device was declared.
-    pub span: Option<crate::source::Span>,
-    /// `name = value` of the device's variables at the last accepted step.
-    pub last_good: Vec<String>,
-    /// The event that made the failure certain, when one is known.
-    pub hazard: Option<Box<Hazard>>,
-}
-
-impl FailureReport {
-    /// Describes `f` using the names in `dae`.
-    pub fn new(dae: &crate::dae::Dae, f: &Failure) -> Self {
-        let what = match &f.kind {
-            // h = 0 is the re-solve of the algebraic variables after an event (docs/solver.md).
-            FailureKind::NewtonDiverged { residual } if f.h == 0.0 => format!(
-                "the network could not be solved after the event (residual {residual:.3e}): no operating point exists with the states held"
-            ),
-            FailureKind::NewtonDiverged { residual } => {
-                format!("Newton did not converge (residual {residual:.3e} after halving the step to {:.3e} s)", f.h)
-            }
-            FailureKind::NotFinite => "a residual became NaN or infinite".into(),
-            FailureKind::Singular => "the Jacobian is singular".into(),
-            FailureKind::Chattering { crossings } => {
-                format!("{crossings} limit switches followed each other without time advancing (chattering)")
-            }
-            FailureKind::NotSteady { derivative } => {
-                format!("the initial point is not a steady state (derivative {derivative:.3e})")
-            }
-        };
-        let Some(row) = f.row.filter(|&r| r < dae.len()) else {
-            return FailureReport { what, location: None, span: None, last_good: Vec::new(), hazard: None };
-        };
-        let (slot, equation) = dae.describe_row(row);
-        let location = format!("`{equation}` of {} ({}, mode {})", slot.name, slot.device.kind(), slot.device.mode());
-        let last_good = slot
-            .vars
-            .iter()
-            .filter_map(|&i| f.last_good.get(i).map(|v| format!("{} = {v:.6}", dae.names[i])))
-            .collect();
-        FailureReport { what, location: Some(location), span: Some(slot.span), last_good, hazard: None }
-    }
 }
 
 /// A failure as a diagnostic: the time, what happened, the equation and the device, pointing
@@ -236,24 +156,6 @@ pub fn failure_diag(study: &ir::Study, case: &ir::Case, f: &Failure, r: &Failure
         diag = diag.label(h.span, format!("this event: {}", h.what));
     }
     diag.help(format!("{lead}{last}the trace up to the failure is in {}.failed.csv{advice}", case.name))
-}
-
-/// The first event's time (settling is measured from it), 0 when there is none.
-pub fn disturbance_time(case: &ir::Case) -> f64 {
-    case.events.first().map_or(0.0, |e| e.t)
-}
-
-/// The linear analysis of one case at its initial operating point.
-#[derive(Debug, Clone)]
-pub struct Eig {
-    /// Index into the study's cases.
-    pub case: usize,
-    /// The reduced state matrix.
-    pub matrix: crate::linear::StateMatrix,
-    /// Its modes, least damped first.
-    pub modes: Vec<crate::linear::Mode>,
-    /// What the case uses, in words (model forms).
-    pub notes: Vec<String>,
 }
 
 /// Linearises one case at its initial point and computes its modes.

@@ -5,20 +5,8 @@
 
 use super::evaluate::{evaluate, variant};
 use crate::ir::{Ir, ParamTarget, Sweep};
+use crate::results::sweep::SweepResult;
 use rayon::prelude::*;
-
-/// The result of a sweep.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SweepResult {
-    /// Index into the IR's sweeps.
-    pub sweep: usize,
-    /// Parameter values of each point, in grid order (first parameter outermost).
-    pub points: Vec<Vec<f64>>,
-    /// Metric values of each point, in the sweep's metric order.
-    pub values: Vec<Vec<f64>>,
-    /// Points that could not be evaluated, with the reason of the first one.
-    pub failed: (usize, Option<String>),
-}
 
 /// The grid of a sweep, first parameter outermost.
 pub fn grid(s: &Sweep) -> Vec<Vec<f64>> {

@@ -4,9 +4,9 @@
 //! and history on any number of threads.
 
 use super::evaluate::{evaluate, variant};
-use crate::ir::{Ir, NamedMetric, ParamTarget, Tune};
-use crate::optimize::{self, Optimum, Settings};
-use crate::solver::Outcome;
+use crate::ir::{Ir, ParamTarget, Tune};
+use crate::optimize::{self, Settings};
+use crate::results::tune::{TunedCase, tune_metrics};
 use rayon::prelude::*;
 
 /// Search settings for governor tuning: the optimiser's defaults, with tolerances suited to
@@ -14,28 +14,6 @@ use rayon::prelude::*;
 /// time), a microsecond on a settling time — and a budget of 800 simulations per case.
 pub fn settings() -> Settings {
     Settings { x_tol: 1e-4, f_tol: 1e-6, max_evaluations: 800, ..Settings::default() }
-}
-
-/// The tuning of one case.
-#[derive(Debug, Clone)]
-pub struct TunedCase {
-    /// Index into the study's cases.
-    pub case: usize,
-    /// The case's own values of the varied parameters (the start point).
-    pub start: Vec<f64>,
-    /// Objective and constraint values at the start point.
-    pub start_values: Vec<f64>,
-    /// The search's result.
-    pub optimum: Optimum,
-    /// Objective and constraint values at the optimum.
-    pub optimum_values: Vec<f64>,
-    /// Responses at the start point and at the optimum (None when a run failed).
-    pub responses: (Option<Outcome>, Option<Outcome>),
-}
-
-/// The objective and constraints of a tune, in that order.
-pub fn tune_metrics(t: &Tune) -> Vec<NamedMetric> {
-    std::iter::once(t.objective.clone()).chain(t.constraints.iter().map(|c| c.metric.clone())).collect()
 }
 
 /// The objective with the constraints applied: +∞ where a constraint is violated or a value

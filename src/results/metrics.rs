@@ -16,6 +16,7 @@
 //! `final` is the value at the end of the run, so a run must be long enough for the trace to
 //! settle for `final`, `overshoot` and `settling_time` to mean what they say.
 
+use crate::ir::TraceMetric;
 use serde::Serialize;
 
 /// Width of the settling band, as a fraction of the peak deviation.
@@ -120,6 +121,21 @@ fn settling(t: &[f64], x: &[f64], final_value: f64, band: f64) -> Option<f64> {
     let (d0, d1) = ((x[last_out] - final_value).abs(), (x[next] - final_value).abs());
     let frac = if d0 > d1 { (d0 - band) / (d0 - d1) } else { 1.0 };
     Some(t[last_out] + frac.clamp(0.0, 1.0) * (t[next] - t[last_out]))
+}
+
+/// The value of one trace metric of `x(t)` (NaN when it cannot be computed: an empty trace,
+/// a trace that has not settled).
+pub(crate) fn trace_metric(kind: TraceMetric, t: &[f64], x: &[f64], td: f64) -> f64 {
+    let Some(s) = summarize(t, x, td) else { return f64::NAN };
+    match kind {
+        TraceMetric::Nadir => s.nadir,
+        TraceMetric::Zenith => s.zenith,
+        TraceMetric::Final => s.final_value,
+        TraceMetric::Overshoot => s.overshoot,
+        TraceMetric::RelativeOvershoot => relative_overshoot(&s, x),
+        TraceMetric::SettlingTime => s.settling_time,
+        TraceMetric::Itae => itae(t, x, td),
+    }
 }
 
 #[cfg(test)]

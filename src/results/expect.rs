@@ -1,7 +1,7 @@
 //! Checking a study's `expect` statements against the metrics of a run (docs/language.md,
 //! "expect"). The metrics are those of `summary.csv` (docs/metrics.md), from the same traces.
 
-use super::evaluate::trace_metric;
+use super::metrics::trace_metric;
 use super::{StudyRun, disturbance_time};
 use crate::ir::{Expect, ExpectTarget, Metric, NamedMetric, Study};
 
