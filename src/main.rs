@@ -233,11 +233,11 @@ fn main() -> ExitCode {
         },
         Command::Emit { stage, file, study, case, out } => {
             let stage = match stage {
-                StageArg::Ast => report::emit::Stage::Ast,
-                StageArg::Ir => report::emit::Stage::Ir,
-                StageArg::Dae => report::emit::Stage::Dae,
+                StageArg::Ast => study::emit::Stage::Ast,
+                StageArg::Ir => study::emit::Stage::Ir,
+                StageArg::Dae => study::emit::Stage::Dae,
             };
-            if stage != report::emit::Stage::Dae && (study.is_some() || case.is_some()) {
+            if stage != study::emit::Stage::Dae && (study.is_some() || case.is_some()) {
                 err(
                     "error: --study and --case select the cases of `emit dae`; `emit ast` and `emit ir` print the whole file\n",
                 );
@@ -375,8 +375,8 @@ fn fmt(files: &[PathBuf], check: bool, limits: &Limits) -> ExitCode {
     status
 }
 
-fn emit(file: &Path, stage: report::emit::Stage, sel: &Selection, to: Option<&Path>, limits: &Limits) -> ExitCode {
-    let json = match report::emit::emit(file, stage, sel, limits) {
+fn emit(file: &Path, stage: study::emit::Stage, sel: &Selection, to: Option<&Path>, limits: &Limits) -> ExitCode {
+    let json = match study::emit::emit(file, stage, sel, limits) {
         Ok(j) => j,
         Err((diags, sources)) => {
             print_diags(&diags, &sources);

@@ -6,9 +6,9 @@
 //! review (`cargo insta review`, or `INSTA_UPDATE=always cargo test --test emit` and `git diff`).
 
 use freqstudy::limits::Limits;
-use freqstudy::report::emit::{Stage, emit};
 use freqstudy::source::SourceMap;
 use freqstudy::study::Selection;
+use freqstudy::study::emit::{Stage, emit};
 use std::path::Path;
 
 fn emitted(file: &str, stage: Stage, case: Option<&str>) -> String {

@@ -5,7 +5,6 @@
 pub mod contour;
 pub mod csv_out;
 pub mod eig;
-pub mod emit;
 pub mod expect;
 pub mod flow;
 pub mod golden;

@@ -3,18 +3,19 @@
 //! tables (one line per variable, equation and Jacobian row) read and diff better as lines
 //! than as JSON objects. The output is deterministic (declaration order everywhere, no maps,
 //! numbers with fixed significant digits), so two runs on the same input give identical bytes
-//! and a diff of two emits shows what a change to a study did to each stage.
+//! and a diff of two emits shows what a change to a study did to each stage. A driver: it
+//! runs the front end (and `check`, and for the DAE the compile stage) up to the stage asked
+//! for.
 
-use super::csv_out::time;
+use super::Selection;
+use crate::compile::{Compiled, compile};
 use crate::dae::Dae;
 use crate::diagnostic::Diag;
 use crate::ir;
 use crate::limits::Limits;
+use crate::report::csv_out::time;
 use crate::solver::Action;
 use crate::source::SourceMap;
-use crate::study::{self, Selection};
-// The IR → DAE compiler: the one place `emit dae` names it.
-use crate::compile::{Compiled, compile};
 use crate::syntax::{self, ast};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -58,7 +59,7 @@ pub fn emit(path: &Path, stage: Stage, sel: &Selection, limits: &Limits) -> Resu
             to_json(&files).map_err(|d| (vec![d], sources.clone()))
         }
         Stage::Ir => {
-            let c = study::check_within(path, limits);
+            let c = super::check_within(path, limits);
             let Some(ir) = &c.ir else { return Err((c.diags, c.sources)) };
             to_json(ir).map_err(|d| (vec![d], c.sources.clone()))
         }
@@ -85,11 +86,11 @@ pub const DAE_DIGITS: usize = 8;
 /// The DAE of every selected case of the study file at `path` (all cases of all the root
 /// file's studies by default, like `check`), as text: one block per case, blank-line separated.
 pub fn emit_dae(path: &Path, sel: &Selection, limits: &Limits) -> Result<String, (Vec<Diag>, SourceMap)> {
-    let c = study::check_within(path, limits);
+    let c = super::check_within(path, limits);
     let Some(ir) = &c.ir else { return Err((c.diags, c.sources)) };
     let fail = |d: Diag| (vec![d], c.sources.clone());
     let mut blocks = Vec::new();
-    for (s, cases) in study::select(ir, sel).map_err(fail)? {
+    for (s, cases) in super::select(ir, sel).map_err(fail)? {
         let study = &ir.studies[s];
         for k in cases {
             let case = &study.cases[k];
