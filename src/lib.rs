@@ -1,9 +1,11 @@
 //! freqstudy: primary frequency control studies of isolated power grids.
 //!
 //! The pipeline runs one way (docs/architecture.md):
-//! [`syntax`] (text → AST) → [`ir`] (resolved, per-unit, validated) → [`models`] + [`dae`]
-//! (the hybrid DAE) → [`solver`] (implicit trapezoid) and [`linear`] (eigenvalues) →
-//! [`study`] (drivers, metrics) → [`report`] (CSV, summary, SVG).
+//! [`syntax`] (text → AST) → [`ir`] (resolved, per-unit, validated) → [`compile`]
+//! ([`models`] wired into a [`dae`], the hybrid DAE) → [`solver`] (implicit trapezoid) and
+//! [`linear`] (eigenvalues) → [`results`] (runs, metrics) → [`report`] (CSV, summary, SVG).
+//! [`study`] holds the drivers that run it; imports only go down the layers of
+//! docs/architecture.md ("Layers", checked by tests/architecture.rs).
 
 pub mod compile;
 pub mod dae;

@@ -1,4 +1,7 @@
-//! Study drivers: `check` and `run`, from a file on disk to results in memory.
+//! Study drivers: `check` and `run`, from a file on disk to results in memory (`results`),
+//! and the other commands' drivers in the submodules (eig here; sweep, tune, test, flow, emit).
+//! Drivers call the stages (syntax → ir → compile → solver/linear) and hand what they produce
+//! to `report`; nothing below imports them.
 //!
 //! The whole front end runs before anything is simulated, and everything is simulated before
 //! anything is written, so bad input never leaves a partial output.
