@@ -1,6 +1,6 @@
 //! The tune driver end to end: its optimum is feasible, re-evaluates to the value it reports,
 //! beats every point the search tried, and does not depend on the thread count. (The
-//! optimiser's accuracy on functions with known minima is tested in src/study/optimize.rs.)
+//! optimiser's accuracy on functions with known minima is tested in src/optimize.rs.)
 
 mod common;
 
@@ -31,8 +31,11 @@ fn the_optimum_is_feasible_reproducible_and_the_best_point_tried() {
     // Re-evaluating the optimum gives the reported objective and meets the constraint.
     let study = &ir.studies[0];
     let targets: Vec<_> = t.vars.iter().map(|v| &v.target).collect();
-    let (values, why) =
-        evaluate::evaluate(study, &evaluate::variant(&study.cases[0], &targets, &o.x), &tune::tune_metrics(t));
+    let (values, why) = evaluate::evaluate(
+        study,
+        &evaluate::variant(&study.cases[0], &targets, &o.x),
+        &freqstudy::results::tune::tune_metrics(t),
+    );
     assert!(why.is_none());
     assert_eq!(values[0], o.value);
     assert!(values[1] <= 0.01, "overshoot {} above the limit", values[1]);

@@ -5,7 +5,6 @@
 pub mod contour;
 pub mod csv_out;
 pub mod eig;
-pub mod emit;
 pub mod expect;
 pub mod flow;
 pub mod golden;
@@ -15,7 +14,7 @@ pub mod sweep;
 pub mod tune;
 
 use crate::ir::Study;
-use crate::study::{CaseError, StudyRun, disturbance_time, metrics};
+use crate::results::{CaseError, StudyRun, disturbance_time, metrics};
 use std::io;
 use std::path::{Path, PathBuf};
 
