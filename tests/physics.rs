@@ -339,3 +339,26 @@ fn a_dead_time_holds_the_engine_torque_for_exactly_td_after_the_step() {
     let e = study::eig_case(st, 0).expect_err("refused");
     assert!(e.message.contains("dead time"), "{}", e.message);
 }
+
+#[test]
+fn ieeeg2_isolated_unit_settles_on_the_droop_line() {
+    // The whole pipeline on IEEEG2's declaration alone (models/ieeeg2.rs): a unit on its own
+    // load, a load step of +0.05 pu at 1 s. The rotor's steady state (Pm − PL)/(1 + Δω) =
+    // KD·Δω with the droop line Pm = P0 − K·Δω gives KD·Δω² + (K + KD)·Δω + ΔPL = 0. A 20 % droop and a short water
+    // column (T4 0.5 s on TM 8 s) are stable without transient droop.
+    let text = "generator G { rating 100 MVA  governor ieeeg2 { K 5  T1 0.5 s  T2 0 s  T3 0.1 s  \
+                PMAX 1  PMIN 0  T4 0.5 s } }\n\
+                study s {\n  isolated unit G { TM 8 s  KD 1  load 0.6 pu }\n  simulate 60 s step 10 ms\n  \
+                at 1 s load step +0.05 pu\n  record speed(G) pm(G) gate(G)\n}\n";
+    let checked = study::check_str("ieeeg2.study", text, std::path::Path::new("."));
+    let ir = checked.ir.expect("the study checks");
+    let st = &ir.studies[0];
+    let out = study::run_case(st, &st.cases[0]).expect("runs");
+    let n = out.trace.vars.len();
+    let last = &out.trace.values[out.trace.values.len() - n..];
+    let (dw, pm) = (last[0], last[1]);
+    let (k, kd, dpl) = (5.0_f64, 1.0, 0.05);
+    let want = (-(k + kd) + ((k + kd).powi(2) - 4.0 * kd * dpl).sqrt()) / (2.0 * kd);
+    assert!((dw - want).abs() < 1e-7, "Δω {dw} against {want}");
+    assert!((pm - (0.6 - k * want)).abs() < 1e-6, "Pm {pm} against {}", 0.6 - k * want);
+}
