@@ -20,7 +20,7 @@ fn fig13_one_case(b: divan::Bencher) {
     let ir = load("scenarios/hygov/fig13.study");
     let st = &ir.studies[0];
     let case = &st.cases[0];
-    b.bench(|| study::run_case(st, divan::black_box(case)).map(|o| o.trace.len()).unwrap_or(0));
+    b.bench(|| study::run_case(st, divan::black_box(case)).map_or(0, |o| o.trace.len()));
 }
 
 /// All 22 cases of table6, one after the other on one core.
@@ -29,10 +29,7 @@ fn table6_all_cases(b: divan::Bencher) {
     let ir = load("scenarios/hygov/table6.study");
     let st = &ir.studies[0];
     b.bench(|| {
-        st.cases
-            .iter()
-            .map(|c| study::run_case(st, divan::black_box(c)).map(|o| o.trace.len()).unwrap_or(0))
-            .sum::<usize>()
+        st.cases.iter().map(|c| study::run_case(st, divan::black_box(c)).map_or(0, |o| o.trace.len())).sum::<usize>()
     });
 }
 
@@ -54,5 +51,5 @@ fn fig9_locus(b: divan::Bencher) {
 fn linear_unit_eigenvalues(b: divan::Bencher) {
     let ir = load("scenarios/linear/table4.study");
     let st = &ir.studies[0];
-    b.bench(|| study::eig_case(st, divan::black_box(6)).map(|e| e.modes.len()).unwrap_or(0));
+    b.bench(|| study::eig_case(st, divan::black_box(6)).map_or(0, |e| e.modes.len()));
 }

@@ -19,7 +19,7 @@ fn run_first_case(path: &str, b: divan::Bencher) {
     let ir = load(path);
     let st = &ir.studies[0];
     let case = &st.cases[0];
-    b.bench(|| study::run_case(st, divan::black_box(case)).map(|o| o.trace.len()).unwrap_or(0));
+    b.bench(|| study::run_case(st, divan::black_box(case)).map_or(0, |o| o.trace.len()));
 }
 
 /// GENROU + ESAC1A + TGOV1 against an infinite bus, line trip: 20 s at 5 ms.

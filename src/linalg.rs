@@ -169,7 +169,7 @@ mod tests {
         let pattern = [(0, 0), (1, 1), (2, 2), (0, 2), (2, 0), (1, 0), (0, 0)];
         let mut lu = SparseLu::new(3, &pattern).expect("valid pattern");
         for k in 0..3 {
-            let h = 0.01 * k as f64;
+            let h = 0.01 * f64::from(k);
             // (0,0) appears twice: 1.5 + 0.5 + h.
             let vals = [1.5 + h, 3.0, 4.0, 1.0, 1.0, -h, 0.5];
             lu.factor(&vals).expect("nonsingular");
@@ -235,7 +235,7 @@ mod tests {
     #[test]
     fn singular_matrix_is_an_error() {
         let mut lu = SparseLu::new(2, &[(0, 0), (1, 0), (0, 1), (1, 1)]).expect("valid pattern");
-        let r = lu.factor(&[1.0, 2.0, 2.0, 4.0]).and_then(|_| lu.solve(&mut [1.0, 1.0]));
+        let r = lu.factor(&[1.0, 2.0, 2.0, 4.0]).and_then(|()| lu.solve(&mut [1.0, 1.0]));
         assert_eq!(r, Err(LinalgError::Singular));
     }
 }

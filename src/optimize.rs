@@ -398,14 +398,13 @@ where
             } else {
                 self.contract_inside(&along, worst.1)?
             };
-            match replacement {
-                Some(v) => simplex[n] = v,
-                None => {
-                    let anchor = simplex[0].0.clone();
-                    for vertex in simplex.iter_mut().skip(1) {
-                        let u = anchor.iter().zip(&vertex.0).map(|(&a, &v)| a + SHRINK * (v - a)).collect();
-                        *vertex = self.eval(u)?;
-                    }
+            if let Some(v) = replacement {
+                simplex[n] = v
+            } else {
+                let anchor = simplex[0].0.clone();
+                for vertex in simplex.iter_mut().skip(1) {
+                    let u = anchor.iter().zip(&vertex.0).map(|(&a, &v)| a + SHRINK * (v - a)).collect();
+                    *vertex = self.eval(u)?;
                 }
             }
         }
@@ -606,7 +605,7 @@ mod tests {
         let (mut w, mut z, mut g, mut q) = (0.0_f64, 0.0, 0.0, 0.0);
         let (mut itae, mut nadir, mut peak) = (0.0, 0.0_f64, 0.0_f64);
         for k in 0..3000 {
-            let t = k as f64 * dt;
+            let t = f64::from(k) * dt;
             let command = -(w + z / tr) / r;
             let pm = -2.0 * g + 3.0 * q;
             let (dw, dz, dg, dq) = ((pm - load - d * w) / two_h, w, (command - g) / tg, (g - q) / (0.5 * tw));

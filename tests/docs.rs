@@ -15,7 +15,7 @@ fn blocks(md: &str) -> Vec<(String, usize, String)> {
     for (i, line) in md.lines().enumerate() {
         match (&mut current, line.strip_prefix("```")) {
             (None, Some(info)) if info.starts_with("study") => {
-                current = Some((info.trim().to_string(), i + 1, String::new()))
+                current = Some((info.trim().to_string(), i + 1, String::new()));
             }
             (Some(_), Some("")) => out.extend(current.take()),
             (Some((_, _, text)), _) => {

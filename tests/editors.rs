@@ -225,7 +225,7 @@ fn every_pest_keyword_is_highlighted_and_every_highlighted_keyword_is_a_pest_key
             }
         }
     }
-    let highlighted: BTreeSet<String> = seen.keys().map(|w| w.to_string()).collect();
+    let highlighted: BTreeSet<String> = seen.keys().map(std::string::ToString::to_string).collect();
 
     let missing: Vec<_> = pest.difference(&highlighted).collect();
     assert!(

@@ -214,7 +214,7 @@ fn tail_speed(h_ms: f64, deriv_tol: Option<f64>) -> Vec<f64> {
     let speed = out.trace.column(0);
     (5..=15)
         .map(|k| {
-            let t = 2.0 * k as f64;
+            let t = 2.0 * f64::from(k);
             let i = out.trace.t.iter().position(|x| (x - t).abs() < 1e-9).expect("sample");
             speed[i]
         })
@@ -245,7 +245,7 @@ fn newton_tolerance_does_not_set_an_error_floor_at_small_steps() {
 /// test data of models.md §3.1; gains chosen for a stable isolated unit): the study text.
 fn diesel_study(end: f64, step_ms: f64, events: &str) -> String {
     format!(
-        r#"generator DIESEL {{
+        r"generator DIESEL {{
     rating 10 MVA
     governor degov {{ T1 0 s  T2 0 s  T3 0 s  K 3  T4 3 s  T5 1 s  T6 0.1 s  TD 0 s  TMAX 2  TMIN -0.1 }}
 }}
@@ -255,7 +255,7 @@ study diesel {{
     {events}
     record speed(DIESEL) pm(DIESEL)
 }}
-"#
+"
     )
 }
 

@@ -40,14 +40,13 @@ fn study_text() -> impl Strategy<Value = String> {
                     }
                     t.push_str(&format!(
                         "generator G {{ rating 7.1375 MVA governor hygov {{ R {rp}{g1}r {r}  Tr {tr} s Tf 0.05 s{g2}Tg 0.2 s \
-                         VELM 0.0333 pu/s Gmax 1.0 Gmin 0.07 Tw {:.2} s At 0.86 Dturb 2.0 qNL 0.07 }} }}\n",
-                        tw
+                         VELM 0.0333 pu/s Gmax 1.0 Gmin 0.07 Tw {tw:.2} s At 0.86 Dturb 2.0 qNL 0.07 }} }}\n"
                     ));
                     t.push_str("study s {\n  isolated unit G { TM 2.87 s  KD 1  load 0.7 pu }\n  simulate 20 s step 10 ms\n");
                     t.push_str("  at 1 s load step +0.1 pu\n  record speed(G) pm(G)\n");
                     for (k, (r, tr)) in cases.iter().enumerate() {
                         let end = if comment && k == 0 { "  # the first case" } else { "" };
-                        t.push_str(&format!("  case c{k} {{ governor G {{ r {:.2}  Tr {:.1} s }} }}{end}\n", r, tr));
+                        t.push_str(&format!("  case c{k} {{ governor G {{ r {r:.2}  Tr {tr:.1} s }} }}{end}\n"));
                     }
                     if expect {
                         t.push_str("  expect * nadir(speed(G)) > -1 pu\n");

@@ -152,7 +152,7 @@ impl DaeBuilder {
         for (i, Pending { name, span, device, inputs, injections }) in self.slots.into_iter().enumerate() {
             let unconnected = |k: usize, what: &str| BuildError::Unconnected {
                 device: name.clone(),
-                input: device.inputs().get(k).map_or_else(|| format!("{what} {k}"), |s| s.to_string()),
+                input: device.inputs().get(k).map_or_else(|| format!("{what} {k}"), std::string::ToString::to_string),
             };
             let mut vars = own[i].clone();
             for (k, input) in inputs.iter().enumerate() {

@@ -111,7 +111,7 @@ fn records<'a>(text: &'a str, file: FileId, diags: &mut Vec<Diag>) -> Vec<Record
         }
     }
     if !pending.is_empty() {
-        let end = pending.last().map(|f| f.span.end as usize).unwrap_or(start);
+        let end = pending.last().map_or(start, |f| f.span.end as usize);
         out.push(Record { fields: pending, span: Span::new(file, start, end), terminated: false });
     }
     out

@@ -141,7 +141,11 @@ impl Section {
 
 /// The sections of a revision after the case identification (and system-wide data).
 fn section_order(version: u32) -> &'static [Section] {
-    use Section::*;
+    use Section::{
+        Area, Branch, Bus, Facts, FixedShunt, Generator, Gne, ImpedanceCorrection, InductionMachine, InterArea, Load,
+        MultiSectionLine, MultiTerminalDc, Owner, Substation, SwitchedShunt, SwitchingDevice, Transformer,
+        TwoTerminalDc, VscDc, Zone,
+    };
     match version {
         32 => &[
             Bus,
@@ -487,7 +491,7 @@ impl<'a> Rec<'a> {
 
     /// The span of field `i`, or of the record when it is absent.
     fn span_of(&self, i: usize) -> Span {
-        self.fields.get(i).map(|f| f.span).unwrap_or(self.span)
+        self.fields.get(i).map_or(self.span, |f| f.span)
     }
 
     /// A status flag: 0 is out of service, anything else in service.

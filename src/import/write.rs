@@ -275,11 +275,11 @@ impl<'a> Writer<'a> {
             let name = self.names.take(bus_name(b.number), b.span, diags);
             let active = b.ide != 4;
             let mut comment = format!("'{}', {}", comment_text(&b.name), kind_of(b.ide));
-            if !active {
+            if active {
+                self.counts.buses += 1;
+            } else {
                 comment.push_str(", out of service");
                 self.counts.out_of_service += 1;
-            } else {
-                self.counts.buses += 1;
             }
             self.sections.buses.push(vec!["bus".into(), name, format!("{} kV", num(b.base_kv))], Some(comment), active);
         }
@@ -313,13 +313,13 @@ impl<'a> Writer<'a> {
     /// Why an element is out of service (its own status, or an isolated bus among
     /// `bus_list`), or `None` when it is in service.
     fn state(&self, status: bool, bus_list: &[i64]) -> Option<String> {
-        if !status {
-            Some("out of service".to_string())
-        } else {
+        if status {
             bus_list
                 .iter()
                 .find(|&&n| self.isolated(n))
                 .map(|n| format!("out of service: bus {} is isolated", bus_name(*n)))
+        } else {
+            Some("out of service".to_string())
         }
     }
 
@@ -743,20 +743,19 @@ impl<'a> Writer<'a> {
                 .generators
                 .iter()
                 .enumerate()
-                .find(|(i, g)| g.bus == sb && self.gen_names.get(*i).is_some_and(|n| n.is_some()));
-            match found {
-                Some((i, _)) => slacks.push(self.gen_names[i].clone().unwrap_or_default()),
-                None => {
-                    let span = self.first_span.get(&sb).copied().unwrap_or(Span::new(raw_file(raw), 0, 0));
-                    diags.push(
-                        Diag::warning(
-                            "freqstudy::import_no_slack",
-                            format!("swing bus {} has no generator in service", bus_name(sb)),
-                        )
-                        .label(span, "bus type 3")
-                        .help("the dispatch has no slack for this island; add a generator or pick another swing bus"),
-                    );
-                }
+                .find(|(i, g)| g.bus == sb && self.gen_names.get(*i).is_some_and(std::option::Option::is_some));
+            if let Some((i, _)) = found {
+                slacks.push(self.gen_names[i].clone().unwrap_or_default())
+            } else {
+                let span = self.first_span.get(&sb).copied().unwrap_or(Span::new(raw_file(raw), 0, 0));
+                diags.push(
+                    Diag::warning(
+                        "freqstudy::import_no_slack",
+                        format!("swing bus {} has no generator in service", bus_name(sb)),
+                    )
+                    .label(span, "bus type 3")
+                    .help("the dispatch has no slack for this island; add a generator or pick another swing bus"),
+                );
             }
         }
         if swing_buses.is_empty() && !raw.buses.is_empty() {
@@ -778,7 +777,7 @@ impl<'a> Writer<'a> {
         let mut dispatch = Table::default();
         for (i, g) in self.raw.generators.iter().enumerate() {
             let Some(Some(name)) = self.gen_names.get(i) else { continue };
-            let ide = self.buses.get(&g.bus).map(|b| b.ide).unwrap_or(1);
+            let ide = self.buses.get(&g.bus).map_or(1, |b| b.ide);
             let entry = if ide == 2 || ide == 3 {
                 vec![name.clone(), "{".into(), format!("p {} MW", num(g.pg)), format!("v {} pu", num(g.vs)), "}".into()]
             } else {
@@ -876,7 +875,7 @@ fn winding_out(stat: i64, k: usize) -> bool {
 
 fn no_base_voltage_error(t: &Transformer, e: XfmrError) -> Diag {
     let XfmrError::NoBaseVoltage(k) = e;
-    let span = t.windings.get(k - 1).map(|w| w.span).unwrap_or(t.span);
+    let span = t.windings.get(k - 1).map_or(t.span, |w| w.span);
     let unit = if t.cw == 2 { "kV".to_string() } else { format!("pu of its nominal voltage NOMV{k}") };
     Diag::error(
         "freqstudy::import_bad_transformer",
@@ -901,7 +900,7 @@ fn impedance_magnitude_warning(t: &Transformer) -> Diag {
 }
 
 fn raw_file(raw: &RawCase) -> crate::source::FileId {
-    raw.buses.first().map(|b| b.span.file).unwrap_or(crate::source::FileId(0))
+    raw.buses.first().map_or(crate::source::FileId(0), |b| b.span.file)
 }
 
 fn section(out: &mut String, title: &str, table: &Table) {

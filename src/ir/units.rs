@@ -78,12 +78,12 @@ pub fn convert(q: &Quantity, dim: Dim, rating_mva: Option<f64>, what: &str) -> R
     };
     let u = unit.node.as_str();
     let factor = match (dim, u) {
-        (Dim::Time, "s") | (Dim::PerUnit, "pu") | (Dim::Rate, "pu/s") | (Dim::Power, "pu") => 1.0,
+        (Dim::Time, "s") | (Dim::PerUnit | Dim::Power, "pu") | (Dim::Rate, "pu/s") => 1.0,
         (Dim::ApparentPower, "MVA") | (Dim::Frequency, "Hz") | (Dim::InverseTime, "/s") => 1.0,
         (Dim::ReactivePower, "pu") | (Dim::Voltage, "kV") | (Dim::Angle, "rad") => 1.0,
         (Dim::Angle, "deg") => std::f64::consts::PI / 180.0,
         (Dim::Time, "ms") => 1e-3,
-        (Dim::PerUnit, "%") | (Dim::Rate, "%/s") | (Dim::Power, "%") => 1e-2,
+        (Dim::PerUnit | Dim::Power, "%") | (Dim::Rate, "%/s") => 1e-2,
         (Dim::Power, "MW") | (Dim::ReactivePower, "Mvar") => match rating_mva {
             Some(r) => 1.0 / r,
             None => return Err(wrong_unit(q, dim, what)),

@@ -99,9 +99,9 @@ impl Model for BusNode {
         }
         let Some(y) = self.y.get_mut((p - 1) / 2) else { return false };
         if (p - 1).is_multiple_of(2) {
-            y.re = value
+            y.re = value;
         } else {
-            y.im = value
+            y.im = value;
         }
         true
     }

@@ -122,7 +122,7 @@ mod tests {
         let df = -0.004;
         let (mut x, dt) = (0.0, 1e-4);
         for k in 0..20_000 {
-            let theta: f64 = 0.3 + m.wb * df * (k as f64 * dt);
+            let theta: f64 = 0.3 + m.wb * df * (f64::from(k) * dt);
             let v = [x, 0.0, 0.0, theta.cos(), theta.sin()];
             let mut out = [0.0; 3];
             m.residual(&v, &mut out);

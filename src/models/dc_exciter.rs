@@ -764,7 +764,7 @@ mod tests {
             self.0.equations()
         }
         fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
-            self.0.residual(v, out)
+            self.0.residual(v, out);
         }
         fn set(&mut self, param: usize, value: f64) -> bool {
             self.0.set(param, value)

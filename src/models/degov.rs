@@ -325,7 +325,7 @@ impl Model for Degov {
     }
 
     fn mode(&self) -> &'static str {
-        use Limit::*;
+        use Limit::{Free, AtMax, AtMin};
         match (self.integrator, self.output) {
             (Free, Free) => "free",
             (Free, AtMax) => "actuator at TMAX",

@@ -215,7 +215,7 @@ impl Model for Hygov {
     }
 
     fn cross(&mut self, k: usize, v: &mut [f64]) -> String {
-        use GateMode::*;
+        use GateMode::{Free, RateUp, RateDown, AtMax, AtMin};
         let from = self.mode;
         let to = match (from, k) {
             (Free, 0) => RateUp,

@@ -325,7 +325,7 @@ impl Model for Ieeeg1 {
     }
 
     fn cross(&mut self, k: usize, v: &mut [f64]) -> String {
-        use ServoMode::*;
+        use ServoMode::{Free, RateUp, RateDown, AtMax, AtMin};
         let from = self.mode;
         let to = match (from, k) {
             (Free, 0) => RateUp,

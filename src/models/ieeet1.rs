@@ -166,7 +166,7 @@ impl Model for Ieeet1 {
     }
 
     fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
-        self.core.residual(v, out)
+        self.core.residual(v, out);
     }
 
     fn n_guards(&self) -> usize {
@@ -175,7 +175,7 @@ impl Model for Ieeet1 {
 
     /// See [`DcExciter::guards`].
     fn guards(&self, v: &[f64], out: &mut [f64]) {
-        self.core.guards(v, out)
+        self.core.guards(v, out);
     }
 
     fn cross(&mut self, k: usize, v: &mut [f64]) -> String {

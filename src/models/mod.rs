@@ -182,7 +182,7 @@ impl Device {
     /// See [`Model::residual`].
     #[inline]
     pub fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
-        dispatch!(self, d => d.residual(v, out))
+        dispatch!(self, d => d.residual(v, out));
     }
     /// See [`Model::n_guards`].
     pub fn n_guards(&self) -> usize {
@@ -190,7 +190,7 @@ impl Device {
     }
     /// See [`Model::guards`].
     pub fn guards(&self, v: &[f64], out: &mut [f64]) {
-        dispatch!(self, d => d.guards(v, out))
+        dispatch!(self, d => d.guards(v, out));
     }
     /// See [`Model::cross`].
     pub fn cross(&mut self, k: usize, v: &mut [f64]) -> String {

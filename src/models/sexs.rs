@@ -181,14 +181,14 @@ impl Model for Sexs {
     fn guards(&self, v: &[f64], out: &mut [f64]) {
         let p = &self.p;
         let (efd, demand) = (v[self.layout().at[EFD]], self.demand(v));
-        let g = if !self.is_bypassed(EFD) {
-            self.mode.guards(efd, (demand - efd) / p.te, p.emin, p.emax)
-        } else {
+        let g = if self.is_bypassed(EFD) {
             match self.mode {
                 Limit::Free => [p.emax - demand, demand - p.emin],
                 Limit::AtMax => [demand - p.emax, f64::INFINITY],
                 Limit::AtMin => [p.emin - demand, f64::INFINITY],
             }
+        } else {
+            self.mode.guards(efd, (demand - efd) / p.te, p.emin, p.emax)
         };
         out[..2].copy_from_slice(&g);
     }

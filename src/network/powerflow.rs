@@ -214,7 +214,7 @@ pub fn solve(
     let totals = load_totals(net);
     let scale = match dispatch.scale {
         Some((p, q)) => {
-            (if totals.0 != 0.0 { p / totals.0 } else { 1.0 }, if totals.1 != 0.0 { q / totals.1 } else { 1.0 })
+            (if totals.0 == 0.0 { 1.0 } else { p / totals.0 }, if totals.1 == 0.0 { 1.0 } else { q / totals.1 })
         }
         None => (1.0, 1.0),
     };
@@ -536,15 +536,15 @@ mod tests {
         for (col, (bus, is_v)) in [(1usize, false), (1, true)].iter().enumerate() {
             let (mut vmp, mut vap) = (vm.clone(), va.clone());
             if *is_v {
-                vmp[*bus] += h
+                vmp[*bus] += h;
             } else {
-                vap[*bus] += h
+                vap[*bus] += h;
             }
             let (mut vmm, mut vam) = (vm.clone(), va.clone());
             if *is_v {
-                vmm[*bus] -= h
+                vmm[*bus] -= h;
             } else {
-                vam[*bus] -= h
+                vam[*bus] -= h;
             }
             let (fp, fm) = (p.mismatch(&vmp, &vap, &map), p.mismatch(&vmm, &vam, &map));
             for row in 0..map.len {

@@ -520,7 +520,7 @@ fn draw<DB: DrawingBackend>(
         let (xr, yr) = chart.plotting_area().get_pixel_range();
         let (bx, by) = chart_area.get_base_pixel();
         let style = ("sans-serif", 18).into_font().color(&BLACK).pos(Pos::new(HPos::Center, VPos::Center));
-        let at = ((xr.start + xr.end) / 2 - bx, (yr.start + yr.end) / 2 - by);
+        let at = (i32::midpoint(xr.start, xr.end) - bx, i32::midpoint(yr.start, yr.end) - by);
         chart_area.draw(&Text::new("no data: the grid's shape is invalid", at, style))?;
     }
 
@@ -547,7 +547,7 @@ fn draw<DB: DrawingBackend>(
     for (l, r) in loci.iter().zip(place_labels(&loci, &pixel_lines, area)) {
         let Some(r) = r else { continue };
         let shift = |x: f64, base: i32| x.round() as i32 - base;
-        let (cx, cy) = ((r.x0 + r.x1) / 2.0, (r.y0 + r.y1) / 2.0);
+        let (cx, cy) = (f64::midpoint(r.x0, r.x1), f64::midpoint(r.y0, r.y1));
         chart_area.draw(&Rectangle::new(
             [(shift(r.x0, bx), shift(r.y0, by)), (shift(r.x1, bx), shift(r.y1, by))],
             WHITE.mix(0.9).filled(),

@@ -69,7 +69,7 @@ pub fn eig_table(study: &Study, eigs: &[Eig]) -> String {
             } else {
                 ((k + 1).to_string(), format!("{:.4}", m.re))
             };
-            let f = if m.im != 0.0 { format!("{:.4}", m.frequency_hz) } else { "—".into() };
+            let f = if m.im == 0.0 { "—".into() } else { format!("{:.4}", m.frequency_hz) };
             let parts: Vec<String> =
                 participants(m, &e.matrix.states).iter().map(|(st, p)| format!("{st} {p:.2}")).collect();
             let _ = writeln!(

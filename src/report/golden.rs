@@ -83,7 +83,7 @@ pub fn compare(study: &Study, trace: &Trace, golden: &str) -> Comparison {
         ));
     }
     let rows: Result<Vec<Vec<f64>>, _> =
-        lines.map(|l| l.split(',').map(|x| x.parse::<f64>()).collect::<Result<Vec<_>, _>>()).collect();
+        lines.map(|l| l.split(',').map(str::parse::<f64>).collect::<Result<Vec<_>, _>>()).collect();
     let Ok(rows) = rows else { return Comparison::Mismatch("the golden file has a value that is not a number".into()) };
     let kept = kept_rows(trace.t.len());
     if kept.len() != rows.len() || kept.iter().zip(&rows).any(|(i, r)| r.first() != Some(&(*i as f64))) {

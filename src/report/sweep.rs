@@ -53,7 +53,7 @@ pub fn render(s: &Sweep, p: &SweepPlot, r: &SweepResult) -> String {
             let grid_values: Vec<f64> =
                 (0..ny).flat_map(|iy| (0..nx).map(move |ix| (ix, iy))).map(|(ix, iy)| values[ix * ny + iy]).collect();
             let (levels, boundary) = if m.metric == Metric::MinDamping {
-                ((1..=9).map(|k| k as f64 / 10.0).collect::<Vec<_>>(), Some(0.0))
+                ((1..=9).map(|k| f64::from(k) / 10.0).collect::<Vec<_>>(), Some(0.0))
             } else {
                 (even_levels(&values, 8), None)
             };

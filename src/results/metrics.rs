@@ -145,7 +145,7 @@ mod tests {
     #[test]
     fn damped_dip_with_overshoot() {
         // x = −a·e^{−t}·cos(t) + f(1 − e^{−t}) sampled finely; analytic checks below.
-        let t: Vec<f64> = (0..=40_000).map(|i| i as f64 * 1e-3).collect();
+        let t: Vec<f64> = (0..=40_000).map(|i| f64::from(i) * 1e-3).collect();
         let x: Vec<f64> = t.iter().map(|&t| -(-t).exp() * (2.0 * t).sin() * 0.02).collect();
         let s = summarize(&t, &x, 0.0).expect("non-empty");
         // Minimum of −0.02·e^{−t} sin 2t at tan 2t = 2 → t = atan(2)/2.
@@ -166,7 +166,7 @@ mod tests {
     #[test]
     fn a_trace_still_moving_at_the_end_is_not_settled() {
         // A slow exponential cut off after one time constant.
-        let t: Vec<f64> = (0..=100).map(|i| i as f64 * 0.1).collect();
+        let t: Vec<f64> = (0..=100).map(|i| f64::from(i) * 0.1).collect();
         let x: Vec<f64> = t.iter().map(|t| (-t / 10.0).exp()).collect();
         let s = summarize(&t, &x, 0.0).expect("non-empty");
         assert!(s.settling_time.is_nan());
@@ -175,7 +175,7 @@ mod tests {
     #[test]
     fn itae_of_an_exponential() {
         // x = e^{−t}, final ≈ 0: ∫ t·e^{−t} dt over [0, 20] ≈ 1.
-        let t: Vec<f64> = (0..=20_000).map(|i| i as f64 * 1e-3).collect();
+        let t: Vec<f64> = (0..=20_000).map(|i| f64::from(i) * 1e-3).collect();
         let x: Vec<f64> = t.iter().map(|t| (-t).exp()).collect();
         assert!((itae(&t, &x, 0.0) - 1.0).abs() < 1e-5);
         // Measured from t_d = 1: ∫_1^20 (t − 1)·e^{−t} dt = e^{−1} to the same accuracy.
@@ -191,7 +191,7 @@ mod tests {
 
     #[test]
     fn monotone_rise_has_no_overshoot() {
-        let t: Vec<f64> = (0..=1000).map(|i| i as f64 * 0.01).collect();
+        let t: Vec<f64> = (0..=1000).map(|i| f64::from(i) * 0.01).collect();
         let x: Vec<f64> = t.iter().map(|t| 1.0 - (-t).exp()).collect();
         let s = summarize(&t, &x, 0.0).expect("non-empty");
         assert_eq!(s.overshoot, 0.0);

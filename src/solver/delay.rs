@@ -86,7 +86,7 @@ mod tests {
     fn interpolates_between_accepted_points_and_holds_before_the_first() {
         let mut l = line(0.5);
         for k in 1..=10 {
-            let t = 0.1 * k as f64;
+            let t = 0.1 * f64::from(k);
             l.remember(t, &[1.0 + t * t]);
         }
         assert_eq!(l.at(-0.3), l.history[0].1);
@@ -100,7 +100,7 @@ mod tests {
     fn forgets_only_what_no_step_can_reach() {
         let mut l = line(0.25);
         for k in 1..=100 {
-            l.remember(0.01 * k as f64, &[k as f64]);
+            l.remember(0.01 * f64::from(k), &[f64::from(k)]);
         }
         // At t = 1 the oldest needed time is 0.75: the point at or just before it is kept.
         assert!(l.history[0].0 <= 0.75 + 1e-12 && l.history[1].0 > 0.75 - 1e-12, "{:?}", &l.history.range(..3));

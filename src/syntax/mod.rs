@@ -104,16 +104,15 @@ impl Loader<'_> {
 
     fn include(&mut self, dir: &Path, shown_dir: &Path, u: &ast::Use) {
         let written = dir.join(&u.path.node);
-        let canonical = match written.canonicalize() {
-            Ok(c) => c,
-            Err(_) => {
-                self.diags.push(
-                    Diag::error("freqstudy::include_missing", format!("included file `{}` not found", u.path.node))
-                        .label(u.path.span, format!("looked for {}", shown_dir.join(&u.path.node).display()))
-                        .help("paths in `use` are relative to the file that contains the `use`"),
-                );
-                return;
-            }
+        let canonical = if let Ok(c) = written.canonicalize() {
+            c
+        } else {
+            self.diags.push(
+                Diag::error("freqstudy::include_missing", format!("included file `{}` not found", u.path.node))
+                    .label(u.path.span, format!("looked for {}", shown_dir.join(&u.path.node).display()))
+                    .help("paths in `use` are relative to the file that contains the `use`"),
+            );
+            return;
         };
         if let Some(pos) = self.stack.iter().position(|(p, _)| *p == canonical) {
             let chain: Vec<String> = self.stack[pos..]

@@ -1,6 +1,11 @@
 //! pest pairs to AST. pest appears nowhere else in the crate.
 
-use super::ast::*;
+use super::ast::{
+    Action, AttachedDecl, AttachedKind, BranchDecl, BranchKind, BusDecl, Call, CallArg, CaseDecl, CaseStmt, ChannelRef,
+    Component, ComponentKind, DispatchDecl, EventDecl, ExpectDecl, ExpectRhs, File, GeneratorDecl, Ident, IsolatedDecl,
+    Item, MetricRef, Param, ParamValue, PlotDecl, Quantity, RecordDecl, SearchStmt, SimulateDecl, StudyDecl, StudyStmt,
+    SweepDecl, SystemDecl, TuneDecl, Use, VaryDecl, VaryValues,
+};
 use crate::diagnostic::Diag;
 use crate::source::{FileId, Span, Spanned};
 use pest::Parser as _;
@@ -70,12 +75,12 @@ impl Cx {
     fn use_stmt(&self, p: Pair<Rule>) -> Use {
         let span = self.span(&p);
         let s = p.into_inner().find(|q| q.as_rule() == Rule::string);
-        Use { path: s.map(|s| self.string(s)).unwrap_or_else(|| Spanned::new(String::new(), span)), span }
+        Use { path: s.map_or_else(|| Spanned::new(String::new(), span), |s| self.string(s)), span }
     }
 
     fn string(&self, p: Pair<Rule>) -> Spanned<String> {
         let span = self.span(&p);
-        let inner = p.into_inner().next().map(|q| q.as_str()).unwrap_or("");
+        let inner = p.into_inner().next().map_or("", |q| q.as_str());
         Spanned::new(inner.replace("\\\"", "\"").replace("\\\\", "\\"), span)
     }
 
@@ -200,7 +205,7 @@ impl Cx {
             match q.as_rule() {
                 Rule::name => name = self.ident(q),
                 Rule::dispatch_slack => {
-                    slack.extend(q.into_inner().filter(|r| r.as_rule() == Rule::name).map(|r| self.ident(r)))
+                    slack.extend(q.into_inner().filter(|r| r.as_rule() == Rule::name).map(|r| self.ident(r)));
                 }
                 Rule::dispatch_scale => {
                     let params =
@@ -343,7 +348,7 @@ impl Cx {
                 Rule::list => {
                     values = VaryValues::List(
                         q.into_inner().filter(|r| r.as_rule() == Rule::quantity).map(|r| self.quantity(r)).collect(),
-                    )
+                    );
                 }
                 _ => {}
             }
@@ -374,7 +379,7 @@ impl Cx {
                     rhs = m.map(|metric| ExpectRhs::Metric { metric, case: c });
                 }
                 Rule::within => {
-                    within = q.into_inner().find(|r| r.as_rule() == Rule::quantity).map(|r| self.quantity(r))
+                    within = q.into_inner().find(|r| r.as_rule() == Rule::quantity).map(|r| self.quantity(r));
                 }
                 _ => {}
             }
@@ -420,7 +425,7 @@ impl Cx {
                 Rule::convert_loads => {
                     let span = self.span(&q);
                     let words: Vec<Pair<Rule>> = q.into_inner().filter(|r| r.as_rule() == Rule::word).collect();
-                    let text: Vec<&str> = words.iter().map(|w| w.as_str()).collect();
+                    let text: Vec<&str> = words.iter().map(pest::iterators::Pair::as_str).collect();
                     let at = words.first().map_or(span, |w| self.span(w).to(self.span(&words[words.len() - 1])));
                     stmts.push(StudyStmt::Loads { model: Spanned::new(text.join(" "), at), span });
                 }
@@ -614,7 +619,7 @@ impl Cx {
                 Rule::string => title = self.string(q),
                 Rule::channel => channels.push(self.channel(q)),
                 Rule::plot_cases => {
-                    cases = Some(q.into_inner().filter(|r| r.as_rule() == Rule::name).map(|r| self.ident(r)).collect())
+                    cases = Some(q.into_inner().filter(|r| r.as_rule() == Rule::name).map(|r| self.ident(r)).collect());
                 }
                 Rule::plot_range => {
                     let mut it = q.into_inner().filter(|r| r.as_rule() == Rule::quantity);

@@ -7,7 +7,12 @@
 use super::builtins;
 use super::catalog::{self, Bound, ParamSpec};
 use super::units::{self, Dim};
-use super::*;
+use super::{
+    Branch, Bus, Case, Channel, ChannelKind, Config, Constraint, Control, Conventions, Dispatch, Element, Event,
+    EventAction, Formula, FormulaArg, Generator, Grid, Ir, IsolatedUnit, Load, LoadModel, Metric, ModelBlock,
+    NamedMetric, Network, NetworkCase, ParamTarget, Params, Plot, SetTarget, Setpoint, Shunt, Span, Study, Sweep,
+    SweepPlot, System, TraceMetric, Tune, UnitParam, Value, Varied,
+};
 use crate::diagnostic::{Diag, did_you_mean, has_errors};
 use crate::limits::Limits;
 use crate::source::Spanned;
@@ -802,7 +807,7 @@ impl Lowerer {
         if !bound.admits(v) {
             self.err(
                 Diag::error("freqstudy::out_of_range", format!("{what} must be {} s", bound.describe()))
-                    .label(q.span, format!("{} s", v))
+                    .label(q.span, format!("{v} s"))
                     .help(format!(
                         "write {what} as a {} time in s or ms",
                         if bound == Bound::Positive { "positive" } else { "non-negative" }
@@ -1118,7 +1123,7 @@ impl Lowerer {
             match st {
                 ast::CaseStmt::Governor { component, pattern, params, .. } => {
                     if component.node == "governor" {
-                        self.override_governor(&mut unit, pattern, params, gens)
+                        self.override_governor(&mut unit, pattern, params, gens);
                     } else {
                         self.err(
                             Diag::error(
@@ -1127,7 +1132,7 @@ impl Lowerer {
                             )
                             .label(component.span, "only its governor can be overridden")
                             .help("override the governor, or the unit with `isolated unit NAME { … }`"),
-                        )
+                        );
                     }
                 }
                 ast::CaseStmt::Isolated(i) => self.override_unit(&mut unit, i),
@@ -1145,7 +1150,7 @@ impl Lowerer {
         }
         Some(Case {
             name: c.name.node.clone(),
-            label: c.label.as_ref().map(|l| l.node.clone()).unwrap_or_else(|| c.name.node.clone()),
+            label: c.label.as_ref().map_or_else(|| c.name.node.clone(), |l| l.node.clone()),
             config: Config::Isolated(Box::new(unit)),
             events: sorted(events),
             span: c.span,

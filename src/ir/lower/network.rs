@@ -2,7 +2,12 @@
 //! (docs/language.md, "Networks").
 
 use super::expect;
-use super::*;
+use super::{
+    BASE_CASE, Bound, Branch, Bus, Case, Channel, ChannelKind, Config, Control, Conventions, Diag, Dim, Dispatch,
+    Element, Event, EventAction, Generator, Grid, HasSpan, Load, LoadModel, Lowerer, ModelBlock, Network, NetworkCase,
+    ParamSpec, Setpoint, Shunt, Span, Spanned, Study, System, ast, catalog, did_you_mean, glob_match, names_list,
+    sorted,
+};
 
 /// The network items of a module, collected in file order.
 #[derive(Default)]
@@ -630,7 +635,7 @@ impl Lowerer {
             for st in &c.stmts {
                 match st {
                     ast::CaseStmt::Governor { component, pattern, params, .. } => {
-                        self.override_network_models(&mut config, component, pattern, params, ctx)
+                        self.override_network_models(&mut config, component, pattern, params, ctx);
                     }
                     ast::CaseStmt::Event(e) => events.extend(self.network_event(e, ctx, end)),
                     ast::CaseStmt::Isolated(i) => self.err(

@@ -1,7 +1,10 @@
 //! Lowering of `sweep` and `tune` blocks: the target study and case, the varied parameters
 //! with their values, the metrics, plots and constraints.
 
-use super::*;
+use super::{
+    Bound, Case, Constraint, Diag, Dim, HasSpan, IsolatedUnit, Lowerer, Metric, NamedMetric, ParamSpec, ParamTarget,
+    Span, Study, Sweep, SweepPlot, TraceMetric, Tune, UnitParam, Varied, ast, catalog, did_you_mean,
+};
 
 /// What a block may contain, for messages and checks.
 #[derive(Clone, Copy, PartialEq, Eq)]
