@@ -52,7 +52,7 @@ const _: () = spec::check(&SPEC);
 fn build(values: Values<'_>, at: MachineStart) -> Result<StartedMachine, InitError> {
     let p = GenrouParams::from_slice(&spec::required(values, SPEC.name)?)
         .ok_or_else(|| InitError::Internal("GENROU parameter count".into()))?;
-    let mut m = Genrou::new(p.to_array(), at.source.0, at.base_ratio, at.wb).ok_or(NO_SATURATION_CURVE)?;
+    let mut m = Genrou::new(p, at.source.0, at.base_ratio, at.wb).ok_or(NO_SATURATION_CURVE)?;
     m.swing = SwingForm::of(at.conventions);
     let (own, pm0, efd0) = init(&m, at.v0, at.s0);
     let started = Started { device: Device::Genrou(m), own: own.to_vec(), note: String::new() };
@@ -69,8 +69,8 @@ const NO_SATURATION_CURVE: InitError = InitError::Parameters {
 /// A GENROU instance, parameters on the machine base.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Genrou {
-    /// `[T'do, T''do, T'qo, T''qo, H, D, Xd, Xq, X'd, X'q, X''d, Xl, S10, S12]`, DYR order.
-    pub p: [f64; 14],
+    /// Parameters, DYR order.
+    pub p: GenrouParams,
     /// Stator resistance (ZSORCE).
     pub ra: f64,
     /// Saturation curve from S10, S12.
@@ -101,11 +101,11 @@ struct Derived {
 
 impl Genrou {
     /// A machine from its DYR parameters; `None` when S10/S12 do not give a saturation curve.
-    pub fn new(p: [f64; 14], ra: f64, base_ratio: f64, wb: f64) -> Option<Genrou> {
+    pub fn new(p: GenrouParams, ra: f64, base_ratio: f64, wb: f64) -> Option<Genrou> {
         Some(Genrou {
             p,
             ra,
-            sat: Saturation::quadratic(p[12], p[13])?,
+            sat: Saturation::quadratic(p.s10, p.s12)?,
             base_ratio,
             wb,
             connected: true,
@@ -114,7 +114,7 @@ impl Genrou {
     }
 
     fn derived(&self) -> Derived {
-        let [_, _, _, _, _, _, xd, xq, xd1, xq1, x2, xl, _, _] = self.p;
+        let GenrouParams { xd, xq, xd1, xq1, x2, xl, .. } = self.p;
         Derived {
             k3d: (x2 - xl) / (xd1 - xl),
             k4d: (xd1 - x2) / (xd1 - xl),
@@ -130,7 +130,7 @@ impl Genrou {
 /// Initial own values `[δ, Δω, E'q, E'd, ψkd, ψkq, Pe, Qe, vt, angle, XadIfd]`, `Pm0` and
 /// `Efd0` from the terminal voltage and the power delivered (machine base), models.md §4.4.
 pub fn init(m: &Genrou, v0: Complex64, s0: Complex64) -> ([f64; 11], f64, f64) {
-    let [_, _, _, _, _, _, xd, xq, xd1, xq1, x2, xl, _, _] = m.p;
+    let GenrouParams { xd, xq, xd1, xq1, x2, xl, .. } = m.p;
     let d = m.derived();
     let i0 = (s0 / v0).conj();
     let se = m.sat.of((v0 + Complex64::new(m.ra, x2) * i0).norm());
@@ -199,7 +199,8 @@ impl Model for Genrou {
     }
 
     fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
-        let [td1, td2, tq1, tq2, h, damping, xd, xq, xd1, xq1, x2, xl, _, _] = self.p;
+        let GenrouParams { tdo1: td1, tdo2: td2, tqo1: tq1, tqo2: tq2, h, d: damping, xd, xq, xd1, xq1, x2, xl, .. } =
+            self.p;
         let d = self.derived();
         let (delta, dw, eq1, ed1, psikd, psikq) = (v[0], v[1], v[2], v[3], v[4], v[5]);
         let (pe, qe, vt, angle, xadifd) = (v[6], v[7], v[8], v[9], v[10]);
@@ -225,11 +226,16 @@ impl Model for Genrou {
     }
 
     fn set(&mut self, p: usize, value: f64) -> bool {
-        set_param(&mut self.p, &mut self.sat, &mut self.connected, CONNECTED, (p, value))
+        let mut values = self.p.to_array();
+        let done = set_param(&mut values, &mut self.sat, &mut self.connected, CONNECTED, (p, value));
+        if let Some(changed) = GenrouParams::from_slice(&values) {
+            self.p = changed;
+        }
+        done
     }
 
     fn get(&self, p: usize) -> Option<f64> {
-        get_param(&self.p, self.connected, CONNECTED, p)
+        get_param(&self.p.to_array(), self.connected, CONNECTED, p)
     }
 }
 
@@ -240,7 +246,8 @@ mod tests {
 
     /// The GENROU of the reference trace `psse/GENROU` (ThreeBus_GENROU.dyr).
     pub(crate) fn machine(s10: f64, s12: f64) -> Genrou {
-        let p = [8.0, 0.03, 0.4, 0.05, 6.5, 0.0, 1.8, 1.7, 0.3, 0.55, 0.25, 0.2, s10, s12];
+        let p = GenrouParams::from_slice(&[8.0, 0.03, 0.4, 0.05, 6.5, 0.0, 1.8, 1.7, 0.3, 0.55, 0.25, 0.2, s10, s12])
+            .expect("every parameter");
         Genrou::new(p, 0.0, 1.0, 2.0 * std::f64::consts::PI * 60.0).expect("valid saturation")
     }
 

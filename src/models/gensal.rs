@@ -46,7 +46,7 @@ const _: () = spec::check(&SPEC);
 fn build(values: Values<'_>, at: MachineStart) -> Result<StartedMachine, InitError> {
     let p = GensalParams::from_slice(&spec::required(values, SPEC.name)?)
         .ok_or_else(|| InitError::Internal("GENSAL parameter count".into()))?;
-    let mut m = Gensal::new(p.to_array(), at.source.0, at.base_ratio, at.wb).ok_or(NO_SATURATION_CURVE)?;
+    let mut m = Gensal::new(p, at.source.0, at.base_ratio, at.wb).ok_or(NO_SATURATION_CURVE)?;
     m.swing = SwingForm::of(at.conventions);
     let (own, pm0, efd0) = init(&m, at.v0, at.s0);
     let started = Started { device: Device::Gensal(m), own: own.to_vec(), note: String::new() };
@@ -63,8 +63,8 @@ const NO_SATURATION_CURVE: InitError = InitError::Parameters {
 /// A GENSAL instance, parameters on the machine base.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gensal {
-    /// `[T'do, T''do, T''qo, H, D, Xd, Xq, X'd, X''d, Xl, S10, S12]`, DYR order.
-    pub p: [f64; 12],
+    /// Parameters, DYR order.
+    pub p: GensalParams,
     /// Stator resistance (ZSORCE).
     pub ra: f64,
     /// Saturation curve from S10, S12.
@@ -84,11 +84,11 @@ pub const CONNECTED: usize = 12;
 
 impl Gensal {
     /// A machine from its DYR parameters; `None` when S10/S12 do not give a saturation curve.
-    pub fn new(p: [f64; 12], ra: f64, base_ratio: f64, wb: f64) -> Option<Gensal> {
+    pub fn new(p: GensalParams, ra: f64, base_ratio: f64, wb: f64) -> Option<Gensal> {
         Some(Gensal {
             p,
             ra,
-            sat: Saturation::quadratic(p[10], p[11])?,
+            sat: Saturation::quadratic(p.s10, p.s12)?,
             base_ratio,
             wb,
             connected: true,
@@ -100,7 +100,7 @@ impl Gensal {
 /// Initial own values `[δ, Δω, E'q, ψkd, E''d, Pe, Qe, vt, angle, XadIfd]`, `Pm0` and `Efd0`
 /// (models.md §4.5).
 pub fn init(m: &Gensal, v0: Complex64, s0: Complex64) -> ([f64; 10], f64, f64) {
-    let [_, _, _, _, _, xd, xq, xd1, x2, xl, _, _] = m.p;
+    let GensalParams { xd, xq, xd1, x2, xl, .. } = m.p;
     let i0 = (s0 / v0).conj();
     let delta = (v0 + Complex64::new(m.ra, xq) * i0).arg();
     let (s, co) = delta.sin_cos();
@@ -152,7 +152,7 @@ impl Model for Gensal {
     }
 
     fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
-        let [td1, td2, tq2, h, damping, xd, xq, xd1, x2, xl, _, _] = self.p;
+        let GensalParams { tdo1: td1, tdo2: td2, tqo2: tq2, h, d: damping, xd, xq, xd1, x2, xl, .. } = self.p;
         let (k3d, k4d) = ((x2 - xl) / (xd1 - xl), (xd1 - x2) / (xd1 - xl));
         let gd2 = (xd1 - x2) / (xd1 - xl).powi(2);
         let (delta, dw, eq1, psikd, ed2) = (v[0], v[1], v[2], v[3], v[4]);
@@ -175,11 +175,16 @@ impl Model for Gensal {
     }
 
     fn set(&mut self, p: usize, value: f64) -> bool {
-        set_param(&mut self.p, &mut self.sat, &mut self.connected, CONNECTED, (p, value))
+        let mut values = self.p.to_array();
+        let done = set_param(&mut values, &mut self.sat, &mut self.connected, CONNECTED, (p, value));
+        if let Some(changed) = GensalParams::from_slice(&values) {
+            self.p = changed;
+        }
+        done
     }
 
     fn get(&self, p: usize) -> Option<f64> {
-        get_param(&self.p, self.connected, CONNECTED, p)
+        get_param(&self.p.to_array(), self.connected, CONNECTED, p)
     }
 }
 
@@ -189,7 +194,8 @@ mod tests {
     use crate::models::testing::model_jacobian_mismatch;
 
     fn machine(s10: f64, s12: f64, ra: f64) -> Gensal {
-        let p = [5.0, 0.05, 0.1, 3.0, 0.0, 1.0, 0.6, 0.3, 0.2, 0.15, s10, s12];
+        let p = GensalParams::from_slice(&[5.0, 0.05, 0.1, 3.0, 0.0, 1.0, 0.6, 0.3, 0.2, 0.15, s10, s12])
+            .expect("every parameter");
         Gensal::new(p, ra, 1.0, 2.0 * std::f64::consts::PI * 60.0).expect("valid saturation")
     }
 
