@@ -70,11 +70,15 @@ pub const SPEC: ModelSpec = ModelSpec {
 const _: () = spec::check(&SPEC);
 
 fn build(values: Values<'_>, at: GovernorStart) -> Result<Started, InitError> {
-    let p = DegovParams::from_slice(&spec::required(values, SPEC.name)?)
-        .ok_or_else(|| InitError::Internal("DEGOV parameter count".into()))?;
-    let (gov, own) =
-        Degov::init(p, at.pm0).map_err(|e| InitError::OutsideLimits { param: e.param(), reason: e.to_string() })?;
-    Ok(Started { device: Device::Degov(gov), own, note: String::new() })
+    let p = spec::params(values, SPEC.name, DegovParams::from_slice)?;
+    let (gov, own) = Degov::init(p, at.pm0)?;
+    Ok(Started::new(Device::Degov(gov), own))
+}
+
+impl spec::LimitError for DegovInitError {
+    fn param(&self) -> &'static str {
+        DegovInitError::param(self)
+    }
 }
 
 /// Why a DEGOV cannot start at the requested power.

@@ -116,11 +116,10 @@ pub const SPEC: ModelSpec = ModelSpec {
 const _: () = spec::check(&SPEC);
 
 fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
-    let p = Esac1aParams::from_slice(&spec::required(values, SPEC.name)?)
-        .ok_or_else(|| InitError::Internal("ESAC1A parameter count".into()))?;
+    let p = spec::params(values, SPEC.name, Esac1aParams::from_slice)?;
     let (m, own) = Esac1a::init(p, at.efd0, at.vt0, at.ifd0)?;
     let device = Device::Esac1a(m);
-    Ok(Started { device, own, note: String::new() })
+    Ok(Started::new(device, own))
 }
 
 /// Index of `V_ref` in [`Model::set`]: right after the parameters.

@@ -50,12 +50,11 @@ pub const SPEC: ModelSpec = ModelSpec {
 const _: () = spec::check(&SPEC);
 
 fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
-    let p = Exdc2Params::from_slice(&spec::required(values, SPEC.name)?)
-        .ok_or_else(|| InitError::Internal("EXDC2 parameter count".into()))?;
+    let p = spec::params(values, SPEC.name, Exdc2Params::from_slice)?;
     let variant = if at.conventions == Conventions::Andes { ANDES } else { STANDARD };
     let (m, own) = Exdc2::init(p, variant, at.efd0, at.vt0)?;
     let device = Device::Exdc2(m);
-    Ok(Started { device, own, note: String::new() })
+    Ok(Started::new(device, own))
 }
 
 /// Index of `V_ref` in [`super::Model::set`]: right after the parameters.

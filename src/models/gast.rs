@@ -54,11 +54,15 @@ pub const SPEC: ModelSpec = ModelSpec {
 const _: () = spec::check(&SPEC);
 
 fn build(values: Values<'_>, at: GovernorStart) -> Result<Started, InitError> {
-    let p = GastParams::from_slice(&spec::required(values, SPEC.name)?)
-        .ok_or_else(|| InitError::Internal("GAST parameter count".into()))?;
-    let (gov, own) =
-        Gast::init(p, at.pm0).map_err(|e| InitError::OutsideLimits { param: e.param(), reason: e.to_string() })?;
-    Ok(Started { device: Device::Gast(gov), own, note: String::new() })
+    let p = spec::params(values, SPEC.name, GastParams::from_slice)?;
+    let (gov, own) = Gast::init(p, at.pm0)?;
+    Ok(Started::new(Device::Gast(gov), own))
+}
+
+impl spec::LimitError for GastInitError {
+    fn param(&self) -> &'static str {
+        GastInitError::param(self)
+    }
 }
 
 /// Where the valve `x1` is (non-windup limit, models.md §0.3).

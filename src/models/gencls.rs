@@ -59,7 +59,7 @@ fn build(values: Values<'_>, at: MachineStart) -> Result<StartedMachine, InitErr
         swing: SwingForm::of(at.conventions),
     };
     let (m, own, pm0) = init(m, at.v0, at.s0);
-    let started = Started { device: Device::Gencls(m), own: own.to_vec(), note: String::new() };
+    let started = Started::new(Device::Gencls(m), own.to_vec());
     Ok(StartedMachine { started, pm0, efd0: None, inertia: h, connected: CONNECTED })
 }
 

@@ -5,7 +5,7 @@
 //! so the only algebraic variables are the reported ones; the current is injected into the
 //! bus on the system base.
 
-use super::machine::{Saturation, SwingForm, Terminal, get_param, set_param, stator_currents, swing, to_dq};
+use super::machine::{NO_SATURATION_CURVE, Saturation, SwingForm, Terminal, get_param, set_param, stator_currents, swing, to_dq};
 use super::spec::{self, Build, InitError, Kind, MachineStart, ModelSpec, Started, StartedMachine, Values};
 use super::{Device, Model, Scalar, c};
 use num_complex::Complex64;
@@ -50,21 +50,14 @@ pub const SPEC: ModelSpec = ModelSpec {
 const _: () = spec::check(&SPEC);
 
 fn build(values: Values<'_>, at: MachineStart) -> Result<StartedMachine, InitError> {
-    let p = GenrouParams::from_slice(&spec::required(values, SPEC.name)?)
-        .ok_or_else(|| InitError::Internal("GENROU parameter count".into()))?;
+    let p = spec::params(values, SPEC.name, GenrouParams::from_slice)?;
     let mut m = Genrou::new(p, at.source.0, at.base_ratio, at.wb).ok_or(NO_SATURATION_CURVE)?;
     m.swing = SwingForm::of(at.conventions);
     let (own, pm0, efd0) = init(&m, at.v0, at.s0);
-    let started = Started { device: Device::Genrou(m), own: own.to_vec(), note: String::new() };
+    let started = Started::new(Device::Genrou(m), own.to_vec());
     Ok(StartedMachine { started, pm0, efd0: Some(efd0), inertia: p.h, connected: CONNECTED })
 }
 
-/// S12 ≤ S10 gives no quadratic curve (models.md §4.3).
-const NO_SATURATION_CURVE: InitError = InitError::Parameters {
-    param: "S12",
-    message: "S12 must exceed S10 (or both be 0)",
-    help: "the quadratic saturation passes through S(1.0) = S10 and S(1.2) = S12 with S12 > S10 ≥ 0 (models.md §4.3)",
-};
 
 /// A GENROU instance, parameters on the machine base.
 #[derive(Debug, Clone, PartialEq)]

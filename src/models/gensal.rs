@@ -1,7 +1,7 @@
 //! GENSAL: salient-pole machine, quadratic saturation of `E'q` on the d axis (reference
 //! models.md §4.5), PSS/E's swing equation (§4.1). Stator as GENROU with `X'' = X''d`.
 
-use super::machine::{Saturation, SwingForm, Terminal, get_param, set_param, stator_currents, swing, to_dq};
+use super::machine::{NO_SATURATION_CURVE, Saturation, SwingForm, Terminal, get_param, set_param, stator_currents, swing, to_dq};
 use super::spec::{self, Build, InitError, Kind, MachineStart, ModelSpec, Started, StartedMachine, Values};
 use super::{Device, Model, Scalar, c};
 use num_complex::Complex64;
@@ -44,21 +44,14 @@ pub const SPEC: ModelSpec = ModelSpec {
 const _: () = spec::check(&SPEC);
 
 fn build(values: Values<'_>, at: MachineStart) -> Result<StartedMachine, InitError> {
-    let p = GensalParams::from_slice(&spec::required(values, SPEC.name)?)
-        .ok_or_else(|| InitError::Internal("GENSAL parameter count".into()))?;
+    let p = spec::params(values, SPEC.name, GensalParams::from_slice)?;
     let mut m = Gensal::new(p, at.source.0, at.base_ratio, at.wb).ok_or(NO_SATURATION_CURVE)?;
     m.swing = SwingForm::of(at.conventions);
     let (own, pm0, efd0) = init(&m, at.v0, at.s0);
-    let started = Started { device: Device::Gensal(m), own: own.to_vec(), note: String::new() };
+    let started = Started::new(Device::Gensal(m), own.to_vec());
     Ok(StartedMachine { started, pm0, efd0: Some(efd0), inertia: p.h, connected: CONNECTED })
 }
 
-/// S12 ≤ S10 gives no quadratic curve (models.md §4.3).
-const NO_SATURATION_CURVE: InitError = InitError::Parameters {
-    param: "S12",
-    message: "S12 must exceed S10 (or both be 0)",
-    help: "the quadratic saturation passes through S(1.0) = S10 and S(1.2) = S12 with S12 > S10 ≥ 0 (models.md §4.3)",
-};
 
 /// A GENSAL instance, parameters on the machine base.
 #[derive(Debug, Clone, PartialEq)]

@@ -59,13 +59,12 @@ pub const SPEC: ModelSpec = ModelSpec {
 const _: () = spec::check(&SPEC);
 
 fn build(values: Values<'_>, at: GovernorStart) -> Result<Started, InitError> {
-    let p = HygovParams::from_slice(&spec::required(values, SPEC.name)?)
-        .ok_or_else(|| InitError::Internal("HYGOV parameter count".into()))?;
+    let p = spec::params(values, SPEC.name, HygovParams::from_slice)?;
     let (gov, init) = Hygov::init(p, at.pm0)
         .map_err(|HygovInitError::GateOutsideLimits { c0 }| InitError::GateOutsideLimits { c0 })?;
     let mut own = init.states.to_vec();
     own.push(at.pm0);
-    Ok(Started { device: Device::Hygov(gov), own, note: String::new() })
+    Ok(Started::new(Device::Hygov(gov), own))
 }
 
 /// Where the gate command `c` is (models.md §0.3: rate limit plus non-windup position limit).

@@ -74,11 +74,15 @@ pub const SPEC: ModelSpec = ModelSpec {
 const _: () = spec::check(&SPEC);
 
 fn build(values: Values<'_>, at: GovernorStart) -> Result<Started, InitError> {
-    let p = Ieeeg1Params::from_slice(&spec::required(values, SPEC.name)?)
-        .ok_or_else(|| InitError::Internal("IEEEG1 parameter count".into()))?;
-    let (gov, own) =
-        Ieeeg1::init(p, at.pm0).map_err(|e| InitError::OutsideLimits { param: e.param(), reason: e.to_string() })?;
-    Ok(Started { device: Device::Ieeeg1(gov), own, note: String::new() })
+    let p = spec::params(values, SPEC.name, Ieeeg1Params::from_slice)?;
+    let (gov, own) = Ieeeg1::init(p, at.pm0)?;
+    Ok(Started::new(Device::Ieeeg1(gov), own))
+}
+
+impl spec::LimitError for Ieeeg1InitError {
+    fn param(&self) -> &'static str {
+        Ieeeg1InitError::param(self)
+    }
 }
 
 impl Ieeeg1Params {

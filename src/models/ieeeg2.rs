@@ -55,10 +55,9 @@ pub const SPEC: ModelSpec = ModelSpec {
 const _: () = spec::check(&SPEC);
 
 fn build(values: Values<'_>, at: GovernorStart) -> Result<Started, InitError> {
-    let p = Ieeeg2Params::from_slice(&spec::required(values, SPEC.name)?)
-        .ok_or_else(|| InitError::Internal("IEEEG2 parameter count".into()))?;
+    let p = spec::params(values, SPEC.name, Ieeeg2Params::from_slice)?;
     let (gov, own) = Ieeeg2::init(p, at.pm0)?;
-    Ok(Started { device: Device::Ieeeg2(gov), own, note: String::new() })
+    Ok(Started::new(Device::Ieeeg2(gov), own))
 }
 
 /// Index of the reference `P0` in [`Model::set`]: right after the parameters.

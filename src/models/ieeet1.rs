@@ -105,11 +105,10 @@ pub const SPEC: ModelSpec = ModelSpec {
 const _: () = spec::check(&SPEC);
 
 fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
-    let p = Ieeet1Params::from_slice(&spec::required(values, SPEC.name)?)
-        .ok_or_else(|| InitError::Internal("IEEET1 parameter count".into()))?;
+    let p = spec::params(values, SPEC.name, Ieeet1Params::from_slice)?;
     let (m, own) = Ieeet1::init(p, at.efd0, at.vt0)?;
     let device = Device::Ieeet1(m);
-    Ok(Started { device, own, note: String::new() })
+    Ok(Started::new(device, own))
 }
 
 /// Index of `V_ref` in [`Model::set`]: right after the parameters.

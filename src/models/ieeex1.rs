@@ -42,12 +42,11 @@ pub const SPEC: ModelSpec = ModelSpec {
 const _: () = spec::check(&SPEC);
 
 fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
-    let p = Ieeex1Params::from_slice(&spec::required(values, SPEC.name)?)
-        .ok_or_else(|| InitError::Internal("IEEEX1 parameter count".into()))?;
+    let p = spec::params(values, SPEC.name, Ieeex1Params::from_slice)?;
     let variant = if at.conventions == Conventions::Andes { ANDES } else { STANDARD };
     let (m, own) = Ieeex1::init(p, variant, at.efd0, at.vt0)?;
     let device = Device::Ieeex1(m);
-    Ok(Started { device, own, note: String::new() })
+    Ok(Started::new(device, own))
 }
 
 /// Index of `V_ref` in [`super::Model::set`]: right after the parameters.

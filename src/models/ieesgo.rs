@@ -67,11 +67,15 @@ pub const SPEC: ModelSpec = ModelSpec {
 const _: () = spec::check(&SPEC);
 
 fn build(values: Values<'_>, at: GovernorStart) -> Result<Started, InitError> {
-    let p = IeesgoParams::from_slice(&spec::required(values, SPEC.name)?)
-        .ok_or_else(|| InitError::Internal("IEESGO parameter count".into()))?;
-    let (gov, own) =
-        Ieesgo::init(p, at.pm0).map_err(|e| InitError::OutsideLimits { param: e.param(), reason: e.to_string() })?;
-    Ok(Started { device: Device::Ieesgo(gov), own, note: String::new() })
+    let p = spec::params(values, SPEC.name, IeesgoParams::from_slice)?;
+    let (gov, own) = Ieesgo::init(p, at.pm0)?;
+    Ok(Started::new(Device::Ieesgo(gov), own))
+}
+
+impl spec::LimitError for IeesgoInitError {
+    fn param(&self) -> &'static str {
+        IeesgoInitError::param(self)
+    }
 }
 
 impl IeesgoParams {

@@ -70,6 +70,13 @@ pub enum SwingForm {
     Andes,
 }
 
+/// S12 ≤ S10 gives no quadratic curve (models.md §4.3): GENROU's and GENSAL's error.
+pub const NO_SATURATION_CURVE: super::spec::InitError = super::spec::InitError::Parameters {
+    param: "S12",
+    message: "S12 must exceed S10 (or both be 0)",
+    help: "the quadratic saturation passes through S(1.0) = S10 and S(1.2) = S12 with S12 > S10 ≥ 0 (models.md §4.3)",
+};
+
 impl SwingForm {
     /// The swing equation of a study's conventions (models.md §4.1).
     pub fn of(conventions: super::spec::Conventions) -> Self {

@@ -53,11 +53,10 @@ pub const SPEC: ModelSpec = ModelSpec {
 const _: () = spec::check(&SPEC);
 
 fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
-    let p = SexsParams::from_slice(&spec::required(values, SPEC.name)?)
-        .ok_or_else(|| InitError::Internal("SEXS parameter count".into()))?;
+    let p = spec::params(values, SPEC.name, SexsParams::from_slice)?;
     let (m, own) = Sexs::init(p, at.efd0, at.vt0)?;
     let device = Device::Sexs(m);
-    Ok(Started { device, own, note: String::new() })
+    Ok(Started::new(device, own))
 }
 
 /// Index of `V_ref` in [`Model::set`]: right after the parameters.

@@ -313,6 +313,31 @@ impl ModelSpec {
     }
 }
 
+/// A model's own error for an initial point outside one of its limits.
+pub trait LimitError: std::fmt::Display {
+    /// The limit violated (a parameter of the model).
+    fn param(&self) -> &'static str;
+}
+
+impl<E: LimitError> From<E> for InitError {
+    fn from(e: E) -> Self {
+        InitError::OutsideLimits { param: e.param(), reason: e.to_string() }
+    }
+}
+
+impl Started {
+    /// A device with its initial values and nothing to note.
+    pub fn new(device: Device, own: Vec<f64>) -> Self {
+        Started { device, own, note: String::new() }
+    }
+}
+
+/// A parameter struct from a block's values, all required (`from_slice` of the struct
+/// `params!` writes).
+pub fn params<P>(values: Values<'_>, model: &str, from_slice: fn(&[f64]) -> Option<P>) -> Result<P, InitError> {
+    from_slice(&required(values, model)?).ok_or_else(|| InitError::Internal(format!("{model}: parameter count")))
+}
+
 /// Every value of a block, in order, when all are required.
 pub fn required(values: Values<'_>, model: &str) -> Result<Vec<f64>, InitError> {
     values.iter().map(|v| v.ok_or_else(|| InitError::Internal(format!("{model}: a parameter is missing")))).collect()

@@ -50,11 +50,15 @@ pub const SPEC: ModelSpec = ModelSpec {
 const _: () = spec::check(&SPEC);
 
 fn build(values: Values<'_>, at: GovernorStart) -> Result<Started, InitError> {
-    let p = Tgov1Params::from_slice(&spec::required(values, SPEC.name)?)
-        .ok_or_else(|| InitError::Internal("TGOV1 parameter count".into()))?;
-    let (gov, own) =
-        Tgov1::init(p, at.pm0).map_err(|e| InitError::OutsideLimits { param: e.param(), reason: e.to_string() })?;
-    Ok(Started { device: Device::Tgov1(gov), own, note: String::new() })
+    let p = spec::params(values, SPEC.name, Tgov1Params::from_slice)?;
+    let (gov, own) = Tgov1::init(p, at.pm0)?;
+    Ok(Started::new(Device::Tgov1(gov), own))
+}
+
+impl spec::LimitError for Tgov1InitError {
+    fn param(&self) -> &'static str {
+        Tgov1InitError::param(self)
+    }
 }
 
 /// Where the valve `x1` is (non-windup limit, models.md §0.3).
