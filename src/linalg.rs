@@ -8,9 +8,9 @@
 //! imports the other; it uses nothing else of the crate.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::lu::{LuRef, NumericLu, SymbolicLu, factorize_symbolic_lu};
+use faer::sparse::linalg::lu::{LuRef, LuSymbolicParams, NumericLu, SymbolicLu, factorize_symbolic_lu};
 use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
-use faer::{Conj, MatMut, Par};
+use faer::{Conj, MatMut, Par, Spec};
 
 /// Why a factorisation failed.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -38,7 +38,7 @@ pub struct SparseLu {
 
 impl std::fmt::Debug for SparseLu {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("SparseLu").field("n", &self.n).field("factored", &self.factored).finish()
+        f.debug_struct("SparseLu").field("n", &self.n).field("factored", &self.factored).finish_non_exhaustive()
     }
 }
 
@@ -49,10 +49,10 @@ impl SparseLu {
         let pairs: Vec<Pair<usize, usize>> = pattern.iter().map(|&(row, col)| Pair { row, col }).collect();
         let (sym, order) = SymbolicSparseColMat::<usize>::try_new_from_indices(n, n, &pairs)
             .map_err(|e| LinalgError::Pattern(format!("{e:?}")))?;
-        let symbolic = factorize_symbolic_lu(sym.as_ref(), Default::default())
+        let symbolic = factorize_symbolic_lu(sym.as_ref(), LuSymbolicParams::default())
             .map_err(|e| LinalgError::Pattern(format!("{e:?}")))?;
         let par = Par::Seq;
-        let factor_buf = MemBuffer::new(symbolic.factorize_numeric_lu_scratch::<f64>(par, Default::default()));
+        let factor_buf = MemBuffer::new(symbolic.factorize_numeric_lu_scratch::<f64>(par, Spec::default()));
         let solve_buf = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
         let zeros = vec![0.0; pattern.len()];
         let matrix =
@@ -80,7 +80,7 @@ impl SparseLu {
                 self.matrix.as_ref(),
                 Par::Seq,
                 MemStack::new(&mut self.factor_buf),
-                Default::default(),
+                Spec::default(),
             )
             .map_err(|_| LinalgError::Singular)?;
         self.factored = true;
@@ -131,7 +131,9 @@ pub fn singular_direction(n: usize, pattern: &[(usize, usize)], values: &[f64]) 
         if !(norm > 0.0 && norm.is_finite()) {
             return None;
         }
-        x.iter_mut().for_each(|v| *v /= norm);
+        for v in &mut x {
+            *v /= norm;
+        }
     }
     Some(x)
 }
@@ -205,7 +207,7 @@ mod tests {
         let mut vals = Vec::new();
         let mut seed = 12345u64;
         let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
         for i in 0..n {

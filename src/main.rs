@@ -204,9 +204,9 @@ fn main() -> ExitCode {
     let lim = &limits;
     match cli.command {
         Command::Check { files } => check(&files, lim),
-        Command::Run(a) => run(&a.file, Selection { study: a.study, case: a.case }, &a.out, lim),
+        Command::Run(a) => run(&a.file, &Selection { study: a.study, case: a.case }, &a.out, lim),
         Command::Flow { file, dispatch, out } => flow(&file, dispatch.as_deref(), &out, lim),
-        Command::Eig(a) => eig(&a.file, Selection { study: a.study, case: a.case }, &a.out, lim),
+        Command::Eig(a) => eig(&a.file, &Selection { study: a.study, case: a.case }, &a.out, lim),
         Command::Sweep { file, sweep: name, out } => sweep(&file, name.as_deref(), &out, lim),
         Command::Tune { file, tune: name, out } => tune(&file, name.as_deref(), &out, lim),
         Command::Test { dir, golden, bless } => test(&dir, &golden, bless),
@@ -251,7 +251,7 @@ fn main() -> ExitCode {
                 LoadsArg::ConstantImpedance => LoadConversion::ConstantImpedance,
                 LoadsArg::ConstantCurrent => LoadConversion::ConstantCurrent,
             };
-            import_psse(&raw, dyr.as_deref(), &out, &ImportOptions { skip_unsupported, loads }, lim)
+            import_psse(&raw, dyr.as_deref(), &out, ImportOptions { skip_unsupported, loads }, lim)
         }
     }
 }
@@ -281,7 +281,7 @@ fn unreadable(path: &Path, why: &str) -> Diag {
         .help("check the path; study files are UTF-8 text, RAW and DYR files any text")
 }
 
-fn import_psse(raw: &Path, dyr: Option<&Path>, out_path: &Path, opts: &ImportOptions, limits: &Limits) -> ExitCode {
+fn import_psse(raw: &Path, dyr: Option<&Path>, out_path: &Path, opts: ImportOptions, limits: &Limits) -> ExitCode {
     let mut sources = SourceMap::new();
     let raw_id = match read_case_file(raw, &mut sources, limits) {
         Ok(id) => id,
@@ -291,7 +291,7 @@ fn import_psse(raw: &Path, dyr: Option<&Path>, out_path: &Path, opts: &ImportOpt
         Ok(id) => id,
         Err(code) => return code,
     };
-    match freqstudy::import::import_psse(&sources, raw_id, dyr_id, opts) {
+    match freqstudy::import::import_psse(&sources, raw_id, dyr_id, &opts) {
         Ok(imported) => {
             print_diags(&imported.warnings, &sources);
             if let Err(e) = report::write_atomic(out_path, imported.study.as_bytes()) {
@@ -425,13 +425,13 @@ fn check(files: &[PathBuf], limits: &Limits) -> ExitCode {
     if failed { ExitCode::from(EXIT_INPUT) } else { ExitCode::SUCCESS }
 }
 
-fn run(file: &Path, sel: Selection, dir: &Path, limits: &Limits) -> ExitCode {
+fn run(file: &Path, sel: &Selection, dir: &Path, limits: &Limits) -> ExitCode {
     let Some((ir, sources)) = load(file, limits) else {
         return ExitCode::from(EXIT_INPUT);
     };
     let total: usize = ir.studies.iter().filter(|s| s.in_root).map(|s| s.cases.len()).sum();
     let bar = progress_bar(total);
-    let runs = match study::run(&ir, &sel, &|n| bar.inc(n as u64)) {
+    let runs = match study::run(&ir, sel, &|n| bar.inc(n as u64)) {
         Ok(r) => r,
         Err(d) => {
             bar.finish_and_clear();
@@ -492,11 +492,11 @@ fn run(file: &Path, sel: Selection, dir: &Path, limits: &Limits) -> ExitCode {
     status
 }
 
-fn eig(file: &Path, sel: Selection, dir: &Path, limits: &Limits) -> ExitCode {
+fn eig(file: &Path, sel: &Selection, dir: &Path, limits: &Limits) -> ExitCode {
     let Some((ir, sources)) = load(file, limits) else {
         return ExitCode::from(EXIT_INPUT);
     };
-    let selected = match study::select(&ir, &sel) {
+    let selected = match study::select(&ir, sel) {
         Ok(s) => s,
         Err(d) => {
             print_diags(&[d], &sources);

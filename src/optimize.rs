@@ -399,7 +399,7 @@ where
                 self.contract_inside(&along, worst.1)?
             };
             if let Some(v) = replacement {
-                simplex[n] = v
+                simplex[n] = v;
             } else {
                 let anchor = simplex[0].0.clone();
                 for vertex in simplex.iter_mut().skip(1) {
@@ -413,6 +413,9 @@ where
     /// Nelder–Mead's inside contraction: the point halfway between the centroid and the worst
     /// vertex if it beats the worst value (`Some(Some(point))`), else `Some(None)` (shrink);
     /// `None` when the budget is spent.
+    // The outer `Option` is the budget, propagated with `?` as `eval`'s is; the inner one the
+    // step's replacement vertex (`None`: shrink), as in `nelder_mead`.
+    #[allow(clippy::option_option)]
     fn contract_inside(&mut self, along: &impl Fn(f64) -> Vec<f64>, worst: f64) -> Option<Option<Vertex>> {
         let inside = self.eval(along(-CONTRACT))?;
         Some(if inside.1 < worst { Some(inside) } else { None })
@@ -562,8 +565,8 @@ mod tests {
         // region: at (0.6, 0.6) for x + y ≤ 1.2; at (0.4, 0.7) for 2x + y ≤ 1.5, whose boundary
         // passes through grid points, (0.375, 0.75) the best of them, where no axis move is
         // both feasible and downhill.
-        let bounds = [(0.0, 1.0), (0.0, 1.0)];
         type Case = (fn(&[f64]) -> bool, [f64; 2]);
+        let bounds = [(0.0, 1.0), (0.0, 1.0)];
         let cases: [Case; 2] = [(|x| x[0] + x[1] <= 1.2, [0.6, 0.6]), (|x| 2.0 * x[0] + x[1] <= 1.5, [0.4, 0.7])];
         // One start as well as the default three, so that every start has to get there.
         for s in [Settings::default(), Settings { starts: 1, ..Settings::default() }] {

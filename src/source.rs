@@ -28,6 +28,7 @@ impl Span {
     }
 
     /// The smallest span covering both (same file assumed).
+    #[must_use]
     pub fn to(self, other: Span) -> Span {
         Span { file: self.file, start: self.start.min(other.start), end: self.end.max(other.end) }
     }

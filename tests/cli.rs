@@ -55,10 +55,11 @@ fn bad_input_exits_non_zero_and_writes_nothing() {
 fn every_shipped_scenario_checks() {
     for dir in ["scenarios/hygov", "scenarios/linear", "scenarios/validation", "scenarios/validation/psse"] {
         for e in std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join(dir)).expect("scenarios").flatten() {
-            let p = e.path().to_string_lossy().into_owned();
-            if !p.ends_with(".study") {
+            let path = e.path();
+            if path.extension().is_none_or(|x| x != "study") {
                 continue;
             }
+            let p = path.to_string_lossy().into_owned();
             let c = freqstudy(&["check", &p]);
             assert!(c.status.success(), "{p}:\n{}", String::from_utf8_lossy(&c.stderr));
         }
@@ -169,6 +170,8 @@ fn linear_scenarios_write_their_csv_and_svg() {
 }
 
 #[test]
+// The names are the ones freqstudy writes, checked exactly (`.optimum.csv` is no extension).
+#[allow(clippy::case_sensitive_file_extension_comparisons)]
 fn tuning_scenarios_write_their_csv_and_svg() {
     let fig15 = outputs(&["run", "scenarios/hygov/fig15.study"], "fig15");
     assert!(fig15.contains(&"fig15_tw089.svg".to_string()) && fig15.contains(&"tw400_tuned.csv".to_string()));

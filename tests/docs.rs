@@ -41,7 +41,7 @@ fn check_blocks(doc: &str) -> usize {
                 let Some(ir) = c.ir else {
                     panic!("{doc}:{line} does not check:\n{}", render_all(&c.diags, &c.sources));
                 };
-                let runs = study::run(&ir, &Default::default(), &|_| {}).expect("runs");
+                let runs = study::run(&ir, &study::Selection::default(), &|_| {}).expect("runs");
                 for r in runs {
                     assert!(r.cases.iter().all(|c| c.result.is_ok()), "{doc}:{line}: a case failed");
                     let st = &ir.studies[r.study];

@@ -188,7 +188,7 @@ fn same_input_same_numbers_on_one_and_two_threads() {
     let ir = c.ir.expect("checks");
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
-        pool.install(|| study::run(&ir, &Default::default(), &|_| {}).expect("runs"))
+        pool.install(|| study::run(&ir, &study::Selection::default(), &|_| {}).expect("runs"))
     };
     let (one, two) = (run(1), run(2));
     for (a, b) in one[0].cases.iter().zip(&two[0].cases) {

@@ -181,15 +181,14 @@ fn count_error(rec: &Record<'_>, dyr_name: &str, line: usize, icons: &[&str], pa
         .label(id.span, format!("`{}` is a value, where the machine id belongs", id.text))
         .help("a DYR record reads `BUS 'MODEL' ID value… /`, ID the generator's id in the RAW file ('1')");
     }
-    let names = params.iter().map(|p| p.name).collect::<Vec<_>>().join(" ");
-    let lead: String = icons.iter().map(|n| format!("{n} ")).collect();
+    let names = icons.iter().copied().chain(params.iter().map(|p| p.name)).collect::<Vec<_>>().join(" ");
     let has = plural(values, "value", "values");
     Diag::error(
         "freqstudy::import_dyr_param_count",
         format!("{dyr_name} record (line {line}) has {has}, the model has {expected}"),
     )
     .label(rec.span, format!("{has} after the machine id"))
-    .help(format!("{dyr_name} takes {expected} values in this order: {lead}{names}"))
+    .help(format!("{dyr_name} takes {expected} values in this order: {names}"))
 }
 
 /// The values as numbers; the leading ICONs (IEEEG1's JBUS and M) must be integers.

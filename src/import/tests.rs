@@ -20,16 +20,16 @@ fn run_texts(
     raw_name: &str,
     raw: &str,
     dyr: Option<(&str, &str)>,
-    opts: &ImportOptions,
+    opts: ImportOptions,
 ) -> (SourceMap, Result<Imported, Vec<Diag>>) {
     let mut sources = SourceMap::new();
     let r = sources.add(raw_name, raw_name, raw);
     let d = dyr.map(|(n, t)| sources.add(n, n, t));
-    let result = import_psse(&sources, r, d, opts);
+    let result = import_psse(&sources, r, d, &opts);
     (sources, result)
 }
 
-fn run_case(case: &str, with_dyr: bool, opts: &ImportOptions) -> (SourceMap, Result<Imported, Vec<Diag>>) {
+fn run_case(case: &str, with_dyr: bool, opts: ImportOptions) -> (SourceMap, Result<Imported, Vec<Diag>>) {
     let raw_name = format!("{case}.raw");
     let raw = read(&raw_name);
     let dyr_name = format!("{case}.dyr");
@@ -67,7 +67,7 @@ fn codes(diags: &[Diag]) -> Vec<&'static str> {
     diags.iter().map(|d| d.code).collect()
 }
 
-fn golden(case: &str, with_dyr: bool, opts: &ImportOptions) -> Imported {
+fn golden(case: &str, with_dyr: bool, opts: ImportOptions) -> Imported {
     let (sources, result) = run_case(case, with_dyr, opts);
     match result {
         Ok(imported) => {
@@ -82,7 +82,7 @@ fn golden(case: &str, with_dyr: bool, opts: &ImportOptions) -> Imported {
 #[test]
 fn v33_case_with_every_converted_section() {
     let opts = ImportOptions { skip_unsupported: true, ..Default::default() };
-    let imported = golden("v33_case", true, &opts);
+    let imported = golden("v33_case", true, opts);
     let w = codes(&imported.warnings);
     // Areas, zones, owners are skipped with a warning each; IEEEST and CIM5BL become comments.
     assert_eq!(w.iter().filter(|c| **c == "freqstudy::import_skipped_section").count(), 3);
@@ -110,7 +110,7 @@ fn v33_case_with_every_converted_section() {
 
 #[test]
 fn v33_unsupported_model_is_an_error_without_the_option() {
-    let (sources, result) = run_case("v33_case", true, &ImportOptions::default());
+    let (sources, result) = run_case("v33_case", true, ImportOptions::default());
     let diags = result.expect_err("IEEEST and CIM5BL are not supported");
     let errors: Vec<&Diag> = diags.iter().filter(|d| d.is_error()).collect();
     assert_eq!(errors.len(), 2, "{}", render_all(&diags, &sources));
@@ -122,7 +122,7 @@ fn v33_unsupported_model_is_an_error_without_the_option() {
 #[test]
 fn v33_constant_impedance_loads() {
     let opts = ImportOptions { skip_unsupported: true, loads: LoadConversion::ConstantImpedance };
-    let (_, result) = run_case("v33_case", true, &opts);
+    let (_, result) = run_case("v33_case", true, opts);
     let study = result.unwrap().study;
     // Bus 201 at 1.01 pu: PL 100, IP 10, YP 20 → yp = 20 + 10/1.01 + 100/1.01²;
     // QL 30, IQ 5, YQ −8 (PSS/E: negative is inductive) → yq = 8 + 5/1.01 + 30/1.01².
@@ -137,7 +137,7 @@ fn v33_constant_impedance_loads() {
 
 #[test]
 fn v34_case_system_wide_data_names_and_switching_device() {
-    let imported = golden("v34_case", true, &ImportOptions::default());
+    let imported = golden("v34_case", true, ImportOptions::default());
     assert!(imported.study.contains("L2_3__1"), "switching device ckt '@1' → _1");
     assert!(imported.study.contains("'NORTH-SOUTH 1'"));
     assert!(imported.study.contains("shunt  SW2"));
@@ -146,7 +146,7 @@ fn v34_case_system_wide_data_names_and_switching_device() {
 
 #[test]
 fn v35_case_headers_nreg_baslod_and_three_winding_status() {
-    let imported = golden("v35_case", true, &ImportOptions::default());
+    let imported = golden("v35_case", true, ImportOptions::default());
     let s = &imported.study;
     // STAT = 3: winding 3 out of service, the two others in.
     assert!(s.contains("# transformer  T20_30_40_T1_W3"), "{s}");
@@ -176,7 +176,7 @@ fn v32_is_read_as_v33_without_its_trailing_fields() {
         0 /End of Area interchange data, Begin Two-terminal dc line data\n\
         0\n0\n0\n0\n0\n0\n0\n0\n0\n0\n0\n\
         0 /End of GNE device data\nQ\n";
-    let (sources, result) = run_texts("v32.raw", raw, None, &ImportOptions::default());
+    let (sources, result) = run_texts("v32.raw", raw, None, ImportOptions::default());
     let imported = result.unwrap_or_else(|d| panic!("{}", render_all(&d, &sources)));
     assert!(imported.study.contains("line  L1_2_1  B1  --  B2  { r 0 pu  x 0.1 pu  b 0 pu }"), "{}", imported.study);
     assert!(imported.study.contains("load  LD2_1  at  B2  { p 50 MW  q 10 Mvar }"), "{}", imported.study);
@@ -191,11 +191,11 @@ fn other_revisions_are_refused() {
         ("0, 100.0\n", "freqstudy::import_bad_header"),
         ("", "freqstudy::import_bad_header"),
     ] {
-        let (_, result) = run_texts("x.raw", header, None, &ImportOptions::default());
+        let (_, result) = run_texts("x.raw", header, None, ImportOptions::default());
         let diags = result.expect_err(header);
         assert_eq!(codes(&diags), [code], "{header:?}");
     }
-    let (sources, result) = run_texts("x.raw", "0, 100.0, 31, 0, 0, 60.0\n", None, &ImportOptions::default());
+    let (sources, result) = run_texts("x.raw", "0, 100.0, 31, 0, 0, 60.0\n", None, ImportOptions::default());
     let text = render_all(&result.unwrap_err(), &sources);
     assert!(text.contains("revision `31` is not supported"), "{text}");
     assert!(text.contains("32, 33, 34 and 35"), "{text}");
@@ -203,7 +203,7 @@ fn other_revisions_are_refused() {
 
 #[test]
 fn malformed_raw_records_are_errors_with_spans() {
-    let (sources, result) = run_case("errors", false, &ImportOptions::default());
+    let (sources, result) = run_case("errors", false, ImportOptions::default());
     let diags = result.expect_err("the file is malformed");
     expect_file("errors.raw.diagnostics.txt", &render_all(&diags, &sources));
     let c = codes(&diags);
@@ -226,7 +226,7 @@ fn malformed_raw_records_are_errors_with_spans() {
 fn malformed_dyr_records_are_errors_naming_the_line() {
     let raw = read("v33_case.raw");
     let dyr = read("errors.dyr");
-    let (sources, result) = run_texts("v33_case.raw", &raw, Some(("errors.dyr", &dyr)), &ImportOptions::default());
+    let (sources, result) = run_texts("v33_case.raw", &raw, Some(("errors.dyr", &dyr)), ImportOptions::default());
     let diags = result.expect_err("errors.dyr is malformed");
     expect_file("errors.dyr.diagnostics.txt", &render_all(&diags, &sources));
     let count = diags.iter().find(|d| d.code == "freqstudy::import_dyr_param_count").unwrap();
@@ -356,10 +356,10 @@ fn never_panics_on_damaged_input() {
         }
         let r = String::from_utf8_lossy(&r).into_owned();
         let d = String::from_utf8_lossy(&d).into_owned();
-        let _ = run_texts("f.raw", &r, Some(("f.dyr", &d)), &opts);
+        let _ = run_texts("f.raw", &r, Some(("f.dyr", &d)), opts);
     }
     for text in ["", "\n\n\n", "Q", "0,100,33\nQ", "0,100,33\n\n\n0\n0\n0\n0\n0\n1,2,0,'1'\n", "0 , , 35 ,\n@!\n"] {
-        let _ = run_texts("g.raw", text, Some(("g.dyr", "1 'GENROU' /\n'x' 2 /\n 7")), &opts);
+        let _ = run_texts("g.raw", text, Some(("g.dyr", "1 'GENROU' /\n'x' 2 /\n 7")), opts);
     }
 }
 
@@ -386,7 +386,7 @@ fn psid_reference_cases() {
             for dyr in files.iter().filter(|p| ext(p, "dyr")) {
                 let dyr_text = std::fs::read_to_string(dyr).unwrap();
                 let (rn, dn) = (raw.display().to_string(), dyr.display().to_string());
-                let (sources, result) = run_texts(&rn, &raw_text, Some((&dn, &dyr_text)), &opts);
+                let (sources, result) = run_texts(&rn, &raw_text, Some((&dn, &dyr_text)), opts);
                 let imported = result.unwrap_or_else(|d| panic!("{dn}:\n{}", render_all(&d, &sources)));
                 assert!(imported.study.contains("dispatch raw {\n    slack "), "{dn}");
                 assert!(imported.summary.contains("dynamic block"), "{dn}");
@@ -417,7 +417,7 @@ fn andes_cases_when_available() {
     ] {
         let raw_text = std::fs::read_to_string(root.join(raw)).unwrap();
         let dyr_text = (!dyr.is_empty()).then(|| std::fs::read_to_string(root.join(dyr)).unwrap());
-        let (sources, result) = run_texts(raw, &raw_text, dyr_text.as_deref().map(|t| (dyr, t)), &opts);
+        let (sources, result) = run_texts(raw, &raw_text, dyr_text.as_deref().map(|t| (dyr, t)), opts);
         match result {
             Ok(imported) => {
                 println!("== {raw} {dyr}\n{}", imported.summary);
@@ -467,7 +467,7 @@ fn small_with(edits: &[(&str, &str)]) -> String {
 
 /// Imports a RAW text (and a DYR text); every diagnostic, whether the import succeeded or not.
 fn import_all(raw: &str, dyr: Option<&str>) -> (SourceMap, Result<Imported, Vec<Diag>>, Vec<Diag>) {
-    let (sources, result) = run_texts("t.raw", raw, dyr.map(|d| ("t.dyr", d)), &ImportOptions::default());
+    let (sources, result) = run_texts("t.raw", raw, dyr.map(|d| ("t.dyr", d)), ImportOptions::default());
     let diags = match &result {
         Ok(imported) => imported.warnings.clone(),
         Err(diags) => diags.clone(),

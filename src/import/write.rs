@@ -458,7 +458,7 @@ impl<'a> Writer<'a> {
                     }
                     self.two_winding(t, xf, &note, diags);
                 }
-                Err(e) => diags.push(no_base_voltage_error(t, e)),
+                Err(e) => diags.push(no_base_voltage_error(t, &e)),
             }
             return;
         }
@@ -469,7 +469,7 @@ impl<'a> Writer<'a> {
                 }
                 self.three_winding(t, &xfs, &note, diags);
             }
-            Err(e) => diags.push(no_base_voltage_error(t, e)),
+            Err(e) => diags.push(no_base_voltage_error(t, &e)),
         }
     }
 
@@ -745,7 +745,7 @@ impl<'a> Writer<'a> {
                 .enumerate()
                 .find(|(i, g)| g.bus == sb && self.gen_names.get(*i).is_some_and(std::option::Option::is_some));
             if let Some((i, _)) = found {
-                slacks.push(self.gen_names[i].clone().unwrap_or_default())
+                slacks.push(self.gen_names[i].clone().unwrap_or_default());
             } else {
                 let span = self.first_span.get(&sb).copied().unwrap_or(Span::new(raw_file(raw), 0, 0));
                 diags.push(
@@ -873,8 +873,8 @@ fn winding_out(stat: i64, k: usize) -> bool {
     }
 }
 
-fn no_base_voltage_error(t: &Transformer, e: XfmrError) -> Diag {
-    let XfmrError::NoBaseVoltage(k) = e;
+fn no_base_voltage_error(t: &Transformer, e: &XfmrError) -> Diag {
+    let &XfmrError::NoBaseVoltage(k) = e;
     let span = t.windings.get(k - 1).map_or(t.span, |w| w.span);
     let unit = if t.cw == 2 { "kV".to_string() } else { format!("pu of its nominal voltage NOMV{k}") };
     Diag::error(

@@ -36,12 +36,11 @@ impl Dim {
     pub fn ir_unit(self) -> &'static str {
         match self {
             Dim::Time => "s",
-            Dim::PerUnit | Dim::Power => "pu",
+            Dim::PerUnit | Dim::Power | Dim::ReactivePower => "pu",
             Dim::Rate => "pu/s",
             Dim::ApparentPower => "MVA",
             Dim::Frequency => "Hz",
             Dim::InverseTime => "/s",
-            Dim::ReactivePower => "pu",
             Dim::Voltage => "kV",
             Dim::Angle => "rad",
         }
@@ -78,9 +77,15 @@ pub fn convert(q: &Quantity, dim: Dim, rating_mva: Option<f64>, what: &str) -> R
     };
     let u = unit.node.as_str();
     let factor = match (dim, u) {
-        (Dim::Time, "s") | (Dim::PerUnit | Dim::Power, "pu") | (Dim::Rate, "pu/s") => 1.0,
-        (Dim::ApparentPower, "MVA") | (Dim::Frequency, "Hz") | (Dim::InverseTime, "/s") => 1.0,
-        (Dim::ReactivePower, "pu") | (Dim::Voltage, "kV") | (Dim::Angle, "rad") => 1.0,
+        // The units the IR stores (`ir_unit`).
+        (Dim::Time, "s")
+        | (Dim::PerUnit | Dim::Power | Dim::ReactivePower, "pu")
+        | (Dim::Rate, "pu/s")
+        | (Dim::ApparentPower, "MVA")
+        | (Dim::Frequency, "Hz")
+        | (Dim::InverseTime, "/s")
+        | (Dim::Voltage, "kV")
+        | (Dim::Angle, "rad") => 1.0,
         (Dim::Angle, "deg") => std::f64::consts::PI / 180.0,
         (Dim::Time, "ms") => 1e-3,
         (Dim::PerUnit | Dim::Power, "%") | (Dim::Rate, "%/s") => 1e-2,

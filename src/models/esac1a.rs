@@ -245,7 +245,7 @@ impl Modes {
     }
 
     /// Index into [`MODE_NAMES`].
-    fn index(&self) -> usize {
+    fn index(self) -> usize {
         let ve = usize::from(self.ve != Limit::Free);
         ((limit_index(self.va) * 3 + limit_index(self.vr)) * 2 + ve) * 5 + self.fex.index()
     }
@@ -806,7 +806,7 @@ mod tests {
         assert_eq!((p.tr, p.tb, p.tc, p.ka, p.ta, p.vamax, p.vamin), (0.0, 0.0, 0.0, 400.0, 0.02, 9.0, -5.43));
         assert_eq!((p.te, p.kf, p.tf, p.kc, p.kd, p.ke), (0.8, 0.03, 1.0, 0.2, 0.48, 1.0));
         assert_eq!((p.e1, p.se1, p.e2, p.se2, p.vrmax, p.vrmin), (5.25, 0.03, 7.0, 0.1, 6.03, -5.43));
-        let values: Vec<f64> = (0..19).map(|k| f64::from(k)).collect();
+        let values: Vec<f64> = (0..19).map(f64::from).collect();
         assert_eq!(Esac1aParams::from_slice(&values).map(|p| p.to_array().to_vec()), Some(values));
         assert!(Esac1aParams::from_slice(&[0.0; 18]).is_none());
         assert_eq!(SPEC.params.len(), VREF);

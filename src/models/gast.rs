@@ -351,6 +351,7 @@ mod tests {
 
     #[test]
     fn jacobian_matches_finite_differences_on_both_gate_branches_in_every_mode() {
+        use num_dual::Dual64;
         let (gov, _) = Gast::init(damped(), 0.7).expect("inside limits");
         let speed = [0.76, 0.74, 0.75, 0.745, -0.004];
         let load = [0.85, 0.9, 0.95, 0.9, -0.02];
@@ -362,7 +363,6 @@ mod tests {
             }
         }
         // On the load branch dx1/dt depends on x3 and not on Δω; on the speed branch, the reverse.
-        use num_dual::Dual64;
         let sens = |v: &[f64; 5], k: usize| {
             let vd: Vec<Dual64> = (0..5).map(|j| Dual64::new(v[j], if j == k { 1.0 } else { 0.0 })).collect();
             let mut out = vec![Dual64::from(0.0); 4];

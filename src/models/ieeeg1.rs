@@ -354,9 +354,8 @@ impl Model for Ieeeg1 {
     /// between zero and non-zero, which would change the layout, and a non-zero `T2` while
     /// `T1 = 0`.
     fn set(&mut self, param: usize, value: f64) -> bool {
-        let old = match self.get(param) {
-            Some(old) => old,
-            None => return false,
+        let Some(old) = self.get(param) else {
+            return false;
         };
         let bypassable = matches!(param, 1 | 8 | 11 | 14 | 17);
         if (bypassable && (old == 0.0) != (value == 0.0)) || (param == 2 && self.p.t1 == 0.0 && value != 0.0) {

@@ -247,9 +247,8 @@ impl Model for Ieesgo {
     /// Sets a parameter; refuses (false) to move a time constant other than `T2` between zero
     /// and non-zero, which would change the layout, and a non-zero `T2` while `T3 = 0`.
     fn set(&mut self, param: usize, value: f64) -> bool {
-        let old = match self.get(param) {
-            Some(old) => old,
-            None => return false,
+        let Some(old) = self.get(param) else {
+            return false;
         };
         let bypassable = matches!(param, 0 | 2..=5);
         if (bypassable && (old == 0.0) != (value == 0.0)) || (param == 1 && self.p.t3 == 0.0 && value != 0.0) {
@@ -450,6 +449,7 @@ mod tests {
 
     #[test]
     fn jacobian_matches_finite_differences_on_every_clamp_branch_and_layout() {
+        use num_dual::Dual64;
         for p in [lead(), bypassed()] {
             let (gov, _) = Ieesgo::init(p, 0.7).expect("inside limits");
             let inside = local(&gov, [-0.05, -0.04, 0.72, 0.42, 0.18], 0.71, 0.73, -0.003);
@@ -462,7 +462,6 @@ mod tests {
             }
         }
         // With T3 = 0, y = x2: g follows x2 one to one inside the limits and not at all while clamped.
-        use num_dual::Dual64;
         let (gov, _) = Ieesgo::init(bypassed(), 0.7).expect("inside limits");
         let l = gov.layout();
         let sens = |v: &[f64]| {

@@ -34,6 +34,7 @@ impl Limit {
 
     /// The mode after guard `k` crossed zero; snaps `x` onto the bound it reached (the crossing
     /// is located only to the solver's time tolerance).
+    #[must_use]
     pub fn cross(self, k: usize, x: &mut f64, lo: f64, hi: f64) -> Limit {
         let to = match (self, k) {
             (Limit::Free, 0) => Limit::AtMax,
@@ -57,7 +58,7 @@ mod tests {
     fn modes_switch_on_their_guards_and_snap() {
         let (lo, hi) = (0.1, 1.2);
         assert_eq!(Limit::Free.guards(1.0, 3.0, lo, hi), [hi - 1.0, 1.0 - lo]);
-        let mut x = 1.2000001;
+        let mut x = 1.200_000_1;
         assert_eq!(Limit::Free.cross(0, &mut x, lo, hi), Limit::AtMax);
         assert_eq!(x, hi);
         assert!(Limit::AtMax.guards(x, -0.5, lo, hi)[0] < 0.0, "leaves when the free rate points inwards");

@@ -80,8 +80,6 @@ pub fn rows(n: usize, triplets: &[(usize, usize, Complex64)]) -> Vec<Vec<(usize,
 /// Islands: connected components of the buses through in-service branches, as a component
 /// index per bus (numbered in order of their lowest bus).
 pub fn islands(net: &Network, top: &Topology) -> Vec<usize> {
-    let n = net.buses.len();
-    let mut parent: Vec<usize> = (0..n).collect();
     fn root(p: &mut [usize], mut i: usize) -> usize {
         while p[i] != i {
             p[i] = p[p[i]];
@@ -89,6 +87,8 @@ pub fn islands(net: &Network, top: &Topology) -> Vec<usize> {
         }
         i
     }
+    let n = net.buses.len();
+    let mut parent: Vec<usize> = (0..n).collect();
     for (b, &on) in net.branches.iter().zip(&top.branch_in) {
         if on {
             let (a, c) = (root(&mut parent, b.from), root(&mut parent, b.to));

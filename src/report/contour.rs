@@ -735,7 +735,7 @@ mod tests {
         let (xs, ys) = (linspace(0.0, 1.0, 11), linspace(0.0, 1.0, 11));
         let values = sample(&xs, &ys, |x, y| x + y);
         let grid = Grid { xs: &xs, ys: &ys, values: &values };
-        for level in [2.5, -0.5, 2.000001, f64::NAN, f64::INFINITY] {
+        for level in [2.5, -0.5, 2.000_001, f64::NAN, f64::INFINITY] {
             assert!(isolines(&grid, level).is_empty(), "level {level}");
         }
         // Sanity: inside the range there is a line, so emptiness above is not vacuous.

@@ -90,7 +90,7 @@ mod tests {
 
     #[test]
     fn numbers_are_fixed_width_and_stable() {
-        assert_eq!(value(-0.0294512345678), "-2.945123457e-2");
+        assert_eq!(value(-0.029_451_234_567_8), "-2.945123457e-2");
         assert_eq!(value(0.0), "0");
         assert_eq!(value(1.0), "1.000000000e0");
         assert_eq!(time(0.07), "0.07");

@@ -92,15 +92,24 @@ fn section_table(h: &mut String, title: &str, id: &str, csv: &str) {
     let mut lines = csv.lines();
     let _ = writeln!(h, "<h2>{title}</h2>\n<table id=\"{id}\">");
     if let Some(head) = lines.next() {
-        let cells: String = split_csv(head).iter().map(|c| format!("<th>{}</th>", escape(c))).collect();
-        let _ = writeln!(h, "<thead><tr>{cells}</tr></thead><tbody>");
+        h.push_str("<thead><tr>");
+        table_cells(h, "th", head);
+        h.push_str("</tr></thead><tbody>\n");
     }
     for l in lines.filter(|l| !l.is_empty()) {
         let fail = if l.ends_with(",FAIL") { " class=\"fail\"" } else { "" };
-        let cells: String = split_csv(l).iter().map(|c| format!("<td>{}</td>", escape(c))).collect();
-        let _ = writeln!(h, "<tr{fail}>{cells}</tr>");
+        let _ = write!(h, "<tr{fail}>");
+        table_cells(h, "td", l);
+        h.push_str("</tr>\n");
     }
     h.push_str("</tbody></table>\n");
+}
+
+/// The fields of one CSV line as `<tag>` cells.
+fn table_cells(h: &mut String, tag: &str, line: &str) {
+    for c in split_csv(line) {
+        let _ = write!(h, "<{tag}>{}</{tag}>", escape(&c));
+    }
 }
 
 /// Fields of one CSV line (quotes as `csv_out::field` writes them).

@@ -134,72 +134,10 @@ pub fn dae_text(study: &ir::Study, case: &ir::Case, compiled: &Compiled) -> Stri
         }
     }
 
-    out.push_str(
-        "\ndevices (own: its variables and equation rows; inputs: variables it reads; injects: rows it adds to)\n",
-    );
-    let mut t = Table::new(&["device", "name", "model", "mode", "own", "inputs", "injects"], "rll");
-    for (s, slot) in dae.slots.iter().enumerate() {
-        let n_own = slot.device.n_own();
-        let inputs: Vec<String> =
-            slot.device.inputs().iter().zip(&slot.vars[n_own..]).map(|(name, v)| format!("{name}={v}")).collect();
-        t.row(vec![
-            s.to_string(),
-            slot.name.clone(),
-            slot.device.kind().to_string(),
-            slot.device.mode().to_string(),
-            runs(&slot.vars[..n_own]),
-            dash(inputs.join(" ")),
-            dash(runs(&slot.rows[n_own..])),
-        ]);
-    }
-    t.write(&mut out);
-
-    out.push_str("\nvariables\n");
-    let mut t = Table::new(&["index", "device", "model", "variable", "kind", "initial"], "rllllr");
-    for (i, &(owner, _)) in dae.owner.iter().enumerate() {
-        let slot = &dae.slots[owner];
-        let kind = if i < dae.n_states { "state" } else { "algebraic" };
-        t.row(vec![
-            i.to_string(),
-            slot.name.clone(),
-            slot.device.kind().to_string(),
-            dae.local_name(i).to_string(),
-            kind.to_string(),
-            z0.get(i).map_or_else(|| "?".into(), |&v| number(v)),
-        ]);
-    }
-    t.write(&mut out);
-
-    out.push_str("\nequations (row i is the equation of variable i; `+`: other devices add to it)\n");
-    let sources: Vec<Vec<usize>> = (0..dae.len()).map(|i| dae.row_sources(i)).collect();
-    let injected = sources.iter().any(|s| s.len() > 1);
-    let header: &[&str] = if injected {
-        &["row", "device", "model", "added by", "equation"]
-    } else {
-        &["row", "device", "model", "equation"]
-    };
-    let mut t = Table::new(header, "r");
-    for (i, sources) in sources.iter().enumerate() {
-        let (slot, equation) = dae.describe_row(i);
-        let mut cells = vec![i.to_string(), slot.name.clone(), slot.device.kind().to_string()];
-        if injected {
-            let by: Vec<String> = sources[1..].iter().map(|&s| format!("+ {}", device_name(dae, s))).collect();
-            cells.push(by.join(" "));
-        }
-        cells.push(equation.to_string());
-        t.row(cells);
-    }
-    t.write(&mut out);
-
-    // The pattern is fixed at build time: each device's block (its rows × its variables) is
-    // dense, whatever its residual really depends on.
-    out.push_str("\njacobian pattern (per row, the columns of its entries: each device's rows × its variables)\n");
-    let mut t = Table::new(&["row", "variable", "columns"], "r");
-    for (i, cols) in dae.row_columns().iter().enumerate() {
-        let cols: Vec<String> = cols.iter().map(usize::to_string).collect();
-        t.row(vec![i.to_string(), dae.names[i].clone(), cols.join(" ")]);
-    }
-    t.write(&mut out);
+    devices_table(&mut out, dae);
+    variables_table(&mut out, dae, z0);
+    equations_table(&mut out, dae);
+    jacobian_table(&mut out, dae);
 
     out.push_str("\nevents\n");
     if schedule.is_empty() {
@@ -233,6 +171,86 @@ pub fn dae_text(study: &ir::Study, case: &ir::Case, compiled: &Compiled) -> Stri
     }
     t.write(&mut out);
     out
+}
+
+/// The `devices` section: per device its model, mode, own variables and rows, inputs and
+/// injected rows.
+fn devices_table(out: &mut String, dae: &Dae) {
+    out.push_str(
+        "\ndevices (own: its variables and equation rows; inputs: variables it reads; injects: rows it adds to)\n",
+    );
+    let mut t = Table::new(&["device", "name", "model", "mode", "own", "inputs", "injects"], "rll");
+    for (s, slot) in dae.slots.iter().enumerate() {
+        let n_own = slot.device.n_own();
+        let inputs: Vec<String> =
+            slot.device.inputs().iter().zip(&slot.vars[n_own..]).map(|(name, v)| format!("{name}={v}")).collect();
+        t.row(vec![
+            s.to_string(),
+            slot.name.clone(),
+            slot.device.kind().to_string(),
+            slot.device.mode().to_string(),
+            runs(&slot.vars[..n_own]),
+            dash(inputs.join(" ")),
+            dash(runs(&slot.rows[n_own..])),
+        ]);
+    }
+    t.write(out);
+}
+
+/// The `variables` section: per variable its device, name, kind and initial value.
+fn variables_table(out: &mut String, dae: &Dae, z0: &[f64]) {
+    out.push_str("\nvariables\n");
+    let mut t = Table::new(&["index", "device", "model", "variable", "kind", "initial"], "rllllr");
+    for (i, &(owner, _)) in dae.owner.iter().enumerate() {
+        let slot = &dae.slots[owner];
+        let kind = if i < dae.n_states { "state" } else { "algebraic" };
+        t.row(vec![
+            i.to_string(),
+            slot.name.clone(),
+            slot.device.kind().to_string(),
+            dae.local_name(i).to_string(),
+            kind.to_string(),
+            z0.get(i).map_or_else(|| "?".into(), |&v| number(v)),
+        ]);
+    }
+    t.write(out);
+}
+
+/// The `equations` section: per row its device and equation (and the devices that add to it).
+fn equations_table(out: &mut String, dae: &Dae) {
+    out.push_str("\nequations (row i is the equation of variable i; `+`: other devices add to it)\n");
+    let sources: Vec<Vec<usize>> = (0..dae.len()).map(|i| dae.row_sources(i)).collect();
+    let injected = sources.iter().any(|s| s.len() > 1);
+    let header: &[&str] = if injected {
+        &["row", "device", "model", "added by", "equation"]
+    } else {
+        &["row", "device", "model", "equation"]
+    };
+    let mut t = Table::new(header, "r");
+    for (i, sources) in sources.iter().enumerate() {
+        let (slot, equation) = dae.describe_row(i);
+        let mut cells = vec![i.to_string(), slot.name.clone(), slot.device.kind().to_string()];
+        if injected {
+            let by: Vec<String> = sources[1..].iter().map(|&s| format!("+ {}", device_name(dae, s))).collect();
+            cells.push(by.join(" "));
+        }
+        cells.push(equation.to_string());
+        t.row(cells);
+    }
+    t.write(out);
+}
+
+/// The `jacobian pattern` section: per row the columns of its entries.
+fn jacobian_table(out: &mut String, dae: &Dae) {
+    // The pattern is fixed at build time: each device's block (its rows × its variables) is
+    // dense, whatever its residual really depends on.
+    out.push_str("\njacobian pattern (per row, the columns of its entries: each device's rows × its variables)\n");
+    let mut t = Table::new(&["row", "variable", "columns"], "r");
+    for (i, cols) in dae.row_columns().iter().enumerate() {
+        let cols: Vec<String> = cols.iter().map(usize::to_string).collect();
+        t.row(vec![i.to_string(), dae.names[i].clone(), cols.join(" ")]);
+    }
+    t.write(out);
 }
 
 /// `CHRF_G1.hygov`: a device by name and model.
@@ -340,6 +358,6 @@ mod tests {
         assert_eq!(count(0, "state"), "0 states");
         assert_eq!(number(-0.0), "0");
         assert_eq!(number(0.1), "1.0000000e-1");
-        assert_eq!(number(-4.961234567e-3), "-4.9612346e-3");
+        assert_eq!(number(-4.961_234_567e-3), "-4.9612346e-3");
     }
 }

@@ -31,7 +31,7 @@ pub fn format(text: &str) -> Result<String, Vec<Diag>> {
         .ok_or_else(|| vec![Diag::error("freqstudy::syntax", "the layout parser refused a file the parser accepts")])?;
     let mut p = Printer { text, comments: scan_comments(text), lines: Vec::new() };
     for item in file.into_inner().filter(|i| i.as_rule() != Rule::EOI) {
-        p.stmt(item, 0);
+        p.stmt(&item, 0);
     }
     Ok(p.finish())
 }
@@ -177,7 +177,7 @@ fn gap_tokens(text: &str, from: usize, to: usize, out: &mut Vec<Tok>) {
 }
 
 /// The tokens of a pair, in order.
-fn tokens(text: &str, pair: Pair<Rule>, out: &mut Vec<Tok>) {
+fn tokens(text: &str, pair: &Pair<Rule>, out: &mut Vec<Tok>) {
     let span = pair.as_span();
     match pair.as_rule() {
         Rule::number => {
@@ -196,7 +196,7 @@ fn tokens(text: &str, pair: Pair<Rule>, out: &mut Vec<Tok>) {
         any = true;
         gap_tokens(text, cursor, child.as_span().start(), out);
         cursor = child.as_span().end();
-        tokens(text, child, out);
+        tokens(text, &child, out);
     }
     if any {
         gap_tokens(text, cursor, span.end(), out);
@@ -235,7 +235,7 @@ fn trailing_block<'i>(pair: &Pair<'i, Rule>) -> Option<Pair<'i, Rule>> {
 impl Printer<'_> {
     fn toks(&self, pair: &Pair<Rule>) -> Vec<Tok> {
         let mut v = Vec::new();
-        tokens(self.text, pair.clone(), &mut v);
+        tokens(self.text, pair, &mut v);
         v
     }
 
@@ -247,7 +247,7 @@ impl Printer<'_> {
         self.lines.push(Line { indent, text, start, kind });
     }
 
-    fn stmt(&mut self, pair: Pair<Rule>, indent: usize) {
+    fn stmt(&mut self, pair: &Pair<Rule>, indent: usize) {
         match pair.as_rule() {
             Rule::generator | Rule::study | Rule::sweep | Rule::tune | Rule::dispatch => self.body(pair, indent, false),
             Rule::case => self.body(pair, indent, true),
@@ -258,8 +258,8 @@ impl Printer<'_> {
 
     /// A statement holding statements: `head {`, one statement a line, `}`. A case with one
     /// short statement and no comment stays on one line.
-    fn body(&mut self, pair: Pair<Rule>, indent: usize, may_inline: bool) {
-        let toks = self.toks(&pair);
+    fn body(&mut self, pair: &Pair<Rule>, indent: usize, may_inline: bool) {
+        let toks = self.toks(pair);
         let start = pair.as_span().start();
         let Some(open) = toks.iter().position(|t| t.text == "{") else {
             self.push(indent, join(&toks), start, Kind::Stmt);
@@ -276,7 +276,7 @@ impl Printer<'_> {
         }
         if may_inline && children.len() == 1 && !commented {
             let mark = self.lines.len();
-            self.stmt(children[0].clone(), indent + 1);
+            self.stmt(&children[0], indent + 1);
             if self.lines.len() == mark + 1 {
                 let inner = self.lines.pop().map(|l| l.text).unwrap_or_default();
                 let one = format!("{head} {{ {inner} }}");
@@ -289,15 +289,15 @@ impl Printer<'_> {
             }
         }
         self.push(indent, format!("{head} {{"), start, Kind::Stmt);
-        for c in children {
+        for c in &children {
             self.stmt(c, indent + 1);
         }
         self.push(indent, "}".into(), close_pos, Kind::Closer);
     }
 
     /// `plot` on one line; when too long, its `cases` and `from … to` on continuation lines.
-    fn plot(&mut self, pair: Pair<Rule>, indent: usize) {
-        let toks = self.toks(&pair);
+    fn plot(&mut self, pair: &Pair<Rule>, indent: usize) {
+        let toks = self.toks(pair);
         let start = pair.as_span().start();
         let one = join(&toks);
         if width(indent, &one) <= WIDTH {
@@ -323,10 +323,10 @@ impl Printer<'_> {
 
     /// A one-line statement; its trailing parameter block on the line when short and without
     /// comments, else one parameter a line.
-    fn simple(&mut self, pair: Pair<Rule>, indent: usize) {
-        let toks = self.toks(&pair);
+    fn simple(&mut self, pair: &Pair<Rule>, indent: usize) {
+        let toks = self.toks(pair);
         let start = pair.as_span().start();
-        let Some(block) = trailing_block(&pair) else {
+        let Some(block) = trailing_block(pair) else {
             self.push(indent, join(&toks), start, Kind::Stmt);
             return;
         };
@@ -405,6 +405,7 @@ impl Printer<'_> {
 /// A unified diff (`---`/`+++` headers, `@@` hunks with three lines of context) from `old` to
 /// `new`, line by line; empty when they are equal.
 pub fn diff(old: &str, new: &str, name: &str) -> String {
+    const CONTEXT: usize = 3;
     if old == new {
         return String::new();
     }
@@ -412,7 +413,6 @@ pub fn diff(old: &str, new: &str, name: &str) -> String {
     let b: Vec<&str> = new.lines().collect();
     let ops = diff_ops(&a, &b);
     let mut out = format!("--- {name}\n+++ {name} (formatted)\n");
-    const CONTEXT: usize = 3;
     let changed: Vec<usize> = (0..ops.len()).filter(|&k| ops[k].0 != ' ').collect();
     let mut k = 0;
     while k < changed.len() {

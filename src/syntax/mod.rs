@@ -104,9 +104,7 @@ impl Loader<'_> {
 
     fn include(&mut self, dir: &Path, shown_dir: &Path, u: &ast::Use) {
         let written = dir.join(&u.path.node);
-        let canonical = if let Ok(c) = written.canonicalize() {
-            c
-        } else {
+        let Ok(canonical) = written.canonicalize() else {
             self.diags.push(
                 Diag::error("freqstudy::include_missing", format!("included file `{}` not found", u.path.node))
                     .label(u.path.span, format!("looked for {}", shown_dir.join(&u.path.node).display()))

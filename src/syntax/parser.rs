@@ -35,8 +35,8 @@ impl Cx {
         Span::new(self.file, s.start(), s.end())
     }
 
-    fn ident(&self, p: Pair<Rule>) -> Ident {
-        Spanned::new(p.as_str().to_string(), self.span(&p))
+    fn ident(&self, p: &Pair<Rule>) -> Ident {
+        Spanned::new(p.as_str().to_string(), self.span(p))
     }
 
     fn item(&self, p: Pair<Rule>) -> Item {
@@ -47,10 +47,10 @@ impl Cx {
             Rule::bus => {
                 let span = self.span(&p);
                 let mut name = Spanned::new(String::new(), span);
-                let mut voltage = self.empty_quantity(span);
+                let mut voltage = empty_quantity(span);
                 for q in p.into_inner() {
                     match q.as_rule() {
-                        Rule::name => name = self.ident(q),
+                        Rule::name => name = self.ident(&q),
                         Rule::quantity => voltage = self.quantity(q),
                         _ => {}
                     }
@@ -105,14 +105,14 @@ impl Cx {
     fn param(&self, p: Pair<Rule>) -> Param {
         let span = self.span(&p);
         let mut it = p.into_inner();
-        let name = it.next().map(|q| self.ident(q));
+        let name = it.next().map(|q| self.ident(&q));
         let value = it.next().map(|q| match q.as_rule() {
             Rule::call => ParamValue::Call(self.call(q)),
             _ => ParamValue::Number(self.quantity(q)),
         });
         Param {
             name: name.unwrap_or_else(|| Spanned::new(String::new(), span)),
-            value: value.unwrap_or_else(|| ParamValue::Number(self.empty_quantity(span))),
+            value: value.unwrap_or_else(|| ParamValue::Number(empty_quantity(span))),
             span,
         }
     }
@@ -120,20 +120,16 @@ impl Cx {
     fn call(&self, p: Pair<Rule>) -> Call {
         let span = self.span(&p);
         let mut it = p.into_inner();
-        let function = it.next().map_or_else(|| Spanned::new(String::new(), span), |q| self.ident(q));
+        let function = it.next().map_or_else(|| Spanned::new(String::new(), span), |q| self.ident(&q));
         let args = it
             .filter(|q| q.as_rule() == Rule::call_arg)
             .filter_map(|q| q.into_inner().next())
             .map(|a| match a.as_rule() {
                 Rule::quantity => CallArg::Number(self.quantity(a)),
-                _ => CallArg::Name(self.ident(a)),
+                _ => CallArg::Name(self.ident(&a)),
             })
             .collect();
         Call { function, args, span }
-    }
-
-    fn empty_quantity(&self, span: Span) -> Quantity {
-        Quantity { value: f64::NAN, text: String::new(), unit: None, span }
     }
 
     fn quantity(&self, p: Pair<Rule>) -> Quantity {
@@ -153,7 +149,7 @@ impl Cx {
                     // The grammar only admits valid decimal literals; NaN marks the impossible.
                     value = text.parse::<f64>().unwrap_or(f64::NAN);
                 }
-                Rule::unit => unit = Some(self.ident(q)),
+                Rule::unit => unit = Some(self.ident(&q)),
                 _ => {}
             }
         }
@@ -167,7 +163,7 @@ impl Cx {
         let mut params = Vec::new();
         for q in p.into_inner() {
             match q.as_rule() {
-                Rule::name => names.push(self.ident(q)),
+                Rule::name => names.push(self.ident(&q)),
                 Rule::block => params = self.block(q),
                 _ => {}
             }
@@ -185,7 +181,7 @@ impl Cx {
         let mut params = Vec::new();
         for q in p.into_inner() {
             match q.as_rule() {
-                Rule::name => names.push(self.ident(q)),
+                Rule::name => names.push(self.ident(&q)),
                 Rule::block => params = self.block(q),
                 _ => {}
             }
@@ -203,9 +199,9 @@ impl Cx {
         for q in p.into_inner() {
             let qs = self.span(&q);
             match q.as_rule() {
-                Rule::name => name = self.ident(q),
+                Rule::name => name = self.ident(&q),
                 Rule::dispatch_slack => {
-                    slack.extend(q.into_inner().filter(|r| r.as_rule() == Rule::name).map(|r| self.ident(r)));
+                    slack.extend(q.into_inner().filter(|r| r.as_rule() == Rule::name).map(|r| self.ident(&r)));
                 }
                 Rule::dispatch_scale => {
                     let params =
@@ -217,7 +213,7 @@ impl Cx {
                     let mut params = Vec::new();
                     for r in q.into_inner() {
                         match r.as_rule() {
-                            Rule::name => g = self.ident(r),
+                            Rule::name => g = self.ident(&r),
                             Rule::block => params = self.block(r),
                             _ => {}
                         }
@@ -238,8 +234,8 @@ impl Cx {
         let mut components = Vec::new();
         for q in p.into_inner() {
             match q.as_rule() {
-                Rule::name if name.is_none() => name = Some(self.ident(q)),
-                Rule::name => bus = Some(self.ident(q)),
+                Rule::name if name.is_none() => name = Some(self.ident(&q)),
+                Rule::name => bus = Some(self.ident(&q)),
                 Rule::param => params.push(self.param(q)),
                 Rule::component => components.push(self.component(q)),
                 _ => {}
@@ -263,7 +259,7 @@ impl Cx {
                     };
                     kind = Spanned::new(k, self.span(&q));
                 }
-                Rule::model_name => model = self.ident(q),
+                Rule::model_name => model = self.ident(&q),
                 Rule::block => params = self.block(q),
                 _ => {}
             }
@@ -279,9 +275,9 @@ impl Cx {
         for q in p.into_inner() {
             let qs = self.span(&q);
             match q.as_rule() {
-                Rule::name => name = self.ident(q),
+                Rule::name => name = self.ident(&q),
                 Rule::target => {
-                    let mut names = q.into_inner().filter(|r| r.as_rule() == Rule::name).map(|r| self.ident(r));
+                    let mut names = q.into_inner().filter(|r| r.as_rule() == Rule::name).map(|r| self.ident(&r));
                     let study = names.next().unwrap_or_else(|| Spanned::new(String::new(), qs));
                     stmts.push(SearchStmt::Target { study, case: names.next(), span: qs });
                 }
@@ -295,7 +291,7 @@ impl Cx {
                     let mut metric = None;
                     for r in q.into_inner() {
                         match r.as_rule() {
-                            Rule::name => plot_name = self.ident(r),
+                            Rule::name => plot_name = self.ident(&r),
                             Rule::string => title = self.string(r),
                             Rule::metric => metric = Some(self.metric(r)),
                             _ => {}
@@ -313,7 +309,7 @@ impl Cx {
                 Rule::subject_to => {
                     let mut metric = None;
                     let mut at_most = true;
-                    let mut bound = self.empty_quantity(qs);
+                    let mut bound = empty_quantity(qs);
                     for r in q.into_inner() {
                         match r.as_rule() {
                             Rule::metric => metric = Some(self.metric(r)),
@@ -338,11 +334,11 @@ impl Cx {
         let mut values = VaryValues::List(Vec::new());
         for q in p.into_inner() {
             match q.as_rule() {
-                Rule::path => path = q.into_inner().map(|w| self.ident(w)).collect(),
+                Rule::path => path = q.into_inner().map(|w| self.ident(&w)).collect(),
                 Rule::range => {
                     let mut v = q.into_inner().filter(|r| r.as_rule() == Rule::quantity).map(|r| self.quantity(r));
-                    let from = v.next().unwrap_or_else(|| self.empty_quantity(span));
-                    let to = v.next().unwrap_or_else(|| self.empty_quantity(span));
+                    let from = v.next().unwrap_or_else(|| empty_quantity(span));
+                    let to = v.next().unwrap_or_else(|| empty_quantity(span));
                     values = VaryValues::Range { from, to, step: v.next().map(Box::new) };
                 }
                 Rule::list => {
@@ -372,7 +368,7 @@ impl Cx {
                     for r in q.into_inner() {
                         match r.as_rule() {
                             Rule::metric => m = Some(self.metric(r)),
-                            Rule::name => c = self.ident(r),
+                            Rule::name => c = self.ident(&r),
                             _ => {}
                         }
                     }
@@ -389,7 +385,7 @@ impl Cx {
             case,
             metric: metric.unwrap_or_else(empty),
             relation,
-            rhs: rhs.unwrap_or_else(|| ExpectRhs::Value(self.empty_quantity(span))),
+            rhs: rhs.unwrap_or_else(|| ExpectRhs::Value(empty_quantity(span))),
             within,
             span,
         }
@@ -401,7 +397,7 @@ impl Cx {
         let mut channel = None;
         for q in p.into_inner() {
             match q.as_rule() {
-                Rule::word => name = self.ident(q),
+                Rule::word => name = self.ident(&q),
                 Rule::channel => channel = Some(self.channel(q)),
                 _ => {}
             }
@@ -415,11 +411,11 @@ impl Cx {
         let mut stmts = Vec::new();
         for q in p.into_inner() {
             match q.as_rule() {
-                Rule::name => name = self.ident(q),
+                Rule::name => name = self.ident(&q),
                 Rule::isolated => stmts.push(StudyStmt::Isolated(self.isolated(q))),
                 Rule::use_dispatch => {
                     if let Some(n) = q.into_inner().find(|r| r.as_rule() == Rule::name) {
-                        stmts.push(StudyStmt::Dispatch(self.ident(n)));
+                        stmts.push(StudyStmt::Dispatch(self.ident(&n)));
                     }
                 }
                 Rule::convert_loads => {
@@ -468,7 +464,7 @@ impl Cx {
         let mut params = Vec::new();
         for q in p.into_inner() {
             match q.as_rule() {
-                Rule::name => unit = self.ident(q),
+                Rule::name => unit = self.ident(&q),
                 Rule::block => params = self.block(q),
                 _ => {}
             }
@@ -479,24 +475,24 @@ impl Cx {
     fn simulate(&self, p: Pair<Rule>) -> SimulateDecl {
         let span = self.span(&p);
         let mut q = p.into_inner().filter(|q| q.as_rule() == Rule::quantity).map(|q| self.quantity(q));
-        let end = q.next().unwrap_or_else(|| self.empty_quantity(span));
-        let step = q.next().unwrap_or_else(|| self.empty_quantity(span));
+        let end = q.next().unwrap_or_else(|| empty_quantity(span));
+        let step = q.next().unwrap_or_else(|| empty_quantity(span));
         SimulateDecl { end, step, span }
     }
 
     fn event(&self, p: Pair<Rule>) -> EventDecl {
         let span = self.span(&p);
-        let mut at = self.empty_quantity(span);
-        let mut action = Action::LoadStep { load: None, delta: self.empty_quantity(span) };
+        let mut at = empty_quantity(span);
+        let mut action = Action::LoadStep { load: None, delta: empty_quantity(span) };
         for q in p.into_inner() {
             match q.as_rule() {
                 Rule::quantity => at = self.quantity(q),
                 Rule::load_step => {
                     let mut load = None;
-                    let mut delta = self.empty_quantity(span);
+                    let mut delta = empty_quantity(span);
                     for r in q.into_inner() {
                         match r.as_rule() {
-                            Rule::name => load = Some(self.ident(r)),
+                            Rule::name => load = Some(self.ident(&r)),
                             Rule::quantity => delta = self.quantity(r),
                             _ => {}
                         }
@@ -509,7 +505,7 @@ impl Cx {
                     let mut params = Vec::new();
                     for r in q.into_inner() {
                         match r.as_rule() {
-                            Rule::name => bus = self.ident(r),
+                            Rule::name => bus = self.ident(&r),
                             Rule::block => params = self.block(r),
                             _ => {}
                         }
@@ -520,7 +516,7 @@ impl Cx {
                     let bus = q
                         .into_inner()
                         .find(|r| r.as_rule() == Rule::name)
-                        .map_or_else(|| Spanned::new(String::new(), span), |r| self.ident(r));
+                        .map_or_else(|| Spanned::new(String::new(), span), |r| self.ident(&r));
                     action = Action::ClearFault { bus };
                 }
                 Rule::trip => {
@@ -528,8 +524,8 @@ impl Cx {
                     let mut name = Spanned::new(String::new(), span);
                     for r in q.into_inner() {
                         match r.as_rule() {
-                            Rule::element => kind = self.ident(r),
-                            Rule::name => name = self.ident(r),
+                            Rule::element => kind = self.ident(&r),
+                            Rule::name => name = self.ident(&r),
                             _ => {}
                         }
                     }
@@ -543,10 +539,10 @@ impl Cx {
 
     fn set_action(&self, p: Pair<Rule>, span: Span) -> Action {
         let mut path = Vec::new();
-        let mut value = self.empty_quantity(span);
+        let mut value = empty_quantity(span);
         for q in p.into_inner() {
             match q.as_rule() {
-                Rule::path => path = q.into_inner().map(|w| self.ident(w)).collect(),
+                Rule::path => path = q.into_inner().map(|w| self.ident(&w)).collect(),
                 Rule::quantity => value = self.quantity(q),
                 _ => {}
             }
@@ -563,8 +559,8 @@ impl Cx {
     fn channel(&self, p: Pair<Rule>) -> ChannelRef {
         let span = self.span(&p);
         let mut it = p.into_inner();
-        let kind = it.next().map(|q| self.ident(q));
-        let target = it.next().map(|q| self.ident(q));
+        let kind = it.next().map(|q| self.ident(&q));
+        let target = it.next().map(|q| self.ident(&q));
         ChannelRef {
             kind: kind.unwrap_or_else(|| Spanned::new(String::new(), span)),
             target: target.unwrap_or_else(|| Spanned::new(String::new(), span)),
@@ -579,7 +575,7 @@ impl Cx {
         let mut stmts = Vec::new();
         for q in p.into_inner() {
             match q.as_rule() {
-                Rule::name => name = self.ident(q),
+                Rule::name => name = self.ident(&q),
                 Rule::string => label = Some(self.string(q)),
                 Rule::governor_set => stmts.push(self.governor_set(q)),
                 Rule::isolated => stmts.push(CaseStmt::Isolated(self.isolated(q))),
@@ -597,8 +593,8 @@ impl Cx {
         let mut params = Vec::new();
         for q in p.into_inner() {
             match q.as_rule() {
-                Rule::component_kind => component = self.ident(q),
-                Rule::pattern => pattern = self.ident(q),
+                Rule::component_kind => component = self.ident(&q),
+                Rule::pattern => pattern = self.ident(&q),
                 Rule::block => params = self.block(q),
                 _ => {}
             }
@@ -615,11 +611,12 @@ impl Cx {
         let mut range = None;
         for q in p.into_inner() {
             match q.as_rule() {
-                Rule::name => name = self.ident(q),
+                Rule::name => name = self.ident(&q),
                 Rule::string => title = self.string(q),
                 Rule::channel => channels.push(self.channel(q)),
                 Rule::plot_cases => {
-                    cases = Some(q.into_inner().filter(|r| r.as_rule() == Rule::name).map(|r| self.ident(r)).collect());
+                    cases =
+                        Some(q.into_inner().filter(|r| r.as_rule() == Rule::name).map(|r| self.ident(&r)).collect());
                 }
                 Rule::plot_range => {
                     let mut it = q.into_inner().filter(|r| r.as_rule() == Rule::quantity);
@@ -634,6 +631,11 @@ impl Cx {
         }
         PlotDecl { name, title, channels, cases, range, span }
     }
+}
+
+/// A quantity with no value (NaN) and no text, at `span`.
+fn empty_quantity(span: Span) -> Quantity {
+    Quantity { value: f64::NAN, text: String::new(), unit: None, span }
 }
 
 /// Maps a pest error to a diagnostic, with grammar rules named as a reader would name them.
@@ -718,6 +720,8 @@ fn is_identifier(s: &str) -> bool {
     s.starts_with(|c: char| c.is_ascii_alphabetic()) && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
 
+// One arm per grammar rule, no wildcard, so that a new rule has to be named here.
+#[allow(clippy::too_many_lines)]
 fn rule_phrase(r: Rule) -> &'static str {
     match r {
         Rule::EOI => "end of file",

@@ -114,7 +114,7 @@ fn dynamic_load(l: &ir::Load, flow: &Flow, model: LoadModel) -> ZipLoad {
     ZipLoad { power, current, admittance, kf: l.kf, scale: 1.0 }
 }
 
-fn wiring(e: crate::dae::BuildError) -> Diag {
+fn wiring(e: &crate::dae::BuildError) -> Diag {
     internal(&e.to_string())
 }
 
@@ -178,7 +178,7 @@ impl<'a> Build<'a> {
                 // Inputs 2(k−1), 2(k−1)+1 are neighbour k's voltage.
                 for part in 0..2 {
                     b.connect(buses[i], 2 * (k - 1) + part, VarRef { device: buses[j], local: part })
-                        .map_err(wiring)?;
+                        .map_err(|e| wiring(&e))?;
                 }
             }
         }
@@ -195,10 +195,10 @@ impl<'a> Build<'a> {
     /// bus's balance.
     fn attach(&mut self, id: DeviceId, i: usize) -> Result<(), Diag> {
         let [vr, vi] = self.voltage(i);
-        self.b.connect(id, 0, vr).map_err(wiring)?;
-        self.b.connect(id, 1, vi).map_err(wiring)?;
-        self.b.inject(id, 0, vr).map_err(wiring)?;
-        self.b.inject(id, 1, vi).map_err(wiring)
+        self.b.connect(id, 0, vr).map_err(|e| wiring(&e))?;
+        self.b.connect(id, 1, vi).map_err(|e| wiring(&e))?;
+        self.b.inject(id, 0, vr).map_err(|e| wiring(&e))?;
+        self.b.inject(id, 1, vi).map_err(|e| wiring(&e))
     }
 
     /// A frequency measurement at every bus whose frequency is recorded or read by a load.
@@ -220,8 +220,8 @@ impl<'a> Build<'a> {
             };
             let id = self.b.add(&bus.name, bus.span, Device::BusFrequency(meter));
             let [vr, vi] = self.voltage(i);
-            self.b.connect(id, 0, vr).map_err(wiring)?;
-            self.b.connect(id, 1, vi).map_err(wiring)?;
+            self.b.connect(id, 0, vr).map_err(|e| wiring(&e))?;
+            self.b.connect(id, 1, vi).map_err(|e| wiring(&e))?;
             self.init.push((id, vec![0.0, 0.0, self.grid.system.f0_hz]));
             self.meters[i] = Some(id);
         }
@@ -267,8 +267,8 @@ impl<'a> Build<'a> {
         let coi = Coi { weights: members.iter().map(|m| m.1).collect(), f0: self.grid.system.f0_hz };
         let id = self.b.add("coi", span, Device::Coi(coi));
         for (k, (_, _, machine)) in members.iter().enumerate() {
-            let dw = self.b.var(*machine, "dw").map_err(wiring)?;
-            self.b.connect(id, k, dw).map_err(wiring)?;
+            let dw = self.b.var(*machine, "dw").map_err(|e| wiring(&e))?;
+            self.b.connect(id, k, dw).map_err(|e| wiring(&e))?;
         }
         self.init.push((id, vec![self.grid.system.f0_hz]));
         Ok((id, members.iter().map(|m| m.0).collect()))

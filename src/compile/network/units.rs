@@ -69,8 +69,8 @@ impl Build<'_> {
         self.attach(machine, bus)?;
         let mut note = format!("{}: {}", generator.name, block.params.model);
         let governor = self.governor(generator, machine, m.pm0, case, &mut note)?;
-        let pm = self.b.var(governor, "Pm").map_err(wiring)?;
-        self.b.connect(machine, 2, pm).map_err(wiring)?;
+        let pm = self.b.var(governor, "Pm").map_err(|e| wiring(&e))?;
+        self.b.connect(machine, 2, pm).map_err(|e| wiring(&e))?;
         let field = match m.efd0 {
             Some(efd0) => Some(self.field(generator, machine, [efd0, vt0, ifd0], &mut note)?),
             None if generator.exciter.is_some() => return Err(exciter_without_field(generator, block)),
@@ -124,8 +124,8 @@ impl Build<'_> {
         let gov = governor(block, pm0, case, &generator.name)?;
         let id = self.b.add(&generator.name, gov.span, gov.device);
         self.init.push((id, gov.states.into_iter().chain(gov.algebraics).collect()));
-        let dw = self.b.var(machine, "dw").map_err(wiring)?;
-        self.b.connect(id, 0, dw).map_err(wiring)?;
+        let dw = self.b.var(machine, "dw").map_err(|e| wiring(&e))?;
+        self.b.connect(id, 0, dw).map_err(|e| wiring(&e))?;
         note.push_str(&format!(", {}", block.params.model));
         Ok(id)
     }
@@ -155,16 +155,16 @@ impl Build<'_> {
                 "ifd" => "XadIfd",
                 other => other,
             };
-            let var = self.b.var(machine, from).map_err(wiring)?;
-            self.b.connect(id, k, var).map_err(wiring)?;
+            let var = self.b.var(machine, from).map_err(|e| wiring(&e))?;
+            self.b.connect(id, k, var).map_err(|e| wiring(&e))?;
         }
         note.push_str(&format!(", {}", block.params.model));
         self.feed_field(machine, id)
     }
 
     fn feed_field(&mut self, machine: DeviceId, field: DeviceId) -> Result<DeviceId, Diag> {
-        let efd = self.b.var(field, "Efd").map_err(wiring)?;
-        self.b.connect(machine, 3, efd).map_err(wiring)?;
+        let efd = self.b.var(field, "Efd").map_err(|e| wiring(&e))?;
+        self.b.connect(machine, 3, efd).map_err(|e| wiring(&e))?;
         Ok(field)
     }
 }

@@ -192,7 +192,7 @@ impl Lowerer {
                 continue;
             }
             let owner = format!("`tolerance {kind}({})`", c.target.node);
-            let Some(t) = self.tolerance_values(params, st.channels[hits[0]].kind, &owner) else { continue };
+            let t = self.tolerance_values(params, st.channels[hits[0]].kind, &owner);
             for j in hits {
                 out[j] = t;
             }
@@ -200,7 +200,7 @@ impl Lowerer {
         out
     }
 
-    fn tolerance_values(&mut self, params: &[ast::Param], kind: ChannelKind, owner: &str) -> Option<Tolerance> {
+    fn tolerance_values(&mut self, params: &[ast::Param], kind: ChannelKind, owner: &str) -> Tolerance {
         let (dim, scale) = channel_dim(kind);
         let specs = [
             ParamSpec { name: "abs", aliases: &[], dim, bound: Bound::NonNegative, meaning: "absolute tolerance" },
@@ -214,7 +214,7 @@ impl Lowerer {
         ];
         let (vals, _) = self.block_written(params, &specs, None, owner);
         let d = Tolerance::default();
-        Some(Tolerance { abs: vals[0].map_or(d.abs, |v| v.v * scale), rel: vals[1].map_or(d.rel, |v| v.v) })
+        Tolerance { abs: vals[0].map_or(d.abs, |v| v.v * scale), rel: vals[1].map_or(d.rel, |v| v.v) }
     }
 }
 

@@ -4,7 +4,7 @@
 use super::expect;
 use super::{
     BASE_CASE, Bound, Branch, Bus, Case, Channel, ChannelKind, Config, Control, Conventions, Diag, Dim, Dispatch,
-    Element, Event, EventAction, Generator, Grid, HasSpan, Load, LoadModel, Lowerer, ModelBlock, Network, NetworkCase,
+    Element, Event, EventAction, Generator, Grid, Load, LoadModel, Lowerer, ModelBlock, Network, NetworkCase,
     ParamSpec, Setpoint, Shunt, Span, Spanned, Study, System, ast, catalog, did_you_mean, glob_match, names_list,
     sorted,
 };

@@ -2,8 +2,8 @@
 //! with their values, the metrics, plots and constraints.
 
 use super::{
-    Bound, Case, Constraint, Diag, Dim, HasSpan, IsolatedUnit, Lowerer, Metric, NamedMetric, ParamSpec, ParamTarget,
-    Span, Study, Sweep, SweepPlot, TraceMetric, Tune, UnitParam, Varied, ast, catalog, did_you_mean,
+    Bound, Case, Constraint, Diag, Dim, IsolatedUnit, Lowerer, Metric, NamedMetric, ParamSpec, ParamTarget, Span,
+    Study, Sweep, SweepPlot, TraceMetric, Tune, UnitParam, Varied, ast, catalog, did_you_mean,
 };
 
 /// What a block may contain, for messages and checks.
@@ -527,11 +527,10 @@ fn case_names(st: &Study) -> String {
 /// The unit family of a metric's value (for the bound of a constraint).
 fn metric_dim(m: &Metric) -> Dim {
     match m {
-        Metric::MinDamping | Metric::Trace { kind: TraceMetric::RelativeOvershoot, .. } => Dim::PerUnit,
         Metric::MaxReal => Dim::InverseTime,
         Metric::LeastDampedFrequency => Dim::Frequency,
         Metric::Trace { kind: TraceMetric::SettlingTime, .. } => Dim::Time,
-        Metric::Trace { kind: TraceMetric::Itae, .. } => Dim::PerUnit,
-        Metric::Trace { .. } => Dim::PerUnit,
+        // The damping ratio, and the other trace metrics (relative overshoot and ITAE included).
+        Metric::MinDamping | Metric::Trace { .. } => Dim::PerUnit,
     }
 }
