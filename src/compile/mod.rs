@@ -16,7 +16,7 @@ use crate::models::Device;
 use crate::models::fixed_power::FixedPower;
 use crate::models::isolated_rotor::{self, IsolatedRotor};
 use crate::models::registry;
-use crate::models::spec::{Build, Conventions, GovernorStart, InitError, ModelSpec};
+use crate::models::spec::{Build, Conventions, GovernorStart, InitError, ModelSpec, Values};
 use crate::solver::{Action, Options, Scheduled};
 
 /// A case ready to integrate.
@@ -106,14 +106,13 @@ fn compile_isolated(study: &ir::Study, case: &ir::Case, unit: &ir::IsolatedUnit)
         Some(g) => governor(g, pm0, case, &name)?,
         None => Governor {
             device: Device::FixedPower(FixedPower { p0: pm0, field: false }),
-            states: Vec::new(),
-            algebraics: vec![pm0],
+            own: vec![pm0],
             span: unit.generator.span,
             note: format!("{name}: no governor, constant mechanical power"),
         },
     };
-    let (gov_device, gov_states, has_governor, gov_span) =
-        (gov.device, gov.states, unit.generator.governor.is_some(), gov.span);
+    let (gov_device, gov_own, has_governor, gov_span) =
+        (gov.device, gov.own, unit.generator.governor.is_some(), gov.span);
     let gov_id = b.add(&name, gov_span, gov_device);
     let pm = b.var(gov_id, "Pm").map_err(|e| internal(&e.to_string()))?;
     b.connect(rotor_id, 0, pm).map_err(|e| internal(&e.to_string()))?;
@@ -132,7 +131,7 @@ fn compile_isolated(study: &ir::Study, case: &ir::Case, unit: &ir::IsolatedUnit)
         flow: spec.and_then(|s| s.channel("flow")),
     };
     let mut z0 = vec![0.0; dae.len()];
-    for (k, v) in gov_states.iter().chain(&gov.algebraics).enumerate() {
+    for (k, v) in gov_own.iter().enumerate() {
         let i = dae.index(crate::dae::VarRef { device: gov_id, local: k }).ok_or_else(|| internal("state"))?;
         z0[i] = *v;
     }
@@ -152,10 +151,8 @@ fn compile_isolated(study: &ir::Study, case: &ir::Case, unit: &ir::IsolatedUnit)
 /// A governor device with its initial values.
 pub(super) struct Governor {
     pub device: Device,
-    /// Initial states, in the model's order.
-    pub states: Vec<f64>,
-    /// Initial algebraic values, in the model's order.
-    pub algebraics: Vec<f64>,
+    /// Initial values of its states, then its algebraics, in the model's order.
+    pub own: Vec<f64>,
     pub span: crate::source::Span,
     /// What the run uses, in words (printed by `run` and `eig`).
     pub note: String,
@@ -167,16 +164,15 @@ pub(super) fn governor(g: &ir::ModelBlock, pm0: f64, case: &ir::Case, name: &str
     let Build::Governor(build) = spec.build else {
         return Err(internal(&format!("{} is not a governor", spec.name)));
     };
-    let started = build(&block_values(g), GovernorStart { pm0 }).map_err(|e| governor_init_error(e, pm0, case, g))?;
+    let started = with_values(g, |values| build(values, GovernorStart { pm0 }))
+        .map_err(|e| governor_init_error(e, pm0, case, g))?;
     let (device, own) = own_values(started.device, started.own, spec.name)?;
-    let n = device.states().len();
-    Ok(Governor {
-        states: own[..n].to_vec(),
-        algebraics: own[n..].to_vec(),
-        device,
-        span: g.span,
-        note: format!("{name}: {}{}", spec.name, started.note),
-    })
+    let note = if started.note.is_empty() {
+        format!("{name}: {}", spec.name)
+    } else {
+        format!("{name}: {}, {}", spec.name, started.note)
+    };
+    Ok(Governor { own, device, span: g.span, note })
 }
 
 /// The declaration of a block's model.
@@ -184,9 +180,20 @@ pub(super) fn declaration(g: &ir::ModelBlock) -> Result<&'static ModelSpec, Diag
     registry::by_name(g.params.model).ok_or_else(|| internal(&format!("no declaration for model {}", g.params.model)))
 }
 
-/// A block's values in declaration order (`None` for an optional parameter not written).
-pub(super) fn block_values(g: &ir::ModelBlock) -> Vec<Option<f64>> {
-    g.params.values.iter().map(|v| v.map(|v| v.v)).collect()
+/// Calls `f` with a block's values in declaration order (`None` for an optional parameter not
+/// written), on the stack: sweeps compile a case thousands of times.
+pub(super) fn with_values<R>(g: &ir::ModelBlock, f: impl FnOnce(Values<'_>) -> R) -> R {
+    const ON_STACK: usize = 32;
+    let values = &g.params.values;
+    if values.len() > ON_STACK {
+        let owned: Vec<Option<f64>> = values.iter().map(|v| v.map(|v| v.v)).collect();
+        return f(&owned);
+    }
+    let mut buf = [None; ON_STACK];
+    for (slot, v) in buf.iter_mut().zip(values) {
+        *slot = v.map(|v| v.v);
+    }
+    f(&buf[..values.len()])
 }
 
 /// A device with one initial value per own variable, or an internal error.

@@ -79,7 +79,7 @@ fn build(values: Values<'_>, at: GovernorStart) -> Result<Started, InitError> {
         p0: at.pm0,
         du: 0.0,
     };
-    let note = format!(", {}", gov.describe());
+    let note = gov.describe();
     Ok(Started { device: Device::HydroLinear(gov), own: vec![0.0, 0.0, 0.0, at.pm0, at.pm0], note })
 }
 

@@ -220,7 +220,8 @@ pub struct Started {
     pub device: Device,
     /// Initial values of its states, then its algebraics.
     pub own: Vec<f64>,
-    /// What the run uses beyond the model's name (a form), for run reports; empty if nothing.
+    /// What the run uses beyond the model's name (a form: `PI + servo lag …`), for run
+    /// reports; empty if nothing.
     pub note: String,
 }
 

@@ -3,7 +3,7 @@
 //! power flow (models.md §0.4 steps 2–3).
 
 use super::{Build, wiring};
-use crate::compile::{block_values, conventions, declaration, governor, internal, own_values, parameter_error};
+use crate::compile::{conventions, declaration, governor, internal, own_values, parameter_error, with_values};
 use crate::dae::DeviceId;
 use crate::diagnostic::Diag;
 use crate::ir::{self, catalog};
@@ -100,7 +100,7 @@ impl Build<'_> {
             wb: self.wb,
             conventions: conventions(self.conventions),
         };
-        let m = build(&block_values(block), at).map_err(|e| parameter_error(e, block))?;
+        let m = with_values(block, |values| build(values, at)).map_err(|e| parameter_error(e, block))?;
         let (device, own) = own_values(m.started.device, m.started.own, model.name)?;
         Ok(Machine { device, own, pm0: m.pm0, efd0: m.efd0, inertia: m.inertia, connected: m.connected })
     }
@@ -123,7 +123,7 @@ impl Build<'_> {
         };
         let gov = governor(block, pm0, case, &generator.name)?;
         let id = self.b.add(&generator.name, gov.span, gov.device);
-        self.init.push((id, gov.states.into_iter().chain(gov.algebraics).collect()));
+        self.init.push((id, gov.own));
         let dw = self.b.var(machine, "dw").map_err(|e| wiring(&e))?;
         self.b.connect(id, 0, dw).map_err(|e| wiring(&e))?;
         note.push_str(&format!(", {}", block.params.model));
@@ -181,7 +181,7 @@ fn exciter(
         return Err(internal(&format!("{} is not an exciter", model.name)));
     };
     let at = ExciterStart { efd0, vt0, ifd0, conventions: crate::compile::conventions(conventions) };
-    let started = build(&block_values(block), at).map_err(|e| match e {
+    let started = with_values(block, |values| build(values, at)).map_err(|e| match e {
         InitError::OutsideLimits { param, reason } => exciter_init_error(&reason, param, efd0, block),
         other => parameter_error(other, block),
     })?;
