@@ -372,15 +372,20 @@ mod tests {
     use crate::models::isolated_rotor::IsolatedRotor;
     use crate::source::{FileId, Span};
 
-    #[test]
-    fn wires_and_orders_states_before_algebraics() {
+    /// A rotor (TM 2 s, KD 1, load 0.8) on a constant mechanical power of 0.7.
+    fn rotor_on_constant_power() -> Dae {
         let span = Span::new(FileId(0), 0, 0);
         let mut b = DaeBuilder::new();
         let pm = b.add("G", span, Device::FixedPower(FixedPower { p0: 0.7, field: false }));
         let rotor = b.add("G", span, Device::IsolatedRotor(IsolatedRotor { tm: 2.0, kd: 1.0, pl: 0.8 }));
         let pm_var = b.var(pm, "Pm").expect("Pm exists");
         b.connect(rotor, 0, pm_var).expect("input 0 exists");
-        let mut dae = b.build().expect("connected");
+        b.build().expect("connected")
+    }
+
+    #[test]
+    fn wires_and_orders_states_before_algebraics() {
+        let mut dae = rotor_on_constant_power();
         assert_eq!(dae.names, ["G.rotor.dw", "G.constant power.Pm"]);
         let z = [0.0, 0.7];
         let mut out = [0.0; 2];
@@ -397,13 +402,7 @@ mod tests {
 
     #[test]
     fn names_rows_and_structure() {
-        let span = Span::new(FileId(0), 0, 0);
-        let mut b = DaeBuilder::new();
-        let pm = b.add("G", span, Device::FixedPower(FixedPower { p0: 0.7, field: false }));
-        let rotor = b.add("G", span, Device::IsolatedRotor(IsolatedRotor { tm: 2.0, kd: 1.0, pl: 0.8 }));
-        let pm_var = b.var(pm, "Pm").expect("Pm exists");
-        b.connect(rotor, 0, pm_var).expect("input 0 exists");
-        let dae = b.build().expect("connected");
+        let dae = rotor_on_constant_power();
         assert_eq!((dae.local_name(0), dae.local_name(1)), ("dw", "Pm"));
         assert_eq!(dae.row_sources(0), [1]);
         assert_eq!(dae.row_sources(1), [0]);
