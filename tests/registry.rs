@@ -147,6 +147,9 @@ fn each_model_is_named_in_at_most_one_other_source_file() {
             .collect();
         report.insert(m.name, elsewhere);
     }
+    for (model, files) in &report {
+        eprintln!("{model}: {}", if files.is_empty() { "-".to_string() } else { files.join(", ") });
+    }
     let over: Vec<_> = report.iter().filter(|(_, files)| files.len() > 1).collect();
     assert!(over.is_empty(), "models named in more than one other source file: {over:#?}");
 }
