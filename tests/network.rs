@@ -140,3 +140,62 @@ fn a_load_bus_islanded_without_a_source_is_de_energised_and_the_rest_settles_on_
     let dpe = 2.0 * (last("pe(G1)") - first("pe(G1)")) + (last("pe(G2)") - first("pe(G2)"));
     assert!((dpe + 0.2).abs() < 5e-4, "ΔPe = {dpe} pu on 100 MVA");
 }
+
+/// The fault study with its text edited: `(from, to)` replacements in order.
+fn fault_variant(edits: &[(&str, &str)]) -> freqstudy::ir::Ir {
+    let mut t = std::fs::read_to_string("tests/network/fault_kpf.study").expect("test data");
+    for (from, to) in edits {
+        assert!(t.contains(from), "test data lacks `{from}`");
+        t = t.replacen(from, to, 1);
+    }
+    ir_of(&t)
+}
+
+/// `(t, [speed, V(B3), V(B4), Pe])` of the fault study.
+fn fault_run(ir: &freqstudy::ir::Ir) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let st = &ir.studies[0];
+    let c = compile::compile(st, &st.cases[0]).expect("compiles");
+    let mut dae = c.dae;
+    let out = solver::simulate(&mut dae, &c.z0, &c.schedule, &c.channels, c.options).expect("simulates");
+    (out.trace.t.clone(), (0..4).map(|j| out.trace.column(j)).collect())
+}
+
+#[test]
+fn a_bolted_fault_with_frequency_dependent_loads_is_cleared_and_the_network_recovers() {
+    // The case that used to fail at the fault ("no operating point exists with the states
+    // held"): with kpf loads, bolted or through 0.5 pu, and without kpf.
+    for edits in [
+        vec![],
+        vec![("at 1 s fault bus B3\n", "at 1 s fault bus B3 { r 0 pu  x 0.5 pu }\n")],
+        vec![("kpf 1.5 }", "}"), ("kpf 1.5 }", "}")],
+    ] {
+        let (t, ch) = fault_run(&fault_variant(&edits));
+        let at = |s: f64| t.iter().rposition(|&x| x <= s + 1e-12).expect("time in the run");
+        let (v3, v4) = (&ch[1], &ch[2]);
+        assert!((v3[at(0.5)] - v3[0]).abs() < 1e-9, "{edits:?}: at rest before the fault");
+        let during = v3[at(1.05)];
+        let after = v3[at(4.9)];
+        eprintln!("{edits:?}: V(B3) before {:.4}, during {during:.4}, at 4.9 s {after:.4}", v3[0]);
+        assert!(during < 0.8 * v3[0], "{edits:?}: the fault pulls B3 down ({during})");
+        assert!(after > 0.9, "{edits:?}: B3 recovers after the clearing ({after})");
+        assert!(v4[at(1.05)] < v4[0], "{edits:?}: the radial bus beyond follows");
+        assert!(ch.iter().all(|c| c.iter().all(|x| x.is_finite())));
+    }
+}
+
+#[test]
+fn the_fault_run_converges_in_the_step() {
+    let (t10, c10) = fault_run(&fault_variant(&[("step 5 ms", "step 10 ms")]));
+    let (t5, c5) = fault_run(&fault_variant(&[]));
+    // Compare at the 10 ms output times away from the events (a trace has two rows at an event).
+    let mut worst: f64 = 0.0;
+    for (i, &t) in t10.iter().enumerate() {
+        if (t - 1.0).abs() < 0.02 || (t - 1.1).abs() < 0.02 {
+            continue;
+        }
+        let Some(j) = t5.iter().position(|&x| (x - t).abs() < 1e-9) else { continue };
+        worst = worst.max((c10[0][i] - c5[0][j]).abs());
+    }
+    eprintln!("speed, 10 ms against 5 ms: {worst:e} pu");
+    assert!(worst < 2e-5, "speed moves by {worst:e} pu when the step halves");
+}

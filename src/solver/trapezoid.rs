@@ -645,8 +645,16 @@ impl<'a> Run<'a> {
             fresh = true;
         }
         let mut prev = f64::INFINITY;
+        let mut last_residual = f64::NAN;
         for _ in 0..self.opts.max_iter {
             let norm = self.step_residual(h);
+            if !norm.is_finite() && h == 0.0 && last_residual.is_finite() {
+                // The full Newton of the re-solve ran off from a finite start: no solution
+                // near, as when every source is gone (not an overflow of the model itself).
+                let row = argmax_abs(&self.res).0;
+                self.factored_h = None;
+                return Err(self.fault(h, FailureKind::NewtonDiverged { residual: last_residual }, Some(row)));
+            }
             if !norm.is_finite() {
                 // A non-finite residual, or a finite one beyond f64 once divided by its tolerance.
                 let row = self.res.iter().position(|r| !r.is_finite()).unwrap_or(argmax_abs(&self.res).0);
@@ -655,18 +663,38 @@ impl<'a> Run<'a> {
             if norm <= 1.0 {
                 return Ok(());
             }
-            if norm > 0.1 * prev && !fresh {
-                // Slow contraction: the Jacobian is stale.
-                self.factor(h)?;
+            if (norm > 0.1 * prev || h == 0.0) && !fresh {
+                // Slow contraction: the Jacobian is stale. The re-solve after an event (h = 0)
+                // may start far from its solution (a fault moves every voltage): it is a full
+                // Newton, the Jacobian refreshed at every iterate (docs/solver.md).
+                if let Err(e) = self.factor(h) {
+                    // Driven to where a derivative does not exist (every voltage to 0 when no
+                    // source is left): the re-solve has no solution, not a model overflow.
+                    return Err(match e.kind {
+                        FailureKind::NotFinite if h == 0.0 && last_residual.is_finite() => {
+                            Fault { kind: FailureKind::NewtonDiverged { residual: last_residual }, ..e }
+                        }
+                        _ => e,
+                    });
+                }
                 fresh = true;
             }
             prev = norm;
+            if h == 0.0 {
+                last_residual = argmax_abs(&self.res).1;
+            }
             self.dz.copy_from_slice(&self.res);
             self.lu.solve(&mut self.dz).map_err(|_| self.fault(h, FailureKind::Singular, None))?;
             for (z, d) in self.z.iter_mut().zip(&self.dz) {
                 *z -= d;
             }
             self.stats.iterations += 1;
+            if h == 0.0 {
+                fresh = false;
+                // States are held exactly: the factors' round-off must not move them (near a
+                // faulted bus the algebraic block is badly scaled and would, by 1e-13).
+                self.z[..self.nx].copy_from_slice(&self.zn[..self.nx]);
+            }
         }
         self.step_residual(h);
         let (row, residual) = argmax_abs(&self.res);
