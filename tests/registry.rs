@@ -5,7 +5,7 @@
 //! literal that is exactly the name (`"genrou"`, `"IEEEG1"`), the module path (`genrou::`) or
 //! the type (`Genrou`, `GenrouParams`) does.
 
-use freqstudy::models::MODELS;
+use freqstudy::models::{DEVICES, MODELS};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -161,4 +161,54 @@ fn the_scan_sees_code_and_skips_comments_and_tests() {
     assert!(toks.contains(&Token::Str("hygov".into())));
     assert!(!toks.contains(&Token::Ident("Hygov".into())));
     assert!(!toks.iter().any(|t| *t == Token::Ident("hygov".into())));
+}
+
+/// Code text of every source file outside test modules, comments dropped: `(path, text)`.
+fn code_texts(root: &Path) -> Vec<(String, String)> {
+    let mut files = Vec::new();
+    sources(&root.join("src"), &mut files);
+    files
+        .iter()
+        .map(|p| {
+            let rel = p.strip_prefix(root).expect("inside the crate").display().to_string();
+            let text = without_tests(&std::fs::read_to_string(p).expect("readable"));
+            let code: Vec<&str> = text.lines().map(|l| l.split("//").next().unwrap_or("")).collect();
+            (rel, code.join("\n"))
+        })
+        .collect()
+}
+
+/// `word` in `text` with no identifier character on either side.
+fn has_word(text: &str, word: &str) -> bool {
+    let ident = |c: char| c.is_alphanumeric() || c == '_';
+    text.match_indices(word).any(|(at, _)| {
+        let before = text[..at].chars().next_back().is_none_or(|c| !ident(c));
+        let after = text[at + word.len()..].chars().next().is_none_or(|c| !ident(c) || word.ends_with("::"));
+        before && after
+    })
+}
+
+#[test]
+fn each_device_the_compile_stage_adds_is_built_in_one_other_file() {
+    // The devices without a declaration (buses, loads, meters, constants, the isolated rotor):
+    // their module path (`zip_load::`) or type (`ZipLoad`) in at most one file besides their
+    // own and the registry — the compile-stage file that builds them.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let texts = code_texts(root);
+    let mut over = Vec::new();
+    for (module, ty) in DEVICES.iter().filter(|(m, _)| MODELS.iter().all(|s| s.name != *m)) {
+        let own = format!("src/models/{module}.rs");
+        let path = format!("{module}::");
+        let elsewhere: Vec<&str> = texts
+            .iter()
+            .filter(|(rel, _)| *rel != own && rel != "src/models/mod.rs")
+            .filter(|(_, code)| has_word(code, &path) || has_word(code, ty))
+            .map(|(rel, _)| rel.as_str())
+            .collect();
+        eprintln!("{module} ({ty}): {}", if elsewhere.is_empty() { "-".to_string() } else { elsewhere.join(", ") });
+        if elsewhere.len() > 1 {
+            over.push((module, elsewhere));
+        }
+    }
+    assert!(over.is_empty(), "devices named in more than one other source file: {over:#?}");
 }

@@ -105,7 +105,7 @@ fn compile_isolated(study: &ir::Study, case: &ir::Case, unit: &ir::IsolatedUnit)
     let gov = match &unit.generator.governor {
         Some(g) => governor(g, pm0, case, &name)?,
         None => Governor {
-            device: Device::FixedPower(FixedPower { p0: pm0, field: false }),
+            device: constant(pm0, false),
             own: vec![pm0],
             span: unit.generator.span,
             note: format!("{name}: no governor, constant mechanical power"),
@@ -173,6 +173,12 @@ pub(super) fn governor(g: &ir::ModelBlock, pm0: f64, case: &ir::Case, name: &str
         format!("{name}: {}, {}", spec.name, started.note)
     };
     Ok(Governor { own, device, span: g.span, note })
+}
+
+/// A constant mechanical power (`field` false) or field voltage (`field` true): the device of
+/// a unit without governor or exciter.
+pub(super) fn constant(value: f64, field: bool) -> Device {
+    Device::FixedPower(FixedPower { p0: value, field })
 }
 
 /// The declaration of a block's model.

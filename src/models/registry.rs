@@ -5,7 +5,7 @@
 //! module and writes the [`Device`] enum, its dispatch and [`MODELS`].
 
 use super::spec::{self, ModelSpec};
-pub use super::{Device, MODELS};
+pub use super::{DEVICES, Device, MODELS};
 
 /// See the module docs; `$d` is a `$` for the dispatch macro it defines.
 macro_rules! registry {
@@ -29,6 +29,9 @@ macro_rules! registry {
         }
         #[allow(unused_imports)]
         pub(crate) use dispatch;
+
+        /// Every device's module and type, in registry order (`("bus", "BusNode")`).
+        pub const DEVICES: &[(&str, &str)] = &[ $( $(#[cfg($cfg)])? (stringify!($module), stringify!($ty)), )* ];
 
         /// The models a study may name, in registry order.
         pub const MODELS: &[&$crate::models::spec::ModelSpec] = &[ $( $( &$module::$spec, )? )* ];

@@ -24,7 +24,7 @@ pub struct ZipLoad {
     /// Constant admittance `(yp, yq)` at 1 pu.
     pub admittance: (f64, f64),
     /// Frequency sensitivity `(kpf, kqf)`; with a nonzero one the load takes a third input,
-    /// the bus frequency deviation Δf (pu).
+    /// the frequency deviation Δf at its bus (pu).
     pub kf: (f64, f64),
     /// Multiplies every part: 1 at the start, changed by load steps, 0 when tripped.
     pub scale: f64,
@@ -34,7 +34,7 @@ pub struct ZipLoad {
 pub const SCALE: usize = 0;
 
 impl ZipLoad {
-    /// True when the load reads the bus frequency.
+    /// True when the load reads the frequency at its bus.
     pub fn frequency_dependent(&self) -> bool {
         self.kf != (0.0, 0.0)
     }

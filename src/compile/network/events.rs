@@ -4,12 +4,11 @@
 //! copy of the topology; each one becomes the new values of the admittance entries it changes,
 //! so the solver only ever sets numbers and the Jacobian pattern never changes.
 
+use super::switch::{BUS_ENERGISED, LOAD_SCALE, METER_ENERGISED, admittance};
 use super::{Layout, admittance_rows};
 use crate::compile::{Hazard, internal};
 use crate::diagnostic::Diag;
 use crate::ir::{self, Element, EventAction, Grid};
-use crate::models::bus::{self, BusNode};
-use crate::models::{bus_frequency, zip_load};
 use crate::network::{Topology, islands};
 use crate::solver::{Action, Scheduled};
 use num_complex::Complex64;
@@ -83,7 +82,7 @@ impl Replay<'_> {
                 (trip_generator(*g, layout)?, format!("trip generator {}", self.gens[*g].name))
             }
             EventAction::Trip(Element::Load(i)) => {
-                let action = Action::Set { device: layout.loads[*i].0, param: zip_load::SCALE, value: 0.0 };
+                let action = Action::Set { device: layout.loads[*i].0, param: LOAD_SCALE, value: 0.0 };
                 (vec![action], format!("trip load {}", net.loads[*i].name))
             }
             EventAction::LoadStep { load: Some(i), delta } => {
@@ -154,13 +153,13 @@ fn de_energise(
     }
     let mut lost = Vec::new();
     for &b in &new {
-        actions.push(Action::Set { device: layout.buses[b].0, param: bus::ENERGISED, value: 0.0 });
+        actions.push(Action::Set { device: layout.buses[b].0, param: BUS_ENERGISED, value: 0.0 });
         if let Some(meter) = layout.meters[b] {
-            actions.push(Action::Set { device: meter.0, param: bus_frequency::ENERGISED, value: 0.0 });
+            actions.push(Action::Set { device: meter.0, param: METER_ENERGISED, value: 0.0 });
         }
     }
     for (i, l) in net.loads.iter().enumerate().filter(|(_, l)| new.contains(&l.bus)) {
-        actions.push(Action::Set { device: layout.loads[i].0, param: zip_load::SCALE, value: 0.0 });
+        actions.push(Action::Set { device: layout.loads[i].0, param: LOAD_SCALE, value: 0.0 });
         lost.push(l.name.as_str());
     }
     let names: Vec<&str> = new.iter().map(|&b| net.buses[b].name.as_str()).collect();
@@ -183,8 +182,8 @@ fn network_change(y: &mut [Vec<Complex64>], top: &Topology, layout: &Layout, gri
         for (k, (a, b)) in old.iter().zip(new).enumerate() {
             if a != b {
                 let device = layout.buses[i].0;
-                actions.push(Action::Set { device, param: BusNode::param(k), value: b.re });
-                actions.push(Action::Set { device, param: BusNode::param(k) + 1, value: b.im });
+                actions.push(Action::Set { device, param: admittance(k), value: b.re });
+                actions.push(Action::Set { device, param: admittance(k) + 1, value: b.im });
             }
         }
     }
@@ -213,5 +212,5 @@ fn load_step(i: usize, delta: f64, layout: &Layout, e: &ir::Event) -> Result<Vec
             .label(e.span, "this step")
             .help("a load step scales the load's components; give the load some active power, or step another load"));
     }
-    Ok(vec![Action::Add { device: layout.loads[i].0, param: zip_load::SCALE, delta: delta / p }])
+    Ok(vec![Action::Add { device: layout.loads[i].0, param: LOAD_SCALE, delta: delta / p }])
 }

@@ -52,6 +52,25 @@ struct Layout {
     coi: Option<(DeviceId, Vec<usize>)>,
 }
 
+/// The parameters the event schedule (`events.rs`) changes on the devices built here: the one
+/// place that knows them.
+mod switch {
+    use crate::models::{bus, bus_frequency, zip_load};
+
+    /// A bus node's energised flag.
+    pub const BUS_ENERGISED: usize = bus::ENERGISED;
+    /// A frequency meter's energised flag.
+    pub const METER_ENERGISED: usize = bus_frequency::ENERGISED;
+    /// A load's scale (0 disconnects it; a step adds `ΔP/P0`).
+    pub const LOAD_SCALE: usize = zip_load::SCALE;
+
+    /// The parameter of entry `k` (0: the bus itself) of a bus node's admittance row, real
+    /// part; the imaginary part follows it.
+    pub fn admittance(k: usize) -> usize {
+        bus::BusNode::param(k)
+    }
+}
+
 /// Compiles a network case.
 pub fn compile_network(study: &ir::Study, case: &ir::Case, net: &ir::NetworkCase) -> Result<Compiled, Diag> {
     let grid = &*net.grid;

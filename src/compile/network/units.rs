@@ -3,12 +3,13 @@
 //! power flow (models.md §0.4 steps 2–3).
 
 use super::{Build, wiring};
-use crate::compile::{conventions, declaration, governor, internal, own_values, parameter_error, with_values};
+use crate::compile::{
+    constant, conventions, declaration, governor, internal, own_values, parameter_error, with_values,
+};
 use crate::dae::DeviceId;
 use crate::diagnostic::Diag;
 use crate::ir::{self, catalog};
 use crate::models::Device;
-use crate::models::fixed_power::FixedPower;
 use crate::models::spec::{self, ExciterStart, InitError, MachineStart};
 use crate::network::powerflow::Flow;
 use num_complex::Complex64;
@@ -115,8 +116,7 @@ impl Build<'_> {
         note: &mut String,
     ) -> Result<DeviceId, Diag> {
         let Some(block) = &generator.governor else {
-            let id =
-                self.b.add(&generator.name, generator.span, Device::FixedPower(FixedPower { p0: pm0, field: false }));
+            let id = self.b.add(&generator.name, generator.span, constant(pm0, false));
             self.init.push((id, vec![pm0]));
             note.push_str(", constant mechanical power");
             return Ok(id);
@@ -141,7 +141,7 @@ impl Build<'_> {
     ) -> Result<DeviceId, Diag> {
         let Some(block) = &generator.exciter else {
             note.push_str(", constant field voltage");
-            let device = Device::FixedPower(FixedPower { p0: start[0], field: true });
+            let device = constant(start[0], true);
             let id = self.b.add(&generator.name, generator.span, device);
             self.init.push((id, vec![start[0]]));
             return self.feed_field(machine, id);
