@@ -218,18 +218,11 @@ impl Model for Gast {
     }
 
     fn set(&mut self, param: usize, value: f64) -> bool {
-        match param {
-            PREF => self.pref = value,
-            _ => return self.p.set(param, value),
-        }
-        true
+        self.p.set_or_reference(param, value, &mut self.pref)
     }
 
     fn get(&self, param: usize) -> Option<f64> {
-        match param {
-            PREF => Some(self.pref),
-            _ => self.p.get(param),
-        }
+        self.p.get_or_reference(param, self.pref)
     }
 }
 

@@ -239,20 +239,11 @@ impl Model for Hygov {
     }
 
     fn set(&mut self, param: usize, value: f64) -> bool {
-        match param {
-            NREF => {
-                self.nref = value;
-                true
-            }
-            _ => self.p.set(param, value),
-        }
+        self.p.set_or_reference(param, value, &mut self.nref)
     }
 
     fn get(&self, param: usize) -> Option<f64> {
-        match param {
-            NREF => Some(self.nref),
-            _ => self.p.get(param),
-        }
+        self.p.get_or_reference(param, self.nref)
     }
 }
 

@@ -180,18 +180,11 @@ impl Model for Ieeeg2 {
     }
 
     fn set(&mut self, param: usize, value: f64) -> bool {
-        match param {
-            P0 => self.p0 = value,
-            _ => return self.p.set(param, value),
-        }
-        true
+        self.p.set_or_reference(param, value, &mut self.p0)
     }
 
     fn get(&self, param: usize) -> Option<f64> {
-        match param {
-            P0 => Some(self.p0),
-            _ => self.p.get(param),
-        }
+        self.p.get_or_reference(param, self.p0)
     }
 }
 

@@ -48,11 +48,6 @@ pub fn by_name(name: &str) -> Option<&'static ModelSpec> {
     MODELS.iter().copied().find(|m| m.name == name)
 }
 
-/// The model a DYR record names (case-insensitive, as PSS/E reads them).
-pub fn by_dyr(record: &str) -> Option<&'static ModelSpec> {
-    MODELS.iter().copied().find(|m| m.dyr.iter().any(|d| d.eq_ignore_ascii_case(record)))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

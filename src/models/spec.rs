@@ -293,11 +293,6 @@ pub struct ModelSpec {
 }
 
 impl ModelSpec {
-    /// Index of the parameter called `name` (canonical or alias).
-    pub fn index(&self, name: &str) -> Option<usize> {
-        self.params.iter().position(|p| p.is_called(name))
-    }
-
     /// True when the block may leave `name` out.
     pub fn is_optional(&self, name: &str) -> bool {
         self.optional.contains(&name) || self.one_of.is_some_and(|o| o.params.contains(&name))
@@ -507,6 +502,20 @@ macro_rules! params {
             /// Parameter `i` (declaration order).
             pub fn get(&self, i: usize) -> Option<f64> {
                 self.to_array().get(i).copied()
+            }
+
+            /// Parameter `i`, or at `COUNT` the model's reference (`nref`, `P_ref`, `V_ref`).
+            pub fn get_or_reference(&self, i: usize, reference: f64) -> Option<f64> {
+                if i == Self::COUNT { Some(reference) } else { self.get(i) }
+            }
+
+            /// Sets parameter `i`, or at `COUNT` the model's reference; false when there is none.
+            pub fn set_or_reference(&mut self, i: usize, value: f64, reference: &mut f64) -> bool {
+                if i == Self::COUNT {
+                    *reference = value;
+                    return true;
+                }
+                self.set(i, value)
             }
 
             /// Sets parameter `i`; false when there is none.
