@@ -9,6 +9,7 @@ pub mod builtins;
 pub mod catalog;
 mod lower;
 pub mod units;
+mod vary;
 
 use crate::source::Span;
 use serde::Serialize;
@@ -638,6 +639,50 @@ pub enum ParamTarget {
     },
     /// A parameter of the isolated unit.
     Unit(UnitParam),
+    /// A parameter of one model block of network generators, each set to the same value
+    /// (`vary CHRF_*.governor.r`).
+    Model {
+        /// Which block.
+        slot: ModelSlot,
+        /// Each generator varied (index into the case's generators) with the parameter's
+        /// catalogue index in its model.
+        members: Vec<(usize, usize)>,
+    },
+    /// The frequency sensitivity of every load of the network: of P (`loads.kpf`) or of Q
+    /// (`loads.kqf`, when `reactive`).
+    LoadSensitivity {
+        /// Of Q rather than of P.
+        reactive: bool,
+    },
+    /// A setting of a load-shedding relay of the network.
+    Relay {
+        /// Relay index into the network's relays.
+        relay: usize,
+        /// Which setting.
+        setting: RelaySetting,
+    },
+}
+
+/// The model blocks of a generator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum ModelSlot {
+    /// `machine MODEL { … }`
+    Machine,
+    /// `exciter MODEL { … }`
+    Exciter,
+    /// `governor MODEL { … }`
+    Governor,
+}
+
+impl ModelSlot {
+    /// Spelling in the language.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            ModelSlot::Machine => "machine",
+            ModelSlot::Exciter => "exciter",
+            ModelSlot::Governor => "governor",
+        }
+    }
 }
 
 /// `vary PATH …`, resolved.

@@ -166,6 +166,20 @@ fn order(a: &(f64, f64), b: &(f64, f64)) -> std::cmp::Ordering {
     if (a.0 - b.0).abs() <= 1e-12 * (1.0 + a.0.abs()) { b.1.total_cmp(&a.1) } else { b.0.total_cmp(&a.0) }
 }
 
+/// Eigenvalues within this distance of the origin, 1/s, are no mode of a frequency study:
+/// shifting every angle of a network by the same amount changes nothing, so the state matrix
+/// of a network without an infinite bus has an exact zero eigenvalue (the angle reference),
+/// which comes out of the eigen solver as round-off (1.4e-8 on `tests/network/ufls.study`),
+/// and an infinite bus's held angle and speed add two more. A time constant of 10⁶ s (11
+/// days) is far beyond any model's; the system metrics of sweeps and tunes leave these out
+/// (docs/metrics.md, "Eigenvalue metrics").
+pub const ORIGIN: f64 = 1e-6;
+
+/// The eigenvalues that are modes of the dynamics: those at the origin ([`ORIGIN`]) left out.
+pub fn dynamic_modes(eigenvalues: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    eigenvalues.iter().copied().filter(|(re, im)| re.hypot(*im) > ORIGIN).collect()
+}
+
 /// The smallest damping ratio over all modes (1 when every mode is real and stable; negative
 /// when any mode is unstable). NaN for a system without states.
 pub fn min_damping(eigenvalues: &[(f64, f64)]) -> f64 {
@@ -204,6 +218,22 @@ mod tests {
         assert!((m[0].time_constant - 1.0 / 0.6).abs() < 1e-12);
         assert!((m[0].participation.iter().sum::<f64>() - 1.0).abs() < 1e-12);
         assert!((min_damping(&eigenvalues(&a).expect("eigen")) - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_zero_of_an_angle_reference_is_no_dynamic_mode() {
+        // Two rotors swinging against each other, each angle driven by its speed:
+        // δ1' = ω1, δ2' = ω2, ω1' = −k(δ1 − δ2) − d·ω1, ω2' = k(δ1 − δ2) − d·ω2. Shifting both
+        // angles changes nothing (λ = 0); the common speed decays at −d; the swing mode is
+        // λ² + dλ + 2k = 0, ζ = d/(2√(2k)).
+        let (k, d) = (4.5, 0.6);
+        let a = matrix(&[&[0.0, 0.0, 1.0, 0.0], &[0.0, 0.0, 0.0, 1.0], &[-k, k, -d, 0.0], &[k, -k, 0.0, -d]]);
+        let ev = eigenvalues(&a).expect("eigen");
+        assert_eq!(ev.iter().filter(|(re, im)| re.hypot(*im) <= ORIGIN).count(), 1, "{ev:?}");
+        let dynamic = dynamic_modes(&ev);
+        assert_eq!(dynamic.len(), 3);
+        let zeta = d / (2.0 * (2.0 * k).sqrt());
+        assert!((min_damping(&dynamic) - zeta).abs() < 1e-12, "{dynamic:?}");
     }
 
     #[test]

@@ -1,10 +1,12 @@
 //! Checking a study's `expect` statements against the metrics of a run (docs/language.md,
 //! "expect"). The metrics are those of `summary.csv` (docs/metrics.md), from the same traces.
 
-use super::StudyRun;
 use super::frequency::Measured;
 use super::metrics::{Frame, case_metric, trace_metric};
-use crate::ir::{Expect, ExpectTarget, Metric, NamedMetric, Study};
+use super::{Operation, StudyRun};
+use crate::compile::Disturbance;
+use crate::ir::{Case, Expect, ExpectTarget, Metric, NamedMetric, Study};
+use crate::solver::Trace;
 
 /// How an `expect` came out.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -63,13 +65,27 @@ fn value(study: &Study, run: &StudyRun, m: &NamedMetric, case: usize) -> Option<
     let cr = run.cases.iter().find(|c| c.case == case)?;
     let out = cr.result.as_ref().ok()?;
     let d = cr.disturbance.as_ref()?;
-    match m.metric {
+    of_run(study, &study.cases[case], &out.trace, d, &cr.operations, &m.metric)
+}
+
+/// A metric of a run of `case` (a case of `study`, or a sweep's variant of one): what an
+/// `expect` checks and a sweep point computes, from the trace, the first event's disturbance
+/// and what the protections did. `None` for the eigenvalue metrics, which are not of a run
+/// (the lowering keeps them out of `expect`).
+pub fn of_run(
+    study: &Study,
+    case: &Case,
+    trace: &Trace,
+    d: &Disturbance,
+    operations: &[Operation],
+    m: &Metric,
+) -> Option<Measured> {
+    match *m {
         Metric::Trace { kind, channel } => {
-            let frame = Frame::new(&study.cases[case], &study.channels[channel], d);
-            Some(trace_metric(kind, &out.trace.t, &out.trace.column(channel), &frame))
+            let frame = Frame::new(case, &study.channels[channel], d);
+            Some(trace_metric(kind, &trace.t, &trace.column(channel), &frame))
         }
-        Metric::Case(c) => Some(case_metric(c, d, &cr.operations)),
-        // The lowering keeps eigenvalue metrics out of `expect`.
+        Metric::Case(c) => Some(case_metric(c, d, operations)),
         Metric::MinDamping | Metric::MaxReal | Metric::LeastDampedFrequency => None,
     }
 }

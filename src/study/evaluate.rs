@@ -2,28 +2,16 @@
 //! metrics computed for it.
 
 use crate::compile::compile;
-use crate::ir::{Case, Metric, NamedMetric, ParamTarget, Study, UnitParam, Value};
-use crate::results::metrics::{Frame, case_metric, trace_metric};
+use crate::ir::{Case, Metric, NamedMetric, ParamTarget, Study, Value};
+use crate::results::expect::of_run;
 use crate::{linear, solver};
 
 /// `case` with the varied parameters set to `values` (same order as `targets`).
 pub fn variant(case: &Case, targets: &[&ParamTarget], values: &[f64]) -> Case {
     let mut c = case.clone();
     let span = c.span;
-    let Some(unit) = c.isolated_mut() else { return c };
     for (t, &v) in targets.iter().zip(values) {
-        match t {
-            ParamTarget::Governor { param } => {
-                if let Some(g) = &mut unit.generator.governor
-                    && let Some(slot) = g.params.values.get_mut(*param)
-                {
-                    *slot = Some(Value { v, span });
-                }
-            }
-            ParamTarget::Unit(UnitParam::Tm) => unit.tm = Value { v, span },
-            ParamTarget::Unit(UnitParam::Kd) => unit.kd = Value { v, span },
-            ParamTarget::Unit(UnitParam::Load) => unit.load = Value { v, span },
-        }
+        c.set_varied(t, Value { v, span });
     }
     c
 }
@@ -58,17 +46,16 @@ pub fn evaluate(study: &Study, case: &Case, wanted: &[NamedMetric]) -> (Vec<f64>
         (None, Vec::new())
     };
     let d = &compiled.disturbance;
+    let modes = eigenvalues.as_deref().map(linear::dynamic_modes);
     let values = wanted
         .iter()
-        .map(|m| match (&m.metric, &eigenvalues, &trace) {
+        .map(|m| match (&m.metric, &modes, &trace) {
             (Metric::MinDamping, Some(ev), _) => linear::min_damping(ev),
             (Metric::MaxReal, Some(ev), _) => ev.iter().map(|e| e.0).fold(f64::NAN, f64::max),
             (Metric::LeastDampedFrequency, Some(ev), _) => least_damped_frequency(ev),
-            (Metric::Trace { kind, channel }, _, Some(tr)) => {
-                let frame = Frame::new(case, &study.channels[*channel], d);
-                trace_metric(*kind, &tr.t, &tr.column(*channel), &frame).unwrap_or(f64::NAN)
+            (_, _, Some(tr)) => {
+                of_run(study, case, tr, d, &operations, &m.metric).and_then(Result::ok).unwrap_or(f64::NAN)
             }
-            (Metric::Case(c), _, Some(_)) => case_metric(*c, d, &operations).unwrap_or(f64::NAN),
             _ => f64::NAN,
         })
         .collect();

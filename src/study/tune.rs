@@ -58,20 +58,5 @@ pub fn run_tune(ir: &Ir, index: usize, settings: &Settings, progress: &(dyn Fn(u
 
 /// The case's values of the varied parameters.
 fn start_values(case: &crate::ir::Case, targets: &[&ParamTarget]) -> Vec<f64> {
-    use crate::ir::UnitParam;
-    let Some(unit) = case.isolated() else { return vec![f64::NAN; targets.len()] };
-    targets
-        .iter()
-        .map(|t| match t {
-            ParamTarget::Governor { param } => unit
-                .generator
-                .governor
-                .as_ref()
-                .and_then(|g| g.params.values.get(*param).copied().flatten())
-                .map_or(f64::NAN, |v| v.v),
-            ParamTarget::Unit(UnitParam::Tm) => unit.tm.v,
-            ParamTarget::Unit(UnitParam::Kd) => unit.kd.v,
-            ParamTarget::Unit(UnitParam::Load) => unit.load.v,
-        })
-        .collect()
+    targets.iter().map(|t| case.varied_value(t).unwrap_or(f64::NAN)).collect()
 }

@@ -566,7 +566,8 @@ pub enum SearchStmt {
 /// `vary PATH …`
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct VaryDecl {
-    /// `governor.Tr`, `unit.TM`.
+    /// `governor.Tr`, `unit.TM`, `CHRF_*.governor.r`, `loads.kpf`, `UF3.stage1.threshold`
+    /// (the first part may be a pattern).
     pub path: Vec<Ident>,
     /// The values.
     pub values: VaryValues,

@@ -389,7 +389,7 @@ impl Cx {
         let mut values = VaryValues::List(Vec::new());
         for q in p.into_inner() {
             match q.as_rule() {
-                Rule::path => path = q.into_inner().map(|w| self.ident(&w)).collect(),
+                Rule::vary_path => path = q.into_inner().map(|w| self.ident(&w)).collect(),
                 Rule::range => {
                     let mut v = q.into_inner().filter(|r| r.as_rule() == Rule::quantity).map(|r| self.quantity(r));
                     let from = v.next().unwrap_or_else(|| empty_quantity(span));
@@ -862,6 +862,7 @@ fn rule_phrase(r: Rule) -> &'static str {
         }
         Rule::action | Rule::load_step | Rule::set_action => "an action (`load step …` or `set PATH = VALUE`)",
         Rule::path => "a dotted path such as `CHRF_G1.governor.nref`",
+        Rule::vary_path => "a parameter path such as `governor.Tr` or `CHRF_*.governor.r`",
         Rule::channel => "a channel such as `speed(CHRF_G1)`",
         Rule::channel_kind => "a channel name (`speed`, `pm`, `gate`, `flow`)",
         Rule::pattern => "a device name or pattern",

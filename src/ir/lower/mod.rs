@@ -26,6 +26,7 @@ mod motors;
 mod network;
 mod relay;
 mod search;
+mod vary;
 
 /// Lowers a loaded module. Returns the IR when there is no error, and every diagnostic found
 /// (warnings included) either way.
@@ -204,10 +205,10 @@ impl Lowerer {
         }
         let [machine, exciter, governor] = blocks;
         for block in [&exciter, &governor].into_iter().flatten() {
-            self.check_block(block, None);
+            self.check_block(block, "");
         }
         if let (Some(m), Some(xs)) = (&machine, vals[2]) {
-            self.check_source_reactance(m, xs);
+            self.check_source_reactance(m, xs, "");
         }
         let v = |i: usize, default: f64| vals[i].map_or(default, |x| x.v);
         Some(Generator {
@@ -534,27 +535,36 @@ impl Lowerer {
 
     /// GENROU and GENSAL inject through `X''d`; PSS/E requires ZSORCE's reactance to equal it
     /// (the importer adjusts it with a warning).
-    fn check_source_reactance(&mut self, m: &ModelBlock, xs: Value) {
-        let Some(x2) =
-            catalog::model_spec(m.params.model).and_then(|s| s.source_reactance).and_then(|x| m.params.get(x))
-        else {
-            return;
-        };
-        if (xs.v - x2.v).abs() > 1e-9 * x2.v.abs().max(1.0) {
+    fn check_source_reactance(&mut self, m: &ModelBlock, xs: Value, at: &str) {
+        let Some(x2) = source_x2(m) else { return };
+        if !source_reactance_ok(m, xs.v) {
             self.err(
-                Diag::error("freqstudy::conflicting_parameters", format!("xs must equal Xd'' of {}", m.params.model))
-                    .label(xs.span, format!("xs = {}", xs.v))
-                    .label(x2.span, format!("Xd'' = {}", x2.v))
-                    .help(format!("write `xs {} pu` (PSS/E's ZSORCE equals X''d for GENROU and GENSAL)", x2.v)),
+                Diag::error(
+                    "freqstudy::conflicting_parameters",
+                    format!("xs must equal Xd'' of {}{at}", m.params.model),
+                )
+                .label(xs.span, format!("xs = {}", xs.v))
+                .label(x2.span, format!("Xd'' = {}", x2.v))
+                .help(format!("write `xs {} pu` (PSS/E's ZSORCE equals X''d for GENROU and GENSAL)", x2.v)),
             );
         }
     }
 
-    /// Cross-parameter checks of a governor or exciter block. `case` names the case whose
-    /// overrides are checked.
-    fn check_block(&mut self, g: &ModelBlock, case: Option<&str>) {
+    /// The machine of generator `g`, which a case or a sweep point changed from `base`'s,
+    /// checked against the source reactance when the declaration was (it is when it writes
+    /// `xs`; one that leaves `xs` out does not match X''d and is not checked).
+    fn recheck_source_reactance(&mut self, g: &Generator, base: &Generator, at: &str) {
+        let (Some(m), Some(b)) = (&g.machine, &base.machine) else { return };
+        if m != b && source_reactance_ok(b, base.source.1) {
+            self.check_source_reactance(m, Value { v: g.source.1, span: g.span }, at);
+        }
+    }
+
+    /// Cross-parameter checks of a governor or exciter block. `in_case` says where the values
+    /// checked come from, for the message (` in case `c``, ` at point … of sweep `s``; empty
+    /// for the declaration).
+    fn check_block(&mut self, g: &ModelBlock, in_case: &str) {
         let p = &g.params;
-        let in_case = case.map(|c| format!(" in case `{c}`")).unwrap_or_default();
         let Some(spec) = catalog::model_spec(p.model) else { return };
         for lim in spec.limits {
             let (lo, hi) = (lim.lo, lim.hi);
@@ -1148,7 +1158,7 @@ impl Lowerer {
         if let (Some(g), Some(b)) = (&unit.generator.governor, &base.generator.governor)
             && g.params != b.params
         {
-            self.check_block(g, Some(&c.name.node));
+            self.check_block(g, &format!(" in case `{}`", c.name.node));
         }
         if self.error_count() > errors_before {
             return None;
@@ -1413,6 +1423,16 @@ fn implemented_help(kind: ComponentKind) -> String {
     } else {
         format!("{} models implemented: {}", kind.keyword(), have.join(", "))
     }
+}
+
+/// The X''d a machine's source reactance must equal, for a machine that has one.
+fn source_x2(m: &ModelBlock) -> Option<Value> {
+    catalog::model_spec(m.params.model).and_then(|s| s.source_reactance).and_then(|x| m.params.get(x))
+}
+
+/// True when the machine has no source reactance to match, or `xs` equals it.
+fn source_reactance_ok(m: &ModelBlock, xs: f64) -> bool {
+    source_x2(m).is_none_or(|x2| (xs - x2.v).abs() <= 1e-9 * x2.v.abs().max(1.0))
 }
 
 /// `NAME must be RANGE UNIT` (a switch has no unit).

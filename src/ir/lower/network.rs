@@ -749,6 +749,7 @@ impl Lowerer {
                     ),
                 }
             }
+            self.check_overrides(&config, base, &c.name.node);
             let Some(events) = check(self, &c.name.node, events) else { continue };
             if self.error_count() > before {
                 continue;
@@ -803,6 +804,20 @@ impl Lowerer {
             for (k, v) in b.values.into_iter().enumerate() {
                 if v.is_some() {
                     block.params.values[k] = v;
+                }
+            }
+        }
+    }
+
+    /// The blocks a case overrides checked as their declarations are (limit order, one of two
+    /// parameters, a machine's X''d equal to the source reactance).
+    fn check_overrides(&mut self, config: &NetworkCase, base: &NetworkCase, case: &str) {
+        let at = format!(" in case `{case}`");
+        for (g, b) in config.generators.iter().zip(&base.generators) {
+            self.recheck_source_reactance(g, b, &at);
+            for (block, was) in [(&g.exciter, &b.exciter), (&g.governor, &b.governor)] {
+                if let (Some(x), true) = (block, block != was) {
+                    self.check_block(x, &at);
                 }
             }
         }

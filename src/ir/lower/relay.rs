@@ -2,7 +2,7 @@
 //! off`, `relay R off`, `motor M off`) (docs/language.md, "Relays" and "Switches").
 
 use super::network::Context;
-use super::{Bound, Diag, Dim, Lowerer, Network, NetworkCase, ParamSpec, ast, did_you_mean, glob_match};
+use super::{Bound, Diag, Dim, Lowerer, Network, NetworkCase, ParamSpec, Span, ast, did_you_mean, glob_match};
 use crate::ir::{EventAction, Relay, RelaySetting, RelaySignal, RelayStage, SetTarget, System};
 use crate::models::pickup::MAX_STAGES;
 
@@ -61,7 +61,7 @@ impl Lowerer {
                 continue;
             }
             if let Some(r) = self.relay(d, net, system) {
-                self.check_total_shed(&r, &out, net);
+                self.check_total_shed(&r, &out, net, "");
                 out.push(r);
             }
         }
@@ -195,10 +195,24 @@ impl Lowerer {
         ctx: &Context,
     ) -> Option<EventAction> {
         let relay = &ctx.network.relays[r];
-        let owner = format!("relay {}", relay.name);
         let (setting, spec) = self.relay_setting(relay, path)?;
+        let v = self.relay_value(value, relay, setting, spec, ctx.system.f0_hz)?;
+        Some(EventAction::Set { target: SetTarget::Relay { relay: r, setting }, value: v })
+    }
+
+    /// A value of a relay's setting (a `set` event's, a sweep's), checked as in the relay's
+    /// declaration: its range, a threshold below the nominal frequency `f0` (Hz), a df/dt
+    /// threshold negative, a fraction at most 100 %.
+    pub(super) fn relay_value(
+        &mut self,
+        value: &ast::Quantity,
+        relay: &Relay,
+        setting: RelaySetting,
+        spec: &ParamSpec,
+        f0: f64,
+    ) -> Option<f64> {
+        let owner = format!("relay {}", relay.name);
         let v = self.value(value, spec, None, &owner)?.v;
-        let f0 = ctx.system.f0_hz;
         let wrong = match setting {
             RelaySetting::Threshold(_) if relay.signal == RelaySignal::UnderFrequency && v >= f0 => {
                 Some(format!("write a threshold below the nominal frequency, {f0} Hz"))
@@ -217,10 +231,14 @@ impl Lowerer {
             );
             return None;
         }
-        Some(EventAction::Set { target: SetTarget::Relay { relay: r, setting }, value: v })
+        Some(v)
     }
 
-    fn relay_setting(&mut self, relay: &Relay, path: &[ast::Ident]) -> Option<(RelaySetting, &'static ParamSpec)> {
+    pub(super) fn relay_setting(
+        &mut self,
+        relay: &Relay,
+        path: &[ast::Ident],
+    ) -> Option<(RelaySetting, &'static ParamSpec)> {
         let rocof = relay.signal != RelaySignal::UnderFrequency;
         let stage = |name: &str| name.strip_prefix("stage").and_then(|k| k.parse::<usize>().ok());
         let found = match path {
@@ -301,8 +319,34 @@ impl Lowerer {
         ok.then_some(loads)
     }
 
+    /// The relays' shed fractions with a sweep point's values (`varied` the `vary` that changes
+    /// one): each relay's stages, and all the relays that cover one load, shed at most all of
+    /// it, as in their declarations.
+    pub(super) fn check_shed_totals(&mut self, net: &Network, varied: Span, at: &str) {
+        let before = self.error_count();
+        for (i, r) in net.relays.iter().enumerate() {
+            let own: f64 = r.stages.iter().map(|s| s.fraction).sum();
+            if own > 1.0 + 1e-9 {
+                self.err(
+                    Diag::error(
+                        "freqstudy::out_of_range",
+                        format!("relay {} sheds {:.0} % of its loads{at}", r.name, own * 100.0),
+                    )
+                    .label(varied, "this fraction")
+                    .label(r.span, "its stages add up to more than the whole load")
+                    .help("the fractions are of the initial load: make them add up to at most 100 %"),
+                );
+            } else {
+                self.check_total_shed(r, &net.relays[..i], net, at);
+            }
+            if self.error_count() > before {
+                return;
+            }
+        }
+    }
+
     /// Relays may cover the same load, but together shed at most all of it.
-    fn check_total_shed(&mut self, r: &Relay, earlier: &[Relay], net: &Network) {
+    fn check_total_shed(&mut self, r: &Relay, earlier: &[Relay], net: &Network, at: &str) {
         let own: f64 = r.stages.iter().map(|s| s.fraction).sum();
         for &l in &r.loads {
             let others: Vec<&Relay> = earlier.iter().filter(|e| e.loads.contains(&l)).collect();
@@ -313,7 +357,7 @@ impl Lowerer {
                 self.err(
                     Diag::error(
                         "freqstudy::out_of_range",
-                        format!("load {} would lose {:.0} % of its power", net.loads[l].name, total * 100.0),
+                        format!("load {} would lose {:.0} % of its power{at}", net.loads[l].name, total * 100.0),
                     )
                     .label(r.span, format!("relay {} sheds it", r.name))
                     .label(first.span, format!("relay {} sheds it too", first.name))

@@ -2,8 +2,8 @@
 //! with their values, the metrics, plots and constraints.
 
 use super::{
-    Bound, Case, Constraint, Diag, IsolatedUnit, Lowerer, NamedMetric, ParamSpec, ParamTarget, Span, Study, Sweep,
-    SweepPlot, Tune, UnitParam, Varied, ast, catalog, did_you_mean,
+    Bound, Case, Config, Constraint, Diag, Lowerer, NamedMetric, ParamSpec, Span, Study, Sweep, SweepPlot, Tune,
+    Varied, ast, did_you_mean,
 };
 
 /// What a block may contain, for messages and checks.
@@ -63,6 +63,8 @@ impl Lowerer {
             }
         };
         let vars = self.varied(&d.stmts, &st.cases[case], Kind::Sweep);
+        self.check_points(&d.name.node, &st.cases[case], &vars);
+        let vars: Vec<Varied> = vars.into_iter().map(|(v, _)| v).collect();
         let mut metrics = Vec::new();
         let mut plots = Vec::new();
         for s in &d.stmts {
@@ -116,7 +118,7 @@ impl Lowerer {
         let (study, cases) = self.target(&d.stmts, studies, declared, d.name.span, Kind::Tune)?;
         let st = &studies[study];
         let cases = if cases.is_empty() { (0..st.cases.len()).collect() } else { cases };
-        let vars = self.varied(&d.stmts, &st.cases[cases[0]], Kind::Tune);
+        let vars = self.varied(&d.stmts, &st.cases[cases[0]], Kind::Tune).into_iter().map(|(v, _)| v).collect();
         let mut objective = None;
         let mut constraints = Vec::new();
         for s in &d.stmts {
@@ -213,8 +215,8 @@ impl Lowerer {
         Some((index, vec![c]))
     }
 
-    /// The `vary` statements, resolved against the case's unit.
-    fn varied(&mut self, stmts: &[ast::SearchStmt], case: &Case, kind: Kind) -> Vec<Varied> {
+    /// The `vary` statements, resolved against the case, each with its span.
+    fn varied(&mut self, stmts: &[ast::SearchStmt], case: &Case, kind: Kind) -> Vec<(Varied, Span)> {
         let decls: Vec<&ast::VaryDecl> =
             stmts.iter().filter_map(|s| if let ast::SearchStmt::Vary(v) = s { Some(v) } else { None }).collect();
         let max = if kind == Kind::Sweep { 2 } else { 4 };
@@ -226,10 +228,10 @@ impl Lowerer {
                     .help("write `vary governor.PARAM from A to B step H` (a sweep) or `vary governor.PARAM from A to B` (a tune)"),
             );
         }
-        let mut out: Vec<Varied> = Vec::new();
+        let mut out: Vec<(Varied, Span)> = Vec::new();
         for v in decls.into_iter().take(max) {
             if let Some(var) = self.vary(v, case, kind) {
-                if out.iter().any(|o| o.target == var.target) {
+                if out.iter().any(|(o, _)| o.target.overlaps(&var.target)) {
                     self.err(
                         Diag::error("freqstudy::duplicate_name", format!("`{}` is varied twice", var.label))
                             .label(v.span, "varied again here")
@@ -237,37 +239,32 @@ impl Lowerer {
                     );
                     continue;
                 }
-                out.push(var);
+                out.push((var, v.span));
             }
         }
         out
     }
 
     fn vary(&mut self, v: &ast::VaryDecl, case: &Case, kind: Kind) -> Option<Varied> {
-        let Some(unit) = case.isolated() else {
-            self.err(
-                Diag::error(
-                    "freqstudy::not_implemented",
-                    format!("a {} of a network study is not implemented yet", kind.keyword()),
-                )
-                .label(v.span, "varies a network case")
-                .help("sweeps and tunes work on isolated-unit studies in this version"),
-            );
-            return None;
+        let r = match &case.config {
+            Config::Isolated(unit) => self.vary_unit_target(v, unit)?,
+            Config::Network(net) if kind == Kind::Sweep => self.vary_network_target(v, net)?,
+            Config::Network(_) => {
+                self.err(
+                    Diag::error("freqstudy::not_implemented", "a tune of a network study is not implemented yet")
+                        .label(v.span, "varies a network case")
+                        .help("tunes work on isolated-unit studies in this version; a `sweep` varies a network study"),
+                );
+                return None;
+            }
         };
         let label: Vec<&str> = v.path.iter().map(|p| p.node.as_str()).collect();
         let label = label.join(".");
-        let (target, spec) = self.vary_target(v, unit)?;
-        let rating = Some(unit.generator.rating_mva);
-        let owner = match (&target, &unit.generator.governor) {
-            (ParamTarget::Governor { .. }, Some(g)) => format!("governor {}", g.params.model),
-            _ => format!("isolated unit {}", unit.generator.name),
-        };
-        let convert = |s: &mut Self, q: &ast::Quantity| s.value(q, &spec, rating, &owner).map(|x| x.v);
+        let convert = |s: &mut Self, q: &ast::Quantity| s.vary_value(&r, q);
         let values = match (&v.values, kind) {
             (ast::VaryValues::Range { from, to, step: Some(step) }, Kind::Sweep) => {
                 let (a, b) = (convert(self, from)?, convert(self, to)?);
-                let h = self.value(step, &ParamSpec { bound: Bound::Positive, ..spec }, rating, "the step")?.v;
+                let h = self.value(step, &super::vary::step_spec(r.spec), r.rating, "the step")?.v;
                 self.grid(a, b, h, v)?
             }
             (ast::VaryValues::List(items), Kind::Sweep) => {
@@ -302,90 +299,7 @@ impl Lowerer {
                 return None;
             }
         };
-        Some(Varied { label, target, values, unit: spec.dim.ir_unit() })
-    }
-
-    /// `governor.PARAM` or `unit.PARAM` of the case's unit, with the parameter's table entry.
-    fn vary_target(&mut self, v: &ast::VaryDecl, unit: &IsolatedUnit) -> Option<(ParamTarget, ParamSpec)> {
-        let whole = v.path.first().map(|a| a.span.to(v.path[v.path.len() - 1].span))?;
-        let bad = |s: &mut Self| {
-            s.err(
-                Diag::error("freqstudy::unknown_name", "a varied parameter is `governor.PARAM` or `unit.PARAM`")
-                    .label(whole, "not a parameter path")
-                    .help("for example `governor.Tr`, `governor.r`, `unit.TM`"),
-            );
-        };
-        let [part, param] = v.path.as_slice() else {
-            bad(self);
-            return None;
-        };
-        match part.node.as_str() {
-            "governor" => {
-                let Some(gov) = &unit.generator.governor else {
-                    self.err(
-                        Diag::error("freqstudy::unknown_name", format!("`{}` has no governor", unit.generator.name))
-                            .label(part.span, "nothing to vary")
-                            .help("add a `governor` block to the generator"),
-                    );
-                    return None;
-                };
-                let specs = catalog::model_params(gov.params.model).unwrap_or(&[]);
-                let Some(i) = specs.iter().position(|s| s.is_called(&param.node)) else {
-                    let fake = ast::Param {
-                        name: param.clone(),
-                        value: ast::ParamValue::Number(ast::Quantity {
-                            value: 0.0,
-                            text: String::new(),
-                            unit: None,
-                            span: param.span,
-                        }),
-                        span: param.span,
-                    };
-                    self.unknown_param(&fake, specs, &format!("governor {}", gov.params.model));
-                    return None;
-                };
-                if gov.params.values[i].is_none() {
-                    self.err(
-                        Diag::error(
-                            "freqstudy::not_available",
-                            format!("`{}` is not used by this governor", specs[i].name),
-                        )
-                        .label(param.span, "not set in the case")
-                        .help("vary a parameter the governor uses (for hydro_linear, TG or ks depending on its form)"),
-                    );
-                    return None;
-                }
-                Some((ParamTarget::Governor { param: i }, specs[i]))
-            }
-            "unit" => {
-                let p = match param.node.as_str() {
-                    "TM" | "Tm" => UnitParam::Tm,
-                    "KD" | "Kd" => UnitParam::Kd,
-                    "load" => UnitParam::Load,
-                    _ => {
-                        self.err(
-                            Diag::error(
-                                "freqstudy::unknown_parameter",
-                                format!("the isolated unit has no `{}` to vary", param.node),
-                            )
-                            .label(param.span, "unknown parameter")
-                            .help("vary `unit.TM`, `unit.KD` or `unit.load`"),
-                        );
-                        return None;
-                    }
-                };
-                let index = match p {
-                    UnitParam::Tm => 0,
-                    UnitParam::Kd => 2,
-                    UnitParam::Load => 3,
-                };
-                Some((ParamTarget::Unit(p), catalog::ISOLATED_PARAMS[index]))
-            }
-            _ => {
-                bad(self);
-                None
-            }
-        }
+        Some(Varied { label, target: r.target, values, unit: r.spec.dim.ir_unit() })
     }
 
     /// `a, a + h, …, b`, each computed from its index (no accumulated round-off).
