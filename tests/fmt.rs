@@ -322,6 +322,24 @@ fn network_elements_dispatch_events_and_includes() {
 }
 
 #[test]
+fn a_network_sweep_with_a_pattern_a_prime_and_a_relay_setting() {
+    let net = std::fs::read_to_string(root().join("tests/network/ufls.study")).expect("test data");
+    let text = format!(
+        "{net}sweep w {{ study gen_trip case with_shedding  vary G*.machine.H in [ 3 s,5 s ]  \
+         vary UF3.stage1.threshold from 49 Hz to 49.4 Hz step 0.2 Hz  compute mw_shed , nadir(frequency(B3)) }}\n\
+         sweep v {{ study gen_trip case with_shedding  vary G1.machine.Tdo''  in [0.03 s, 0.04 s]  vary loads.kpf in [1,2]  compute min_damping }}\n"
+    );
+    let formatted = fmt(&text);
+    let want = "sweep w {\n    study gen_trip case with_shedding\n    vary G*.machine.H in [3 s, 5 s]\n    \
+                vary UF3.stage1.threshold from 49 Hz to 49.4 Hz step 0.2 Hz\n    compute mw_shed, nadir(frequency(B3))\n}\n\
+                sweep v {\n    study gen_trip case with_shedding\n    vary G1.machine.Tdo'' in [0.03 s, 0.04 s]\n    \
+                vary loads.kpf in [1, 2]\n    compute min_damping\n}\n";
+    assert!(formatted.ends_with(want), "{formatted}");
+    assert_eq!(fmt(&formatted), formatted);
+    assert_keeps_meaning("t.study", &text, Path::new("."));
+}
+
+#[test]
 fn an_empty_file_stays_empty() {
     assert_eq!(fmt(""), "");
     assert_eq!(fmt("\n\n  \n"), "");

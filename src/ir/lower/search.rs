@@ -63,8 +63,6 @@ impl Lowerer {
             }
         };
         let vars = self.varied(&d.stmts, &st.cases[case], Kind::Sweep);
-        self.check_points(&d.name.node, &st.cases[case], &vars);
-        let vars: Vec<Varied> = vars.into_iter().map(|(v, _)| v).collect();
         let mut metrics = Vec::new();
         let mut plots = Vec::new();
         for s in &d.stmts {
@@ -98,7 +96,7 @@ impl Lowerer {
             d.stmts.iter().filter_map(|s| if let ast::SearchStmt::Plot { name, .. } = s { Some(name) } else { None }),
             "plot",
         );
-        let points: usize = vars.iter().map(|v| v.values.len()).product();
+        let points: usize = vars.iter().map(|(v, _)| v.values.len()).product();
         if points > self.limits.sweep_points {
             let (most, way_out) = (self.limits.sweep_points, self.limits.way_out());
             self.err(
@@ -110,6 +108,11 @@ impl Lowerer {
         if self.error_count() > before {
             return None;
         }
+        self.check_points(&d.name.node, &st.cases[case], &vars);
+        if self.error_count() > before {
+            return None;
+        }
+        let vars = vars.into_iter().map(|(v, _)| v).collect();
         Some(Sweep { name: d.name.node.clone(), study, case, vars, metrics, plots, in_root, span: d.span })
     }
 
@@ -239,7 +242,7 @@ impl Lowerer {
                     );
                     continue;
                 }
-                out.push((var, v.span));
+                out.push((var, super::vary::written_span(v)));
             }
         }
         out

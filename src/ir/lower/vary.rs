@@ -364,44 +364,49 @@ impl Lowerer {
     /// Every point of a sweep's grid checked as a declaration with its values would be: a
     /// governor's or exciter's limits in order and one of two parameters, a machine's X''d
     /// equal to the source reactance, the relays' fractions of a load within the whole of it.
-    /// The first point that fails is reported, naming the point, with how many fail.
+    /// Only the values of parameters such a check reads are combined (a grid of time
+    /// constants needs no check). The first point that fails is reported, naming the point,
+    /// with how many fail.
     pub(super) fn check_points(&mut self, sweep: &str, case: &Case, vars: &[(Varied, Span)]) {
-        let checks = to_check(vars);
-        if !checks.unit_governor && checks.blocks.is_empty() && checks.fractions.is_none() {
+        let (read, other): (Vec<&(Varied, Span)>, Vec<&(Varied, Span)>) =
+            vars.iter().partition(|(v, _)| cross_checked(&v.target, case));
+        if read.is_empty() {
             return;
         }
-        let sizes: Vec<usize> = vars.iter().map(|(v, _)| v.values.len()).collect();
-        let total: usize = sizes.iter().product();
+        let checks = to_check(&read);
+        let sizes: Vec<usize> = read.iter().map(|(v, _)| v.values.len()).collect();
+        let combinations: usize = sizes.iter().product();
         let (mut failing, mut first) = (0usize, None);
-        for n in 0..total {
-            let mut c = case.clone();
-            let mut point = Vec::new();
+        let mut c = case.clone();
+        for n in 0..combinations {
             let mut rest = n;
             let mut index = vec![0; sizes.len()];
             for (slot, size) in index.iter_mut().zip(&sizes).rev() {
                 (*slot, rest) = (rest % size, rest / size);
             }
-            for ((var, span), &k) in vars.iter().zip(&index) {
+            for ((var, span), &k) in read.iter().copied().zip(&index) {
                 c.set_varied(&var.target, Value { v: var.values[k], span: *span });
-                let gap = if var.unit.is_empty() { "" } else { " " };
-                point.push(format!("{} = {}{gap}{}", var.label, shown(var.values[k]), var.unit));
             }
-            let at = format!(" at point {} of sweep `{sweep}`", point.join(", "));
             let (diags, errors) = (self.diags.len(), self.error_count());
-            self.check_point(&c, case, &checks, &at);
-            if self.error_count() > errors {
-                failing += 1;
-                if first.is_some() {
-                    self.diags.truncate(diags);
-                } else {
-                    first = Some(diags);
-                }
+            self.check_point(&c, case, &checks, "");
+            if self.error_count() == errors {
+                continue;
+            }
+            // Checked again with the point in the message, the first time only.
+            self.diags.truncate(diags);
+            failing += 1;
+            if first.is_none() {
+                let point: Vec<String> = read.iter().zip(&index).map(|((var, _), &k)| value_text(var, k)).collect();
+                self.check_point(&c, case, &checks, &format!(" at point {} of sweep `{sweep}`", point.join(", ")));
+                first = Some(diags);
             }
         }
+        let others: usize = other.iter().map(|(v, _)| v.values.len()).product();
         if let Some(d) = first.and_then(|i| self.diags.get_mut(i))
-            && failing > 1
+            && failing * others > 1
         {
             let help = d.help.take().unwrap_or_default();
+            let (failing, total) = (failing * others, combinations * others);
             d.help = Some(format!("{help}; {failing} of the {total} points fail this check"));
         }
     }
@@ -432,10 +437,41 @@ impl Lowerer {
     }
 }
 
+/// `label = value unit` of value `k` of a varied parameter.
+fn value_text(var: &Varied, k: usize) -> String {
+    let gap = if var.unit.is_empty() { "" } else { " " };
+    format!("{} = {}{gap}{}", var.label, shown(var.values[k]), var.unit)
+}
+
+/// True when a check of the declaration reads the parameter: a limit or one of two
+/// parameters of its model, a machine's X''d (equal to the source reactance), a relay's
+/// fraction (the total shed).
+fn cross_checked(target: &ParamTarget, case: &Case) -> bool {
+    let reads = |block: Option<&ModelBlock>, k: usize, machine: bool| {
+        let Some(spec) = block.and_then(|b| catalog::model_spec(b.params.model)) else { return false };
+        let Some(name) = spec.params.get(k).map(|p| p.name) else { return false };
+        if machine {
+            return spec.source_reactance == Some(name);
+        }
+        spec.limits.iter().any(|l| l.lo == name || l.hi == name)
+            || spec.one_of.is_some_and(|o| o.params.contains(&name))
+    };
+    match (target, &case.config) {
+        (ParamTarget::Governor { param }, Config::Isolated(unit)) => {
+            reads(unit.generator.governor.as_ref(), *param, false)
+        }
+        (ParamTarget::Model { slot, members }, Config::Network(net)) => members
+            .iter()
+            .any(|&(g, k)| reads(net.generators.get(g).and_then(|x| x.block(*slot)), k, *slot == ModelSlot::Machine)),
+        (ParamTarget::Relay { setting, .. }, _) => matches!(setting, RelaySetting::Fraction(_)),
+        _ => false,
+    }
+}
+
 /// What a point's values can make inconsistent, each once.
-fn to_check(vars: &[(Varied, Span)]) -> ToCheck {
+fn to_check(vars: &[&(Varied, Span)]) -> ToCheck {
     let mut out = ToCheck::default();
-    for (v, span) in vars {
+    for (v, span) in vars.iter().copied() {
         match &v.target {
             ParamTarget::Governor { .. } => out.unit_governor = true,
             ParamTarget::Model { slot, members } => {
@@ -463,6 +499,18 @@ fn shown(v: f64) -> String {
     let s = format!("{v:.12}");
     let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.') } else { &s };
     s.to_string()
+}
+
+/// The span of a `vary` statement from its path to its last value.
+pub(super) fn written_span(v: &ast::VaryDecl) -> Span {
+    let last = match &v.values {
+        ast::VaryValues::Range { to, step, .. } => Some(step.as_deref().unwrap_or(to).span),
+        ast::VaryValues::List(items) => items.last().map(|q| q.span),
+    };
+    match (v.path.first(), last) {
+        (Some(p), Some(l)) => p.span.to(l),
+        _ => v.span,
+    }
 }
 
 /// The span of a `vary` statement's path.
