@@ -38,8 +38,8 @@ fn edited(edits: &[(&str, &str)]) -> String {
 /// `text` with a sweep of case `case` appended: the `vary` lines, then [`METRICS`] and `extra`.
 fn with_sweep(text: &str, case: &str, vary: &[&str], extra: &str) -> String {
     let metrics: Vec<&str> = METRICS.iter().map(|m| m.0).collect();
-    let vary: String = vary.iter().map(|v| format!("    vary {v}\n")).collect();
-    format!("{text}sweep s {{\n    study gen_trip case {case}\n{vary}    compute {}{extra}\n}}\n", metrics.join(", "))
+    let vary: String = vary.iter().map(|v| format!("    vary {v}")).collect::<Vec<_>>().join("\n");
+    format!("{text}sweep s {{\n    study gen_trip case {case}\n{vary}\n    compute {}{extra}\n}}\n", metrics.join(", "))
 }
 
 fn run_sweep(ir: &Ir) -> SweepResult {
@@ -50,8 +50,8 @@ fn run_sweep(ir: &Ir) -> SweepResult {
 
 /// What `expect` measures of [`METRICS`] in case `case` of `text`, in that order.
 fn expected(text: &str, case: &str) -> Vec<f64> {
-    let lines: String = METRICS.iter().map(|(m, rel)| format!("    expect {case} {m} {rel}\n")).collect();
-    let text = text.replacen("    case with_shedding", &format!("{lines}    case with_shedding"), 1);
+    let lines: Vec<String> = METRICS.iter().map(|(m, rel)| format!("    expect {case} {m} {rel}")).collect();
+    let text = text.replacen("    case with_shedding", &format!("{}\n    case with_shedding", lines.join("\n")), 1);
     let ir = ir_of(&text);
     let sel = Selection { study: None, case: Some(case.into()) };
     let runs = study::run(&ir, &sel, &|_| {}).expect("runs");

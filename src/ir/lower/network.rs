@@ -778,15 +778,7 @@ impl Lowerer {
         let hits: Vec<usize> =
             (0..config.generators.len()).filter(|&i| glob_match(&pattern.node, &config.generators[i].name)).collect();
         if hits.is_empty() {
-            let help = match did_you_mean(&pattern.node, ctx.generators.iter().map(|g| g.name.as_str())) {
-                Some(s) => format!("did you mean `{s}`?"),
-                None => "the pattern must match at least one generator".into(),
-            };
-            self.err(
-                Diag::error("freqstudy::unknown_name", format!("no generator matches `{}`", pattern.node))
-                    .label(pattern.span, "overrides nothing")
-                    .help(help),
-            );
+            self.no_generator_matches(pattern, ctx.generators.iter().map(|g| g.name.as_str()), "overrides nothing");
             return;
         }
         for i in hits {
@@ -821,6 +813,24 @@ impl Lowerer {
                 }
             }
         }
+    }
+
+    /// A name or pattern that matches none of the generators `names`, with the closest one.
+    pub(super) fn no_generator_matches<'a>(
+        &mut self,
+        pattern: &Spanned<String>,
+        names: impl IntoIterator<Item = &'a str>,
+        label: &str,
+    ) {
+        let help = match did_you_mean(&pattern.node, names) {
+            Some(s) => format!("did you mean `{s}`?"),
+            None => "the pattern must match at least one generator".into(),
+        };
+        self.err(
+            Diag::error("freqstudy::unknown_name", format!("no generator matches `{}`", pattern.node))
+                .label(pattern.span, label.to_string())
+                .help(help),
+        );
     }
 
     /// Faults cleared only after they were applied, elements tripped once.

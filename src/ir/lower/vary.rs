@@ -9,6 +9,9 @@ use super::{
 };
 use crate::ir::{ModelSlot, Relay, RelaySetting};
 
+/// A resolved `vary` and the text that wrote it.
+type VarySpan = (Varied, Span);
+
 /// A `vary` path resolved: what it changes, and how its values are read and checked.
 pub(super) struct Resolved {
     /// What it changes.
@@ -259,15 +262,7 @@ impl Lowerer {
             .collect();
         if matched.is_empty() {
             let names = net.generators.iter().filter(|x| x.bus.is_some()).map(|x| x.name.as_str());
-            let help = match did_you_mean(&g.node, names) {
-                Some(s) => format!("did you mean `{s}`?"),
-                None => "the name or pattern must match a generator of the network".into(),
-            };
-            self.err(
-                Diag::error("freqstudy::unknown_name", format!("no generator matches `{}`", g.node))
-                    .label(g.span, "matches nothing")
-                    .help(help),
-            );
+            self.no_generator_matches(g, names, "matches nothing");
             return None;
         }
         let uses = |i: usize| {
@@ -367,8 +362,8 @@ impl Lowerer {
     /// Only the values of parameters such a check reads are combined (a grid of time
     /// constants needs no check). The first point that fails is reported, naming the point,
     /// with how many fail.
-    pub(super) fn check_points(&mut self, sweep: &str, case: &Case, vars: &[(Varied, Span)]) {
-        let (read, other): (Vec<&(Varied, Span)>, Vec<&(Varied, Span)>) =
+    pub(super) fn check_points(&mut self, sweep: &str, case: &Case, vars: &[VarySpan]) {
+        let (read, other): (Vec<&VarySpan>, Vec<&VarySpan>) =
             vars.iter().partition(|(v, _)| cross_checked(&v.target, case));
         if read.is_empty() {
             return;
@@ -469,7 +464,7 @@ fn cross_checked(target: &ParamTarget, case: &Case) -> bool {
 }
 
 /// What a point's values can make inconsistent, each once.
-fn to_check(vars: &[&(Varied, Span)]) -> ToCheck {
+fn to_check(vars: &[&VarySpan]) -> ToCheck {
     let mut out = ToCheck::default();
     for (v, span) in vars.iter().copied() {
         match &v.target {
