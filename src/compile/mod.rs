@@ -66,21 +66,20 @@ pub struct Disturbance {
 }
 
 impl Disturbance {
-    /// Sums the power of the events at the first event's time; `power` gives an event's MW
-    /// lost, `None` for an event that changes no generation or load.
-    pub(crate) fn of(events: &[ir::Event], power: impl Fn(&ir::Event) -> Option<f64>) -> Self {
+    /// Sums the power of the events at the first time an event takes power away (a fault
+    /// cleared by a trip loses its MW at the trip); `power` gives an event's MW lost, `None`
+    /// for an event that changes no generation or load. `t` stays the first event's time.
+    pub(crate) fn of(events: &[ir::Event], mut power: impl FnMut(&ir::Event) -> Option<f64>) -> Self {
         let Some(first) = events.first() else {
             return Disturbance { t: None, p_lost_mw: Err("the case has no event".into()) };
         };
-        let at_first: Vec<&ir::Event> = events.iter().take_while(|e| e.t == first.t).collect();
-        let lost: Vec<f64> = at_first.iter().filter_map(|e| power(e)).collect();
-        let p_lost_mw = if lost.is_empty() {
-            Err(format!(
-                "the event at {} s changes no generation or load (a generator trip, a load step or a load trip does)",
+        let lost: Vec<(f64, f64)> = events.iter().filter_map(|e| Some((e.t, power(e)?))).collect();
+        let p_lost_mw = match lost.first() {
+            Some(&(t, _)) => Ok(lost.iter().filter(|(at, _)| *at == t).map(|(_, p)| p).sum()),
+            None => Err(format!(
+                "no event from {} s on changes generation or load (a generator trip, a load step, a load trip or a branch trip that cuts off load does)",
                 first.t
-            ))
-        } else {
-            Ok(lost.iter().sum())
+            )),
         };
         Disturbance { t: Some(first.t), p_lost_mw }
     }
@@ -260,7 +259,12 @@ pub(super) fn governor(g: &ir::ModelBlock, at: GovernorStart, case: &ir::Case, n
 /// A constant mechanical power (`field` false) or field voltage (`field` true): the device of
 /// a unit without governor or exciter.
 pub(super) fn constant(value: f64, field: bool) -> Device {
-    Device::FixedPower(FixedPower { p0: value, field })
+    Device::FixedPower(FixedPower { p0: value, field, gate_flow: None })
+}
+
+/// A governor switched off: its mechanical power held, and a hydro governor's gate and flow.
+pub(super) fn held_governor(pm0: f64, gate_flow: Option<(f64, f64)>) -> Device {
+    Device::FixedPower(FixedPower { p0: pm0, field: false, gate_flow })
 }
 
 /// The declaration of a block's model.

@@ -388,7 +388,7 @@ mod tests {
     fn rotor_on_constant_power() -> Dae {
         let span = Span::new(FileId(0), 0, 0);
         let mut b = DaeBuilder::new();
-        let pm = b.add("G", span, Device::FixedPower(FixedPower { p0: 0.7, field: false }));
+        let pm = b.add("G", span, Device::FixedPower(FixedPower { p0: 0.7, field: false, gate_flow: None }));
         let rotor = b.add("G", span, Device::IsolatedRotor(IsolatedRotor { tm: 2.0, kd: 1.0, pl: 0.8, pe: false }));
         let pm_var = b.var(pm, "Pm").expect("Pm exists");
         b.connect(rotor, 0, pm_var).expect("input 0 exists");

@@ -122,6 +122,12 @@ pub const SCALE_PARAMS: &[ParamSpec] = &[
     p("q", &[], Dim::ReactivePower, Bound::Any, "total reactive load"),
 ];
 
+/// A load's power in a dispatch, `LOAD { p … q … }`, at 1 pu voltage.
+pub const LOAD_POWER_PARAMS: &[ParamSpec] = &[
+    p("p", &[], Dim::Power, Bound::Any, "active power at 1 pu voltage"),
+    p("q", &[], Dim::ReactivePower, Bound::Any, "reactive power at 1 pu voltage"),
+];
+
 /// Fault impedance of `fault bus B { … }`, pu on the system base.
 pub const FAULT_PARAMS: &[ParamSpec] = &[
     p("r", &[], Dim::PerUnit, Bound::NonNegative, "fault resistance"),

@@ -439,6 +439,25 @@ pub enum LoadModel {
     Current,
     /// Likewise to constant power.
     Power,
+    /// P and Q converted apart (`loads p constant current q constant impedance`; PSS/E CONL's
+    /// PA/PB/QA/QB at 100 %).
+    Split {
+        /// What P becomes.
+        p: Conversion,
+        /// What Q becomes.
+        q: Conversion,
+    },
+}
+
+/// What a load component is converted to after the power flow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Conversion {
+    /// Constant admittance.
+    Impedance,
+    /// Constant current.
+    Current,
+    /// Constant power.
+    Power,
 }
 
 /// Whose model conventions a network study follows where tools differ (`conventions …`;
@@ -571,6 +590,8 @@ pub struct Expect {
     pub rhs: ExpectTarget,
     /// Allowed difference for `==`, in the metric's unit.
     pub within: Option<f64>,
+    /// `known "why"`: a known difference; when it does not hold it is reported, not failed.
+    pub known: Option<String>,
     /// The statement.
     pub span: Span,
 }
@@ -1090,10 +1111,37 @@ pub struct Dispatch {
     pub setpoints: Vec<Setpoint>,
     /// Load totals to scale to, `(p, q)` pu of the system base.
     pub scale: Option<(f64, f64)>,
+    /// Loads given their own power in this dispatch.
+    pub loads: Vec<LoadPower>,
+    /// Elements out of service in this dispatch.
+    pub off: OutOfService,
     /// The motors running, with their power; a motor not listed is stopped.
     pub motors: Vec<MotorRun>,
     /// The declaration.
     pub span: Span,
+}
+
+/// A load's power in a dispatch at 1 pu voltage, pu of the system base; the components of its
+/// declaration are scaled to it, P and Q apart.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LoadPower {
+    /// Index into the network's loads.
+    pub load: usize,
+    /// Active power.
+    pub p: f64,
+    /// Reactive power.
+    pub q: f64,
+}
+
+/// Generators, branches and shunts out of service in a dispatch (`NAME … off`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct OutOfService {
+    /// Indices into the IR's generators.
+    pub generators: Vec<usize>,
+    /// Indices into the network's branches.
+    pub branches: Vec<usize>,
+    /// Indices into the network's shunts.
+    pub shunts: Vec<usize>,
 }
 
 /// A motor running in a dispatch.

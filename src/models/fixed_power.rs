@@ -1,5 +1,7 @@
 //! Constant mechanical power (a unit without governor, `0 = Pm − P0`) or constant field
-//! voltage (a machine without exciter, `0 = Efd − Efd0`).
+//! voltage (a machine without exciter, `0 = Efd − Efd0`). A hydro governor switched off
+//! (`governor G off`) also holds its gate and flow where it initialised them, so a study can
+//! record them in every case.
 
 use super::{Model, Scalar, c};
 
@@ -10,6 +12,8 @@ pub struct FixedPower {
     pub p0: f64,
     /// True for a field voltage (variable `Efd`), false for a mechanical power (`Pm`).
     pub field: bool,
+    /// A held hydro governor's gate and turbine flow, `(g0, q0)` pu.
+    pub gate_flow: Option<(f64, f64)>,
 }
 
 impl Model for FixedPower {
@@ -22,7 +26,11 @@ impl Model for FixedPower {
     }
 
     fn algebraics(&self) -> &'static [&'static str] {
-        if self.field { &["Efd"] } else { &["Pm"] }
+        match (self.field, self.gate_flow) {
+            (true, _) => &["Efd"],
+            (false, None) => &["Pm"],
+            (false, Some(_)) => &["Pm", "g", "q"],
+        }
     }
 
     fn inputs(&self) -> &'static [&'static str] {
@@ -30,15 +38,23 @@ impl Model for FixedPower {
     }
 
     fn equations(&self) -> &'static [&'static str] {
-        if self.field {
-            &["0 = Efd − Efd0 (constant field voltage)"]
-        } else {
-            &["0 = Pm − P0 (constant mechanical power)"]
+        match (self.field, self.gate_flow) {
+            (true, _) => &["0 = Efd − Efd0 (constant field voltage)"],
+            (false, None) => &["0 = Pm − P0 (constant mechanical power)"],
+            (false, Some(_)) => &[
+                "0 = Pm − P0 (mechanical power held)",
+                "0 = g − g0 (gate held)",
+                "0 = q − q0 (flow held)",
+            ],
         }
     }
 
     fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
         out[0] = v[0] - c::<T>(self.p0);
+        if let Some((g0, q0)) = self.gate_flow {
+            out[1] = v[1] - c::<T>(g0);
+            out[2] = v[2] - c::<T>(q0);
+        }
     }
 
     fn set(&mut self, p: usize, value: f64) -> bool {
@@ -60,6 +76,18 @@ mod tests {
 
     #[test]
     fn jacobian_matches_finite_differences() {
-        assert!(jacobian_mismatch(&Device::FixedPower(FixedPower { p0: 0.7, field: false }), &[0.69]) < 1e-9);
+        let pm = FixedPower { p0: 0.7, field: false, gate_flow: None };
+        assert!(jacobian_mismatch(&Device::FixedPower(pm), &[0.69]) < 1e-9);
+        let held = FixedPower { gate_flow: Some((0.9, 0.8)), ..pm };
+        assert!(jacobian_mismatch(&Device::FixedPower(held), &[0.69, 0.91, 0.78]) < 1e-9);
+    }
+
+    #[test]
+    fn a_held_governor_rests_at_its_initial_gate_and_flow() {
+        let held = FixedPower { p0: 0.7, field: false, gate_flow: Some((0.9, 0.8)) };
+        let mut out = [1.0; 3];
+        held.residual(&[0.7, 0.9, 0.8], &mut out);
+        assert_eq!(out, [0.0; 3]);
+        assert_eq!(held.algebraics(), &["Pm", "g", "q"]);
     }
 }

@@ -54,6 +54,9 @@ pub struct LoadShedding {
     pub breaker: f64,
     /// Where each stage is.
     pub at: Vec<Stage>,
+    /// Blocked once its bus is de-energised: a relay's under-voltage supervision keeps it from
+    /// reading a dead bus as an under-frequency (models.md, "Relays").
+    pub blocked: bool,
 }
 
 const TIMERS: [&str; MAX_STAGES] = ["tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7", "tau8"];
@@ -83,7 +86,7 @@ impl LoadShedding {
     /// A relay with every stage idle. Stages beyond [`MAX_STAGES`] are refused by the lowering.
     pub fn new(signal: Signal, stages: Vec<StageSettings>, breaker: f64) -> Self {
         let at = vec![Stage::Idle; stages.len()];
-        LoadShedding { signal, stages, breaker, at }
+        LoadShedding { signal, stages, breaker, at, blocked: false }
     }
 
     fn washout(&self) -> Option<f64> {
@@ -110,6 +113,10 @@ impl LoadShedding {
 
     /// Stage `k`'s margin (eq. 4) from the local values.
     fn margin(&self, k: usize, v: &[f64]) -> f64 {
+        if self.blocked {
+            // Above every threshold: nothing picks up, a pickup under way resets.
+            return 1.0;
+        }
         let s = &self.stages[k];
         let f = v[self.input()];
         match self.signal {
@@ -215,12 +222,19 @@ impl Model for LoadShedding {
     }
 
     fn set(&mut self, param: usize, value: f64) -> bool {
+        if param == param::BLOCKED {
+            self.blocked = value != 0.0;
+            return true;
+        }
         let Some(field) = self.field_mut(param) else { return false };
         *field = value;
         true
     }
 
     fn get(&self, param: usize) -> Option<f64> {
+        if param == param::BLOCKED {
+            return Some(if self.blocked { 1.0 } else { 0.0 });
+        }
         match param::locate(param) {
             None => Some(self.breaker),
             Some((k, offset)) => self.stages.get(k).map(|s| [s.threshold, s.pickup, s.fraction, s.supervision][offset]),
@@ -235,6 +249,8 @@ pub mod param {
     pub const BREAKER: usize = 0;
     /// Parameters per stage.
     pub const PER_STAGE: usize = 4;
+    /// The blocked flag (1 blocks), past the last stage's parameters.
+    pub const BLOCKED: usize = 1 + PER_STAGE * super::MAX_STAGES;
     /// Stage `k`'s parameter `offset` (0 threshold, 1 pickup, 2 fraction, 3 supervision).
     pub fn stage(k: usize, offset: usize) -> usize {
         1 + PER_STAGE * k + offset

@@ -9,7 +9,7 @@ pub mod flow;
 pub mod induction;
 pub mod powerflow;
 
-use crate::ir::{Branch, Network};
+use crate::ir::{Branch, Network, OutOfService};
 use num_complex::Complex64;
 
 /// What is in service.
@@ -17,6 +17,8 @@ use num_complex::Complex64;
 pub struct Topology {
     /// One flag per branch.
     pub branch_in: Vec<bool>,
+    /// One flag per shunt.
+    pub shunt_in: Vec<bool>,
     /// Fault admittances at buses, pu.
     pub faults: Vec<(usize, Complex64)>,
 }
@@ -24,7 +26,23 @@ pub struct Topology {
 impl Topology {
     /// Everything in service, no fault.
     pub fn intact(net: &Network) -> Self {
-        Topology { branch_in: vec![true; net.branches.len()], faults: Vec::new() }
+        Topology {
+            branch_in: vec![true; net.branches.len()],
+            shunt_in: vec![true; net.shunts.len()],
+            faults: Vec::new(),
+        }
+    }
+
+    /// As a dispatch leaves it: its `… off` branches and shunts out of service, no fault.
+    pub fn of_dispatch(net: &Network, off: &OutOfService) -> Self {
+        let mut top = Self::intact(net);
+        for &b in &off.branches {
+            top.branch_in[b] = false;
+        }
+        for &s in &off.shunts {
+            top.shunt_in[s] = false;
+        }
+        top
     }
 }
 
@@ -52,7 +70,7 @@ pub fn ybus(net: &Network, top: &Topology) -> Vec<(usize, usize, Complex64)> {
         let (ff, ft, tf, tt) = branch_stamps(b);
         t.extend([(b.from, b.from, ff), (b.from, b.to, ft), (b.to, b.from, tf), (b.to, b.to, tt)]);
     }
-    for s in &net.shunts {
+    for (s, _) in net.shunts.iter().zip(&top.shunt_in).filter(|(_, on)| **on) {
         // g absorbs, b > 0 injects reactive power: Y = g − j·(−b) = g + j·b.
         t.push((s.bus, s.bus, Complex64::new(s.g, s.b)));
     }

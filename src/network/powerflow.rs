@@ -37,6 +37,9 @@ pub enum BusType {
     Pv,
     /// Given injections.
     Pq,
+    /// In an island without a generator in service, load or running motor: de-energised
+    /// (`V = 0`), as an out-of-service unit's terminal bus behind its open step-up transformer.
+    Dead,
 }
 
 /// A solved power flow, system base.
@@ -52,8 +55,9 @@ pub struct Flow {
     pub gen_q: Vec<f64>,
     /// Generators held at a reactive limit.
     pub at_q_limit: Vec<usize>,
-    /// Factors applied to the loads' P and Q components (dispatch `scale loads`).
-    pub load_scale: (f64, f64),
+    /// Factors applied to each load's P and Q components (dispatch `scale loads`, or the
+    /// load's own entry), in the network's order.
+    pub load_scale: Vec<(f64, f64)>,
     /// The running motors, in the dispatch's order.
     pub motors: Vec<MotorFlow>,
     /// Newton iterations in all.
@@ -115,10 +119,25 @@ pub fn load_totals(net: &Network) -> (f64, f64) {
     })
 }
 
+/// The factors a dispatch applies to each load's P and Q components: `scale loads` for all,
+/// or a load's own entry for it (1 where the declared total is zero).
+pub fn load_scales(net: &Network, dispatch: &Dispatch) -> Vec<(f64, f64)> {
+    let ratio = |want: f64, have: f64| if have == 0.0 { 1.0 } else { want / have };
+    let totals = load_totals(net);
+    let all = dispatch.scale.map_or((1.0, 1.0), |(p, q)| (ratio(p, totals.0), ratio(q, totals.1)));
+    let mut out = vec![all; net.loads.len()];
+    for e in &dispatch.loads {
+        let l = &net.loads[e.load];
+        let declared = (l.power.0 + l.current.0 + l.admittance.0, l.power.1 + l.current.1 + l.admittance.1);
+        out[e.load] = (ratio(e.p, declared.0), ratio(e.q, declared.1));
+    }
+    out
+}
+
 /// The load at each bus as polynomial coefficients in `V`: `(p0, p1, p2, q0, q1, q2)`.
-fn bus_loads(net: &Network, scale: (f64, f64)) -> Vec<[f64; 6]> {
+fn bus_loads(net: &Network, scales: &[(f64, f64)]) -> Vec<[f64; 6]> {
     let mut out = vec![[0.0; 6]; net.buses.len()];
-    for l in &net.loads {
+    for (l, &scale) in net.loads.iter().zip(scales) {
         let c = &mut out[l.bus];
         c[0] += scale.0 * l.power.0;
         c[1] += scale.0 * l.current.0;
@@ -274,7 +293,7 @@ impl Map {
             Some(len - 1)
         };
         let theta: Vec<Option<usize>> =
-            types.iter().map(|t| if *t == BusType::Slack { None } else { next() }).collect();
+            types.iter().map(|t| if matches!(t, BusType::Slack | BusType::Dead) { None } else { next() }).collect();
         let vm: Vec<Option<usize>> = types.iter().map(|t| if *t == BusType::Pq { next() } else { None }).collect();
         Map { theta, vm, len }
     }
@@ -291,13 +310,7 @@ pub fn solve(
     opts: &FlowOptions,
 ) -> Result<Flow, FlowError> {
     let n = net.buses.len();
-    let totals = load_totals(net);
-    let scale = match dispatch.scale {
-        Some((p, q)) => {
-            (if totals.0 == 0.0 { 1.0 } else { p / totals.0 }, if totals.1 == 0.0 { 1.0 } else { q / totals.1 })
-        }
-        None => (1.0, 1.0),
-    };
+    let scale = load_scales(net, dispatch);
     let mut types = vec![BusType::Pq; n];
     let mut vm = vec![1.0; n];
     let mut generation = vec![(0.0, 0.0); n];
@@ -320,10 +333,15 @@ pub fn solve(
             types[bus] = BusType::Slack;
         }
     }
+    let loads = bus_loads(net, &scale);
+    for b in idle_buses(net, top, gens, &loads, dispatch) {
+        types[b] = BusType::Dead;
+        vm[b] = 0.0;
+    }
     check_slacks(net, top, &types)?;
     let mut problem = Problem {
         y: rows(n, &ybus(net, top)),
-        loads: bus_loads(net, scale),
+        loads,
         motors: bus_motors(net, dispatch, base_mva),
         generation,
         types,
@@ -376,12 +394,33 @@ fn motor_flows(motors: &[BusMotor], vm: &[f64], base_mva: f64) -> Result<Vec<Mot
         .collect()
 }
 
-/// Every island needs exactly one slack bus.
+/// Buses of the islands with no generator in service, no load and no running motor: they
+/// are simply not energised (an island that has load but no source is refused instead).
+fn idle_buses(net: &Network, top: &Topology, gens: &[Generator], loads: &[[f64; 6]], d: &Dispatch) -> Vec<usize> {
+    let isl = islands(net, top);
+    let mut busy = vec![false; isl.iter().max().map_or(0, |m| m + 1)];
+    for (b, l) in loads.iter().enumerate() {
+        if l.iter().any(|c| *c != 0.0) {
+            busy[isl[b]] = true;
+        }
+    }
+    let generators = d.setpoints.iter().filter_map(|sp| gens[sp.generator].bus);
+    let motors = d.motors.iter().map(|r| net.motors[r.motor].bus);
+    for b in generators.chain(motors) {
+        busy[isl[b]] = true;
+    }
+    (0..isl.len()).filter(|&b| !busy[isl[b]]).collect()
+}
+
+/// Every island needs exactly one slack bus (a de-energised one none).
 fn check_slacks(net: &Network, top: &Topology, types: &[BusType]) -> Result<(), FlowError> {
     let isl = islands(net, top);
     let count = isl.iter().copied().max().map_or(0, |m| m + 1);
     for k in 0..count {
         let buses: Vec<usize> = (0..isl.len()).filter(|&i| isl[i] == k).collect();
+        if buses.iter().all(|&i| types[i] == BusType::Dead) {
+            continue;
+        }
         let slacks = buses.iter().filter(|&&i| types[i] == BusType::Slack).count();
         if slacks == 0 {
             return Err(FlowError::NoSlack(buses));
@@ -603,6 +642,8 @@ mod tests {
             slack: vec![0],
             setpoints: vec![Setpoint { generator: 0, p: 0.0, control: Control::Voltage(1.0) }],
             scale: None,
+            loads: vec![],
+            off: crate::ir::OutOfService::default(),
             motors: vec![],
             span: span(),
         };
@@ -679,7 +720,7 @@ mod tests {
         let n = net.buses.len();
         let p = Problem {
             y: rows(n, &ybus(&net, &top)),
-            loads: bus_loads(&net, (1.0, 1.0)),
+            loads: bus_loads(&net, &[(1.0, 1.0)]),
             motors: bus_motors(&net, &d, 100.0),
             generation: vec![(0.0, 0.0); n],
             types: vec![BusType::Slack, BusType::Pq],
@@ -738,5 +779,30 @@ mod tests {
         let mut top = Topology::intact(&net);
         top.branch_in[0] = false;
         assert_eq!(solve(&net, &gens, &d, &top, 100.0, &FlowOptions::default()), Err(FlowError::NoSlack(vec![1])));
+    }
+
+    #[test]
+    fn an_island_with_nothing_in_it_is_de_energised() {
+        // The load's bus cut off with no load left on it: not an error, just not energised.
+        let (mut net, gens, mut d) = two_bus(0.5, 0.2);
+        d.off.branches.push(0);
+        let top = Topology::of_dispatch(&net, &d.off);
+        net.loads[0].power = (0.0, 0.0);
+        let f = solve(&net, &gens, &d, &top, 100.0, &FlowOptions::default()).expect("solves");
+        assert_eq!(f.types, vec![BusType::Slack, BusType::Dead]);
+        assert_eq!(f.v[1].norm(), 0.0);
+    }
+
+    #[test]
+    fn a_dispatch_sets_a_load_s_power_in_the_proportions_declared() {
+        let (mut net, gens, mut d) = two_bus(0.5, 0.2);
+        net.loads[0].current = (0.5, 0.0);
+        d.loads.push(crate::ir::LoadPower { load: 0, p: 0.25, q: 0.3 });
+        let s = load_scales(&net, &d)[0];
+        assert!((s.0 - 0.25).abs() < 1e-15 && (s.1 - 1.5).abs() < 1e-15, "{s:?}");
+        let f = solve(&net, &gens, &d, &Topology::of_dispatch(&net, &d.off), 100.0, &FlowOptions::default())
+            .expect("solves");
+        let v = f.v[1].norm();
+        assert!((f.gen_p[0] - (0.125 + 0.125 * v)).abs() < 1e-9, "P = 0.25·(0.5 + 0.5·V)");
     }
 }

@@ -26,10 +26,12 @@ fn cells(study: &Study, c: &Checked, sources: &SourceMap) -> [String; 7] {
     if let Some(w) = e.within {
         target.push_str(&format!(" ± {}", number(w)));
     }
-    let result = match c.verdict {
-        Verdict::Pass => "pass",
-        Verdict::Fail => "FAIL",
-        Verdict::NotEvaluated => "not run",
+    let result = match (c.verdict, &e.known) {
+        (Verdict::Pass, None) => "pass",
+        (Verdict::Pass, Some(_)) => "pass (marked known: remove `known`)",
+        (Verdict::Fail, _) => "FAIL",
+        (Verdict::NotEvaluated, _) => "not run",
+        (Verdict::Known, _) => "known difference",
     };
     [
         at,
@@ -60,6 +62,9 @@ pub fn table(study: &Study, checked: &[Checked], sources: &SourceMap) -> (String
         if let Some(note) = &c.note {
             let _ = writeln!(s, "       {:<28} {note}", "");
         }
+        if let Some(why) = study.expects[c.expect].known.as_ref().filter(|_| c.verdict == Verdict::Known) {
+            let _ = writeln!(s, "       {:<28} known: {why}", "");
+        }
     }
     (s, checked.iter().filter(|c| c.verdict == Verdict::Fail).count())
 }
@@ -70,7 +75,9 @@ pub fn csv(study: &Study, checked: &[Checked], sources: &SourceMap) -> String {
     let mut s = String::from("at,case,metric,value,relation,target,result,note\n");
     for c in checked {
         let mut row: Vec<String> = cells(study, c, sources).iter().map(|x| super::csv_out::field(x)).collect();
-        row.push(super::csv_out::field(c.note.as_deref().unwrap_or("")));
+        let known = study.expects[c.expect].known.as_deref().map(|k| format!("known: {k}"));
+        let note = [c.note.clone(), known].into_iter().flatten().collect::<Vec<_>>().join("; ");
+        row.push(super::csv_out::field(&note));
         s.push_str(&row.join(","));
         s.push('\n');
     }

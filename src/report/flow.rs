@@ -18,16 +18,12 @@ pub fn flow_table(ir: &Ir, dispatch: usize, f: &Flow) -> String {
         "power flow of dispatch {} — {} iterations, largest mismatch {:.1e} pu",
         d.name, f.iterations, f.mismatch
     );
-    if f.load_scale != (1.0, 1.0) {
-        let _ = writeln!(s, "  loads scaled by {:.6} (P) and {:.6} (Q)", f.load_scale.0, f.load_scale.1);
+    if let Some(&(p, q)) = f.load_scale.first().filter(|_| d.scale.is_some()) {
+        let _ = writeln!(s, "  loads scaled by {p:.6} (P) and {q:.6} (Q)");
     }
     let _ = writeln!(s, "\n  {:<14} {:>8} {:>5} {:>9} {:>10}", "bus", "kV", "type", "V pu", "angle deg");
     for (i, b) in net.buses.iter().enumerate() {
-        let t = match f.types[i] {
-            BusType::Slack => "slack",
-            BusType::Pv => "PV",
-            BusType::Pq => "PQ",
-        };
+        let t = type_name(f.types[i]);
         let _ = writeln!(
             s,
             "  {:<14} {:>8.2} {:>5} {:>9.5} {:>10.4}",
@@ -67,7 +63,7 @@ pub fn flow_table(ir: &Ir, dispatch: usize, f: &Flow) -> String {
             );
         }
     }
-    let flows = branch_flows(net, &Topology::intact(net), f);
+    let flows = branch_flows(net, &Topology::of_dispatch(net, &d.off), f);
     let _ = writeln!(
         s,
         "\n  {:<18} {:<12} {:<12} {:>10} {:>10} {:>10} {:>10}",
@@ -107,11 +103,7 @@ pub fn flow_table(ir: &Ir, dispatch: usize, f: &Flow) -> String {
 pub fn buses_csv(ir: &Ir, f: &Flow) -> String {
     let mut s = String::from("bus,kV,type,v,angle_deg\n");
     for (i, b) in ir.network.buses.iter().enumerate() {
-        let t = match f.types[i] {
-            BusType::Slack => "slack",
-            BusType::Pv => "PV",
-            BusType::Pq => "PQ",
-        };
+        let t = type_name(f.types[i]);
         let _ = writeln!(
             s,
             "{},{},{t},{},{}",
@@ -122,4 +114,13 @@ pub fn buses_csv(ir: &Ir, f: &Flow) -> String {
         );
     }
     s
+}
+
+fn type_name(t: BusType) -> &'static str {
+    match t {
+        BusType::Slack => "slack",
+        BusType::Pv => "PV",
+        BusType::Pq => "PQ",
+        BusType::Dead => "off",
+    }
 }

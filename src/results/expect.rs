@@ -15,6 +15,8 @@ pub enum Verdict {
     Fail,
     /// A case it needs was not run (`--case`), or failed to simulate.
     NotEvaluated,
+    /// It does not hold, and the statement says so (`known "why"`): reported, not failed.
+    Known,
 }
 
 /// One checked `expect` (one per case a pattern matched).
@@ -75,7 +77,11 @@ fn value(study: &Study, run: &StudyRun, m: &NamedMetric, case: usize) -> Option<
 }
 
 fn verdict(e: &Expect, value: f64, target: f64) -> Verdict {
-    if e.relation.holds(value, target, e.within.unwrap_or(0.0)) { Verdict::Pass } else { Verdict::Fail }
+    match (e.relation.holds(value, target, e.within.unwrap_or(0.0)), &e.known) {
+        (true, _) => Verdict::Pass,
+        (false, None) => Verdict::Fail,
+        (false, Some(_)) => Verdict::Known,
+    }
 }
 
 #[cfg(test)]

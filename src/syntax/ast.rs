@@ -230,10 +230,12 @@ pub struct DispatchDecl {
     pub name: Ident,
     /// `slack G` statements.
     pub slack: Vec<Ident>,
-    /// One set-point block per generator or running motor.
+    /// One set-point block per generator or running motor, or a load's power.
     pub generators: Vec<(Ident, Vec<Param>, Span)>,
     /// `scale loads { … }` statements.
     pub scale: Vec<(Vec<Param>, Span)>,
+    /// `NAME … off`: elements out of service in the dispatch.
+    pub off: Vec<Ident>,
     /// The whole item.
     pub span: Span,
 }
@@ -616,6 +618,8 @@ pub struct ExpectDecl {
     pub rhs: ExpectRhs,
     /// `within TOL`.
     pub within: Option<Quantity>,
+    /// `known "why"`: a difference from the reference the study keeps on record.
+    pub known: Option<Spanned<String>>,
     /// The whole statement.
     pub span: Span,
 }

@@ -250,7 +250,7 @@ impl Cx {
     fn dispatch(&self, p: Pair<Rule>) -> DispatchDecl {
         let span = self.span(&p);
         let mut name = Spanned::new(String::new(), span);
-        let (mut slack, mut generators, mut scale) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut slack, mut generators, mut scale, mut off) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for q in p.into_inner() {
             let qs = self.span(&q);
             match q.as_rule() {
@@ -262,6 +262,9 @@ impl Cx {
                     let params =
                         q.into_inner().find(|r| r.as_rule() == Rule::block).map(|b| self.block(b)).unwrap_or_default();
                     scale.push((params, qs));
+                }
+                Rule::dispatch_off => {
+                    off.extend(q.into_inner().filter(|r| r.as_rule() == Rule::name).map(|r| self.ident(&r)));
                 }
                 Rule::dispatch_gen => {
                     let mut g = Spanned::new(String::new(), qs);
@@ -278,7 +281,7 @@ impl Cx {
                 _ => {}
             }
         }
-        DispatchDecl { name, slack, generators, scale, span }
+        DispatchDecl { name, slack, generators, scale, off, span }
     }
 
     fn generator(&self, p: Pair<Rule>) -> GeneratorDecl {
@@ -410,7 +413,7 @@ impl Cx {
     fn expect(&self, p: Pair<Rule>) -> ExpectDecl {
         let span = self.span(&p);
         let mut case = Spanned::new(String::new(), span);
-        let (mut metric, mut rhs, mut within) = (None, None, None);
+        let (mut metric, mut rhs, mut within, mut known) = (None, None, None, None);
         let mut relation = Spanned::new(String::new(), span);
         for q in p.into_inner() {
             match q.as_rule() {
@@ -432,6 +435,7 @@ impl Cx {
                 Rule::within => {
                     within = q.into_inner().find(|r| r.as_rule() == Rule::quantity).map(|r| self.quantity(r));
                 }
+                Rule::known => known = q.into_inner().find(|r| r.as_rule() == Rule::string).map(|r| self.string(r)),
                 _ => {}
             }
         }
@@ -442,6 +446,7 @@ impl Cx {
             relation,
             rhs: rhs.unwrap_or_else(|| ExpectRhs::Value(empty_quantity(span))),
             within,
+            known,
             span,
         }
     }
@@ -477,7 +482,8 @@ impl Cx {
                 }
                 Rule::convert_loads => {
                     let span = self.span(&q);
-                    let words: Vec<Pair<Rule>> = q.into_inner().filter(|r| r.as_rule() == Rule::word).collect();
+                    let words: Vec<Pair<Rule>> =
+                        q.into_inner().filter(|r| matches!(r.as_rule(), Rule::word | Rule::load_axis)).collect();
                     let text: Vec<&str> = words.iter().map(pest::iterators::Pair::as_str).collect();
                     let at = words.first().map_or(span, |w| self.span(w).to(self.span(&words[words.len() - 1])));
                     stmts.push(StudyStmt::Loads { model: Spanned::new(text.join(" "), at), span });
@@ -806,14 +812,17 @@ fn rule_phrase(r: Rule) -> &'static str {
         Rule::switch_off => "`shedding off`, `governor NAME off`, `relay NAME off` or `motor NAME off`",
         Rule::motor_decl => "`motor NAME at BUS { … }`",
         Rule::convert_loads => "`loads constant impedance|current|power`",
+        Rule::load_axis | Rule::load_split => "`p constant … q constant …`",
+        Rule::dispatch_off => "`NAME … off` (elements out of service in the dispatch)",
         Rule::conventions => "`conventions psse|andes`",
         Rule::expect => "`expect CASE METRIC < VALUE`",
         Rule::relation => "a comparison (`<`, `<=`, `>`, `>=`, `==`)",
         Rule::other_case => "`METRIC of CASE`",
         Rule::within => "`within TOLERANCE`",
+        Rule::known | Rule::kw_known => "`known \"why it differs\"`",
         Rule::tolerance => "`tolerance CHANNEL { abs …  rel … }`",
         Rule::dispatch | Rule::dispatch_entry | Rule::dispatch_gen => {
-            "a dispatch entry (`slack G`, `G { p … v … }`, `M { p … }`, `scale loads { … }`)"
+            "a dispatch entry (`slack G`, `G { p … v … }`, `M { p … }`, `LOAD { p … q … }`, `NAME … off`, `scale loads { … }`)"
         }
         Rule::dispatch_slack => "`slack GENERATOR`",
         Rule::dispatch_scale => "`scale loads { p … q … }`",

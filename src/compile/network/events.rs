@@ -5,7 +5,7 @@
 //! so the solver only ever sets numbers and the Jacobian pattern never changes.
 
 use super::switch::{
-    BUS_ENERGISED, LOAD_SCALE, METER_ENERGISED, MOTOR_CONNECTED, admittance, motor_trip, relay_setting,
+    BUS_ENERGISED, LOAD_SCALE, METER_ENERGISED, MOTOR_CONNECTED, RELAY_BLOCKED, admittance, motor_trip, relay_setting,
 };
 use super::{Layout, admittance_rows};
 use crate::compile::{Disturbance, Hazard, internal};
@@ -21,12 +21,14 @@ pub(super) fn schedule(
     events: &[ir::Event],
     layout: &Layout,
     grid: &Grid,
+    top: &Topology,
     gens: &[ir::Generator],
 ) -> Result<(Vec<Scheduled>, Vec<Hazard>), Diag> {
-    let top = Topology::intact(&grid.network);
-    let y = admittance_rows(grid, &top, &layout.columns);
-    let in_service = layout.units.iter().map(Option::is_some).collect();
-    let mut replay = Replay { layout, grid, gens, top, y, in_service, dead: Vec::new() };
+    let y = admittance_rows(grid, top, &layout.columns);
+    let in_service: Vec<bool> = layout.units.iter().map(Option::is_some).collect();
+    // Buses the dispatch leaves without a source start de-energised (compile/network/mod.rs).
+    let dead = unfed_buses(grid, top, gens, &in_service);
+    let mut replay = Replay { layout, grid, gens, top: top.clone(), y, in_service, dead };
     let mut hazards = Vec::new();
     let mut out = Vec::with_capacity(events.len());
     for e in events {
@@ -205,15 +207,35 @@ fn setting_name(s: RelaySetting) -> String {
     }
 }
 
-/// The generation the first event takes away (docs/metrics.md, "Frequency response"): a
-/// tripped generator's output in the power flow, a load step as written, a tripped load's power
-/// before the event (negative: generation is left over).
-pub(super) fn disturbance(events: &[ir::Event], layout: &Layout, flow: &Flow, grid: &Grid) -> Disturbance {
+/// The generation the events take away (docs/metrics.md, "Frequency response"): a tripped
+/// generator's output in the power flow, a load step as written, a tripped load's power before
+/// the event, and the loads and running motors a branch trip cuts off with their buses
+/// (negative: generation is left over).
+pub(super) fn disturbance(
+    events: &[ir::Event],
+    layout: &Layout,
+    flow: &Flow,
+    grid: &Grid,
+    (top, gens): (&Topology, &[ir::Generator]),
+) -> Disturbance {
     let base = grid.system.base_mva;
+    let mut top = top.clone();
+    let in_service: Vec<bool> = layout.units.iter().map(Option::is_some).collect();
+    let mut dead = unfed_buses(grid, &top, gens, &in_service);
     Disturbance::of(events, |e| match e.action {
         EventAction::Trip(Element::Generator(g)) => flow.gen_p.get(g).map(|p| p * base),
         EventAction::Trip(Element::Load(i)) => layout.load_p.get(i).map(|p| -p * base),
         EventAction::LoadStep { load: Some(_), delta } => Some(delta * base),
+        EventAction::Trip(Element::Line(b) | Element::Transformer(b)) => {
+            top.branch_in[b] = false;
+            let now = unfed_buses(grid, &top, gens, &in_service);
+            let cut = |bus: usize| now.contains(&bus) && !dead.contains(&bus);
+            let loads = grid.network.loads.iter().zip(&layout.load_p).filter(|(l, _)| cut(l.bus)).map(|(_, p)| *p);
+            let motors = flow.motors.iter().filter(|m| cut(grid.network.motors[m.motor].bus)).map(|m| m.p);
+            let lost: f64 = loads.chain(motors).sum();
+            dead = now;
+            (lost != 0.0).then(|| -lost * base)
+        }
         _ => None,
     })
 }
@@ -260,6 +282,11 @@ fn de_energise(
         actions.push(Action::Set { device: layout.buses[b].0, param: BUS_ENERGISED, value: 0.0 });
         if let Some(meter) = layout.meters[b] {
             actions.push(Action::Set { device: meter.0, param: METER_ENERGISED, value: 0.0 });
+        }
+    }
+    for (_, device) in net.relays.iter().zip(&layout.relays).filter(|(r, _)| new.contains(&r.bus)) {
+        if let Some(device) = device {
+            actions.push(Action::Set { device: device.0, param: RELAY_BLOCKED, value: 1.0 });
         }
     }
     for (i, l) in net.loads.iter().enumerate().filter(|(_, l)| new.contains(&l.bus)) {

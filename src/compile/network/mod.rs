@@ -19,7 +19,7 @@ use crate::models::motor::{InductionMotor, MotorData, MotorStart};
 use crate::models::pickup::Timing;
 use crate::models::spec::InitError;
 use crate::models::zip_load::ZipLoad;
-use crate::network::powerflow::{self, Flow, FlowOptions};
+use crate::network::powerflow::{self, BusType, Flow, FlowOptions};
 use crate::network::{Topology, rows, ybus};
 use crate::solver::{Action, Options};
 use num_complex::Complex64;
@@ -75,6 +75,8 @@ mod switch {
     pub const LOAD_SCALE: usize = zip_load::SCALE;
     /// A motor's connected flag (0 trips it).
     pub const MOTOR_CONNECTED: usize = motor::CONNECTED;
+    /// A load-shedding relay's blocked flag (1 once its bus is de-energised).
+    pub(super) use super::relays::BLOCKED as RELAY_BLOCKED;
 
     /// The parameter of entry `k` (0: the bus itself) of a bus node's admittance row, real
     /// part; the imaginary part follows it.
@@ -99,7 +101,7 @@ pub fn compile_network(study: &ir::Study, case: &ir::Case, net: &ir::NetworkCase
     let mut dispatch = grid.dispatches[net.dispatch].clone();
     dispatch.motors.retain(|r| !net.off.motors.contains(&r.motor));
     let dispatch = &dispatch;
-    let top = Topology::intact(&grid.network);
+    let top = Topology::of_dispatch(&grid.network, &dispatch.off);
     let flow =
         powerflow::solve(&grid.network, &net.generators, dispatch, &top, grid.system.base_mva, &FlowOptions::default())
             .map_err(|e| {
@@ -107,11 +109,11 @@ pub fn compile_network(study: &ir::Study, case: &ir::Case, net: &ir::NetworkCase
             })?;
     let mut measured = recorded_buses(study, ChannelKind::Voltage, grid);
     measured.extend(recorded_buses(study, ChannelKind::BusAngle, grid));
-    let mut build = Build::new(grid, &flow, &measured)?;
+    let mut build = Build::new(grid, &flow, &top, &measured)?;
     build.conventions = net.conventions;
     build.off = net.off.clone();
     build.add_meters(study, &flow)?;
-    let relays = build.relays()?;
+    let relays = build.relays(&flow)?;
     let in_service: BTreeSet<usize> =
         dispatch.setpoints.iter().map(|s| s.generator).chain(dispatch.slack.iter().copied()).collect();
     let mut units: Vec<Option<Unit>> = vec![None; net.generators.len()];
@@ -144,10 +146,10 @@ pub fn compile_network(study: &ir::Study, case: &ir::Case, net: &ir::NetworkCase
     let layout = Layout { units, buses, columns, loads, load_p, meters, coi, motors, relays };
     let channels =
         study.channels.iter().map(|c| layout.channel(&dae, c, grid, &net.generators)).collect::<Result<_, _>>()?;
-    let (schedule, hazards) = events::schedule(&case.events, &layout, grid, &net.generators)?;
+    let (schedule, hazards) = events::schedule(&case.events, &layout, grid, &top, &net.generators)?;
     super::check_settable(&dae, &case.events, &schedule)?;
     relays::fractions_set(&mut protected, &case.events, grid, &layout.load_p);
-    let disturbance = events::disturbance(&case.events, &layout, &flow, grid);
+    let disturbance = events::disturbance(&case.events, &layout, &flow, grid, (&top, &net.generators));
     let options = Options::new(study.end, study.step);
     Ok(Compiled { dae, z0, schedule, channels, options, notes, hazards, protected, disturbance })
 }
@@ -168,20 +170,37 @@ fn motor_trips(grid: &Grid, flow: &Flow) -> Vec<crate::compile::Protected> {
 
 /// A load as simulated: its components scaled by the dispatch, then converted at the solved
 /// voltage `V` into one component drawing the same `P(V) + jQ(V)` (models.md §7.1).
-fn dynamic_load(l: &ir::Load, flow: &Flow, model: LoadModel) -> ZipLoad {
-    let (sp, sq) = flow.load_scale;
+fn dynamic_load(k: usize, l: &ir::Load, flow: &Flow, model: LoadModel) -> ZipLoad {
+    let (sp, sq) = flow.load_scale[k];
     let scaled = |(p, q): (f64, f64)| (p * sp, q * sq);
     let (power, current, admittance) = (scaled(l.power), scaled(l.current), scaled(l.admittance));
     let v = flow.v[l.bus].norm();
     let s = (power.0 + current.0 * v + admittance.0 * v * v, power.1 + current.1 * v + admittance.1 * v * v);
-    let zero = (0.0, 0.0);
-    let (power, current, admittance) = match model {
-        LoadModel::AsWritten => (power, current, admittance),
-        LoadModel::Power => (s, zero, zero),
-        LoadModel::Current => (zero, (s.0 / v, s.1 / v), zero),
-        LoadModel::Impedance => (zero, zero, (s.0 / (v * v), s.1 / (v * v))),
+    let (p, q) = match model {
+        LoadModel::AsWritten => {
+            return ZipLoad { power, current, admittance, kf: l.kf, scale: 1.0, shedders: 0 };
+        }
+        LoadModel::Power => (ir::Conversion::Power, ir::Conversion::Power),
+        LoadModel::Current => (ir::Conversion::Current, ir::Conversion::Current),
+        LoadModel::Impedance => (ir::Conversion::Impedance, ir::Conversion::Impedance),
+        LoadModel::Split { p, q } => (p, q),
     };
-    ZipLoad { power, current, admittance, kf: l.kf, scale: 1.0, shedders: 0 }
+    // `[power, current, admittance]` coefficients drawing `x` at `v` (nothing on a dead bus).
+    let convert = |x: f64, c: ir::Conversion| match c {
+        _ if v == 0.0 => [0.0; 3],
+        ir::Conversion::Power => [x, 0.0, 0.0],
+        ir::Conversion::Current => [0.0, x / v, 0.0],
+        ir::Conversion::Impedance => [0.0, 0.0, x / (v * v)],
+    };
+    let (cp, cq) = (convert(s.0, p), convert(s.1, q));
+    ZipLoad {
+        power: (cp[0], cq[0]),
+        current: (cp[1], cq[1]),
+        admittance: (cp[2], cq[2]),
+        kf: l.kf,
+        scale: 1.0,
+        shedders: 0,
+    }
 }
 
 fn wiring(e: &crate::dae::BuildError) -> Diag {
@@ -213,7 +232,7 @@ fn admittance_rows(grid: &Grid, top: &Topology, columns: &[Vec<usize>]) -> Vec<V
 impl<'a> Build<'a> {
     /// One node per bus, its row laid out over every branch that can connect it (so a trip only
     /// changes values, never the pattern), its voltage from the power flow.
-    fn new(grid: &'a Grid, flow: &Flow, measured: &BTreeSet<usize>) -> Result<Self, Diag> {
+    fn new(grid: &'a Grid, flow: &Flow, top: &Topology, measured: &BTreeSet<usize>) -> Result<Self, Diag> {
         let n = grid.network.buses.len();
         let mut neighbours: Vec<BTreeSet<usize>> = vec![BTreeSet::new(); n];
         for br in &grid.network.branches {
@@ -223,13 +242,14 @@ impl<'a> Build<'a> {
         let columns: Vec<Vec<usize>> = (0..n)
             .map(|i| std::iter::once(i).chain(neighbours[i].iter().copied().filter(|&j| j != i)).collect())
             .collect();
-        let y = admittance_rows(grid, &Topology::intact(&grid.network), &columns);
+        let y = admittance_rows(grid, top, &columns);
         let mut b = DaeBuilder::new();
         let mut init = Vec::new();
         let buses: Vec<DeviceId> = (0..n)
             .map(|i| {
                 let bus = &grid.network.buses[i];
-                let node = BusNode { y: y[i].clone(), measured: measured.contains(&i), energised: true };
+                let energised = flow.types[i] != BusType::Dead;
+                let node = BusNode { y: y[i].clone(), measured: measured.contains(&i), energised };
                 let id = b.add(&bus.name, bus.span, Device::Bus(node));
                 let v = flow.v[i];
                 init.push((
@@ -292,13 +312,15 @@ impl<'a> Build<'a> {
                 theta0: flow.v[i].arg(),
                 wb: self.wb,
                 f0: self.grid.system.f0_hz,
-                energised: true,
+                energised: flow.types[i] != BusType::Dead,
             };
+            // A de-energised bus's meter reads 0 Hz (models/bus_frequency.rs).
+            let start = if meter.energised { vec![0.0, 0.0, meter.f0] } else { vec![0.0, -1.0, 0.0] };
             let id = self.b.add(&bus.name, bus.span, Device::BusFrequency(meter));
             let [vr, vi] = self.voltage(i);
             self.b.connect(id, 0, vr).map_err(|e| wiring(&e))?;
             self.b.connect(id, 1, vi).map_err(|e| wiring(&e))?;
-            self.init.push((id, vec![0.0, 0.0, self.grid.system.f0_hz]));
+            self.init.push((id, start));
             self.meters[i] = Some(id);
         }
         Ok(())
@@ -316,7 +338,7 @@ impl<'a> Build<'a> {
         let (mut ids, mut p) = (Vec::new(), Vec::new());
         for (i, l) in self.grid.network.loads.iter().enumerate() {
             let shed_by = relays::covering(self.grid, relays, i);
-            let mut load = dynamic_load(l, flow, model);
+            let mut load = dynamic_load(i, l, flow, model);
             load.shedders = shed_by.len();
             let dependent = load.frequency_dependent();
             let v = flow.v[l.bus].norm();

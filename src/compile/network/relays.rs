@@ -8,11 +8,12 @@ use crate::diagnostic::Diag;
 use crate::ir::{self, EventAction, Grid, RelaySetting, RelaySignal, SetTarget};
 use crate::models::Device;
 use crate::models::load_shedding::{LoadShedding, Signal, StageSettings, param};
+use crate::network::powerflow::{BusType, Flow};
 
 impl Build<'_> {
     /// A device per relay in service (none where the case switched it off), in the network's
-    /// order.
-    pub(super) fn relays(&mut self) -> Result<Vec<Option<DeviceId>>, Diag> {
+    /// order; one on a bus the dispatch leaves de-energised starts blocked.
+    pub(super) fn relays(&mut self, flow: &Flow) -> Result<Vec<Option<DeviceId>>, Diag> {
         let grid = self.grid;
         let mut ids = Vec::with_capacity(grid.network.relays.len());
         for (r, relay) in grid.network.relays.iter().enumerate() {
@@ -20,7 +21,8 @@ impl Build<'_> {
                 ids.push(None);
                 continue;
             }
-            let device = device(relay);
+            let mut device = device(relay);
+            device.blocked = flow.types[relay.bus] == BusType::Dead;
             let own = device.initial(grid.system.f0_hz);
             let id = self.b.add(&relay.name, relay.span, Device::LoadShedding(device));
             let meter = self.meters[relay.bus].ok_or_else(|| internal("no frequency meter at a relay's bus"))?;
@@ -32,6 +34,9 @@ impl Build<'_> {
         Ok(ids)
     }
 }
+
+/// A relay's blocked flag (1 once its bus is de-energised).
+pub(super) const BLOCKED: usize = param::BLOCKED;
 
 fn device(relay: &ir::Relay) -> LoadShedding {
     let signal = match relay.signal {

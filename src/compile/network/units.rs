@@ -4,7 +4,7 @@
 
 use super::{Build, wiring};
 use crate::compile::{
-    constant, conventions, declaration, governor, internal, own_values, parameter_error, with_values,
+    constant, conventions, declaration, governor, held_governor, internal, own_values, parameter_error, with_values,
 };
 use crate::dae::DeviceId;
 use crate::diagnostic::Diag;
@@ -132,12 +132,12 @@ impl Build<'_> {
     ) -> Result<DeviceId, Diag> {
         let block = match &generator.governor {
             Some(block) if !held => block,
-            _ => {
-                // No governor, or `governor G off`: the mechanical power stays at its initial
-                // value and the governor's states are not in the system.
+            Some(block) => return Ok(self.held_governor(generator, block, at, case, note)),
+            None => {
+                // No governor: the mechanical power stays at its initial value.
                 let id = self.b.add(&generator.name, generator.span, constant(at.pm0, false));
                 self.init.push((id, vec![at.pm0]));
-                note.push_str(if held { ", governor off (Pm held)" } else { ", constant mechanical power" });
+                note.push_str(", constant mechanical power");
                 return Ok(id);
             }
         };
@@ -151,6 +151,35 @@ impl Build<'_> {
         }
         note.push_str(&format!(", {}", block.params.model));
         Ok(id)
+    }
+
+    /// `governor G off`: the governor's states are not in the system; its mechanical power,
+    /// and a hydro governor's gate and flow, stay where the governor initialised them.
+    fn held_governor(
+        &mut self,
+        generator: &ir::Generator,
+        block: &ir::ModelBlock,
+        at: GovernorStart,
+        case: &ir::Case,
+        note: &mut String,
+    ) -> DeviceId {
+        // A governor that cannot start here holds only Pm (its gate is not known).
+        let gate_flow = governor(block, at, case, &generator.name).ok().and_then(|gov| {
+            let d = &gov.device;
+            let value = |name: &str| {
+                let k = d.states().iter().chain(d.algebraics()).position(|v| *v == name)?;
+                gov.own.get(k).copied()
+            };
+            value("g").zip(value("q"))
+        });
+        let start = match gate_flow {
+            Some((g0, q0)) => vec![at.pm0, g0, q0],
+            None => vec![at.pm0],
+        };
+        let id = self.b.add(&generator.name, generator.span, held_governor(at.pm0, gate_flow));
+        self.init.push((id, start));
+        note.push_str(", governor off (Pm held)");
+        id
     }
 
     /// The exciter (or a constant field voltage) feeding the machine's `Efd`, reading the

@@ -80,7 +80,15 @@ impl Lowerer {
         let (Some(metric), Some(rhs)) = (metric, rhs) else { return Vec::new() };
         cases
             .into_iter()
-            .map(|case| Expect { case, metric: metric.clone(), relation, rhs: rhs.clone(), within, span: d.span })
+            .map(|case| Expect {
+                case,
+                metric: metric.clone(),
+                relation,
+                rhs: rhs.clone(),
+                within,
+                known: d.known.as_ref().map(|k| k.node.clone()),
+                span: d.span,
+            })
             .collect()
     }
 

@@ -8,10 +8,10 @@ use super::builtins;
 use super::catalog::{self, Bound, ParamSpec};
 use super::units::{self, Dim};
 use super::{
-    Branch, Bus, Case, Channel, ChannelKind, ChannelOf, Config, Constraint, Control, Conventions, Dispatch, Element,
-    Event, EventAction, Formula, FormulaArg, Generator, Grid, Ir, IsolatedUnit, Load, LoadModel, Metric, ModelBlock,
-    NamedMetric, Network, NetworkCase, ParamTarget, Params, Plot, SetTarget, Setpoint, Shunt, Span, Study, Sweep,
-    SweepPlot, SwitchedOff, System, TraceMetric, Tune, UnitParam, Value, Varied,
+    Branch, Bus, Case, Channel, ChannelKind, ChannelOf, Config, Constraint, Control, Conventions, Conversion, Dispatch,
+    Element, Event, EventAction, Formula, FormulaArg, Generator, Grid, Ir, IsolatedUnit, Load, LoadModel, LoadPower,
+    Metric, ModelBlock, NamedMetric, Network, NetworkCase, OutOfService, ParamTarget, Params, Plot, SetTarget,
+    Setpoint, Shunt, Span, Study, Sweep, SweepPlot, SwitchedOff, System, TraceMetric, Tune, UnitParam, Value, Varied,
 };
 use crate::diagnostic::{Diag, did_you_mean, has_errors};
 use crate::limits::Limits;

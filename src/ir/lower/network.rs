@@ -3,10 +3,10 @@
 
 use super::expect;
 use super::{
-    BASE_CASE, Bound, Branch, Bus, Case, Channel, ChannelKind, ChannelOf, Config, Control, Conventions, Diag, Dim,
-    Dispatch, Element, Event, EventAction, Generator, Grid, Load, LoadModel, Lowerer, ModelBlock, Network, NetworkCase,
-    ParamSpec, SetTarget, Setpoint, Shunt, Span, Spanned, Study, SwitchedOff, System, ast, catalog, did_you_mean,
-    glob_match, names_list, sorted,
+    BASE_CASE, Bound, Branch, Bus, Case, Channel, ChannelKind, ChannelOf, Config, Control, Conventions, Conversion,
+    Diag, Dim, Dispatch, Element, Event, EventAction, Generator, Grid, Load, LoadModel, LoadPower, Lowerer, ModelBlock,
+    Network, NetworkCase, OutOfService, ParamSpec, SetTarget, Setpoint, Shunt, Span, Spanned, Study, SwitchedOff,
+    System, ast, catalog, did_you_mean, glob_match, names_list, sorted,
 };
 use crate::ir::COI;
 
@@ -217,14 +217,31 @@ impl Lowerer {
         let slack: Vec<usize> = d.slack.iter().filter_map(|s| self.find_generator_index(s, gens)).collect();
         let mut setpoints: Vec<Setpoint> = Vec::new();
         let mut motors = Vec::new();
+        let mut loads: Vec<LoadPower> = Vec::new();
+        let off = self.out_of_service(d, gens, net);
         for (name, params, span) in &d.generators {
             let generator = gens.iter().any(|g| g.name == name.node) || self.broken.contains(&name.node);
+            if let Some(l) = net.loads.iter().position(|l| l.name == name.node).filter(|_| !generator) {
+                loads.extend(self.load_power(l, (name, params, *span), &loads, net, system, &d.name.node));
+                continue;
+            }
             if let Some(m) = net.motors.iter().position(|m| m.name == name.node).filter(|_| !generator) {
                 let run = self.motor_run(m, (name, params, *span), &motors, system, &d.name.node);
                 motors.extend(run);
                 continue;
             }
             let Some(g) = self.find_generator_index(name, gens) else { continue };
+            if off.generators.contains(&g) {
+                self.err(
+                    Diag::error(
+                        "freqstudy::conflicting_parameters",
+                        format!("`{}` is out of service in dispatch `{}` and has a set-point", name.node, d.name.node),
+                    )
+                    .label(*span, "set-point of a generator written `off`")
+                    .help("remove the set-point, or remove the generator from the `… off` list"),
+                );
+                continue;
+            }
             if gens[g].bus.is_none() {
                 self.err(
                     Diag::error("freqstudy::unknown_bus", format!("generator `{}` is not on a bus", name.node))
@@ -263,14 +280,17 @@ impl Lowerer {
             setpoints.push(Setpoint { generator: g, p, control });
         }
         for (i, g) in gens.iter().enumerate() {
-            if g.bus.is_some() && !setpoints.iter().any(|s| s.generator == i) {
+            if g.bus.is_some() && !setpoints.iter().any(|s| s.generator == i) && !off.generators.contains(&i) {
                 self.err(
                     Diag::error(
                         "freqstudy::missing_parameter",
                         format!("dispatch `{}` has no set-point for `{}`", d.name.node, g.name),
                     )
                     .label(d.name.span, format!("needs `{} {{ p … MW  v … pu }}`", g.name))
-                    .help("every generator of the network needs an entry in each dispatch"),
+                    .help(format!(
+                        "every generator of the network needs an entry in each dispatch, or `{} off` when it is out of service",
+                        g.name
+                    )),
                 );
             }
         }
@@ -281,14 +301,119 @@ impl Lowerer {
                     .help("write `slack GENERATOR`: one generator per island takes up the power balance"),
             );
         }
-        let scale = d.scale.first().and_then(|(params, _)| {
-            let v = self.block(params, catalog::SCALE_PARAMS, Some(system.base_mva), "scale loads");
-            Some((v[0]?.v, v[1]?.v))
-        });
+        let scale = self.dispatch_scale(d, !loads.is_empty(), system);
         if self.error_count() > before {
             return None;
         }
-        Some(Dispatch { name: d.name.node.clone(), slack, setpoints, scale, motors, span: d.span })
+        Some(Dispatch { name: d.name.node.clone(), slack, setpoints, scale, loads, off, motors, span: d.span })
+    }
+
+    /// `scale loads { p … q … }`, which per-load entries exclude.
+    fn dispatch_scale(&mut self, d: &ast::DispatchDecl, per_load: bool, system: &System) -> Option<(f64, f64)> {
+        d.scale.first().and_then(|(params, span)| {
+            if per_load {
+                self.err(
+                    Diag::error(
+                        "freqstudy::conflicting_parameters",
+                        format!("dispatch `{}` both scales the loads and gives loads their power", d.name.node),
+                    )
+                    .label(*span, "`scale loads` with per-load entries")
+                    .help("give every load its power in the dispatch, or scale them all; not both"),
+                );
+            }
+            let v = self.block(params, catalog::SCALE_PARAMS, Some(system.base_mva), "scale loads");
+            Some((v[0]?.v, v[1]?.v))
+        })
+    }
+
+    /// `NAME … off`: the generators, branches and shunts out of service in a dispatch.
+    fn out_of_service(&mut self, d: &ast::DispatchDecl, gens: &[Generator], net: &Network) -> OutOfService {
+        let mut off = OutOfService::default();
+        for name in &d.off {
+            let n = name.node.as_str();
+            if let Some(g) = gens.iter().position(|g| g.name == n) {
+                if d.slack.iter().any(|s| s.node == n) {
+                    self.err(
+                        Diag::error("freqstudy::conflicting_parameters", format!("the slack `{n}` is out of service"))
+                            .label(name.span, "written `off`")
+                            .help("choose a generator in service as the slack"),
+                    );
+                }
+                off.generators.push(g);
+            } else if let Some(b) = net.branches.iter().position(|b| b.name == n) {
+                off.branches.push(b);
+            } else if let Some(s) = net.shunts.iter().position(|s| s.name == n) {
+                off.shunts.push(s);
+            } else if !self.broken.contains(&name.node) {
+                let known = gens
+                    .iter()
+                    .map(|g| g.name.as_str())
+                    .chain(net.branches.iter().map(|b| b.name.as_str()))
+                    .chain(net.shunts.iter().map(|s| s.name.as_str()));
+                let help = match did_you_mean(n, known) {
+                    Some(s) => format!("did you mean `{s}`?"),
+                    None if net.motors.iter().any(|m| m.name == n) => {
+                        "a motor the dispatch does not name is stopped already; remove it from the list".into()
+                    }
+                    None if net.loads.iter().any(|l| l.name == n) => {
+                        format!("a load's power in this dispatch is written `{n} {{ p … MW  q … Mvar }}`")
+                    }
+                    None => "only generators, lines, transformers and shunts can be out of service".into(),
+                };
+                self.err(
+                    Diag::error("freqstudy::unknown_name", format!("`{n}` is not a generator, branch or shunt"))
+                        .label(name.span, "in the `… off` list")
+                        .help(help),
+                );
+            }
+        }
+        off
+    }
+
+    /// `LOAD { p … MW  q … Mvar }` in a dispatch: the load's power at 1 pu voltage there; its
+    /// components keep the proportions of its declaration.
+    fn load_power(
+        &mut self,
+        load: usize,
+        (name, params, span): (&ast::Ident, &[ast::Param], Span),
+        earlier: &[LoadPower],
+        net: &Network,
+        system: &System,
+        dispatch: &str,
+    ) -> Option<LoadPower> {
+        if earlier.iter().any(|l| l.load == load) {
+            self.err(
+                Diag::error(
+                    "freqstudy::duplicate_name",
+                    format!("`{}` has two entries in dispatch `{dispatch}`", name.node),
+                )
+                .label(span, "second entry")
+                .help("give each load one entry"),
+            );
+            return None;
+        }
+        let owner = format!("the power of load {} in dispatch {dispatch}", name.node);
+        let v = self.block(params, catalog::LOAD_POWER_PARAMS, Some(system.base_mva), &owner);
+        let l = &net.loads[load];
+        let declared = (l.power.0 + l.current.0 + l.admittance.0, l.power.1 + l.current.1 + l.admittance.1);
+        for (value, total, what) in [(v[0], declared.0, "active"), (v[1], declared.1, "reactive")] {
+            if value.is_some_and(|x| x.v != 0.0) && total == 0.0 {
+                self.err(
+                    Diag::error(
+                        "freqstudy::out_of_range",
+                        format!("load {} declares no {what} power to scale in dispatch {dispatch}", name.node),
+                    )
+                    .label(span, "a dispatch sets the amount; the declaration says the composition")
+                    .help(format!(
+                        "write the {what} power in the load's declaration (e.g. `{} 1 {}`)",
+                        if what == "active" { "p" } else { "q" },
+                        if what == "active" { "MW" } else { "Mvar" }
+                    )),
+                );
+                return None;
+            }
+        }
+        Some(LoadPower { load, p: v[0].map_or(declared.0, |x| x.v), q: v[1].map_or(declared.1, |x| x.v) })
     }
 
     /// Lowers a study of the network.
@@ -380,20 +505,31 @@ impl Lowerer {
 
     /// `loads constant impedance|current|power`.
     fn load_model(&mut self, model: &Spanned<String>) -> Option<LoadModel> {
-        let m = match model.node.as_str() {
-            "constant impedance" | "constant admittance" => LoadModel::Impedance,
-            "constant current" => LoadModel::Current,
-            "constant power" => LoadModel::Power,
-            _ => {
-                self.err(
-                    Diag::error("freqstudy::unknown_name", format!("unknown load representation `{}`", model.node))
-                        .label(model.span, "not a load representation")
-                        .help("write `loads constant impedance`, `loads constant current` or `loads constant power`"),
-                );
-                return None;
-            }
+        let conversion = |text: &str| match text {
+            "constant impedance" | "constant admittance" => Some(Conversion::Impedance),
+            "constant current" => Some(Conversion::Current),
+            "constant power" => Some(Conversion::Power),
+            _ => None,
         };
-        Some(m)
+        let text = model.node.as_str();
+        let split = text
+            .strip_prefix("p ")
+            .and_then(|rest| rest.split_once(" q "))
+            .and_then(|(p, q)| Some(LoadModel::Split { p: conversion(p)?, q: conversion(q)? }));
+        let m = match conversion(text) {
+            Some(Conversion::Impedance) => Some(LoadModel::Impedance),
+            Some(Conversion::Current) => Some(LoadModel::Current),
+            Some(Conversion::Power) => Some(LoadModel::Power),
+            None => split,
+        };
+        if m.is_none() {
+            self.err(
+                Diag::error("freqstudy::unknown_name", format!("unknown load representation `{text}`"))
+                    .label(model.span, "not a load representation")
+                    .help("write `loads constant impedance`, `loads constant current`, `loads constant power` or, for P and Q apart, `loads p constant current q constant impedance`"),
+            );
+        }
+        m
     }
 
     /// `conventions psse|andes`.
