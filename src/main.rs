@@ -4,7 +4,7 @@ use clap::{Parser, Subcommand};
 use freqstudy::diagnostic::{Diag, Severity};
 use freqstudy::import::{ImportOptions, LoadConversion};
 use freqstudy::limits::{Limits, ReadError, read_file};
-use freqstudy::report;
+use freqstudy::report::{self, plural};
 use freqstudy::results::{self, CaseError};
 use freqstudy::source::{FileId, SourceMap};
 use freqstudy::study::{self, Selection};
@@ -30,6 +30,10 @@ enum Command {
         /// Study files.
         #[arg(required = true)]
         files: Vec<PathBuf>,
+        /// After a file checks, print what it declares: buses (by kV), branches, shunts, loads,
+        /// generators by machine, governor and exciter model, motors, relays, dispatches.
+        #[arg(long)]
+        summary: bool,
     },
     /// Run a study file's studies: traces (CSV), summary, plots (SVG).
     Run(CaseArgs),
@@ -194,16 +198,12 @@ const EXIT_IO: u8 = 3;
 /// written).
 const EXIT_EXPECT: u8 = 4;
 
-fn plural(n: usize) -> &'static str {
-    if n == 1 { "" } else { "s" }
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let limits = if cli.allow_large { Limits::large() } else { Limits::default() };
     let lim = &limits;
     match cli.command {
-        Command::Check { files } => check(&files, lim),
+        Command::Check { files, summary } => check(&files, summary, lim),
         Command::Run(a) => run(&a.file, &Selection { study: a.study, case: a.case }, &a.out, lim),
         Command::Flow { file, dispatch, out } => flow(&file, dispatch.as_deref(), &out, lim),
         Command::Eig(a) => eig(&a.file, &Selection { study: a.study, case: a.case }, &a.out, lim),
@@ -408,7 +408,7 @@ fn load(file: &Path, limits: &Limits) -> Option<(freqstudy::ir::Ir, SourceMap)> 
     c.ir.map(|ir| (ir, c.sources))
 }
 
-fn check(files: &[PathBuf], limits: &Limits) -> ExitCode {
+fn check(files: &[PathBuf], summary: bool, limits: &Limits) -> ExitCode {
     let mut failed = false;
     for f in files {
         let c = study::check_within(f, limits);
@@ -417,8 +417,11 @@ fn check(files: &[PathBuf], limits: &Limits) -> ExitCode {
         if let Some(ir) = &c.ir {
             let cases: usize = ir.studies.iter().map(|s| s.cases.len()).sum();
             out(&format!("{}: ok ({} studies, {cases} cases)\n", f.display(), ir.studies.len()));
+            if summary {
+                out(&report::inventory::inventory_text(&freqstudy::ir::inventory::inventory(ir)));
+            }
         } else {
-            err(&format!("{}: {errors} error{}\n", f.display(), if errors == 1 { "" } else { "s" }));
+            err(&format!("{}: {errors} error{}\n", f.display(), plural(errors)));
             failed = true;
         }
     }

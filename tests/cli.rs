@@ -67,6 +67,43 @@ fn every_shipped_scenario_checks() {
 }
 
 #[test]
+fn check_summary_counts_every_element_of_the_island_and_prints_them_aligned() {
+    use freqstudy::ir::inventory::{ByModel, inventory};
+    let file = "scenarios/examples/island_4bus.study";
+    let ir = freqstudy::study::check(Path::new(file)).ir.expect("the example checks");
+    let inv = inventory(&ir);
+    assert_eq!((inv.buses, inv.buses_by_kv.clone()), (4, vec![(60.0, 1), (6.3, 2), (6.0, 1)]));
+    assert_eq!((inv.lines, inv.transformers, inv.shunts, inv.loads), (0, 3, 0, 1));
+    assert_eq!(inv.generators, 4);
+    assert_eq!(inv.machines, ByModel { models: vec![("genrou", 3), ("constant_power", 1)], none: 0 });
+    assert_eq!(inv.governors, ByModel { models: vec![("degov1", 2), ("hygov", 1)], none: 1 });
+    assert_eq!(inv.exciters, ByModel { models: vec![("sexs", 3)], none: 1 });
+    assert_eq!((inv.motors, inv.relays, inv.relay_stages), (2, 1, 4));
+    assert_eq!(inv.dispatches, ["winter_valley"]);
+    assert!(inv.isolated.is_empty());
+    let c = freqstudy(&["check", "--summary", file]);
+    assert!(c.status.success(), "{}", String::from_utf8_lossy(&c.stderr));
+    let printed = String::from_utf8_lossy(&c.stdout);
+    insta::assert_snapshot!("check_summary_island_4bus", printed);
+    let doc = std::fs::read_to_string("docs/language.md").expect("docs");
+    assert!(doc.contains(&*printed), "docs/language.md's example of `check --summary` is not what it prints");
+}
+
+#[test]
+fn check_summary_of_a_file_without_a_network_names_its_isolated_units() {
+    let file = "scenarios/hygov/fig13.study";
+    let inv = freqstudy::ir::inventory::inventory(&freqstudy::study::check(Path::new(file)).ir.expect("checks"));
+    assert!(!inv.has_network());
+    assert_eq!((inv.generators, inv.dispatches.len()), (0, 0));
+    assert_eq!(inv.isolated, [("fig13".to_string(), "CHRF_G1".to_string(), 6)]);
+    let c = freqstudy(&["check", "--summary", file]);
+    assert_eq!(
+        String::from_utf8_lossy(&c.stdout),
+        format!("{file}: ok (1 studies, 6 cases)\n  no network\n  study fig13: isolated unit CHRF_G1, 6 cases\n")
+    );
+}
+
+#[test]
 fn fig13_writes_six_traces_a_summary_two_plots_and_the_review_files() {
     let out = tempfile::tempdir().expect("tempdir");
     let dir = out.path().to_string_lossy().into_owned();

@@ -7,6 +7,7 @@
 
 pub mod builtins;
 pub mod catalog;
+pub mod inventory;
 mod lower;
 pub mod units;
 

@@ -9,6 +9,7 @@ pub mod expect;
 pub mod flow;
 pub mod golden;
 pub mod html;
+pub mod inventory;
 pub mod plot;
 pub mod sweep;
 pub mod tune;
@@ -18,6 +19,11 @@ use crate::results::frequency::Measured;
 use crate::results::{CaseError, StudyRun, metrics};
 use std::io;
 use std::path::{Path, PathBuf};
+
+/// The plural ending of a count of `n`: `""` for one, `"s"` otherwise.
+pub fn plural(n: usize) -> &'static str {
+    if n == 1 { "" } else { "s" }
+}
 
 /// Writes `bytes` to `path` through a temporary file and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
