@@ -62,7 +62,7 @@ impl ByModel {
             }
         }
         // Stable: equal counts keep the order of first occurrence.
-        out.models.sort_by(|a, b| b.1.cmp(&a.1));
+        out.models.sort_by_key(|m| std::cmp::Reverse(m.1));
         out
     }
 }
