@@ -103,6 +103,57 @@ fn check_summary_of_a_file_without_a_network_names_its_isolated_units() {
     );
 }
 
+/// The `(pixel y, text)` of an SVG's y-axis tick labels (right-aligned text), top first.
+fn y_tick_labels(svg: &str) -> Vec<(f64, String)> {
+    let mut out = Vec::new();
+    for element in svg.split("<text ").skip(1) {
+        let Some((attrs, rest)) = element.split_once('>') else { continue };
+        if !attrs.contains("text-anchor=\"end\"") {
+            continue;
+        }
+        let y = attrs.split(" y=\"").nth(1).and_then(|a| a.split('"').next()).and_then(|v| v.parse().ok());
+        let text = rest.split("</text>").next().unwrap_or_default().trim().to_string();
+        out.extend(y.map(|y| (y, text)));
+    }
+    out
+}
+
+#[test]
+fn a_plot_y_range_is_the_axis_and_the_trace_is_clipped_to_it() {
+    let out = tempfile::tempdir().expect("tempdir");
+    let file = out.path().join("y.study");
+    let body = "at 1 s load step +0.1 pu\n  plot sp \"speed\" speed(G) y -2 % to 0.5 %";
+    std::fs::write(&file, common::unit_study(10.0, 10.0, body)).expect("write");
+    let dir = out.path().join("out").to_string_lossy().into_owned();
+    let r = freqstudy(&["run", &file.to_string_lossy(), "-o", &dir]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    // The speed falls below the range: the axis must not follow it.
+    let csv = std::fs::read_to_string(out.path().join("out/s/base.csv")).expect("csv");
+    let nadir = csv.lines().skip(1).filter_map(|l| l.split(',').nth(1)?.parse::<f64>().ok()).fold(0.0, f64::min);
+    assert!(nadir < -0.025, "nadir {nadir}");
+    let svg = std::fs::read_to_string(out.path().join("out/s/sp.svg")).expect("svg");
+    let ticks = y_tick_labels(&svg);
+    let values: Vec<f64> = ticks.iter().map(|(_, t)| t.parse().expect("a number")).collect();
+    assert!(values.len() >= 3, "{ticks:?}");
+    assert_eq!(
+        (values.iter().copied().fold(f64::INFINITY, f64::min), values.iter().copied().fold(0.0, f64::max)),
+        (-0.02, 0.005),
+        "{ticks:?}"
+    );
+    // Every point of the trace (the first palette colour) lies between the end ticks.
+    let (top, bottom) = ticks.iter().fold((f64::INFINITY, 0.0_f64), |(a, b), (y, _)| (a.min(*y), b.max(*y)));
+    let mut points = 0;
+    for line in svg.split("<polyline ").skip(1).filter(|l| l.contains("stroke=\"#1F77B4\"")) {
+        let list = line.split("points=\"").nth(1).and_then(|p| p.split('"').next()).unwrap_or_default();
+        for p in list.split_whitespace() {
+            let y: f64 = p.split(',').nth(1).and_then(|y| y.parse().ok()).expect("a point");
+            assert!((top..=bottom).contains(&y), "point {p} outside the frame {top}..{bottom}");
+            points += 1;
+        }
+    }
+    assert!(points > 100, "only {points} points drawn");
+}
+
 #[test]
 fn fig13_writes_six_traces_a_summary_two_plots_and_the_review_files() {
     let out = tempfile::tempdir().expect("tempdir");

@@ -286,6 +286,22 @@ fn expect_tolerance_plot_and_set() {
 }
 
 #[test]
+fn a_plot_y_range_on_the_line_or_on_a_continuation_of_its_own() {
+    let text = format!(
+        "{UNIT}study s {{\n  isolated unit G {{ TM 6 s  KD 1  load 0.7 pu }}\n  simulate 40 s step 10 ms\n  record speed(G) pm(G)\n  case a case y\n\
+         plot p \"a title long enough that the plot statement does not fit on one line of a hundred\" speed(G) cases a y from 0 s to 20 s  y  -3 %   to 0.5 %\n\
+         plot q \"short\" pm(G)   y 0.6 pu to\n 0.9 pu\n}}\n"
+    );
+    let want = format!(
+        "{UNIT_FORMATTED}study s {{\n    isolated unit G {{ TM 6 s  KD 1  load 0.7 pu }}\n    simulate 40 s step 10 ms\n    record speed(G) pm(G)\n    case a\n    case y\n    \
+         plot p \"a title long enough that the plot statement does not fit on one line of a hundred\" speed(G)\n        cases a y\n        from 0 s to 20 s\n        y -3 % to 0.5 %\n    \
+         plot q \"short\" pm(G) y 0.6 pu to 0.9 pu\n}}\n"
+    );
+    assert_eq!(fmt(&text), want);
+    assert_keeps_meaning("t.study", &text, Path::new("."));
+}
+
+#[test]
 fn a_metric_with_a_window_and_the_bal003_units() {
     let text = format!(
         "{UNIT}study s {{\n  isolated unit G {{ TM 6 s  KD 1  load 0.7 pu }}\n  simulate 60 s step 10 ms\n  at 1 s load step +0.1 pu\n  record speed(G)\n\

@@ -404,6 +404,9 @@ pub struct Plot {
     pub cases: Vec<usize>,
     /// Time axis range, s (whole run when absent).
     pub range: Option<(f64, f64)>,
+    /// y axis range in the channels' unit (`ChannelKind::unit`), traces clipped to it (fitted
+    /// to the traces when absent).
+    pub y_range: Option<(f64, f64)>,
 }
 
 /// What a case simulates.

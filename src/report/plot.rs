@@ -31,21 +31,22 @@ pub fn render(study: &Study, plot: &Plot, run: &StudyRun) -> String {
     let lines = collect(study, plot, run, t0, t1);
     let names: Vec<String> = plot.channels.iter().map(|&c| study.channels[c].name.clone()).collect();
     let unit = plot.channels.first().map_or("pu", |&c| study.channels[c].kind.unit());
-    time_plot(&plot.title, &format!("{} ({unit})", names.join(", ")), &lines, (t0, t1))
+    time_plot(&plot.title, &format!("{} ({unit})", names.join(", ")), &lines, (t0, t1), plot.y_range)
 }
 
 /// Traces against time, one line each, as an SVG document.
 pub fn traces(title: &str, y_label: &str, series: Vec<(String, Vec<(f64, f64)>)>, range: (f64, f64)) -> String {
     let lines: Vec<Line> =
         series.into_iter().map(|(label, points)| Line { label, points, markers: Vec::new() }).collect();
-    time_plot(title, y_label, &lines, range)
+    time_plot(title, y_label, &lines, range, None)
 }
 
-fn time_plot(title: &str, y_label: &str, lines: &[Line], range: (f64, f64)) -> String {
+/// `y`: the y axis range as written (traces clipped to it), else fitted to the traces.
+fn time_plot(title: &str, y_label: &str, lines: &[Line], range: (f64, f64), y: Option<(f64, f64)>) -> String {
     let mut svg = String::new();
     let ok = {
         let root = SVGBackend::with_string(&mut svg, (900, 540)).into_drawing_area();
-        draw(&root, title, y_label, lines, range).is_ok()
+        draw(&root, title, y_label, lines, range, y).is_ok()
     };
     if ok {
         svg
@@ -119,15 +120,51 @@ fn legend_corner(lines: &[Line], (t0, t1): (f64, f64), (y0, y1): (f64, f64)) -> 
         .map_or(SeriesLabelPosition::LowerRight, |(_, pos)| pos)
 }
 
+/// The pieces of a polyline inside `lo ≤ y ≤ hi`, each segment cut where it crosses a bound
+/// (the SVG backend draws outside the chart otherwise).
+fn clip(points: &[(f64, f64)], (lo, hi): (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let inside = |y: f64| (lo..=hi).contains(&y);
+    let mut pieces: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut open = false;
+    if let Some(&p) = points.first().filter(|p| inside(p.1)) {
+        pieces.push(vec![p]);
+        open = true;
+    }
+    for w in points.windows(2) {
+        let ((ta, ya), (tb, yb)) = (w[0], w[1]);
+        let at = |s: f64| (ta + s * (tb - ta), ya + s * (yb - ya));
+        // The part of the segment inside the band, as fractions of its length.
+        let (s0, s1) = if ya == yb {
+            if inside(ya) { (0.0, 1.0) } else { continue }
+        } else {
+            let (a, b) = ((lo - ya) / (yb - ya), (hi - ya) / (yb - ya));
+            (a.min(b).max(0.0), a.max(b).min(1.0))
+        };
+        if s0 > s1 {
+            open = false;
+            continue;
+        }
+        if !(open && s0 == 0.0) {
+            pieces.push(vec![at(s0)]);
+        }
+        if let Some(piece) = pieces.last_mut() {
+            piece.push(at(s1));
+        }
+        open = s1 == 1.0;
+    }
+    pieces
+}
+
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     y_label: &str,
     lines: &[Line],
     (t0, t1): (f64, f64),
+    y: Option<(f64, f64)>,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
-    let (y0, y1) = y_range(lines);
+    let (y0, y1) = y.unwrap_or_else(|| y_range(lines));
     let mut chart = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 20))
         .margin(16)
@@ -135,13 +172,21 @@ fn draw<DB: DrawingBackend>(
         .y_label_area_size(78)
         .build_cartesian_2d(t0..t1, y0..y1)?;
     chart.configure_mesh().x_desc("time (s)").y_desc(y_label).light_line_style(RGBColor(235, 235, 235)).draw()?;
+    let band = (y0, y1);
     for (i, l) in lines.iter().enumerate() {
         let color = PALETTE[i % PALETTE.len()];
+        let pieces = if y.is_some() { clip(&l.points, band) } else { vec![l.points.clone()] };
+        // The first piece (or none, for a line wholly outside) carries the legend entry.
+        let mut pieces = pieces.into_iter();
         chart
-            .draw_series(LineSeries::new(l.points.iter().copied(), color.stroke_width(2)))?
+            .draw_series(LineSeries::new(pieces.next().unwrap_or_default(), color.stroke_width(2)))?
             .label(l.label.clone())
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
-        chart.draw_series(l.markers.iter().map(|&p| TriangleMarker::new(p, 6, color.filled())))?;
+        for piece in pieces {
+            chart.draw_series(LineSeries::new(piece, color.stroke_width(2)))?;
+        }
+        let shown = l.markers.iter().filter(|p| (y0..=y1).contains(&p.1));
+        chart.draw_series(shown.map(|&p| TriangleMarker::new(p, 6, color.filled())))?;
     }
     chart
         .configure_series_labels()
@@ -190,4 +235,25 @@ fn draw_curve<DB: DrawingBackend>(
     chart.draw_series(LineSeries::new(points.iter().copied(), PALETTE[0].stroke_width(2)))?;
     root.present()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::clip;
+
+    #[test]
+    fn a_trace_is_cut_where_it_leaves_the_band_and_resumes_where_it_comes_back() {
+        // Up through 1 at t = 1.5, back down through 1 at t = 3.5, down through -1 at t = 5.5.
+        let points = [(0.0, 0.0), (1.0, 0.5), (2.0, 1.5), (3.0, 1.5), (4.0, 0.5), (5.0, -0.5), (6.0, -1.5)];
+        let pieces = clip(&points, (-1.0, 1.0));
+        assert_eq!(
+            pieces,
+            vec![vec![(0.0, 0.0), (1.0, 0.5), (1.5, 1.0)], vec![(3.5, 1.0), (4.0, 0.5), (5.0, -0.5), (5.5, -1.0)]]
+        );
+        // A segment that crosses the whole band in one step keeps its inside part only.
+        assert_eq!(clip(&[(0.0, -3.0), (4.0, 5.0)], (-1.0, 1.0)), vec![vec![(1.0, -1.0), (2.0, 1.0)]]);
+        // Wholly outside: nothing; wholly inside: the trace itself.
+        assert!(clip(&[(0.0, 2.0), (1.0, 3.0)], (-1.0, 1.0)).is_empty());
+        assert_eq!(clip(&points[..2], (-1.0, 1.0)), vec![points[..2].to_vec()]);
+    }
 }

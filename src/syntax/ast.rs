@@ -341,8 +341,9 @@ pub enum StudyStmt {
     Record(RecordDecl),
     /// `case NAME "label" { … }`
     Case(CaseDecl),
-    /// `plot NAME "title" CHANNEL… [cases …] [from … to …]`
-    Plot(PlotDecl),
+    /// `plot NAME "title" CHANNEL… [cases …] [from … to …] [y … to …]` (boxed: the largest
+    /// statement by far)
+    Plot(Box<PlotDecl>),
 }
 
 /// `isolated unit NAME { … }`
@@ -482,7 +483,7 @@ pub struct SwitchOff {
     pub span: Span,
 }
 
-/// `plot NAME "title" CHANNEL… [cases A B] [from T0 to T1]`
+/// `plot NAME "title" CHANNEL… [cases A B] [from T0 to T1] [y LO to HI]`
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PlotDecl {
     /// File name of the SVG.
@@ -495,6 +496,8 @@ pub struct PlotDecl {
     pub cases: Option<Vec<Ident>>,
     /// Time axis range (the whole run when absent).
     pub range: Option<(Quantity, Quantity)>,
+    /// `y LO to HI`: the y axis range (fitted to the traces when absent).
+    pub y: Option<(Quantity, Quantity)>,
     /// The whole statement.
     pub span: Span,
 }

@@ -297,7 +297,8 @@ impl Printer<'_> {
         self.push(indent, "}".into(), close_pos, Kind::Closer);
     }
 
-    /// `plot` on one line; when too long, its `cases` and `from … to` on continuation lines.
+    /// `plot` on one line; when too long, its `cases`, `from … to` and `y … to` on
+    /// continuation lines.
     fn plot(&mut self, pair: &Pair<Rule>, indent: usize) {
         let toks = self.toks(pair);
         let start = pair.as_span().start();
@@ -309,7 +310,7 @@ impl Printer<'_> {
         let cuts: Vec<usize> = pair
             .clone()
             .into_inner()
-            .filter(|c| matches!(c.as_rule(), Rule::plot_cases | Rule::plot_range))
+            .filter(|c| matches!(c.as_rule(), Rule::plot_cases | Rule::plot_range | Rule::plot_y))
             .map(|c| c.as_span().start())
             .collect();
         let mut from = 0;

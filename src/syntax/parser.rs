@@ -508,7 +508,7 @@ impl Cx {
                 Rule::event => stmts.push(StudyStmt::Event(self.event(q))),
                 Rule::record => stmts.push(StudyStmt::Record(self.record(q))),
                 Rule::case => stmts.push(StudyStmt::Case(self.case(q))),
-                Rule::plot => stmts.push(StudyStmt::Plot(self.plot(q))),
+                Rule::plot => stmts.push(StudyStmt::Plot(Box::new(self.plot(q)))),
                 _ => {}
             }
         }
@@ -666,7 +666,7 @@ impl Cx {
         let mut title = Spanned::new(String::new(), span);
         let mut channels = Vec::new();
         let mut cases = None;
-        let mut range = None;
+        let (mut range, mut y) = (None, None);
         for q in p.into_inner() {
             match q.as_rule() {
                 Rule::name => name = self.ident(&q),
@@ -676,18 +676,18 @@ impl Cx {
                     cases =
                         Some(q.into_inner().filter(|r| r.as_rule() == Rule::name).map(|r| self.ident(&r)).collect());
                 }
-                Rule::plot_range => {
-                    let mut it = q.into_inner().filter(|r| r.as_rule() == Rule::quantity);
-                    let a = it.next().map(|r| self.quantity(r));
-                    let b = it.next().map(|r| self.quantity(r));
-                    if let (Some(a), Some(b)) = (a, b) {
-                        range = Some((a, b));
-                    }
-                }
+                Rule::plot_range => range = self.quantity_pair(q),
+                Rule::plot_y => y = self.quantity_pair(q),
                 _ => {}
             }
         }
-        PlotDecl { name, title, channels, cases, range, span }
+        PlotDecl { name, title, channels, cases, range, y, span }
+    }
+
+    /// The two quantities of `from A to B`, `y A to B`.
+    fn quantity_pair(&self, p: Pair<Rule>) -> Option<(Quantity, Quantity)> {
+        let mut it = p.into_inner().filter(|r| r.as_rule() == Rule::quantity);
+        Some((self.quantity(it.next()?), self.quantity(it.next()?)))
     }
 }
 
@@ -868,6 +868,8 @@ fn rule_phrase(r: Rule) -> &'static str {
         Rule::case_stmt | Rule::governor_set => "an override (`governor NAME { … }`, `isolated unit …`, `at …`)",
         Rule::plot_cases => "`cases NAME…`",
         Rule::plot_range => "`from T0 to T1`",
+        Rule::plot_y => "`y LO to HI`",
+        Rule::ctx_y => "`y`",
         Rule::block => "`{`",
         Rule::param => "a parameter (`NAME VALUE`)",
         Rule::call => "a function call such as `kundur_tr(Tw)`",

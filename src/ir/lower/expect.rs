@@ -209,4 +209,4 @@ impl Lowerer {
 
 /// The base of `MW` and `Mvar` in a bound: the channels that record powers record them in MW
 /// and Mvar.
-const MW_BASE: Option<f64> = Some(1.0);
+pub(super) const MW_BASE: Option<f64> = Some(1.0);

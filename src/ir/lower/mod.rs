@@ -18,6 +18,8 @@ use crate::limits::Limits;
 use crate::source::Spanned;
 use crate::syntax::Module;
 use crate::syntax::ast::{self, ComponentKind};
+use expect::MW_BASE;
+use metric::channel_dim;
 use std::collections::HashMap;
 
 mod expect;
@@ -618,7 +620,7 @@ impl Lowerer {
                 ast::StudyStmt::Event(e) => events.push(e),
                 ast::StudyStmt::Record(r) => records.push(r),
                 ast::StudyStmt::Case(c) => cases.push(c),
-                ast::StudyStmt::Plot(p) => plots.push(p),
+                ast::StudyStmt::Plot(p) => plots.push(&**p),
                 ast::StudyStmt::Dispatch(_) => {}
                 ast::StudyStmt::Off(off) => self.err(isolated_switch(off)),
                 ast::StudyStmt::Conventions { span, .. } => self.err(
@@ -1319,7 +1321,60 @@ impl Lowerer {
                 }
             }
         };
-        Some(Plot { name: p.name.node.clone(), title: p.title.node.clone(), channels: idx, cases: case_idx, range })
+        let y_range = match &p.y {
+            None => None,
+            Some(y) => Some(self.plot_y(y, &idx, channels)?),
+        };
+        Some(Plot {
+            name: p.name.node.clone(),
+            title: p.title.node.clone(),
+            channels: idx,
+            cases: case_idx,
+            range,
+            y_range,
+        })
+    }
+
+    /// `y LO to HI`: LO < HI, both finite, in the unit every plotted channel records.
+    fn plot_y(
+        &mut self,
+        (lo, hi): &(ast::Quantity, ast::Quantity),
+        idx: &[usize],
+        channels: &[Channel],
+    ) -> Option<(f64, f64)> {
+        let span = lo.span.to(hi.span);
+        // Without a channel found, its error is already reported.
+        let first = &channels[*idx.first()?];
+        let unit = first.kind.unit();
+        if let Some(other) = idx.iter().map(|&i| &channels[i]).find(|c| c.kind.unit() != unit) {
+            self.err(
+                Diag::error(
+                    "freqstudy::wrong_unit",
+                    format!(
+                        "a y range is for channels of one unit: `{}` is in {unit}, `{}` in {}",
+                        first.name,
+                        other.name,
+                        other.kind.unit()
+                    ),
+                )
+                .label(span, "one y axis for two units")
+                .help("plot the channels of each unit in a plot of their own, or leave out `y … to …`"),
+            );
+            return None;
+        }
+        let (dim, scale) = channel_dim(first.kind);
+        let mut bound = |q| units::convert(q, dim, MW_BASE, "the y range").map_err(|d| self.err(d)).ok();
+        let (a, b) = (bound(lo), bound(hi));
+        let (a, b) = (a? * scale, b? * scale);
+        if !(a.is_finite() && b.is_finite() && a < b) {
+            self.err(
+                Diag::error("freqstudy::out_of_range", "the plot's y range is empty or not finite")
+                    .label(span, format!("from {a} {unit} to {b} {unit}"))
+                    .help(format!("write `y LO to HI` with LO below HI, in {unit} like the plotted channels")),
+            );
+            return None;
+        }
+        Some((a, b))
     }
 
     fn find_case(&mut self, n: &ast::Ident, cases: &[Case]) -> Option<usize> {

@@ -324,7 +324,7 @@ impl Lowerer {
                 ast::StudyStmt::Event(e) => events.push(e),
                 ast::StudyStmt::Record(r) => records.push(r),
                 ast::StudyStmt::Case(c) => cases.push(c),
-                ast::StudyStmt::Plot(p) => plots.push(p),
+                ast::StudyStmt::Plot(p) => plots.push(&**p),
             }
         }
         let dispatch = match dispatch_names.as_slice() {
