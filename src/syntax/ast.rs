@@ -343,8 +343,9 @@ pub enum StudyStmt {
     Record(RecordDecl),
     /// `case NAME "label" { … }`
     Case(CaseDecl),
-    /// `plot NAME "title" CHANNEL… [cases …] [from … to …]`
-    Plot(PlotDecl),
+    /// `plot NAME "title" CHANNEL… [cases …] [from … to …] [y … to …]` (boxed: the largest
+    /// statement by far)
+    Plot(Box<PlotDecl>),
 }
 
 /// `isolated unit NAME { … }`
@@ -484,7 +485,7 @@ pub struct SwitchOff {
     pub span: Span,
 }
 
-/// `plot NAME "title" CHANNEL… [cases A B] [from T0 to T1]`
+/// `plot NAME "title" CHANNEL… [cases A B] [from T0 to T1] [y LO to HI]`
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PlotDecl {
     /// File name of the SVG.
@@ -497,6 +498,8 @@ pub struct PlotDecl {
     pub cases: Option<Vec<Ident>>,
     /// Time axis range (the whole run when absent).
     pub range: Option<(Quantity, Quantity)>,
+    /// `y LO to HI`: the y axis range (fitted to the traces when absent).
+    pub y: Option<(Quantity, Quantity)>,
     /// The whole statement.
     pub span: Span,
 }
