@@ -41,6 +41,13 @@ fn island_4bus(b: divan::Bencher) {
     run_first_case("scenarios/examples/island_4bus.study", b);
 }
 
+/// The São Miguel grid (48 buses, 15 machines, 21 five-stage relays), the seed's V.B1: Pico
+/// Vermelho trip in Summer Peak, case A (HYGOV, shedding on): 55 s at 5 ms.
+#[divan::bench(sample_count = 3)]
+fn sao_miguel_v_b1(b: divan::Bencher) {
+    run_first_case("scenarios/sao-miguel/v_b1.study", b);
+}
+
 /// GENCLS against an infinite bus through two lines, one lost: PSS/E Test01.
 #[divan::bench]
 fn psse_test01(b: divan::Bencher) {

@@ -624,3 +624,24 @@ fn a_missing_input_file_is_a_diagnostic_for_every_command() {
         assert!(!Path::new(&out).exists(), "{args:?} wrote something");
     }
 }
+
+#[test]
+fn a_known_difference_is_reported_and_does_not_fail_the_run() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let body = "at 1 s load step +0.1 pu\n  \
+                expect base nadir(speed(G)) > 0 pu known \"a dip is what a load step gives\"\n  \
+                expect base final(speed(G)) < 0 pu known \"holds: the droop leaves a deviation\"";
+    let path = dir.path().join("known.study");
+    std::fs::write(&path, common::unit_study(20.0, 10.0, body)).expect("write");
+    let out = dir.path().join("out");
+    let r = freqstudy(&["run", &path.to_string_lossy(), "-o", &out.to_string_lossy()]);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "a known difference does not fail the run:\n{stdout}");
+    assert!(
+        stdout.contains("known difference") && stdout.contains("known: a dip is what a load step gives"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("pass (marked known: remove `known`)"), "{stdout}");
+    let csv = std::fs::read_to_string(out.join("s").join("expects.csv")).expect("expects.csv");
+    assert!(csv.contains("known difference") && csv.contains("known: a dip is what a load step gives"), "{csv}");
+}

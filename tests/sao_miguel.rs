@@ -124,6 +124,7 @@ fn with_no_event_both_dispatches_stay_at_50_hz_for_50_s() {
         let o = run.result.as_ref().expect("the flat run runs");
         for k in 0..3 {
             let worst = o.trace.column(k).iter().fold(0.0f64, |m, f| m.max((f - 50.0).abs()));
+            println!("{dispatch}: largest deviation {worst:.2e} Hz");
             assert!(worst < 1e-6, "{dispatch}: a bus frequency strays {worst:.2e} Hz from 50 Hz");
         }
     }
@@ -132,22 +133,41 @@ fn with_no_event_both_dispatches_stay_at_50_hz_for_50_s() {
 #[test]
 fn with_every_governor_and_relay_off_the_frequency_falls_as_the_loads_sensitivity_says() {
     // Summer Peak has no running motor; every unit at constant Pm, no shedding: after the
-    // 16 MW of Pico Vermelho only the loads' P = P(V)·(1 + kpf·Δf) restore the balance, so
-    // Δf/f0 = −ΔP/Σ kpf·P(V) (docs/sao-miguel.md). The voltages move a little (the AVRs hold
-    // the terminals, not the loads), which the tolerance states: 3 % of Δf.
+    // 16 MW of Pico Vermelho the balance is restored by the loads, P = P(V)·(1 + kpf·Δf), and
+    // by PSS/E's swing equation, whose rotor sees Pm/ω: a unit at constant Pm settles at
+    // Pe = Pm/ω (docs/models.md, "Conventions"). So ΔP = −Σ kpf·P·Δf + Σ Pm·(1/(1 + Δf) − 1),
+    // solved for Δf (pu). The voltages move a little (the AVRs hold the terminals, not the
+    // loads), which the tolerance states: 3 % of Δf.
     let body = "at 1 s trip generator CGPV_G1\n  at 1 s trip generator CGPV_G2\n  \
                 record frequency(CTCL6)\n  shedding off\n  governor * off";
     let ir = module(SP, &study_text("summer_peak", body));
     let (_, f) = frequency(&ir, 0);
     let flow = study::flow::solve_dispatch(&ir, 0).expect("flow");
     let base = ir.system.base_mva;
-    let lost = (flow.gen_p[unit(&ir, "CGPV_G1")] + flow.gen_p[unit(&ir, "CGPV_G2")]) * base;
+    let lost_units = [unit(&ir, "CGPV_G1"), unit(&ir, "CGPV_G2")];
+    let lost: f64 = lost_units.iter().map(|&g| flow.gen_p[g] * base).sum();
     let scales = freqstudy::network::powerflow::load_scales(&ir.network, &ir.dispatches[0]);
     let sensitivity: f64 = ir.network.loads.iter().zip(&scales).map(|(l, s)| l.kf.0 * l.power.0 * s.0 * base).sum();
-    let predicted = 50.0 * (1.0 - lost / sensitivity);
-    let last = f[f.len() - 1];
-    let (got, want) = (50.0 - last, 50.0 - predicted);
-    assert!((got - want).abs() < 0.03 * want, "Δf {got:.4} Hz against the loads' {want:.4} Hz");
+    // The rotating units left: every machine but the converter-coupled wind park.
+    let rotating: f64 = ir
+        .generators
+        .iter()
+        .enumerate()
+        .filter(|(g, u)| {
+            !lost_units.contains(g) && u.machine.as_ref().is_some_and(|m| m.params.model != "constant_power")
+        })
+        .map(|(g, _)| flow.gen_p[g] * base)
+        .sum();
+    let imbalance = |df: f64| -sensitivity * df + rotating * (1.0 / (1.0 + df) - 1.0) - lost;
+    let (mut lo, mut hi) = (-0.5, 0.0);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if imbalance(mid) > 0.0 { lo = mid } else { hi = mid }
+    }
+    let want = -50.0 * 0.5 * (lo + hi);
+    let got = 50.0 - f[f.len() - 1];
+    println!("frequency drop {got:.4} Hz, predicted {want:.4} Hz");
+    assert!((got - want).abs() < 0.03 * want, "Δf {got:.4} Hz against the prediction's {want:.4} Hz");
 }
 
 fn unit(ir: &Ir, name: &str) -> usize {
