@@ -219,3 +219,18 @@ fn each_study_runs_on_its_dispatch_one_of_them_from_another_file() {
         assert!((pm0 - g1_mw / 80.0).abs() < 1e-6, "{name}: pm0 {pm0}");
     }
 }
+
+#[test]
+fn a_relay_on_a_bus_left_without_a_source_is_blocked_and_sheds_nothing() {
+    // tests/network/dead_island.study: line L23 opens at 1 s and bus B3 with its 20 MW load
+    // is lost. Its meter then reads 0 Hz; a relay there must not "shed" the lost load.
+    let text = std::fs::read_to_string("tests/network/dead_island.study").expect("test data");
+    let relay = "relay UF3 underfrequency at B3 {\n    loads LD3\n    breaker 50 ms\n    \
+                 stage 49.5 Hz for 100 ms shed 10 %\n}\n";
+    let ir = ir_of(&text.replacen("dispatch base", &format!("{relay}dispatch base"), 1));
+    let st = &ir.studies[0];
+    let run = study::simulate_case(st, 0);
+    assert!(run.result.is_ok(), "the case runs");
+    assert!(run.operations.is_empty(), "no stage operates: {:?}", run.operations);
+    assert_eq!(mw_shed(&run.operations), 0.0);
+}
