@@ -272,8 +272,9 @@ impl<'a> Build<'a> {
         self.b.inject(id, 1, vi).map_err(|e| wiring(&e))
     }
 
-    /// A frequency measurement at every bus whose frequency is recorded or read by a load or
-    /// by a running motor's under-frequency trip.
+    /// A frequency measurement at every bus whose frequency is recorded or read by a load, a
+    /// relay or a running motor's under-frequency trip (a converter's frequency response adds
+    /// the meter of its bus when it is built, `units.rs`).
     fn add_meters(&mut self, study: &ir::Study, flow: &Flow) -> Result<(), Diag> {
         let mut at = recorded_buses(study, ChannelKind::Frequency, self.grid);
         for l in &self.grid.network.loads {
@@ -286,22 +287,31 @@ impl<'a> Build<'a> {
         let motors = &self.grid.network.motors;
         at.extend(flow.motors.iter().map(|r| &motors[r.motor]).filter(|m| m.under_frequency.is_some()).map(|m| m.bus));
         for i in at {
-            let bus = &self.grid.network.buses[i];
-            let meter = BusFrequency {
-                tf: bus_frequency::TF,
-                theta0: flow.v[i].arg(),
-                wb: self.wb,
-                f0: self.grid.system.f0_hz,
-                energised: true,
-            };
-            let id = self.b.add(&bus.name, bus.span, Device::BusFrequency(meter));
-            let [vr, vi] = self.voltage(i);
-            self.b.connect(id, 0, vr).map_err(|e| wiring(&e))?;
-            self.b.connect(id, 1, vi).map_err(|e| wiring(&e))?;
-            self.init.push((id, vec![0.0, 0.0, self.grid.system.f0_hz]));
-            self.meters[i] = Some(id);
+            self.meter(i, flow)?;
         }
         Ok(())
+    }
+
+    /// The frequency meter of bus `i`, added if it has none yet.
+    fn meter(&mut self, i: usize, flow: &Flow) -> Result<DeviceId, Diag> {
+        if let Some(id) = self.meters[i] {
+            return Ok(id);
+        }
+        let bus = &self.grid.network.buses[i];
+        let meter = BusFrequency {
+            tf: bus_frequency::TF,
+            theta0: flow.v[i].arg(),
+            wb: self.wb,
+            f0: self.grid.system.f0_hz,
+            energised: true,
+        };
+        let id = self.b.add(&bus.name, bus.span, Device::BusFrequency(meter));
+        let [vr, vi] = self.voltage(i);
+        self.b.connect(id, 0, vr).map_err(|e| wiring(&e))?;
+        self.b.connect(id, 1, vi).map_err(|e| wiring(&e))?;
+        self.init.push((id, vec![0.0, 0.0, self.grid.system.f0_hz]));
+        self.meters[i] = Some(id);
+        Ok(id)
     }
 
     /// The loads, scaled as the dispatch scaled them and converted as the study asks; with

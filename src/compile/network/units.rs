@@ -69,9 +69,16 @@ impl Build<'_> {
         let block = generator.machine.as_ref().ok_or_else(|| no_machine(generator))?;
         let m = self.machine(generator, block, ratio, v0, s0)?;
         let (vt0, ifd0, pe0) = (m.initial("vt"), m.initial("XadIfd"), m.initial("Pe"));
+        let reads_frequency = m.device.inputs().iter().position(|i| *i == "df");
         let machine = self.b.add(&generator.name, block.span, m.device);
         self.init.push((machine, m.own));
         self.attach(machine, bus)?;
+        if let Some(k) = reads_frequency {
+            // A converter's frequency response reads its bus's meter, as a relay does.
+            let meter = self.meter(bus, flow)?;
+            let df = self.b.var(meter, "df").map_err(|e| wiring(&e))?;
+            self.b.connect(machine, k, df).map_err(|e| wiring(&e))?;
+        }
         let mut note = format!("{}: {}", generator.name, block.params.model);
         let start = GovernorStart { pm0: m.pm0, pe0 };
         let held = self.off.governors.contains(&g);
@@ -115,7 +122,7 @@ impl Build<'_> {
             wb: self.wb,
             conventions: conventions(self.conventions),
         };
-        let m = with_values(block, |values| build(values, at)).map_err(|e| parameter_error(e, block))?;
+        let m = with_values(block, |values| build(values, at)).map_err(|e| machine_init_error(e, block))?;
         let (device, own) = own_values(m.started.device, m.started.own, model.name)?;
         Ok(Machine { device, own, pm0: m.pm0, efd0: m.efd0, inertia: m.inertia, connected: m.connected })
     }
@@ -223,6 +230,22 @@ fn exciter_init_error(e: &str, param: &str, efd0: f64, block: &ir::ModelBlock) -
         d = d.label(v.span, format!("{param} here"));
     }
     d.help("change this generator's dispatch or voltage set-point, or the exciter's limits (PSS/E refuses the same initial point)")
+}
+
+/// A machine that cannot start at its dispatch: a limit its initial point violates, or values
+/// it cannot run with.
+fn machine_init_error(e: InitError, block: &ir::ModelBlock) -> Diag {
+    let InitError::OutsideLimits { param, reason } = e else { return parameter_error(e, block) };
+    let model = block.params.model;
+    let mut d = Diag::error(
+        "freqstudy::init_outside_limits",
+        format!("the initial operating point is outside the {model} limits"),
+    )
+    .label(block.span, reason);
+    if let Some(v) = block.params.get(param) {
+        d = d.label(v.span, format!("{param} here"));
+    }
+    d.help("change this generator's dispatch or the machine's limits")
 }
 
 fn no_machine(generator: &ir::Generator) -> Diag {

@@ -203,7 +203,7 @@ impl Lowerer {
             }
         }
         let [machine, exciter, governor] = blocks;
-        for block in [&exciter, &governor].into_iter().flatten() {
+        for block in [&machine, &exciter, &governor].into_iter().flatten() {
             self.check_block(block, None);
         }
         if let (Some(m), Some(xs)) = (&machine, vals[2]) {
