@@ -8,8 +8,8 @@
 //! Tf·dxf/dt = Δf − xf                                                   (eq. 2: measurement lag)
 //! ΔPf = −Dup·(xf + fdb/f0) below −fdb/f0, −Ddn·(xf − fdb/f0) above fdb/f0, else 0   (eq. 3)
 //! ΔPi = −2·Hsyn·dxf/dt = −2·Hsyn·(Δf − xf)/Tf                           (eq. 4: s/(1 + sTf))
-//! Pcmd = clamp(Pm + ΔPf + ΔPi, Pmin, Pmax)                              (eq. 5)
-//! Tp·dPord/dt = Pcmd − Pord,   P = Pord                                  (eq. 6)
+//! Pcmd = Pm + ΔPf + ΔPi                                                (eq. 5)
+//! Tp·dPord/dt = Pcmd − Pord,  Pord ∈ [Pmin, Pmax] non-windup,  P = Pord  (eq. 6)
 //! ```
 //!
 //! Above `Vbrk` the source delivers `P + jQ` (`I = (S/V)*`); below it the current keeps the
@@ -20,9 +20,11 @@
 //! Without a response (no `Dup`, `Ddn` or `Hsyn` above 0) `P = Pm` and the source has no states:
 //! variables `dw` (always 0: no rotor), `Pe`, `vt`, inputs `Vr`, `Vi`, `Pm`. With one, `Δf` is
 //! the `df` of its bus's frequency meter (pu), the states `xf`, `Pord` and the algebraic `Pcmd`
-//! are added; the deadband (eq. 3) and the clamp (eq. 5) are hybrid modes.
+//! are added; the deadband (eq. 3) and the limit on `Pord` (eq. 6, REECA's `Pord` lag) are
+//! hybrid modes.
 
 use super::spec::{self, Build, InitError, Kind, Limits, MachineStart, ModelSpec, Started, StartedMachine, Values};
+use super::nonwindup::Limit;
 use super::{Device, Model, Scalar, c, magnitude};
 
 crate::params! {
@@ -128,17 +130,6 @@ pub enum Band {
     Above,
 }
 
-/// Where the power command is against its limits (eq. 5).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Clamp {
-    /// `Pcmd` is the demand.
-    Free,
-    /// `Pcmd = Pmax`.
-    AtMax,
-    /// `Pcmd = Pmin`.
-    AtMin,
-}
-
 /// The frequency response of a source that has one: the deadband in pu and the two modes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Response {
@@ -146,8 +137,8 @@ pub struct Response {
     pub band_pu: f64,
     /// Deadband mode.
     pub band: Band,
-    /// Limit mode.
-    pub clamp: Clamp,
+    /// Where `Pord` is against `[Pmin, Pmax]`.
+    pub limit: Limit,
 }
 
 impl Response {
@@ -167,7 +158,7 @@ impl Response {
             let message = "a frequency response (Dup, Ddn or Hsyn above 0) needs its power lag Tp";
             return Err(InitError::Parameters { param, message, help: "write Tp (s), e.g. `Tp 0.1 s`" });
         }
-        Ok(Some(Response { band_pu: p.fdb / f0, band: Band::Inside, clamp: Clamp::Free }))
+        Ok(Some(Response { band_pu: p.fdb / f0, band: Band::Inside, limit: Limit::Free }))
     }
 }
 
@@ -205,8 +196,8 @@ impl ConstantPower {
         }
     }
 
-    /// The power demand before the clamp, `Pm + ΔPf + ΔPi` (eq. 3–5), from `xf`, `Pm`, `Δf`.
-    fn demand<T: Scalar>(&self, r: &Response, xf: T, pm: T, df: T) -> T {
+    /// The power command `Pm + ΔPf + ΔPi` (eq. 3–5), from `xf`, `Pm`, `Δf`.
+    fn command<T: Scalar>(&self, r: &Response, xf: T, pm: T, df: T) -> T {
         pm + self.droop(r, xf) - (df - xf) * (2.0 * self.p.hsyn / self.p.tf)
     }
 
@@ -220,16 +211,11 @@ impl ConstantPower {
     fn residual_with<T: Scalar>(&self, r: &Response, v: &[T], out: &mut [T]) {
         let (xf, pord, dw, pcmd, pm, df) = (v[0], v[1], v[2], v[5], v[8], v[9]);
         out[0] = (df - xf) / self.p.tf;
-        out[1] = (pcmd - pord) / self.p.tp;
+        out[1] = r.limit.rate((pcmd - pord) / self.p.tp);
         out[2] = dw;
         let [pe, vt, ir, ii] = self.terminal([v[3], v[4], v[6], v[7], pord]);
         (out[3], out[4]) = (pe, vt);
-        out[5] = pcmd
-            - match r.clamp {
-                Clamp::Free => self.demand(r, xf, pm, df),
-                Clamp::AtMax => c(self.p.pmax),
-                Clamp::AtMin => c(self.p.pmin),
-            };
+        out[5] = pcmd - self.command(r, xf, pm, df);
         (out[6], out[7]) = (ir, ii);
     }
 }
@@ -259,11 +245,11 @@ impl Model for ConstantPower {
         if self.response.is_some() {
             &[
                 "Tf·dxf/dt = Δf − xf (frequency measurement, constant-power source eq. 2)",
-                "Tp·dPord/dt = Pcmd − Pord (power response, eq. 6)",
+                "Tp·dPord/dt = Pcmd − Pord, non-windup Pord ∈ [Pmin, Pmax] (power response, eq. 6)",
                 "0 = dw (no rotor, models.md §9.1)",
                 "0 = Pe − Re(V·I*) (terminal power, eq. 1)",
                 "0 = vt − |V| (terminal voltage)",
-                "0 = Pcmd − clamp(Pm + ΔPf + ΔPi, Pmin, Pmax) (droop and synthetic inertia, eq. 3–5)",
+                "0 = Pcmd − (Pm + ΔPf + ΔPi) (droop and synthetic inertia, eq. 3–5)",
             ]
         } else {
             &[
@@ -292,8 +278,7 @@ impl Model for ConstantPower {
     }
 
     /// Guards 0–1 the deadband's (Inside: `xf + b`, `b − xf`; Below: `−b − xf`; Above:
-    /// `xf − b`), 2–3 the clamp's (Free: `Pmax − d`, `d − Pmin`; AtMax: `d − Pmax`; AtMin:
-    /// `Pmin − d`), with `b = fdb/f0` and `d` the demand.
+    /// `xf − b`, with `b = fdb/f0`), 2–3 the non-windup limit's on `Pord` (models/nonwindup.rs).
     fn guards(&self, v: &[f64], out: &mut [f64]) {
         let Some(r) = &self.response else { return };
         let (xf, b, inf) = (v[0], r.band_pu, f64::INFINITY);
@@ -302,16 +287,13 @@ impl Model for ConstantPower {
             Band::Below => [-b - xf, inf],
             Band::Above => [xf - b, inf],
         };
-        let d = self.demand(r, xf, v[8], v[9]);
-        let clamp = match r.clamp {
-            Clamp::Free => [self.p.pmax - d, d - self.p.pmin],
-            Clamp::AtMax => [d - self.p.pmax, inf],
-            Clamp::AtMin => [self.p.pmin - d, inf],
-        };
-        out[..4].copy_from_slice(&[band[0], band[1], clamp[0], clamp[1]]);
+        let free = (v[5] - v[1]) / self.p.tp;
+        let limit = r.limit.guards(v[1], free, self.p.pmin, self.p.pmax);
+        out[..4].copy_from_slice(&[band[0], band[1], limit[0], limit[1]]);
     }
 
-    fn cross(&mut self, k: usize, _v: &mut [f64]) -> String {
+    fn cross(&mut self, k: usize, v: &mut [f64]) -> String {
+        let (pmin, pmax) = (self.p.pmin, self.p.pmax);
         let Some(r) = &mut self.response else { return String::new() };
         if k < 2 {
             let from = r.band;
@@ -322,21 +304,17 @@ impl Model for ConstantPower {
             };
             return format!("frequency {} → {}", band_name(from), band_name(r.band));
         }
-        let from = r.clamp;
-        r.clamp = match (from, k) {
-            (Clamp::Free, 2) => Clamp::AtMax,
-            (Clamp::Free, _) => Clamp::AtMin,
-            _ => Clamp::Free,
-        };
-        format!("power command {} → {}", clamp_name(from), clamp_name(r.clamp))
+        let from = r.limit;
+        r.limit = from.cross(k - 2, &mut v[1], pmin, pmax);
+        format!("power order {} → {}", limit_name(from), limit_name(r.limit))
     }
 
     fn mode(&self) -> &'static str {
-        match self.response.map(|r| (r.band, r.clamp)) {
-            None | Some((Band::Inside, Clamp::Free)) => "normal",
-            Some((_, Clamp::AtMax)) => "at Pmax",
-            Some((_, Clamp::AtMin)) => "at Pmin",
-            Some((Band::Below | Band::Above, Clamp::Free)) => "responding",
+        match self.response.map(|r| (r.band, r.limit)) {
+            None | Some((Band::Inside, Limit::Free)) => "normal",
+            Some((_, Limit::AtMax)) => "at Pmax",
+            Some((_, Limit::AtMin)) => "at Pmin",
+            Some((Band::Below | Band::Above, Limit::Free)) => "responding",
         }
     }
 
@@ -361,11 +339,11 @@ fn band_name(b: Band) -> &'static str {
     }
 }
 
-fn clamp_name(m: Clamp) -> &'static str {
+fn limit_name(m: Limit) -> &'static str {
     match m {
-        Clamp::Free => "free",
-        Clamp::AtMax => "at Pmax",
-        Clamp::AtMin => "at Pmin",
+        Limit::Free => "free",
+        Limit::AtMax => "at Pmax",
+        Limit::AtMin => "at Pmin",
     }
 }
 
@@ -527,33 +505,34 @@ mod tests {
         let mut v = at(&own, 0.5, -0.0041);
         (v[0], v[1], v[3], v[5]) = (-0.0032, 0.57, 0.55, 0.61);
         for band in [Band::Inside, Band::Below, Band::Above] {
-            for clamp in [Clamp::Free, Clamp::AtMax, Clamp::AtMin] {
-                let m = ConstantPower { response: Some(Response { band, clamp, band_pu: 0.002 }), ..s.clone() };
+            for limit in [Limit::Free, Limit::AtMax, Limit::AtMin] {
+                let m = ConstantPower { response: Some(Response { band, limit, band_pu: 0.002 }), ..s.clone() };
                 let err = model_jacobian_mismatch(&m, &v);
-                assert!(err < 1e-8, "{band:?}, {clamp:?}: {err}");
+                assert!(err < 1e-8, "{band:?}, {limit:?}: {err}");
             }
         }
     }
 
     #[test]
-    fn guards_leave_the_deadband_and_clamp_at_pmax() {
+    fn guards_leave_the_deadband_and_hold_the_order_at_pmax() {
         let (mut s, own) = responding(&values(), 0.85);
         let mut g = [0.0; 4];
-        // Δf = −0.004 pu (−0.2 Hz), filtered to −0.0025: below the 0.1 Hz deadband, and the
-        // demand 0.85 + 20·0.0005 + 2·4·0.0015/0.1 = 0.98 is above Pmax 0.9.
+        // Δf = −0.004 pu (−0.2 Hz), filtered to −0.0025: below the 0.1 Hz deadband; the order
+        // has risen past Pmax 0.9 under the command 0.85 + 20·0.0005 + 2·4·0.0015/0.1 = 0.98.
         let mut v = at(&own, 0.85, -0.004);
-        v[0] = -0.0025;
+        (v[0], v[1], v[5]) = (-0.0025, 0.9001, 0.98);
         s.guards(&v, &mut g);
         assert!(g[0] < 0.0 && g[1] > 0.0 && g[2] < 0.0 && g[3] > 0.0, "{g:?}");
         assert_eq!(s.cross(0, &mut v), "frequency inside the deadband → below the deadband");
-        assert_eq!(s.cross(2, &mut v), "power command free → at Pmax");
-        assert_eq!(s.mode(), "at Pmax");
-        let r = own_residual(&s, &v);
-        assert_eq!(r[5], v[5] - 0.9, "Pcmd held at Pmax");
+        assert!(own_residual(&s, &v)[5].abs() < 1e-15, "the command of eq. 3–5 below the deadband");
+        assert_eq!(s.cross(2, &mut v), "power order free → at Pmax");
+        assert_eq!((s.mode(), v[1]), ("at Pmax", 0.9), "snapped onto Pmax");
+        assert_eq!(own_residual(&s, &v)[1], 0.0, "Pord held");
         s.guards(&v, &mut g);
-        assert!(g[0] > 0.0 && g[2] > 0.0, "still below and above: {g:?}");
-        // Back at nominal the demand is Pm again: both modes leave.
-        let rest = at(&own, 0.85, 0.0);
+        assert!(g[0] > 0.0 && g[2] > 0.0, "still below the deadband and pushing up: {g:?}");
+        // Back at nominal the command is Pm again: both modes leave.
+        let mut rest = at(&own, 0.85, 0.0);
+        (rest[1], rest[5]) = (0.9, 0.85);
         s.guards(&rest, &mut g);
         assert!(g[0] < 0.0 && g[2] < 0.0, "{g:?}");
     }

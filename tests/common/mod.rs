@@ -32,6 +32,15 @@ pub fn ir_of(text: &str) -> Ir {
     }
 }
 
+/// `text` with `(from, to)` replacements made in order (each must occur), checked into its IR.
+pub fn edited(mut text: String, edits: &[(&str, &str)]) -> Ir {
+    for (from, to) in edits {
+        assert!(text.contains(from), "test data lacks `{from}`");
+        text = text.replacen(from, to, 1);
+    }
+    ir_of(&text)
+}
+
 /// The rendered diagnostics of a study text that does not check (none when it checks).
 pub fn diagnostics_of(text: &str) -> Vec<String> {
     let c = study::check_str("test.study", text, Path::new("."));
