@@ -87,14 +87,14 @@ fn filled(values: Values<'_>) -> Result<ConstantPowerParams, InitError> {
 
 /// `Pm0` outside `[Pmin, Pmax]`: the source cannot start at its dispatch.
 fn outside_limits(p: &ConstantPowerParams, pm0: f64) -> Option<InitError> {
-    let param = if pm0 > p.pmax {
-        "Pmax"
+    let (param, side, bound) = if pm0 > p.pmax {
+        ("Pmax", "above", p.pmax)
     } else if pm0 < p.pmin {
-        "Pmin"
+        ("Pmin", "below", p.pmin)
     } else {
         return None;
     };
-    let reason = format!("the dispatched power P = {pm0:.4} pu lies outside [Pmin, Pmax] = [{}, {}]", p.pmin, p.pmax);
+    let reason = format!("the dispatched power P = {pm0:.4} pu of the rating is {side} {param} = {bound} pu");
     Some(InitError::OutsideLimits { param, reason })
 }
 
