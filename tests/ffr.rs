@@ -82,7 +82,8 @@ fn without_a_response_a_study_runs_bit_for_bit_as_before() {
     // The example's park (no response) against the same park with time constants and limits
     // but no gain: the same system, the same numbers to the last bit.
     let plain = Run::of(&example("machine constant_power { Vbrk 0.7  Imax 1.1 }"), "A");
-    let written = "machine constant_power { Vbrk 0.7  Imax 1.1  fdb 0.1 Hz  Tf 0.05 s  Tp 0.1 s  Pmax 1 pu  Pmin 0 pu }";
+    let written =
+        "machine constant_power { Vbrk 0.7  Imax 1.1  fdb 0.1 Hz  Tf 0.05 s  Tp 0.1 s  Pmax 1 pu  Pmin 0 pu }";
     let same = Run::of(&example(written), "A");
     assert_eq!(plain.names, same.names);
     assert_eq!((&plain.t, &plain.rows), (&same.t, &same.rows), "bit for bit");
@@ -109,7 +110,8 @@ fn every_case_starts_at_rest_at_the_power_flow_point() {
     let worst = residual_at_start(&ir.studies[0]);
     eprintln!("max residual at t = 0: {worst:e}");
     assert!(worst < 1e-8, "max |dx/dt|, |g| at t = 0: {worst:e}");
-    let flat = Run::of(&with_park(&format!("{PARK}  Hsyn 4 s  Dup 20"), &[("    at 1 s load step LD2 +6 MW\n", "")]), "none");
+    let flat =
+        Run::of(&with_park(&format!("{PARK}  Hsyn 4 s  Dup 20"), &[("    at 1 s load step LD2 +6 MW\n", "")]), "none");
     for name in ["B2.frequency.f", "WIND.constant_power.xf", "WIND.constant_power.Pord", "G1.gencls.dw"] {
         let v = flat.var(name);
         assert!(max_abs(&v.iter().map(|x| x - v[0]).collect::<Vec<_>>()) < 1e-9, "{name} drifts without an event");
@@ -169,12 +171,15 @@ fn synthetic_inertia_adds_to_the_units_inertia() {
     // the same footing as H·S, the RoCoF is ΔP·f0/(2(H·S1 + Hsyn·Sp)) once the lags (the bus
     // meter's 20 ms, Tf, Tp) have passed, and closer to it the smaller Tf and Tp are.
     let free = |park: &str| {
-        with_park(park, &[
-            ("xs 0.2 pu", "xs 0.02 pu"),
-            ("x 0.05 pu", "x 0.005 pu"),
-            ("    governor tgov1 { R 0.05  T1 0.5 s  VMAX 1.0  VMIN 0  T2 2.1 s  T3 7 s  Dt 0 }\n", ""),
-            (SIMULATE, "simulate 2 s step 1 ms\n    conventions andes"),
-        ])
+        with_park(
+            park,
+            &[
+                ("xs 0.2 pu", "xs 0.02 pu"),
+                ("x 0.05 pu", "x 0.005 pu"),
+                ("    governor tgov1 { R 0.05  T1 0.5 s  VMAX 1.0  VMIN 0  T2 2.1 s  T3 7 s  Dt 0 }\n", ""),
+                (SIMULATE, "simulate 2 s step 1 ms\n    conventions andes"),
+            ],
+        )
     };
     let h_only = -6.0 * F0 / (2.0 * 3.0 * 40.0);
     let r0 = rocof(&Run::of(&free("Tf 50 ms  Tp 100 ms"), "none"), 1.5, 2.0);
@@ -231,16 +236,21 @@ fn the_ceiling_clamps_the_park_and_releases_it() {
     let pord = run.var("WIND.constant_power.Pord");
     assert!(pord.iter().all(|p| *p <= 0.6), "never above Pmax");
     assert!(pcmd.iter().any(|p| *p > 0.7), "the command asks for more");
-    let clamped = run.log.iter().find(|e| e.device == "WIND" && e.text == "power order free → at Pmax").expect("clamps");
+    let clamped =
+        run.log.iter().find(|e| e.device == "WIND" && e.text == "power order free → at Pmax").expect("clamps");
     assert!(clamped.t >= 1.0 && clamped.t < 1.1, "at {}", clamped.t);
     assert!((run.last("WIND.constant_power.Pord") - 0.6).abs() < 1e-9, "held at its ceiling");
     // A second step gives the load back: the order leaves its ceiling and returns to the dispatch.
-    let back = with_park("fdb 0.05 Hz  Tf 0.05 s  Tp 0.1 s  Pmax 0.6 pu  Pmin 0 pu  Hsyn 4 s  Dup 20  Ddn 10", &[
-        ("    at 1 s load step LD2 +6 MW\n", "    at 1 s load step LD2 +6 MW\n    at 10 s load step LD2 -6 MW\n"),
-        (SIMULATE, LONG),
-    ]);
+    let back = with_park(
+        "fdb 0.05 Hz  Tf 0.05 s  Tp 0.1 s  Pmax 0.6 pu  Pmin 0 pu  Hsyn 4 s  Dup 20  Ddn 10",
+        &[
+            ("    at 1 s load step LD2 +6 MW\n", "    at 1 s load step LD2 +6 MW\n    at 10 s load step LD2 -6 MW\n"),
+            (SIMULATE, LONG),
+        ],
+    );
     let run = Run::of(&back, "none");
-    let order: Vec<&LogEntry> = run.log.iter().filter(|e| e.device == "WIND" && e.text.starts_with("power order")).collect();
+    let order: Vec<&LogEntry> =
+        run.log.iter().filter(|e| e.device == "WIND" && e.text.starts_with("power order")).collect();
     let before = order.iter().rfind(|e| e.t < 10.0).expect("on its ceiling before 10 s");
     assert_eq!(before.text, "power order free → at Pmax", "the first step's kick and rebound, then held");
     let released = order.iter().find(|e| e.t >= 10.0).expect("releases");
@@ -248,7 +258,10 @@ fn the_ceiling_clamps_the_park_and_releases_it() {
     let p0 = 35.0 / 60.0;
     assert!((run.last("WIND.constant_power.Pord") - p0).abs() < 1e-6, "back at the dispatch");
     // The 5 MW left fall on the unit's droop: Δf = −(6 − 1) MW / (40 MVA / 0.05).
-    let lines = with_park("fdb 0.05 Hz  Tf 0.05 s  Tp 0.1 s  Pmax 0.6 pu  Pmin 0 pu  Hsyn 4 s  Dup 20  Ddn 10", &[(SIMULATE, LONG)]);
+    let lines = with_park(
+        "fdb 0.05 Hz  Tf 0.05 s  Tp 0.1 s  Pmax 0.6 pu  Pmin 0 pu  Hsyn 4 s  Dup 20  Ddn 10",
+        &[(SIMULATE, LONG)],
+    );
     let df = Run::of(&lines, "none").last("B2.frequency.f") / F0 - 1.0;
     assert!((df + 5.0 / 800.0).abs() < 1e-7, "Δf {df}");
 }
@@ -268,7 +281,8 @@ fn halving_the_step_moves_the_frequency_by_less_than_5e_3_hz_and_2e_5_hz_after_5
             // The n-th row at a time in one trace is the n-th at it in the other (an event
             // has a row before and one after it).
             let nth = coarse.t[..i].iter().filter(|u| (*u - t).abs() < 1e-9).count();
-            let Some(k) = fine.t.iter().enumerate().filter(|(_, u)| (*u - t).abs() < 1e-9).nth(nth).map(|(k, _)| k) else {
+            let Some(k) = fine.t.iter().enumerate().filter(|(_, u)| (*u - t).abs() < 1e-9).nth(nth).map(|(k, _)| k)
+            else {
                 continue;
             };
             let d = (a[i] - b[k]).abs();
