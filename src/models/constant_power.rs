@@ -73,16 +73,23 @@ const TOO_MUCH_CURRENT: InitError = InitError::Parameters {
     help: "raise Imax (pu of the rating), raise the rating, or dispatch less power",
 };
 
-/// What a parameter left out stands for (see [`ConstantPowerParams`]); `Tf` and `Tp` have no
-/// default (a response needs them written) and stand at 0, unused, without one.
+/// What a parameter left out stands for (see [`ConstantPowerParams`]): no response, no limit.
+/// `Tf` and `Tp` have no default (a response needs them written) and stand at 0, unused,
+/// without one; `Vbrk` and `Imax` are required.
 fn filled(values: Values<'_>) -> Result<ConstantPowerParams, InitError> {
-    let defaults = [f64::NAN, f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY];
-    let v: Vec<f64> = values.iter().zip(defaults).map(|(v, d)| v.unwrap_or(d)).collect();
-    let p = ConstantPowerParams::from_slice(&v).ok_or_else(|| InitError::Internal("constant_power: parameter count".into()))?;
-    if p.vbrk.is_nan() || p.imax.is_nan() {
-        return Err(InitError::Internal("constant_power: Vbrk or Imax is missing".into()));
-    }
-    Ok(p)
+    let default = |name: &str| match name {
+        "Vbrk" | "Imax" => None,
+        "Pmax" => Some(f64::INFINITY),
+        "Pmin" => Some(f64::NEG_INFINITY),
+        _ => Some(0.0),
+    };
+    let missing = || InitError::Internal("constant_power: Vbrk or Imax is missing".into());
+    let v: Vec<f64> = values
+        .iter()
+        .zip(ConstantPowerParams::SPECS)
+        .map(|(v, spec)| v.or_else(|| default(spec.name)).ok_or_else(missing))
+        .collect::<Result<_, _>>()?;
+    ConstantPowerParams::from_slice(&v).ok_or_else(|| InitError::Internal("constant_power: parameter count".into()))
 }
 
 /// `Pm0` outside `[Pmin, Pmax]`: the source cannot start at its dispatch.
@@ -437,6 +444,9 @@ mod tests {
         (v[2], v[3], v[5]) = (Some(0.0), None, None);
         let (s, own) = responding(&v, 0.5);
         assert_eq!((s.response, s.states().len(), s.inputs(), own.len()), (None, 0, &["Vr", "Vi", "Pm"][..], 3));
+        // Only the required two written: off, unlimited.
+        let (s, _) = responding(&[Some(0.7), Some(1.1), None, None, None, None, None, None, None, None], 0.5);
+        assert_eq!(s.p, plain(0.7, 1.1));
     }
 
     #[test]
