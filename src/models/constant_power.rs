@@ -122,8 +122,25 @@ fn build(values: Values<'_>, at: MachineStart) -> Result<StartedMachine, InitErr
         None => vec![0.0, pm0, v0],
         Some(_) => vec![0.0, pm0, 0.0, pm0, v0, pm0],
     };
-    let started = Started::new(Device::ConstantPower(source), own);
+    let note = response.map_or_else(String::new, |_| describe(&p));
+    let started = Started { device: Device::ConstantPower(source), own, note };
     Ok(StartedMachine { started, pm0, efd0: None, inertia: 0.0, connected: CONNECTED })
+}
+
+/// The response in words, for the run's notes.
+fn describe(p: &ConstantPowerParams) -> String {
+    let limit = |x: f64| if x.is_finite() { format!("{x} pu") } else { "none".into() };
+    format!(
+        "frequency response: Dup {}, Ddn {}, fdb {} Hz, Hsyn {} s, Tf {} s, Tp {} s, Pmax {}, Pmin {}",
+        p.dup,
+        p.ddn,
+        p.fdb,
+        p.hsyn,
+        p.tf,
+        p.tp,
+        limit(p.pmax),
+        limit(p.pmin)
+    )
 }
 
 /// Where the filtered frequency is against the deadband (eq. 3).

@@ -42,6 +42,8 @@ struct Machine {
     efd0: Option<f64>,
     inertia: f64,
     connected: usize,
+    /// The form it runs in, for the run's notes (empty if nothing to say).
+    note: String,
 }
 
 impl Machine {
@@ -80,6 +82,9 @@ impl Build<'_> {
             self.b.connect(machine, k, df).map_err(|e| wiring(&e))?;
         }
         let mut note = format!("{}: {}", generator.name, block.params.model);
+        if !m.note.is_empty() {
+            note.push_str(&format!(" ({})", m.note));
+        }
         let start = GovernorStart { pm0: m.pm0, pe0 };
         let held = self.off.governors.contains(&g);
         let governor = self.governor(generator, machine, (start, held), case, &mut note)?;
@@ -123,8 +128,9 @@ impl Build<'_> {
             conventions: conventions(self.conventions),
         };
         let m = with_values(block, |values| build(values, at)).map_err(|e| machine_init_error(e, block))?;
+        let note = m.started.note;
         let (device, own) = own_values(m.started.device, m.started.own, model.name)?;
-        Ok(Machine { device, own, pm0: m.pm0, efd0: m.efd0, inertia: m.inertia, connected: m.connected })
+        Ok(Machine { device, own, pm0: m.pm0, efd0: m.efd0, inertia: m.inertia, connected: m.connected, note })
     }
 
     /// The governor (or a constant mechanical power), reading the machine's variables it names
