@@ -230,10 +230,12 @@ pub struct DispatchDecl {
     pub name: Ident,
     /// `slack G` statements.
     pub slack: Vec<Ident>,
-    /// One set-point block per generator or running motor.
+    /// One set-point block per generator or running motor, or a load's power.
     pub generators: Vec<(Ident, Vec<Param>, Span)>,
     /// `scale loads { … }` statements.
     pub scale: Vec<(Vec<Param>, Span)>,
+    /// `NAME … off`: elements out of service in the dispatch.
+    pub off: Vec<Ident>,
     /// The whole item.
     pub span: Span,
 }
@@ -341,8 +343,9 @@ pub enum StudyStmt {
     Record(RecordDecl),
     /// `case NAME "label" { … }`
     Case(CaseDecl),
-    /// `plot NAME "title" CHANNEL… [cases …] [from … to …]`
-    Plot(PlotDecl),
+    /// `plot NAME "title" CHANNEL… [cases …] [from … to …] [y … to …]` (boxed: the largest
+    /// statement by far)
+    Plot(Box<PlotDecl>),
 }
 
 /// `isolated unit NAME { … }`
@@ -482,7 +485,7 @@ pub struct SwitchOff {
     pub span: Span,
 }
 
-/// `plot NAME "title" CHANNEL… [cases A B] [from T0 to T1]`
+/// `plot NAME "title" CHANNEL… [cases A B] [from T0 to T1] [y LO to HI]`
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PlotDecl {
     /// File name of the SVG.
@@ -495,6 +498,8 @@ pub struct PlotDecl {
     pub cases: Option<Vec<Ident>>,
     /// Time axis range (the whole run when absent).
     pub range: Option<(Quantity, Quantity)>,
+    /// `y LO to HI`: the y axis range (fitted to the traces when absent).
+    pub y: Option<(Quantity, Quantity)>,
     /// The whole statement.
     pub span: Span,
 }
@@ -616,6 +621,8 @@ pub struct ExpectDecl {
     pub rhs: ExpectRhs,
     /// `within TOL`.
     pub within: Option<Quantity>,
+    /// `known "why"`: a difference from the reference the study keeps on record.
+    pub known: Option<Spanned<String>>,
     /// The whole statement.
     pub span: Span,
 }
