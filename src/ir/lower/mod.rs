@@ -206,7 +206,7 @@ impl Lowerer {
             }
         }
         let [machine, exciter, governor] = blocks;
-        for block in [&exciter, &governor].into_iter().flatten() {
+        for block in [&machine, &exciter, &governor].into_iter().flatten() {
             self.check_block(block, "");
         }
         if let (Some(m), Some(xs)) = (&machine, vals[2]) {
@@ -562,7 +562,7 @@ impl Lowerer {
         }
     }
 
-    /// Cross-parameter checks of a governor or exciter block. `in_case` says where the values
+    /// Cross-parameter checks of a model block. `in_case` says where the values
     /// checked come from, for the message (` in case `c``, ` at point … of sweep `s``; empty
     /// for the declaration).
     fn check_block(&mut self, g: &ModelBlock, in_case: &str) {

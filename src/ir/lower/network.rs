@@ -943,7 +943,7 @@ impl Lowerer {
         let at = format!(" in case `{case}`");
         for (g, b) in config.generators.iter().zip(&base.generators) {
             self.recheck_source_reactance(g, b, &at);
-            for (block, was) in [(&g.exciter, &b.exciter), (&g.governor, &b.governor)] {
+            for (block, was) in [(&g.machine, &b.machine), (&g.exciter, &b.exciter), (&g.governor, &b.governor)] {
                 if let (Some(x), true) = (block, block != was) {
                     self.check_block(x, &at);
                 }

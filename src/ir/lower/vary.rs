@@ -357,7 +357,7 @@ impl Lowerer {
     }
 
     /// Every point of a sweep's grid checked as a declaration with its values would be: a
-    /// governor's or exciter's limits in order and one of two parameters, a machine's X''d
+    /// model's limits in order and one of two parameters, a machine's X''d
     /// equal to the source reactance, the relays' fractions of a load within the whole of it.
     /// Only the values of parameters such a check reads are combined (a grid of time
     /// constants needs no check). The first point that fails is reported, naming the point,
@@ -417,10 +417,11 @@ impl Lowerer {
             (Config::Network(net), Config::Network(b)) => {
                 for &(g, slot) in &checks.blocks {
                     let (Some(generator), Some(was)) = (net.generators.get(g), b.generators.get(g)) else { continue };
-                    match (slot, generator.block(slot)) {
-                        (ModelSlot::Machine, _) => self.recheck_source_reactance(generator, was, at),
-                        (_, Some(block)) => self.check_block(block, at),
-                        (_, None) => {}
+                    if slot == ModelSlot::Machine {
+                        self.recheck_source_reactance(generator, was, at);
+                    }
+                    if let Some(block) = generator.block(slot) {
+                        self.check_block(block, at);
                     }
                 }
                 if let Some(span) = checks.fractions {
@@ -445,10 +446,8 @@ fn cross_checked(target: &ParamTarget, case: &Case) -> bool {
     let reads = |block: Option<&ModelBlock>, k: usize, machine: bool| {
         let Some(spec) = block.and_then(|b| catalog::model_spec(b.params.model)) else { return false };
         let Some(name) = spec.params.get(k).map(|p| p.name) else { return false };
-        if machine {
-            return spec.source_reactance == Some(name);
-        }
-        spec.limits.iter().any(|l| l.lo == name || l.hi == name)
+        (machine && spec.source_reactance == Some(name))
+            || spec.limits.iter().any(|l| l.lo == name || l.hi == name)
             || spec.one_of.is_some_and(|o| o.params.contains(&name))
     };
     match (target, &case.config) {
