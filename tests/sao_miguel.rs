@@ -17,26 +17,16 @@ fn module(path: &str, study: &str) -> Ir {
 
 #[test]
 fn the_grid_has_the_seeds_element_counts() {
-    let ir = module(SP, "");
-    let net = &ir.network;
-    let transformers = net.branches.iter().filter(|b| b.transformer).count();
-    assert_eq!(net.buses.len(), 48);
-    assert_eq!(net.branches.len() - transformers, 20, "lines");
-    assert_eq!(transformers, 45);
-    assert_eq!(net.shunts.len(), 3);
-    assert_eq!(net.loads.len(), 22);
-    assert_eq!(net.motors.len(), 4);
-    assert_eq!(net.relays.len(), 21, "one relay per load but the station service");
-    let model = |kind: &str| {
-        ir.generators.iter().filter(|g| g.machine.as_ref().is_some_and(|m| m.params.model == kind)).count()
-    };
-    assert_eq!((model("gensal"), model("genrou"), model("constant_power")), (10, 7, 2));
-    let governed = |kind: &str| {
-        ir.generators.iter().filter(|g| g.governor.as_ref().is_some_and(|m| m.params.model == kind)).count()
-    };
-    assert_eq!((governed("degov1"), governed("hygov")), (8, 2));
-    let kv = |v: f64| net.buses.iter().filter(|b| b.kv == v).count();
-    assert_eq!((kv(60.0), kv(30.0)), (11, 14));
+    // What `freqstudy check --summary` prints, from the same function.
+    let inv = freqstudy::ir::inventory::inventory(&module(SP, ""));
+    let counts = (inv.buses, inv.lines, inv.transformers, inv.shunts, inv.loads);
+    assert_eq!(counts, (48, 20, 45, 3, 22), "buses, lines, transformers, shunts, loads");
+    assert_eq!((inv.generators, inv.motors, inv.relays, inv.relay_stages), (19, 4, 21, 105));
+    assert_eq!(inv.machines.models, vec![("gensal", 10), ("genrou", 7), ("constant_power", 2)]);
+    assert_eq!((inv.governors.models.clone(), inv.governors.none), (vec![("degov1", 8), ("hygov", 2)], 9));
+    assert_eq!((inv.exciters.models.clone(), inv.exciters.none), (vec![("sexs", 17)], 2));
+    let kv = |v: f64| inv.buses_by_kv.iter().find(|(k, _)| *k == v).map_or(0, |(_, n)| *n);
+    assert_eq!((kv(60.0), kv(30.0)), (11, 14), "60 kV and 30 kV buses");
 }
 
 /// A plant's `(P MW, Q Mvar)` at the machine terminals: its generators, less its motors.
@@ -172,4 +162,109 @@ fn with_every_governor_and_relay_off_the_frequency_falls_as_the_loads_sensitivit
 
 fn unit(ir: &Ir, name: &str) -> usize {
     ir.generators.iter().position(|g| g.name == name).expect("generator")
+}
+
+/// Checks a section V file with every bus's voltage and angle and every unit's electrical power
+/// recorded: at the end of each case, the generation equals the loads (their power-flow power
+/// at the final voltage and frequency, less what the relays shed), the running pumps and the
+/// branch losses (from the final voltages), within 0.1 MW.
+fn energy_balance(file: &str, running_pumps: bool) {
+    let text = std::fs::read_to_string(format!("scenarios/sao-miguel/{file}")).expect("study file");
+    let grid = module(if running_pumps { WV } else { SP }, "");
+    let buses: Vec<String> = grid.network.buses.iter().map(|b| b.name.clone()).collect();
+    // The units the dispatch runs (a tripped one records pe = 0 once its breaker opens).
+    let units: Vec<String> =
+        grid.dispatches[0].setpoints.iter().map(|s| grid.generators[s.generator].name.clone()).collect();
+    let line = text.lines().find(|l| l.trim_start().starts_with("record ")).expect("a record line");
+    // The file's own channels (its plots and expects read them), then the balance's.
+    let mut record = line.trim_start().to_string();
+    for b in &buses {
+        record.push_str(&format!(" voltage({b}) angle({b})"));
+    }
+    for u in &units {
+        record.push_str(&format!(" pe({u})"));
+    }
+    if running_pumps {
+        record.push_str(" p(CHRF_M*)");
+    }
+    let text = text.replacen(line.trim_start(), &record, 1);
+    let checked = study::check_str(file, &text, std::path::Path::new("scenarios/sao-miguel"));
+    let ir = checked.ir.expect("the study checks");
+    let st = &ir.studies[0];
+    let flow = study::flow::solve_dispatch(&ir, 0).expect("flow");
+    let base = ir.system.base_mva;
+    let scales = freqstudy::network::powerflow::load_scales(&ir.network, &ir.dispatches[0]);
+    let column = |name: &str| st.channels.iter().position(|c| c.name == name).expect("channel");
+    for (c, case) in st.cases.iter().enumerate() {
+        let run = study::simulate_case(st, c);
+        let o = run.result.as_ref().expect("the case runs");
+        let last = |name: &str| *o.trace.column(column(name)).last().expect("samples");
+        let df = last("frequency(CTCL6)") / 50.0 - 1.0;
+        let v: Vec<num_complex::Complex64> = buses
+            .iter()
+            .map(|b| {
+                num_complex::Complex64::from_polar(
+                    last(&format!("voltage({b})")),
+                    last(&format!("angle({b})")).to_radians(),
+                )
+            })
+            .collect();
+        let generation: f64 = units
+            .iter()
+            .map(|u| {
+                last(&format!("pe({u})")) * ir.generators.iter().find(|g| &g.name == u).map_or(0.0, |g| g.rating_mva)
+            })
+            .sum();
+        let mut loads = 0.0;
+        for (l, s) in ir.network.loads.iter().zip(&scales) {
+            let p0 = l.power.0 * s.0 * base;
+            let shed: f64 = run.operations.iter().filter(|op| op.element == l.name).map(|op| op.mw).sum::<f64>() / p0;
+            // P converted to constant current at the flow's voltage (docs/sao-miguel.md §4).
+            loads += p0 * (1.0 - shed) * v[l.bus].norm() / flow.v[l.bus].norm() * (1.0 + l.kf.0 * df);
+        }
+        let pumps: f64 = if running_pumps { (1..=4).map(|k| last(&format!("p(CHRF_M{k})"))).sum() } else { 0.0 };
+        let open: Vec<usize> = case
+            .events
+            .iter()
+            .filter_map(|e| match e.action {
+                freqstudy::ir::EventAction::Trip(
+                    freqstudy::ir::Element::Line(b) | freqstudy::ir::Element::Transformer(b),
+                ) => Some(b),
+                _ => None,
+            })
+            .chain(ir.dispatches[0].off.branches.iter().copied())
+            .collect();
+        let losses: f64 = ir
+            .network
+            .branches
+            .iter()
+            .enumerate()
+            .filter(|(b, _)| !open.contains(b))
+            .map(|(_, b)| {
+                let (ff, ft, tf, tt) = freqstudy::network::branch_stamps(b);
+                let (vf, vt) = (v[b.from], v[b.to]);
+                (vf * (ff * vf + ft * vt).conj() + vt * (tf * vf + tt * vt).conj()).re * base
+            })
+            .sum();
+        let residual = generation - loads - pumps - losses;
+        println!(
+            "{file} {}: generation {generation:.3} MW, loads {loads:.3}, pumps {pumps:.3}, losses {losses:.3}: {residual:+.1e} MW",
+            case.name
+        );
+        assert!(residual.abs() < 0.1, "{file} case {}: the balance is off by {residual:.4} MW", case.name);
+    }
+}
+
+#[test]
+fn every_section_v_case_ends_with_generation_equal_to_load_losses_and_shed() {
+    for (file, pumps) in [
+        ("v_a.study", true),
+        ("v_b1.study", false),
+        ("v_b2.study", true),
+        ("v_c.study", true),
+        ("v_d.study", false),
+        ("v_e.study", false),
+    ] {
+        energy_balance(file, pumps);
+    }
 }
