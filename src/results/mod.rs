@@ -63,7 +63,8 @@ pub fn operations(log: &[crate::solver::LogEntry], protected: &[crate::compile::
 
 /// The total MW the protections took off.
 pub fn mw_shed(ops: &[Operation]) -> f64 {
-    ops.iter().map(|o| o.mw).sum()
+    // A fold from +0: `Sum` of no f64 is −0, which prints as "-0.000000".
+    ops.iter().fold(0.0, |s, o| s + o.mw)
 }
 
 /// How many relay stages operated.
