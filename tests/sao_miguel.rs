@@ -268,3 +268,13 @@ fn every_section_v_case_ends_with_generation_equal_to_load_losses_and_shed() {
         energy_balance(file, pumps);
     }
 }
+
+#[test]
+fn a_pattern_records_the_units_the_dispatch_runs() {
+    // Winter Valley runs Caldeirão unit 5 alone: the seven others are out of service.
+    let body = "record speed(CTCL_*) pm(C*_G1)";
+    let ir = module(WV, &study_text("winter_valley", body));
+    let names: Vec<&str> = ir.studies[0].channels.iter().map(|c| c.name.as_str()).collect();
+    // CTCL_G1 matches `C*_G1` but is out of service.
+    assert_eq!(names, ["speed(CTCL_G5)", "pm(CGRG_G1)", "pm(CGPV_G1)", "pm(CVE_G1)", "pm(CHRF_G1)"]);
+}

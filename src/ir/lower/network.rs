@@ -483,7 +483,7 @@ impl Lowerer {
         let end_known = end;
         let end = end.unwrap_or(f64::INFINITY);
         let base_events: Vec<Event> = events.iter().filter_map(|e| self.network_event(e, ctx, end)).collect();
-        let channels = self.network_records(&records, s, ctx);
+        let channels = self.network_records(&records, s, ctx, dispatch);
         self.unique_names(cases.iter().map(|c| &c.name), "case");
         let dispatch = dispatch?;
         let mut base = NetworkCase {
@@ -742,7 +742,13 @@ impl Lowerer {
         None
     }
 
-    fn network_records(&mut self, records: &[&ast::RecordDecl], s: &ast::StudyDecl, ctx: &Context) -> Vec<Channel> {
+    fn network_records(
+        &mut self,
+        records: &[&ast::RecordDecl],
+        s: &ast::StudyDecl,
+        ctx: &Context,
+        dispatch: Option<usize>,
+    ) -> Vec<Channel> {
         if records.is_empty() {
             self.err(
                 Diag::error("freqstudy::missing_statement", format!("study `{}` records nothing", s.name.node))
@@ -752,7 +758,7 @@ impl Lowerer {
         }
         let mut out: Vec<(Channel, Span)> = Vec::new();
         for c in records.iter().flat_map(|r| &r.channels) {
-            for ch in self.network_channel(c, ctx) {
+            for ch in self.network_channel(c, ctx, dispatch) {
                 if let Some((_, first)) = out.iter().find(|(o, _)| o.name == ch.name) {
                     let first = *first;
                     self.err(
@@ -769,7 +775,9 @@ impl Lowerer {
         out.into_iter().map(|(c, _)| c).collect()
     }
 
-    fn network_channel(&mut self, c: &ast::ChannelRef, ctx: &Context) -> Vec<Channel> {
+    /// The channels a `record` entry names; a pattern leaves out the generators the study's
+    /// dispatch has out of service (`speed(CTCL_*)` records the units that run).
+    fn network_channel(&mut self, c: &ast::ChannelRef, ctx: &Context, dispatch: Option<usize>) -> Vec<Channel> {
         let k = c.kind.node.as_str();
         if k == "frequency" && c.target.node == COI {
             return vec![Channel {
@@ -795,10 +803,16 @@ impl Lowerer {
             && !ctx.generators.iter().any(|g| g.bus.is_some() && glob_match(&c.target.node, &g.name))
             && ctx.network.buses.iter().any(|b| glob_match(&c.target.node, &b.name));
         let (kind, of) = if bus_angle { (ChannelKind::BusAngle, ChannelOf::Bus) } else { (kind, of) };
+        let pattern = c.target.node.contains(['*', '?', '[']);
+        let off = dispatch.and_then(|d| ctx.dispatches.get(d)).map_or(&[][..], |d| d.off.generators.as_slice());
         let devices: Vec<&str> = match of {
-            ChannelOf::Generator => {
-                ctx.generators.iter().filter(|g| g.bus.is_some()).map(|g| g.name.as_str()).collect()
-            }
+            ChannelOf::Generator => ctx
+                .generators
+                .iter()
+                .enumerate()
+                .filter(|(i, g)| g.bus.is_some() && !(pattern && off.contains(i)))
+                .map(|(_, g)| g.name.as_str())
+                .collect(),
             ChannelOf::Bus => ctx.network.buses.iter().map(|b| b.name.as_str()).collect(),
             ChannelOf::Motor => ctx.network.motors.iter().map(|m| m.name.as_str()).collect(),
         };
