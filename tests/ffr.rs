@@ -39,6 +39,8 @@ struct Run {
     rows: Vec<Vec<f64>>,
     log: Vec<LogEntry>,
     dae: Dae,
+    /// The study's channels by name, with their column.
+    channels: Vec<(String, usize)>,
 }
 
 impl Run {
@@ -52,13 +54,20 @@ impl Run {
             .unwrap_or_else(|f| panic!("case {case} fails: {f:?}"));
         let w = all.len();
         let rows = out.trace.values.chunks(w).map(<[f64]>::to_vec).collect();
-        Run { t: out.trace.t.clone(), names: dae.names.clone(), rows, log: out.log, dae }
+        let channels = st.channels.iter().map(|c| c.name.clone()).zip(compiled.channels.iter().copied()).collect();
+        Run { t: out.trace.t.clone(), names: dae.names.clone(), rows, log: out.log, dae, channels }
     }
 
     /// The trace of variable `name` (`WIND.constant_power.Pord`).
     fn var(&self, name: &str) -> Vec<f64> {
         let j = self.names.iter().position(|n| n == name).unwrap_or_else(|| panic!("no {name} in {:?}", self.names));
         self.rows.iter().map(|r| r[j]).collect()
+    }
+
+    /// The trace of a recorded channel (`frequency(coi)`).
+    fn channel(&self, name: &str) -> Vec<f64> {
+        let (_, j) = self.channels.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("no channel {name}"));
+        self.rows.iter().map(|r| r[*j]).collect()
     }
 
     fn last(&self, name: &str) -> f64 {
@@ -159,7 +168,7 @@ fn the_droop_settles_on_its_line_outside_the_deadband() {
 
 /// The RoCoF of the centre-of-inertia frequency (the unit's speed) over `[t1, t2]`, Hz/s.
 fn rocof(run: &Run, t1: f64, t2: f64) -> f64 {
-    let f = run.var("coi.coi.f");
+    let f = run.channel("frequency(coi)");
     let (i, j) = (run.at(t1), run.at(t2));
     (f[j] - f[i]) / (run.t[j] - run.t[i])
 }

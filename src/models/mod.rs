@@ -57,7 +57,7 @@ registry! { $
     /// Bus frequency measurement.
     BusFrequency(bus_frequency::BusFrequency),
     /// Centre-of-inertia frequency.
-    Coi(coi::Coi),
+    InertiaCentre(inertia_centre::InertiaCentre),
     /// A load-shedding relay (under-frequency or df/dt).
     LoadShedding(load_shedding::LoadShedding),
     /// A device that fails on purpose (solver tests).

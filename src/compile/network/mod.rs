@@ -14,7 +14,7 @@ use crate::ir::{self, ChannelKind, Grid, LoadModel};
 use crate::models::Device;
 use crate::models::bus::BusNode;
 use crate::models::bus_frequency::{self, BusFrequency};
-use crate::models::coi::Coi;
+use crate::models::inertia_centre::InertiaCentre;
 use crate::models::motor::{InductionMotor, MotorData, MotorStart};
 use crate::models::pickup::Timing;
 use crate::models::spec::InitError;
@@ -422,8 +422,8 @@ impl<'a> Build<'a> {
             .filter_map(|(g, u)| u.as_ref().map(|u| (g, u.inertia * gens[g].rating_mva, u.machine)))
             .filter(|(_, w, _)| *w > 0.0)
             .collect();
-        let coi = Coi { weights: members.iter().map(|m| m.1).collect(), f0: self.grid.system.f0_hz };
-        let id = self.b.add("coi", span, Device::Coi(coi));
+        let centre = InertiaCentre { weights: members.iter().map(|m| m.1).collect(), f0: self.grid.system.f0_hz };
+        let id = self.b.add(ir::COI, span, Device::InertiaCentre(centre));
         for (k, (_, _, machine)) in members.iter().enumerate() {
             let dw = self.b.var(*machine, "dw").map_err(|e| wiring(&e))?;
             self.b.connect(id, k, dw).map_err(|e| wiring(&e))?;

@@ -5,16 +5,16 @@ use super::{Model, Scalar, c};
 
 /// The COI frequency over machines with weights `H·MBASE`.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Coi {
+pub struct InertiaCentre {
     /// One weight per machine input (0 once the machine trips).
     pub weights: Vec<f64>,
     /// Nominal frequency, Hz.
     pub f0: f64,
 }
 
-impl Model for Coi {
+impl Model for InertiaCentre {
     fn kind(&self) -> &'static str {
-        "coi"
+        "inertia_centre"
     }
 
     fn states(&self) -> &'static [&'static str] {
@@ -66,7 +66,7 @@ mod tests {
 
     #[test]
     fn weighted_mean_of_the_speeds() {
-        let coi = Coi { weights: vec![3.0 * 100.0, 6.0 * 50.0], f0: 50.0 };
+        let coi = InertiaCentre { weights: vec![3.0 * 100.0, 6.0 * 50.0], f0: 50.0 };
         let mut out = [0.0f64];
         coi.residual(&[50.0, -0.01, 0.01], &mut out);
         // Equal weights: mean speed 0, f = 50 Hz.
