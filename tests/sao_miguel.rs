@@ -278,3 +278,21 @@ fn a_pattern_records_the_units_the_dispatch_runs() {
     // CTCL_G1 matches `C*_G1` but is out of service.
     assert_eq!(names, ["speed(CTCL_G5)", "pm(CGRG_G1)", "pm(CGPV_G1)", "pm(CVE_G1)", "pm(CHRF_G1)"]);
 }
+
+#[test]
+fn the_mw_lost_are_those_of_the_clearing_trips() {
+    // The fault at 0.1 s takes nothing; at 0.2 s V.B1 loses Pico Vermelho's 16 MW and V.A the
+    // 2.43 MW of LD14 with its bus (a loss of load: negative). docs/metrics.md, "The MW lost".
+    for (file, want) in [("v_b1.study", 16.0), ("v_a.study", -2.43)] {
+        let text = std::fs::read_to_string(format!("scenarios/sao-miguel/{file}")).expect("study file");
+        let checked = study::check_str(file, &text, std::path::Path::new("scenarios/sao-miguel"));
+        let ir = checked.ir.expect("the study checks");
+        let st = &ir.studies[0];
+        let compiled = freqstudy::compile::compile(st, &st.cases[0]).expect("compiles");
+        let d = compiled.disturbance;
+        let lost = d.p_lost_mw.expect("MW lost");
+        println!("{file}: first event at {:?} s, {lost:.6} MW lost", d.t);
+        assert_eq!(d.t, Some(0.1), "{file}: the fault is the first event");
+        assert!((lost - want).abs() < 1e-3, "{file}: {lost} MW lost, the dispatch's {want}");
+    }
+}

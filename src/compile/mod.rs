@@ -67,13 +67,13 @@ pub struct Disturbance {
 
 impl Disturbance {
     /// Sums the power of the events at the first time an event takes power away (a fault
-    /// cleared by a trip loses its MW at the trip); `power` gives an event's MW lost, `None`
+    /// cleared by a trip loses its MW at the trip); `power[k]` is event `k`'s MW lost, `None`
     /// for an event that changes no generation or load. `t` stays the first event's time.
-    pub(crate) fn of(events: &[ir::Event], mut power: impl FnMut(&ir::Event) -> Option<f64>) -> Self {
+    pub(crate) fn of(events: &[ir::Event], power: &[Option<f64>]) -> Self {
         let Some(first) = events.first() else {
             return Disturbance { t: None, p_lost_mw: Err("the case has no event".into()) };
         };
-        let lost: Vec<(f64, f64)> = events.iter().filter_map(|e| Some((e.t, power(e)?))).collect();
+        let lost: Vec<(f64, f64)> = events.iter().zip(power).filter_map(|(e, p)| Some((e.t, (*p)?))).collect();
         let p_lost_mw = match lost.first() {
             Some(&(t, _)) => Ok(lost.iter().filter(|(at, _)| *at == t).map(|(_, p)| p).sum()),
             None => Err(format!(
@@ -200,12 +200,17 @@ fn compile_isolated(study: &ir::Study, case: &ir::Case, unit: &ir::IsolatedUnit)
         notes: vec![gov.note],
         hazards: Vec::new(),
         protected: Vec::new(),
-        disturbance: Disturbance::of(&case.events, |e| match e.action {
-            // A load step is in pu of the unit's rating.
-            EventAction::LoadStep { delta, .. } => Some(delta * unit.generator.rating_mva),
-            _ => None,
-        }),
+        disturbance: Disturbance::of(&case.events, &step_power(&case.events, unit.generator.rating_mva)),
     })
+}
+
+/// An isolated unit's events' MW lost: a load step, in pu of the unit's rating.
+fn step_power(events: &[ir::Event], rating_mva: f64) -> Vec<Option<f64>> {
+    let step = |e: &ir::Event| match e.action {
+        EventAction::LoadStep { delta, .. } => Some(delta * rating_mva),
+        _ => None,
+    };
+    events.iter().map(step).collect()
 }
 
 /// Replays the `set` events (in time order, on copies of the devices) and refuses one that

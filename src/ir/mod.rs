@@ -991,6 +991,13 @@ pub struct Load {
     pub span: Span,
 }
 
+impl Load {
+    /// What its components draw at 1 pu voltage, `(P, Q)` (what a dispatch's entry sets).
+    pub fn at_nominal_voltage(&self) -> (f64, f64) {
+        (self.power.0 + self.current.0 + self.admittance.0, self.power.1 + self.current.1 + self.admittance.1)
+    }
+}
+
 /// `motor NAME at BUS { … }`: an induction motor, single cage (docs/models.md, "Induction
 /// motor"). Its power is the dispatch's ([`Dispatch::motors`]).
 #[derive(Debug, Clone, Serialize)]

@@ -114,9 +114,7 @@ pub enum FlowError {
 
 /// Load totals at 1 pu voltage, `(p, q)`.
 pub fn load_totals(net: &Network) -> (f64, f64) {
-    net.loads.iter().fold((0.0, 0.0), |(p, q), l| {
-        (p + l.power.0 + l.current.0 + l.admittance.0, q + l.power.1 + l.current.1 + l.admittance.1)
-    })
+    net.loads.iter().map(crate::ir::Load::at_nominal_voltage).fold((0.0, 0.0), |(p, q), l| (p + l.0, q + l.1))
 }
 
 /// The factors a dispatch applies to each load's P and Q components: `scale loads` for all,
@@ -127,8 +125,7 @@ pub fn load_scales(net: &Network, dispatch: &Dispatch) -> Vec<(f64, f64)> {
     let all = dispatch.scale.map_or((1.0, 1.0), |(p, q)| (ratio(p, totals.0), ratio(q, totals.1)));
     let mut out = vec![all; net.loads.len()];
     for e in &dispatch.loads {
-        let l = &net.loads[e.load];
-        let declared = (l.power.0 + l.current.0 + l.admittance.0, l.power.1 + l.current.1 + l.admittance.1);
+        let declared = net.loads[e.load].at_nominal_voltage();
         out[e.load] = (ratio(e.p, declared.0), ratio(e.q, declared.1));
     }
     out

@@ -16,36 +16,49 @@ use crate::network::{Topology, islands};
 use crate::solver::{Action, Scheduled};
 use num_complex::Complex64;
 
-/// The schedule of a case's events, and the hazard of an event that leaves no source.
+/// What scheduling a case's events found besides the schedule itself.
+pub(super) struct Replayed {
+    /// The hazard of an event that leaves no source.
+    pub hazards: Vec<Hazard>,
+    /// The buses each event de-energises (none where it leaves no source at all).
+    pub cut_off: Vec<Vec<usize>>,
+}
+
+/// The schedule of a case's events, and what replaying them found.
 pub(super) fn schedule(
     events: &[ir::Event],
     layout: &Layout,
     grid: &Grid,
     top: &Topology,
     gens: &[ir::Generator],
-) -> Result<(Vec<Scheduled>, Vec<Hazard>), Diag> {
+) -> Result<(Vec<Scheduled>, Replayed), Diag> {
     let y = admittance_rows(grid, top, &layout.columns);
     let in_service: Vec<bool> = layout.units.iter().map(Option::is_some).collect();
     // Buses the dispatch leaves without a source start de-energised (compile/network/mod.rs).
     let dead = unfed_buses(grid, top, gens, &in_service);
     let mut replay = Replay { layout, grid, gens, top: top.clone(), y, in_service, dead };
-    let mut hazards = Vec::new();
+    let mut found = Replayed { hazards: Vec::new(), cut_off: Vec::with_capacity(events.len()) };
     let mut out = Vec::with_capacity(events.len());
     for e in events {
         let (mut actions, mut label) = replay.event(e)?;
         let now_dead = unfed_buses(grid, &replay.top, gens, &replay.in_service);
+        let mut cut: Vec<usize> = Vec::new();
         if now_dead.len() == grid.network.buses.len() {
             if replay.dead.len() < now_dead.len() {
-                hazards.push(no_source_left(e));
+                found.hazards.push(no_source_left(e));
                 label.push_str(" (no generator is left in service)");
             }
-        } else if let Some(note) = de_energise(&now_dead, &replay.dead, layout, grid, &mut actions) {
-            label = format!("{label} ({note})");
+        } else {
+            cut = now_dead.iter().copied().filter(|b| !replay.dead.contains(b)).collect();
+            if let Some(note) = de_energise(&cut, layout, grid, &mut actions) {
+                label = format!("{label} ({note})");
+            }
         }
+        found.cut_off.push(cut);
         replay.dead = now_dead;
         out.push(Scheduled { t: e.t, actions, label });
     }
-    Ok((out, hazards))
+    Ok((out, found))
 }
 
 /// The network's state as the events so far left it.
@@ -209,35 +222,34 @@ fn setting_name(s: RelaySetting) -> String {
 
 /// The generation the events take away (docs/metrics.md, "Frequency response"): a tripped
 /// generator's output in the power flow, a load step as written, a tripped load's power before
-/// the event, and the loads and running motors a branch trip cuts off with their buses
-/// (negative: generation is left over).
+/// the event, and the loads and running motors a branch trip cuts off with their buses, as
+/// `schedule` found them (`cut_off`, one list per event; negative: generation is left over).
 pub(super) fn disturbance(
     events: &[ir::Event],
     layout: &Layout,
     flow: &Flow,
     grid: &Grid,
-    (top, gens): (&Topology, &[ir::Generator]),
+    cut_off: &[Vec<usize>],
 ) -> Disturbance {
     let base = grid.system.base_mva;
-    let mut top = top.clone();
-    let in_service: Vec<bool> = layout.units.iter().map(Option::is_some).collect();
-    let mut dead = unfed_buses(grid, &top, gens, &in_service);
-    Disturbance::of(events, |e| match e.action {
-        EventAction::Trip(Element::Generator(g)) => flow.gen_p.get(g).map(|p| p * base),
-        EventAction::Trip(Element::Load(i)) => layout.load_p.get(i).map(|p| -p * base),
-        EventAction::LoadStep { load: Some(_), delta } => Some(delta * base),
-        EventAction::Trip(Element::Line(b) | Element::Transformer(b)) => {
-            top.branch_in[b] = false;
-            let now = unfed_buses(grid, &top, gens, &in_service);
-            let cut = |bus: usize| now.contains(&bus) && !dead.contains(&bus);
-            let loads = grid.network.loads.iter().zip(&layout.load_p).filter(|(l, _)| cut(l.bus)).map(|(_, p)| *p);
-            let motors = flow.motors.iter().filter(|m| cut(grid.network.motors[m.motor].bus)).map(|m| m.p);
-            let lost: f64 = loads.chain(motors).sum();
-            dead = now;
-            (lost != 0.0).then(|| -lost * base)
-        }
-        _ => None,
-    })
+    let net = &grid.network;
+    let lost: Vec<Option<f64>> = events
+        .iter()
+        .zip(cut_off)
+        .map(|(e, cut)| match e.action {
+            EventAction::Trip(Element::Generator(g)) => flow.gen_p.get(g).map(|p| p * base),
+            EventAction::Trip(Element::Load(i)) => layout.load_p.get(i).map(|p| -p * base),
+            EventAction::LoadStep { load: Some(_), delta } => Some(delta * base),
+            EventAction::Trip(Element::Line(_) | Element::Transformer(_)) => {
+                let loads = net.loads.iter().zip(&layout.load_p).filter(|(l, _)| cut.contains(&l.bus)).map(|(_, p)| *p);
+                let motors = flow.motors.iter().filter(|m| cut.contains(&net.motors[m.motor].bus)).map(|m| m.p);
+                let lost: f64 = loads.chain(motors).sum();
+                (lost != 0.0).then(|| -lost * base)
+            }
+            _ => None,
+        })
+        .collect();
+    Disturbance::of(events, &lost)
 }
 
 /// Buses of the islands without a generator in service.
@@ -265,20 +277,13 @@ fn no_source_left(e: &ir::Event) -> Hazard {
 /// Switches off the buses newly left without a source, as PowerFactory does with an island
 /// that has no generator (models.md §10.2): the buses hold zero voltage, their loads are lost,
 /// their frequency meters read 0 Hz. Returns what happened, for the log.
-fn de_energise(
-    now: &[usize],
-    before: &[usize],
-    layout: &Layout,
-    grid: &Grid,
-    actions: &mut Vec<Action>,
-) -> Option<String> {
+fn de_energise(new: &[usize], layout: &Layout, grid: &Grid, actions: &mut Vec<Action>) -> Option<String> {
     let net = &grid.network;
-    let new: Vec<usize> = now.iter().copied().filter(|b| !before.contains(b)).collect();
     if new.is_empty() {
         return None;
     }
     let mut lost = Vec::new();
-    for &b in &new {
+    for &b in new {
         actions.push(Action::Set { device: layout.buses[b].0, param: BUS_ENERGISED, value: 0.0 });
         if let Some(meter) = layout.meters[b] {
             actions.push(Action::Set { device: meter.0, param: METER_ENERGISED, value: 0.0 });

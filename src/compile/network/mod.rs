@@ -146,10 +146,11 @@ pub fn compile_network(study: &ir::Study, case: &ir::Case, net: &ir::NetworkCase
     let layout = Layout { units, buses, columns, loads, load_p, meters, coi, motors, relays };
     let channels =
         study.channels.iter().map(|c| layout.channel(&dae, c, grid, &net.generators)).collect::<Result<_, _>>()?;
-    let (schedule, hazards) = events::schedule(&case.events, &layout, grid, &top, &net.generators)?;
+    let (schedule, replayed) = events::schedule(&case.events, &layout, grid, &top, &net.generators)?;
     super::check_settable(&dae, &case.events, &schedule)?;
     relays::fractions_set(&mut protected, &case.events, grid, &layout.load_p);
-    let disturbance = events::disturbance(&case.events, &layout, &flow, grid, (&top, &net.generators));
+    let disturbance = events::disturbance(&case.events, &layout, &flow, grid, &replayed.cut_off);
+    let hazards = replayed.hazards;
     let options = Options::new(study.end, study.step);
     Ok(Compiled { dae, z0, schedule, channels, options, notes, hazards, protected, disturbance })
 }
@@ -503,5 +504,42 @@ fn motor_init_error(e: &InitError, m: &ir::Motor) -> Diag {
                 .help(*help)
         }
         other => internal(&format!("motor `{}`: {other:?}", m.name)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::source::{FileId, Span};
+
+    #[test]
+    fn a_split_conversion_turns_p_into_current_and_q_into_admittance_at_the_solved_voltage() {
+        let v = 0.98;
+        let load = ir::Load {
+            name: "LD".into(),
+            bus: 0,
+            power: (0.5, 0.2),
+            current: (0.0, 0.0),
+            admittance: (0.0, 0.0),
+            kf: (1.0, 0.0),
+            span: Span::new(FileId(0), 0, 0),
+        };
+        let flow = Flow {
+            v: vec![Complex64::new(v, 0.0)],
+            types: vec![BusType::Pq],
+            gen_p: vec![],
+            gen_q: vec![],
+            at_q_limit: vec![],
+            load_scale: vec![(2.0, 1.0)],
+            motors: vec![],
+            iterations: 0,
+            mismatch: 0.0,
+        };
+        let split = LoadModel::Split { p: ir::Conversion::Current, q: ir::Conversion::Impedance };
+        let z = dynamic_load(0, &load, &flow, split);
+        // The dispatch doubled P: 1.0 pu at V, so 1.0/V of current; Q 0.2 pu at V, 0.2/V² of admittance.
+        assert_eq!((z.power, z.current.1, z.admittance.0), ((0.0, 0.0), 0.0, 0.0));
+        assert!((z.current.0 - 1.0 / v).abs() < 1e-15 && (z.admittance.1 - 0.2 / (v * v)).abs() < 1e-15);
+        assert_eq!(z.kf, (1.0, 0.0));
     }
 }

@@ -1529,6 +1529,11 @@ fn bad_path(span: Span, unit: &str) -> Diag {
         .help(format!("write `{unit}.governor.PARAM`, `{unit}.governor.nref` or `{unit}.unit.load`"))
 }
 
+/// Whether a name is a pattern for [`glob_match`] (names themselves hold neither `*` nor `?`).
+pub fn is_pattern(name: &str) -> bool {
+    name.contains(['*', '?'])
+}
+
 /// Glob match with `*` (any run) and `?` (one character).
 pub fn glob_match(pattern: &str, name: &str) -> bool {
     fn go(p: &[u8], n: &[u8]) -> bool {

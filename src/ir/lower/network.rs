@@ -6,7 +6,7 @@ use super::{
     BASE_CASE, Bound, Branch, Bus, Case, Channel, ChannelKind, ChannelOf, Config, Control, Conventions, Conversion,
     Diag, Dim, Dispatch, Element, Event, EventAction, Generator, Grid, Load, LoadModel, LoadPower, Lowerer, ModelBlock,
     Network, NetworkCase, OutOfService, ParamSpec, SetTarget, Setpoint, Shunt, Span, Spanned, Study, SwitchedOff,
-    System, ast, catalog, did_you_mean, glob_match, names_list, sorted,
+    System, ast, catalog, did_you_mean, glob_match, is_pattern, names_list, sorted,
 };
 use crate::ir::COI;
 
@@ -394,8 +394,7 @@ impl Lowerer {
         }
         let owner = format!("the power of load {} in dispatch {dispatch}", name.node);
         let v = self.block(params, catalog::LOAD_POWER_PARAMS, Some(system.base_mva), &owner);
-        let l = &net.loads[load];
-        let declared = (l.power.0 + l.current.0 + l.admittance.0, l.power.1 + l.current.1 + l.admittance.1);
+        let declared = net.loads[load].at_nominal_voltage();
         for (value, total, what) in [(v[0], declared.0, "active"), (v[1], declared.1, "reactive")] {
             if value.is_some_and(|x| x.v != 0.0) && total == 0.0 {
                 self.err(
@@ -803,7 +802,7 @@ impl Lowerer {
             && !ctx.generators.iter().any(|g| g.bus.is_some() && glob_match(&c.target.node, &g.name))
             && ctx.network.buses.iter().any(|b| glob_match(&c.target.node, &b.name));
         let (kind, of) = if bus_angle { (ChannelKind::BusAngle, ChannelOf::Bus) } else { (kind, of) };
-        let pattern = c.target.node.contains(['*', '?', '[']);
+        let pattern = is_pattern(&c.target.node);
         let off = dispatch.and_then(|d| ctx.dispatches.get(d)).map_or(&[][..], |d| d.off.generators.as_slice());
         let devices: Vec<&str> = match of {
             ChannelOf::Generator => ctx
@@ -840,7 +839,7 @@ impl Lowerer {
         let without_field = |m: &ModelBlock| catalog::model_spec(m.params.model).is_some_and(|s| !s.has_field());
         let classical =
             |name: &str| ctx.generators.iter().any(|g| g.name == name && g.machine.as_ref().is_some_and(without_field));
-        let pattern = c.target.node.contains(['*', '?', '[']);
+        let pattern = is_pattern(&c.target.node);
         if !pattern && matched.iter().any(|d| classical(d)) {
             self.err(
                 Diag::error("freqstudy::not_available", format!("`efd({})` does not exist", c.target.node))

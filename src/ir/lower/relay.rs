@@ -401,7 +401,7 @@ impl Lowerer {
                 for g in hits {
                     if config.generators[g].governor.is_some() {
                         config.off.governors.push(g);
-                    } else if !p.node.contains(['*', '?', '[']) {
+                    } else if !super::is_pattern(&p.node) {
                         self.err(
                             Diag::error("freqstudy::not_available", format!("generator {} has no governor", p.node))
                                 .label(p.span, "nothing to switch off")

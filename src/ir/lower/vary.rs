@@ -316,7 +316,7 @@ impl Lowerer {
         let with_block: Vec<usize> =
             matched.iter().copied().filter(|&i| net.generators[i].block(slot).is_some()).collect();
         let names = super::names_list(matched.iter().map(|&i| net.generators[i].name.as_str()));
-        let pattern = g.node.contains(['*', '?']);
+        let pattern = super::is_pattern(&g.node);
         let Some(&i) = with_block.first() else {
             let message = if pattern {
                 format!("no generator matching `{}` has a {what}", g.node)
