@@ -243,9 +243,12 @@ fn newton_tolerance_does_not_set_an_error_floor_at_small_steps() {
     let e1 = max_diff(&tail_speed(1.0, None), &reference);
     eprintln!("tail errors: 10 ms {e10:e}, 1 ms {e1:e}");
     assert!(e1 < e10, "1 ms tail error {e1:e} not below 10 ms {e10:e}");
+    // The control: an absolute tolerance leaves a larger error. (With the quadratic predictor
+    // of docs/solver.md most steps end well inside the tolerance, so the floor of 1e-10 — what
+    // the solver once used — now raises the 1 ms error 2.3× rather than above the 10 ms one.)
     let e1_absolute = max_diff(&tail_speed(1.0, Some(1e-10 / 1e-3)), &reference);
     eprintln!("1 ms with an absolute tolerance: {e1_absolute:e}");
-    assert!(e1_absolute > e10, "the absolute tolerance should show its floor ({e1_absolute:e} vs {e10:e})");
+    assert!(e1_absolute > e1, "the absolute tolerance should show its floor ({e1_absolute:e} vs {e1:e})");
 }
 
 /// An isolated diesel unit with DEGOV (no dead time, a control box bypassed as in the public

@@ -301,6 +301,15 @@ impl Dae {
         }
     }
 
+    /// Global variable pairs `(re, im)` that are phasors in the synchronous frame
+    /// ([`Model::phasors`](crate::models::Model::phasors)).
+    pub fn phasors(&self) -> Vec<(usize, usize)> {
+        self.slots
+            .iter()
+            .flat_map(|s| s.device.phasors().iter().filter_map(|&(re, im)| Some((*s.vars.get(re)?, *s.vars.get(im)?))))
+            .collect()
+    }
+
     /// The device and local guard index of global guard `k`.
     pub fn guard_owner(&self, k: usize) -> Option<(usize, usize)> {
         self.slots

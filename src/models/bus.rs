@@ -50,6 +50,10 @@ impl Model for BusNode {
         if self.measured { &["Vr", "Vi", "V", "angle"] } else { &["Vr", "Vi"] }
     }
 
+    fn phasors(&self) -> &'static [(usize, usize)] {
+        &[(0, 1)]
+    }
+
     fn inputs(&self) -> &'static [&'static str] {
         &[]
     }

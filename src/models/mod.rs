@@ -160,6 +160,13 @@ pub trait Model {
     fn dead_time(&self) -> Option<DeadTime> {
         None
     }
+    /// Pairs of own variables (local indices) that are the real and imaginary parts of a
+    /// phasor in the network's synchronous frame. Off nominal frequency they turn at the
+    /// frequency deviation; the solver's predictor extrapolates them in polar form
+    /// (docs/solver.md, "One step").
+    fn phasors(&self) -> &'static [(usize, usize)] {
+        &[]
+    }
 }
 
 /// A delayed signal (see [`Model::dead_time`]).
@@ -238,6 +245,10 @@ impl Device {
     /// See [`Model::dead_time`].
     pub fn dead_time(&self) -> Option<DeadTime> {
         dispatch!(self, d => d.dead_time())
+    }
+    /// See [`Model::phasors`].
+    pub fn phasors(&self) -> &'static [(usize, usize)] {
+        dispatch!(self, d => d.phasors())
     }
     /// Number of own variables (states + algebraics).
     pub fn n_own(&self) -> usize {

@@ -2,6 +2,7 @@
 //! scheduled events, limit crossings located inside the step (docs/models.md §11).
 
 pub mod delay;
+pub mod predict;
 pub mod trapezoid;
 
 pub use trapezoid::*;

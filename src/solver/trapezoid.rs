@@ -14,6 +14,7 @@
 //! good trace go back to the caller, which names the device and the source line.
 
 use super::delay::DelayLine;
+use super::predict;
 use crate::dae::Dae;
 use crate::linalg::{LinalgError, SparseLu, singular_direction};
 
@@ -154,8 +155,10 @@ pub struct LogEntry {
 pub struct Stats {
     /// Accepted steps (including the partial steps to crossings and events).
     pub steps: usize,
-    /// Newton iterations.
+    /// Newton iterations (one triangular solve each).
     pub iterations: usize,
+    /// Residual evaluations of the whole DAE.
+    pub residuals: usize,
     /// Numeric LU factorisations.
     pub factorisations: usize,
     /// Limit crossings handled.
@@ -236,6 +239,21 @@ pub fn simulate(
     }
 }
 
+/// LU factors and the step length they were built for (`None`: none usable).
+struct Factors {
+    lu: SparseLu,
+    h: Option<f64>,
+}
+
+/// What caused a discontinuity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum After {
+    /// Scheduled actions (and the start).
+    Event,
+    /// A device switched mode at a guard crossing.
+    Switch,
+}
+
 /// A step-level error before it becomes a [`Failure`].
 #[derive(Debug, Clone, PartialEq)]
 struct Fault {
@@ -250,21 +268,29 @@ struct Run<'a> {
     opts: Options,
     n: usize,
     nx: usize,
-    lu: SparseLu,
+    /// LU factors of the Newton matrix, three sets: for the output step, for other step
+    /// lengths (a step cut at an event or a crossing, a trial), and for the re-solve (`h = 0`).
+    /// Kept apart, a step cut short or a re-solve after a mode switch leaves the output
+    /// step's factors usable.
+    factors: [Factors; 3],
     /// Pattern of the Newton matrix: the DAE's, then the diagonal.
     pattern: Vec<(usize, usize)>,
     /// Jacobian values of the DAE, in its pattern order.
     jac: Vec<f64>,
     /// Newton matrix values: the DAE pattern, then one diagonal entry per row.
     mat: Vec<f64>,
-    /// Step length the current factors were built for.
-    factored_h: Option<f64>,
     t: f64,
     /// Accepted point and the one before it.
     zn: Vec<f64>,
     zprev: Vec<f64>,
     hprev: f64,
-    have_prev: bool,
+    /// The point before `zprev` and the step from it.
+    zprev2: Vec<f64>,
+    hprev2: f64,
+    /// Accepted steps since the last discontinuity (the predictor's usable history).
+    history: usize,
+    /// The DAE's phasor pairs, extrapolated in polar form.
+    phasors: Vec<(usize, usize)>,
     /// `f(zn)`.
     fn_: Vec<f64>,
     /// Guards at `zn`.
@@ -305,25 +331,32 @@ impl<'a> Run<'a> {
                 log: Vec::new(),
             })
         };
-        let lu = SparseLu::new(n, &pattern).map_err(|_| fail(FailureKind::Singular))?;
+        let analysed = || match SparseLu::new(n, &pattern) {
+            Ok(lu) => Ok(Factors { lu, h: None }),
+            Err(_) => Err(fail(FailureKind::Singular)),
+        };
+        let factors = [analysed()?, analysed()?, analysed()?];
         let ng = dae.n_guards;
         let np = dae.pattern.len();
         let delays = DelayLine::all(dae, z0);
+        let phasors = dae.phasors();
         let mut run = Run {
             dae,
             opts,
             n,
             nx,
-            lu,
+            factors,
             pattern,
             jac: vec![0.0; np],
             mat: vec![0.0; np + n],
-            factored_h: None,
             t: 0.0,
             zn: z0.to_vec(),
             zprev: z0.to_vec(),
             hprev: 0.0,
-            have_prev: false,
+            zprev2: z0.to_vec(),
+            hprev2: 0.0,
+            history: 0,
+            phasors,
             fn_: vec![0.0; nx],
             gn: vec![0.0; ng],
             z: z0.to_vec(),
@@ -383,7 +416,7 @@ impl<'a> Run<'a> {
 
     fn all(&mut self, schedule: &[Scheduled]) -> Result<(), Fault> {
         self.settle_modes()?;
-        self.discontinuity()?;
+        self.discontinuity(After::Event)?;
         self.record();
         let step = self.opts.step;
         let n_steps = ((self.opts.end / step) - 1e-9).ceil().max(0.0) as usize;
@@ -425,7 +458,7 @@ impl<'a> Run<'a> {
         }
         if next > first {
             self.settle_modes()?;
-            self.discontinuity()?;
+            self.discontinuity(After::Event)?;
             self.record();
         }
         Ok(next)
@@ -449,17 +482,22 @@ impl<'a> Run<'a> {
     }
 
     /// After a discontinuity: re-solve the algebraic variables with the states held, refresh
-    /// `f(zn)` and the guards, and forget the predictor history.
-    fn discontinuity(&mut self) -> Result<(), Fault> {
-        self.factored_h = None;
+    /// `f(zn)` and the guards, and forget the predictor history. After an event the step's
+    /// factors are dropped (a fault changes the network); after a mode switch they are kept,
+    /// as a Jacobian a few steps old is (a limit or a relay stage changes a row or none), and
+    /// the next step refreshes them if its iterations contract slowly.
+    fn discontinuity(&mut self, after: After) -> Result<(), Fault> {
+        if after == After::Event {
+            self.drop_factors();
+        }
         self.z.copy_from_slice(&self.zn);
         self.newton(0.0)?;
         self.zn.copy_from_slice(&self.z);
         self.dae.residual(&self.zn, &mut self.fz);
+        self.stats.residuals += 1;
         self.fn_.copy_from_slice(&self.fz[..self.nx]);
         self.dae.guards(&self.zn, &mut self.gn);
-        self.have_prev = false;
-        self.factored_h = None;
+        self.history = 0;
         self.remember();
         Ok(())
     }
@@ -508,7 +546,7 @@ impl<'a> Run<'a> {
                 }
                 halvings += 1;
                 self.stats.halvings += 1;
-                self.factored_h = None;
+                self.drop_factors();
                 continue;
             }
             self.zfull.copy_from_slice(&self.z);
@@ -528,30 +566,32 @@ impl<'a> Run<'a> {
         Ok(())
     }
 
-    /// Initial Newton iterate: linear extrapolation of the last two points, or an explicit
-    /// Euler step for the states after a discontinuity.
+    /// Initial Newton iterate: extrapolation of the last three points (two just after a
+    /// discontinuity, phasors in polar form: `predict.rs`), or an explicit Euler step for the
+    /// states right after one.
     fn predict(&mut self, h: f64) {
-        if self.have_prev && self.hprev > 0.0 {
-            let r = h / self.hprev;
-            for i in 0..self.n {
-                self.z[i] = self.zn[i] + (self.zn[i] - self.zprev[i]) * r;
-            }
-        } else {
+        if self.history == 0 || self.hprev <= 0.0 {
             self.z.copy_from_slice(&self.zn);
             for i in 0..self.nx {
                 self.z[i] += h * self.fn_[i];
             }
+            return;
         }
+        let h2 = (self.history >= 2 && self.hprev2 > 0.0).then_some(self.hprev2);
+        let w = predict::weights(h, self.hprev, h2);
+        predict::extrapolate(&mut self.z, [&self.zn, &self.zprev, &self.zprev2], w, &self.phasors);
     }
 
     /// Takes the Newton iterate `z` (converged for step `h`) as the new accepted point.
     fn accept(&mut self, h: f64) {
+        std::mem::swap(&mut self.zprev2, &mut self.zprev);
         std::mem::swap(&mut self.zprev, &mut self.zn);
+        self.hprev2 = self.hprev;
         self.zn.copy_from_slice(&self.z);
         self.fn_.copy_from_slice(&self.fz[..self.nx]);
         std::mem::swap(&mut self.gn, &mut self.gtrial);
         self.hprev = h;
-        self.have_prev = true;
+        self.history += 1;
         self.t += h;
         self.stats.steps += 1;
         self.remember();
@@ -573,7 +613,7 @@ impl<'a> Run<'a> {
             // The guard was already at zero when the step began: the switch happens now.
             self.cross(k);
             self.settle_modes()?;
-            return self.discontinuity();
+            return self.discontinuity(After::Switch);
         }
         let (mut a, mut ga) = (0.0, self.gn[k]);
         let (mut b, mut gb) = (h, self.gtrial[k]);
@@ -581,8 +621,14 @@ impl<'a> Run<'a> {
         self.gcross.copy_from_slice(&self.gtrial);
         self.glow.copy_from_slice(&self.gn);
         let mut side = 0i8;
+        // Consecutive trials that landed on the guard's zero from above (see below).
+        let mut nudges = 0;
         while b - a > self.opts.time_tol {
-            let mut s = b - gb * (b - a) / (gb - ga);
+            let mut s = if nudges > 0 {
+                a + self.opts.time_tol * f64::powi(2.0, nudges - 1)
+            } else {
+                b - gb * (b - a) / (gb - ga)
+            };
             if !(s > a && s < b) {
                 s = 0.5 * (a + b);
             }
@@ -596,16 +642,23 @@ impl<'a> Run<'a> {
             if let Some(j) = first(&self.glow, &self.gtrial).filter(|&j| j != k) {
                 k = j;
                 ga = self.glow[k].max(0.0);
+                side = 0;
             }
             let gs = self.gtrial[k];
             if gs < 0.0 {
                 (b, gb) = (s, gs);
                 self.zcross.copy_from_slice(&self.z);
                 self.gcross.copy_from_slice(&self.gtrial);
+                if gs >= -tol {
+                    // Just past the zero, within the guard's tolerance: this is the crossing.
+                    // (The point must be past it: a device reads the side it switched from.)
+                    break;
+                }
                 if side == -1 {
                     ga *= 0.5; // Illinois: halve the stale end's weight
                 }
                 side = -1;
+                nudges = 0;
             } else {
                 (a, ga) = (s, gs);
                 self.glow.copy_from_slice(&self.gtrial);
@@ -613,6 +666,9 @@ impl<'a> Run<'a> {
                     gb *= 0.5;
                 }
                 side = 1;
+                // On the zero but not past it (a guard that is exactly 0 here leaves the
+                // secant nothing to work with): step just past it, doubling the nudge.
+                nudges = if gs <= tol { nudges + 1 } else { 0 };
             }
         }
         // Accept the point just past the crossing and switch every guard negative there.
@@ -623,7 +679,7 @@ impl<'a> Run<'a> {
             }
         }
         self.settle_modes()?;
-        self.discontinuity()
+        self.discontinuity(After::Switch)
     }
 
     /// Accepts the crossing point stored in `zcross` after a step of length `b`.
@@ -641,11 +697,10 @@ impl<'a> Run<'a> {
         for line in &self.delays {
             line.apply(self.dae, self.t + h);
         }
+        // Factors are built when the first update needs them, not before: a re-solve after a
+        // switch that moved no algebraic variable (a relay timer starting) converges at once.
+        let mut missing = self.factors[self.slot(h)].h.is_none_or(|fh| !close_step(fh, h));
         let mut fresh = false;
-        if self.factored_h.is_none_or(|fh| (fh - h).abs() > 1e-9 * h.max(1e-12)) {
-            self.factor(h)?;
-            fresh = true;
-        }
         let mut prev = f64::INFINITY;
         let mut last_residual = f64::NAN;
         for _ in 0..self.opts.max_iter {
@@ -654,7 +709,7 @@ impl<'a> Run<'a> {
                 // The full Newton of the re-solve ran off from a finite start: no solution
                 // near, as when every source is gone (not an overflow of the model itself).
                 let row = argmax_abs(&self.res).0;
-                self.factored_h = None;
+                self.drop_factors();
                 return Err(self.fault(h, FailureKind::NewtonDiverged { residual: last_residual }, Some(row)));
             }
             if !norm.is_finite() {
@@ -665,7 +720,10 @@ impl<'a> Run<'a> {
             if norm <= 1.0 {
                 return Ok(());
             }
-            if (norm > 0.1 * prev || h == 0.0) && !fresh {
+            if missing {
+                self.factor(h)?;
+                (missing, fresh) = (false, true);
+            } else if (norm > 0.1 * prev || h == 0.0) && !fresh {
                 // Slow contraction: the Jacobian is stale. The re-solve after an event (h = 0)
                 // may start far from its solution (a fault moves every voltage): it is a full
                 // Newton, the Jacobian refreshed at every iterate (docs/solver.md).
@@ -686,7 +744,8 @@ impl<'a> Run<'a> {
                 last_residual = argmax_abs(&self.res).1;
             }
             self.dz.copy_from_slice(&self.res);
-            self.lu.solve(&mut self.dz).map_err(|_| self.fault(h, FailureKind::Singular, None))?;
+            let slot = self.slot(h);
+            self.factors[slot].lu.solve(&mut self.dz).map_err(|_| self.fault(h, FailureKind::Singular, None))?;
             for (z, d) in self.z.iter_mut().zip(&self.dz) {
                 *z -= d;
             }
@@ -700,7 +759,7 @@ impl<'a> Run<'a> {
         }
         self.step_residual(h);
         let (row, residual) = argmax_abs(&self.res);
-        self.factored_h = None;
+        self.drop_factors();
         Err(self.fault(h, FailureKind::NewtonDiverged { residual }, Some(row)))
     }
 
@@ -708,22 +767,48 @@ impl<'a> Run<'a> {
     /// (converged at ≤ 1). Leaves `[f; g](z)` in `fz`.
     fn step_residual(&mut self, h: f64) -> f64 {
         self.dae.residual(&self.z, &mut self.fz);
+        self.stats.residuals += 1;
         let half = 0.5 * h;
         let state_tol = self.opts.deriv_tol * h;
+        let nx = self.nx;
+        let (res_x, res_y) = self.res.split_at_mut(nx);
+        let (fx, fy) = self.fz.split_at(nx);
         let mut norm: f64 = 0.0;
-        for i in 0..self.n {
-            let (r, tol) = if i < self.nx {
-                // Never below what round-off allows in `x − x_n − h/2·(f + f_n)` (and with
-                // h = 0 the row is x = x_n, met exactly after one update).
-                let floor = 1e-14 * (1.0 + self.z[i].abs() + half * (self.fz[i].abs() + self.fn_[i].abs()));
-                (self.z[i] - self.zn[i] - half * (self.fz[i] + self.fn_[i]), state_tol.max(floor))
-            } else {
-                (self.fz[i], self.opts.tol)
-            };
-            self.res[i] = r;
-            norm = if r.is_nan() { f64::NAN } else { norm.max(r.abs() / tol) };
+        let mut nan = false;
+        for ((((r, &z), &zn), &f), &f_n) in res_x.iter_mut().zip(&self.z).zip(&self.zn).zip(fx).zip(&self.fn_) {
+            *r = z - zn - half * (f + f_n);
+            // Never below what round-off allows in `x − x_n − h/2·(f + f_n)` (and with h = 0
+            // the row is x = x_n, met exactly after one update).
+            let floor = 1e-14 * (1.0 + z.abs() + half * (f.abs() + f_n.abs()));
+            nan |= r.is_nan();
+            norm = norm.max(r.abs() / state_tol.max(floor));
         }
-        norm
+        let inverse_tol = 1.0 / self.opts.tol;
+        for (r, &g) in res_y.iter_mut().zip(fy) {
+            *r = g;
+            nan |= g.is_nan();
+            norm = norm.max(g.abs() * inverse_tol);
+        }
+        if nan { f64::NAN } else { norm }
+    }
+
+    /// Which of [`Run::factors`] serves a solve of step `h`.
+    fn slot(&self, h: f64) -> usize {
+        const GRID: usize = 0;
+        const OTHER: usize = 1;
+        const RESOLVE: usize = 2;
+        match h {
+            0.0 => RESOLVE,
+            _ if close_step(self.opts.step, h) => GRID,
+            _ => OTHER,
+        }
+    }
+
+    /// Forgets every set of factors (after an event or a failed solve).
+    fn drop_factors(&mut self) {
+        for f in &mut self.factors {
+            f.h = None;
+        }
     }
 
     /// Builds and factors the Newton matrix `[I − h/2 f_z ; g_z]` at `z`.
@@ -731,7 +816,7 @@ impl<'a> Run<'a> {
         self.dae.jacobian(&self.z, &mut self.jac);
         if let Some(p) = self.jac.iter().position(|v| !v.is_finite()) {
             // A derivative that does not exist (|V| at V = 0, say): name its equation.
-            self.factored_h = None;
+            self.drop_factors();
             return Err(self.fault(h, FailureKind::NotFinite, Some(self.dae.pattern[p].0)));
         }
         let half = 0.5 * h;
@@ -743,17 +828,30 @@ impl<'a> Run<'a> {
             self.mat[np + i] = if i < self.nx { 1.0 } else { 0.0 };
         }
         self.stats.factorisations += 1;
-        match self.lu.factor(&self.mat) {
+        let slot = self.slot(h);
+        match self.factors[slot].lu.factor(&self.mat) {
             Ok(()) => {
-                self.factored_h = Some(h);
+                // The re-solve's are refreshed at every iterate (full Newton): never reused.
+                self.factors[slot].h = (h > 0.0).then_some(h);
                 Ok(())
             }
             Err(LinalgError::Singular | LinalgError::Pattern(_)) => {
-                self.factored_h = None;
+                self.drop_factors();
                 Err(self.fault(h, FailureKind::Singular, None))
             }
         }
     }
+}
+
+/// Whether factors built for step `fh` may serve a step `h` (chord Newton). Within 2 % the
+/// iteration still contracts by about `|h − fh|/fh` on the stiffest rows, as fast as with a
+/// Jacobian a few steps old; the trials that locate a crossing converge onto one step length
+/// and share one factorisation this way. The re-solve (`h = 0`) needs its own.
+fn close_step(fh: f64, h: f64) -> bool {
+    if h == 0.0 || fh == 0.0 {
+        return h == fh;
+    }
+    (fh - h).abs() <= 0.02 * h
 }
 
 fn argmax_abs(v: &[f64]) -> (usize, f64) {
