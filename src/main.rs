@@ -7,6 +7,7 @@ use freqstudy::limits::{Limits, ReadError, read_file};
 use freqstudy::report::{self, plural};
 use freqstudy::results::{self, CaseError};
 use freqstudy::source::{FileId, SourceMap};
+use freqstudy::study::shard::{Kind, MergeError, Shard};
 use freqstudy::study::{self, Selection};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -36,7 +37,14 @@ enum Command {
         summary: bool,
     },
     /// Run a study file's studies: traces (CSV), summary, plots (SVG).
-    Run(CaseArgs),
+    Run {
+        #[command(flatten)]
+        cases: CaseArgs,
+        /// Run only the I-th of N slices of each study's cases, and write what `merge` needs
+        /// (docs/cluster.md).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<Shard>,
+    },
     /// Run the file's sweeps: a metric at every point of a parameter grid, CSV and plots.
     Sweep {
         /// Study file.
@@ -47,6 +55,9 @@ enum Command {
         /// Output directory (`DIR/<sweep>/sweep.csv`, one SVG per plot).
         #[arg(short, long, default_value = "out")]
         out: PathBuf,
+        /// Run only the I-th of N slices of each sweep's grid points (docs/cluster.md).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<Shard>,
     },
     /// Run the file's tunes: the parameters that minimise an objective, for every case.
     Tune {
@@ -58,6 +69,18 @@ enum Command {
         /// Output directory (`DIR/<tune>/tune.csv`, the responses of each case).
         #[arg(short, long, default_value = "out")]
         out: PathBuf,
+        /// Run only the I-th of N slices of each tune's cases (docs/cluster.md).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<Shard>,
+    },
+    /// Join the output directories of the shards of a run (`--shard I/N`) into the files the
+    /// unsharded run writes.
+    Merge {
+        /// Where to write the merged outputs.
+        out: PathBuf,
+        /// The shards' output directories, every shard once, in any order.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
     },
     /// Solve the power flow of the file's dispatches and print the report
     /// (`DIR/<dispatch>/flow_buses.csv`).
@@ -89,6 +112,9 @@ enum Command {
         /// Write the golden files from this run instead of comparing.
         #[arg(long)]
         bless: bool,
+        /// Test only the I-th of N slices of the scenario files (in sorted order).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<Shard>,
     },
     /// Write one self-contained HTML page per study under DIR (the outputs of `run`):
     /// summary, expectations, plots, event log, source (`DIR/<study>/report.html`).
@@ -204,12 +230,15 @@ fn main() -> ExitCode {
     let lim = &limits;
     match cli.command {
         Command::Check { files, summary } => check(&files, summary, lim),
-        Command::Run(a) => run(&a.file, &Selection { study: a.study, case: a.case }, &a.out, lim),
+        Command::Run { cases: a, shard } => {
+            run(&a.file, &Selection { study: a.study, case: a.case, shard }, &a.out, lim)
+        }
         Command::Flow { file, dispatch, out } => flow(&file, dispatch.as_deref(), &out, lim),
-        Command::Eig(a) => eig(&a.file, &Selection { study: a.study, case: a.case }, &a.out, lim),
-        Command::Sweep { file, sweep: name, out } => sweep(&file, name.as_deref(), &out, lim),
-        Command::Tune { file, tune: name, out } => tune(&file, name.as_deref(), &out, lim),
-        Command::Test { dir, golden, bless } => test(&dir, &golden, bless),
+        Command::Eig(a) => eig(&a.file, &Selection { study: a.study, case: a.case, shard: None }, &a.out, lim),
+        Command::Sweep { file, sweep: name, out, shard } => sweep(&file, name.as_deref(), &out, shard, lim),
+        Command::Tune { file, tune: name, out, shard } => tune(&file, name.as_deref(), &out, shard, lim),
+        Command::Merge { out, dirs } => merge(&out, &dirs, lim),
+        Command::Test { dir, golden, bless, shard } => test(&dir, &golden, bless, shard),
         Command::Fmt { files, check } => fmt(&files, check, lim),
         Command::Report { dir } => match report::html::write_reports(&dir) {
             Ok(pages) if !pages.is_empty() => {
@@ -243,7 +272,7 @@ fn main() -> ExitCode {
                 );
                 return ExitCode::from(EXIT_INPUT);
             }
-            emit(&file, stage, &Selection { study, case }, out.as_deref(), lim)
+            emit(&file, stage, &Selection { study, case, shard: None }, out.as_deref(), lim)
         }
         Command::Import(ImportFormat::Psse { raw, dyr, out, skip_unsupported, loads }) => {
             let loads = match loads {
@@ -308,8 +337,11 @@ fn import_psse(raw: &Path, dyr: Option<&Path>, out_path: &Path, opts: ImportOpti
     }
 }
 
-fn test(dir: &Path, golden: &Path, bless: bool) -> ExitCode {
-    let files = study::golden::scenario_files(dir);
+fn test(dir: &Path, golden: &Path, bless: bool, shard: Option<Shard>) -> ExitCode {
+    let mut files = study::golden::scenario_files(dir);
+    if let Some(s) = shard {
+        files = files[s.range(files.len())].to_vec();
+    }
     if files.is_empty() {
         err(&format!("error: no .study file under {}\n", dir.display()));
         return ExitCode::from(EXIT_INPUT);
@@ -452,44 +484,80 @@ fn run(file: &Path, sel: &Selection, dir: &Path, limits: &Limits) -> ExitCode {
                 status = ExitCode::from(EXIT_RUN);
             }
         }
-        match report::write_study(dir, st, r) {
-            Ok(w) => {
+        match study::output::write(dir, &ir, &sources, sel, r) {
+            Ok(o) => {
                 out(&report::summary_table(st, r));
-                out(&format!("wrote {} files to {}\n", w.files.len(), dir.join(&st.name).display()));
-                if !w.failed.is_empty() {
-                    err(&format!("failed cases: {}\n", w.failed.join(", ")));
+                if let Some(s) = sel.shard {
+                    out(&format!("shard {s}: {} of the study's cases\n", r.cases.len()));
                 }
-                let checked = results::expect::check(st, r);
-                let (table, failed) = report::expect::table(st, &checked, &sources);
-                out(&table);
-                let base = dir.join(&st.name);
-                let mut extra = vec![
-                    ("expects.csv", report::expect::csv(st, &checked, &sources)),
-                    (report::html::SOURCE_FILE, report::html::sources_text(&sources)),
-                ];
-                // The operating point of a network study, for its report.
-                if let Some(freqstudy::ir::Config::Network(n)) = st.cases.first().map(|c| &c.config)
-                    && let Ok(f) = study::flow::solve_dispatch(&ir, n.dispatch)
-                {
-                    extra.push(("flow_buses.csv", report::flow::buses_csv(&ir, &f)));
+                out(&format!("wrote {} files to {}\n", o.written.files.len(), dir.join(&st.name).display()));
+                if !o.written.failed.is_empty() {
+                    err(&format!("failed cases: {}\n", o.written.failed.join(", ")));
                 }
-                for (name, text) in extra {
-                    if let Err(e) = report::write_atomic(&base.join(name), text.as_bytes()) {
-                        err(&format!("error: cannot write {}: {e}\n", base.join(name).display()));
-                        return ExitCode::from(EXIT_IO);
-                    }
-                }
-                if failed > 0 {
-                    err(&format!("{failed} expect statement{} of study `{}` failed\n", plural(failed), st.name));
-                    if status == ExitCode::SUCCESS {
-                        status = ExitCode::from(EXIT_EXPECT);
-                    }
+                if let Some(checked) = &o.checked {
+                    status = expect_status(st, checked, &sources, status);
                 }
             }
             Err(e) => {
                 err(&format!("error: cannot write outputs of study `{}` under {}: {e}\n", st.name, dir.display()));
                 return ExitCode::from(EXIT_IO);
             }
+        }
+    }
+    status
+}
+
+/// Prints the expect table of a study; the status becomes [`EXIT_EXPECT`] when one failed and
+/// nothing worse happened.
+fn expect_status(
+    st: &freqstudy::ir::Study,
+    checked: &[results::expect::Checked],
+    sources: &SourceMap,
+    status: ExitCode,
+) -> ExitCode {
+    let (table, failed) = report::expect::table(st, checked, sources);
+    out(&table);
+    if failed == 0 {
+        return status;
+    }
+    err(&format!("{failed} expect statement{} of study `{}` failed\n", plural(failed), st.name));
+    if status == ExitCode::SUCCESS { ExitCode::from(EXIT_EXPECT) } else { status }
+}
+
+fn merge(dir: &Path, dirs: &[PathBuf], limits: &Limits) -> ExitCode {
+    let merged = match study::shard::merge(dir, dirs, limits) {
+        Ok(m) => m,
+        Err(MergeError::Input(diags)) => {
+            print_diags(&diags, &SourceMap::new());
+            return ExitCode::from(EXIT_INPUT);
+        }
+        Err(MergeError::Io(why)) => {
+            err(&format!("error: {why}\n"));
+            return ExitCode::from(EXIT_IO);
+        }
+    };
+    let mut status = ExitCode::SUCCESS;
+    for p in &merged.parts {
+        let name = match p.kind {
+            Kind::Study => &merged.ir.studies[p.index].name,
+            Kind::Sweep => &merged.ir.sweeps[p.index].name,
+            Kind::Tune => &merged.ir.tunes[p.index].name,
+        };
+        out(&format!(
+            "merged {} shards of `{name}`: wrote {} files to {}\n",
+            p.shards,
+            p.written.files.len(),
+            dir.join(name).display()
+        ));
+        if !p.written.failed.is_empty() {
+            err(&format!("failed cases: {}\n", p.written.failed.join(", ")));
+            status = ExitCode::from(EXIT_RUN);
+        }
+        if let (n @ 1.., Some(why)) = &p.failed_points {
+            err(&format!("warning: {n} points could not be evaluated (first: {why}); their metrics are NaN\n"));
+        }
+        if let Some(checked) = &p.checked {
+            status = expect_status(&merged.ir.studies[p.index], checked, &merged.sources, status);
         }
     }
     status
@@ -530,8 +598,8 @@ fn eig(file: &Path, sel: &Selection, dir: &Path, limits: &Limits) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn sweep(file: &Path, only: Option<&str>, dir: &Path, limits: &Limits) -> ExitCode {
-    let Some((ir, _)) = load(file, limits) else {
+fn sweep(file: &Path, only: Option<&str>, dir: &Path, shard: Option<Shard>, limits: &Limits) -> ExitCode {
+    let Some((ir, sources)) = load(file, limits) else {
         return ExitCode::from(EXIT_INPUT);
     };
     let chosen: Vec<usize> =
@@ -548,19 +616,25 @@ fn sweep(file: &Path, only: Option<&str>, dir: &Path, limits: &Limits) -> ExitCo
     let mut status = ExitCode::SUCCESS;
     for i in chosen {
         let s = &ir.sweeps[i];
-        let total: usize = s.vars.iter().map(|v| v.values.len()).product();
+        let all: usize = s.vars.iter().map(|v| v.values.len()).product();
+        let total = shard.map_or(all, |sh| sh.range(all).len());
         let bar = progress_bar(total);
         let started = std::time::Instant::now();
-        let r = study::sweep::run_sweep(&ir, i, &|n| bar.inc(n as u64));
+        let r = study::sweep::run_sweep_part(&ir, i, shard, &|n| bar.inc(n as u64));
         bar.finish_and_clear();
         let elapsed = started.elapsed().as_secs_f64();
-        out(&format!("sweep {}: {total} points in {elapsed:.2} s\n", s.name));
+        let part = shard.map(|sh| format!(" (shard {sh} of {all})")).unwrap_or_default();
+        out(&format!("sweep {}: {total} points{part} in {elapsed:.2} s\n", s.name));
         if let (n @ 1.., Some(why)) = &r.failed {
             err(&format!(
                 "warning: {n} of {total} points could not be evaluated (first: {why}); their metrics are NaN\n"
             ));
         }
-        match report::sweep::write_sweep(dir, &ir, &r) {
+        let written = match shard {
+            Some(sh) => study::shard::write_sweep_shard(dir, &ir, &sources, sh, &r),
+            None => report::sweep::write_sweep(dir, &ir, &r),
+        };
+        match written {
             Ok(files) => out(&format!("wrote {} files to {}\n", files.len(), dir.join(&s.name).display())),
             Err(e) => {
                 err(&format!("error: cannot write the outputs of sweep `{}`: {e}\n", s.name));
@@ -571,8 +645,8 @@ fn sweep(file: &Path, only: Option<&str>, dir: &Path, limits: &Limits) -> ExitCo
     status
 }
 
-fn tune(file: &Path, only: Option<&str>, dir: &Path, limits: &Limits) -> ExitCode {
-    let Some((ir, _)) = load(file, limits) else {
+fn tune(file: &Path, only: Option<&str>, dir: &Path, shard: Option<Shard>, limits: &Limits) -> ExitCode {
+    let Some((ir, sources)) = load(file, limits) else {
         return ExitCode::from(EXIT_INPUT);
     };
     let chosen: Vec<usize> =
@@ -587,14 +661,19 @@ fn tune(file: &Path, only: Option<&str>, dir: &Path, limits: &Limits) -> ExitCod
     let settings = study::tune::settings();
     for i in chosen {
         let t = &ir.tunes[i];
-        let bar = progress_bar(t.cases.len() * settings.max_evaluations);
+        let cases = shard.map_or(t.cases.len(), |sh| sh.range(t.cases.len()).len());
+        let bar = progress_bar(cases * settings.max_evaluations);
         let started = std::time::Instant::now();
-        let results = study::tune::run_tune(&ir, i, &settings, &|n| bar.inc(n as u64));
+        let results = study::tune::run_tune_part(&ir, i, &settings, shard, &|n| bar.inc(n as u64));
         bar.finish_and_clear();
         out(&report::tune::tune_table(&ir, i, &results));
         let evaluations: usize = results.iter().map(|r| r.optimum.evaluations).sum();
         out(&format!("{evaluations} evaluations in {:.2} s\n", started.elapsed().as_secs_f64()));
-        match report::tune::write_tune(dir, &ir, i, &results) {
+        let written = match shard {
+            Some(sh) => study::shard::write_tune_shard(dir, &ir, &sources, i, sh, &results),
+            None => report::tune::write_tune(dir, &ir, i, &results),
+        };
+        match written {
             Ok(files) => out(&format!("wrote {} files to {}\n", files.len(), dir.join(&t.name).display())),
             Err(e) => {
                 err(&format!("error: cannot write the outputs of tune `{}`: {e}\n", t.name));

@@ -99,6 +99,11 @@ impl SourceMap {
         self.files.iter().position(|f| f.path == path).map(|i| FileId(i as u32))
     }
 
+    /// Every file, in the order read (by [`FileId`]).
+    pub fn files(&self) -> &[SourceFile] {
+        &self.files
+    }
+
     /// Number of files.
     pub fn len(&self) -> usize {
         self.files.len()

@@ -12,7 +12,7 @@ use freqstudy::study::emit::{Stage, emit};
 use std::path::Path;
 
 fn emitted(file: &str, stage: Stage, case: Option<&str>) -> String {
-    let sel = Selection { study: None, case: case.map(str::to_string) };
+    let sel = Selection { study: None, case: case.map(str::to_string), shard: None };
     emit(Path::new(file), stage, &sel, &Limits::default()).unwrap_or_else(|(diags, sources): (_, SourceMap)| {
         panic!("{file}: {}", freqstudy::diagnostic::render_all(&diags, &sources))
     })

@@ -53,7 +53,7 @@ fn expected(text: &str, case: &str) -> Vec<f64> {
     let lines: Vec<String> = METRICS.iter().map(|(m, rel)| format!("    expect {case} {m} {rel}")).collect();
     let text = text.replacen("    case with_shedding", &format!("{}\n    case with_shedding", lines.join("\n")), 1);
     let ir = ir_of(&text);
-    let sel = Selection { study: None, case: Some(case.into()) };
+    let sel = Selection { study: None, case: Some(case.into()), shard: None };
     let runs = study::run(&ir, &sel, &|_| {}).expect("runs");
     expect::check(&ir.studies[0], &runs[0]).iter().map(|c| c.value).collect()
 }

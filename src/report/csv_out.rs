@@ -27,6 +27,17 @@ pub fn value(v: f64) -> String {
     format!("{:.*e}", DIGITS - 1, v)
 }
 
+/// The number a value's cell holds: `v` to [`DIGITS`] significant digits, as a reader of the
+/// file gets it back (plots are drawn from it, so that the files redraw them).
+pub fn value_as_written(v: f64) -> f64 {
+    value(v).parse().unwrap_or(v)
+}
+
+/// The number a time's cell holds: `t` to the nanosecond.
+pub fn time_as_written(t: f64) -> f64 {
+    time(t).parse().unwrap_or(t)
+}
+
 /// A time in seconds: nine decimals with trailing zeros removed (`1.01`, `40`).
 pub fn time(t: f64) -> String {
     let s = format!("{t:.9}");
@@ -57,6 +68,39 @@ pub fn trace_csv(study: &Study, trace: &Trace) -> String {
         out.push('\n');
     }
     out
+}
+
+/// A trace file [`trace_csv`] wrote for `study`, as its cells hold it (the recorded variables
+/// numbered from 0); `None` for a file of other channels or a row that is not one of numbers.
+pub fn read_trace_csv(study: &Study, text: &str) -> Option<Trace> {
+    let mut lines = text.lines();
+    let header = trace_csv(study, &Trace::default());
+    if lines.next()? != header.trim_end() {
+        return None;
+    }
+    let w = study.channels.len();
+    let mut trace = Trace { vars: (0..w).collect(), ..Trace::default() };
+    for l in lines {
+        let mut cells = l.split(',').map(str::parse::<f64>);
+        trace.t.push(cells.next()?.ok()?);
+        for _ in 0..w {
+            trace.values.push(cells.next()?.ok()?);
+        }
+        if cells.next().is_some() {
+            return None;
+        }
+    }
+    Some(trace)
+}
+
+/// The times of the operations of an `<case>.events.csv` [`events_csv`] wrote, as written;
+/// `None` for another file.
+pub fn read_event_times(text: &str) -> Option<Vec<f64>> {
+    let mut lines = text.lines();
+    if lines.next()? != "t,relay,stage,element,mw_shed" {
+        return None;
+    }
+    lines.map(|l| l.split(',').next()?.parse().ok()).collect()
 }
 
 /// A case's protection operations (`<case>.events.csv`): one row per element each relay

@@ -56,47 +56,85 @@ pub struct Written {
 }
 
 /// Writes a study's outputs under `dir/<study>/`: one CSV per case (`<case>.failed.csv` for a
-/// case that failed, the trace up to the failure), `summary.csv`, and one SVG per plot.
+/// case that failed, the trace up to the failure), `summary.csv`, `log.csv`, and one SVG per
+/// plot.
 pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> io::Result<Written> {
     let base = dir.join(&study.name);
+    let mut w = write_cases(&base, study, run)?;
+    let tables = StudyTables { summary: summary_text(study, run), log: log_csv(study, run) };
+    write_tables(&base, study, &tables, Some(&plot::drawn(study, run)), &mut w)?;
+    Ok(w)
+}
+
+/// The files of the whole study that are not of one case: `summary.csv` and `log.csv`, one
+/// block of rows per case in case order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyTables {
+    /// `summary.csv`.
+    pub summary: String,
+    /// `log.csv`.
+    pub log: String,
+}
+
+/// A run's `summary.csv`.
+pub fn summary_text(study: &Study, run: &StudyRun) -> String {
+    csv_out::summary_csv(study, &metrics::summary_rows(study, run))
+}
+
+/// The per-case files of a run under `base`: `<case>.csv` (or `<case>.failed.csv`) and, for a
+/// network with protections, `<case>.events.csv`.
+pub fn write_cases(base: &Path, study: &Study, run: &StudyRun) -> io::Result<Written> {
     let mut w = Written::default();
     for cr in &run.cases {
         let case = &study.cases[cr.case];
-        let good = base.join(format!("{}.csv", case.name));
-        let failed = base.join(format!("{}.failed.csv", case.name));
         if has_protections(case) && !matches!(cr.result, Err(CaseError::Compile(_))) {
             let events = base.join(format!("{}.events.csv", case.name));
             write_atomic(&events, csv_out::events_csv(&cr.operations).as_bytes())?;
             w.files.push(events);
         }
         match &cr.result {
-            Ok(o) => {
-                write_atomic(&good, csv_out::trace_csv(study, &o.trace).as_bytes())?;
-                remove_stale(&failed)?;
-                w.files.push(good);
-            }
+            Ok(o) => w.files.push(write_trace(base, &case.name, true, csv_out::trace_csv(study, &o.trace).as_bytes())?),
             Err(CaseError::Solve(f, _)) => {
-                write_atomic(&failed, csv_out::trace_csv(study, &f.trace).as_bytes())?;
-                remove_stale(&good)?;
-                w.files.push(failed);
+                w.files.push(write_trace(base, &case.name, false, csv_out::trace_csv(study, &f.trace).as_bytes())?);
                 w.failed.push(case.name.clone());
             }
             Err(CaseError::Compile(_)) => w.failed.push(case.name.clone()),
         }
     }
-    let summary = base.join("summary.csv");
-    write_atomic(&summary, csv_out::summary_csv(study, &metrics::summary_rows(study, run)).as_bytes())?;
-    w.files.push(summary);
-    let log = base.join("log.csv");
-    write_atomic(&log, log_csv(study, run).as_bytes())?;
-    w.files.push(log);
-    for p in &study.plots {
-        let svg = plot::render(study, p, run);
+    Ok(w)
+}
+
+/// The trace file of a case: `<case>.csv` when it ran to the end (`ok`), `<case>.failed.csv`
+/// when it failed; the other one, left by an earlier run, is removed. Returns the path written.
+pub fn write_trace(base: &Path, case: &str, ok: bool, bytes: &[u8]) -> io::Result<PathBuf> {
+    let good = base.join(format!("{case}.csv"));
+    let failed = base.join(format!("{case}.failed.csv"));
+    let (path, stale) = if ok { (good, failed) } else { (failed, good) };
+    write_atomic(&path, bytes)?;
+    remove_stale(&stale)?;
+    Ok(path)
+}
+
+/// Writes `summary.csv`, `log.csv` and, given what they draw, one SVG per plot under `base`.
+pub fn write_tables(
+    base: &Path,
+    study: &Study,
+    tables: &StudyTables,
+    drawn: Option<&[plot::Drawn]>,
+    w: &mut Written,
+) -> io::Result<()> {
+    for (name, text) in [("summary.csv", &tables.summary), ("log.csv", &tables.log)] {
+        let path = base.join(name);
+        write_atomic(&path, text.as_bytes())?;
+        w.files.push(path);
+    }
+    for p in drawn.map_or(&[][..], |_| &study.plots) {
+        let svg = plot::render(study, p, drawn.unwrap_or_default());
         let path = base.join(format!("{}.svg", p.name));
         write_atomic(&path, svg.as_bytes())?;
         w.files.push(path);
     }
-    Ok(w)
+    Ok(())
 }
 
 /// True when the case's network has protections whose operations `<case>.events.csv` lists.
@@ -113,7 +151,7 @@ fn has_protections(case: &crate::ir::Case) -> bool {
 
 /// The event log of every case (`case,t,device,event`): scheduled events and mode switches
 /// in time order, up to the failure for a failed case.
-fn log_csv(study: &Study, run: &StudyRun) -> String {
+pub fn log_csv(study: &Study, run: &StudyRun) -> String {
     let mut s = String::from("case,t,device,event\n");
     for cr in &run.cases {
         let log = match &cr.result {

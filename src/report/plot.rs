@@ -1,7 +1,9 @@
 //! SVG plots (plotters, SVG backend only: no fonts or system libraries needed).
 
+use super::csv_out::{time_as_written, value_as_written};
 use crate::ir::{Plot, Study};
 use crate::results::StudyRun;
+use crate::solver::Trace;
 use plotters::prelude::*;
 
 /// Colours for successive lines, chosen to stay distinguishable (Tableau 10).
@@ -25,10 +27,43 @@ struct Line {
     markers: Vec<(f64, f64)>,
 }
 
+/// What a plot draws of one case that ran: its trace and the times of its protection
+/// operations, as the case's CSV files hold them (10 significant digits, times to the
+/// nanosecond). A plot is thereby a function of the files a run writes, and `merge` redraws
+/// it from the files of its shards to the same bytes.
+#[derive(Debug, Clone)]
+pub struct Drawn {
+    /// Index into the study's cases.
+    pub case: usize,
+    /// The trace as written.
+    pub trace: Trace,
+    /// When each protection operation's breaker opened, as written, in time order.
+    pub operations: Vec<f64>,
+}
+
+/// The cases of a run that the study's plots draw, as their files hold them.
+pub fn drawn(study: &Study, run: &StudyRun) -> Vec<Drawn> {
+    let plotted = |c: usize| study.plots.iter().any(|p| p.cases.contains(&c));
+    run.cases
+        .iter()
+        .filter(|cr| plotted(cr.case))
+        .filter_map(|cr| {
+            let o = cr.result.as_ref().ok()?;
+            let trace = Trace {
+                vars: o.trace.vars.clone(),
+                t: o.trace.t.iter().map(|&t| time_as_written(t)).collect(),
+                values: o.trace.values.iter().map(|&v| value_as_written(v)).collect(),
+            };
+            let operations = cr.operations.iter().map(|op| time_as_written(op.t)).collect();
+            Some(Drawn { case: cr.case, trace, operations })
+        })
+        .collect()
+}
+
 /// Renders one `plot` statement of a study as an SVG document.
-pub fn render(study: &Study, plot: &Plot, run: &StudyRun) -> String {
+pub fn render(study: &Study, plot: &Plot, drawn: &[Drawn]) -> String {
     let (t0, t1) = plot.range.unwrap_or((0.0, study.end));
-    let lines = collect(study, plot, run, t0, t1);
+    let lines = collect(study, plot, drawn, t0, t1);
     let names: Vec<String> = plot.channels.iter().map(|&c| study.channels[c].name.clone()).collect();
     let unit = plot.channels.first().map_or("pu", |&c| study.channels[c].kind.unit());
     time_plot(&plot.title, &format!("{} ({unit})", names.join(", ")), &lines, (t0, t1), plot.y_range)
@@ -57,16 +92,16 @@ fn time_plot(title: &str, y_label: &str, lines: &[Line], range: (f64, f64), y: O
     }
 }
 
-fn collect(study: &Study, plot: &Plot, run: &StudyRun, t0: f64, t1: f64) -> Vec<Line> {
+fn collect(study: &Study, plot: &Plot, drawn: &[Drawn], t0: f64, t1: f64) -> Vec<Line> {
     let mut lines = Vec::new();
     for &ci in &plot.cases {
-        let Some(cr) = run.cases.iter().find(|c| c.case == ci) else { continue };
-        let Ok(o) = &cr.result else { continue };
+        let Some(d) = drawn.iter().find(|d| d.case == ci) else { continue };
         for &ch in &plot.channels {
-            let col = o.trace.column(ch);
+            let col = d.trace.column(ch);
             let points: Vec<(f64, f64)> =
-                o.trace.t.iter().zip(col).filter(|(t, _)| **t >= t0 && **t <= t1).map(|(t, v)| (*t, v)).collect();
-            let markers = if study.channels[ch].kind.unit() == "Hz" { operations_on(&points, cr) } else { Vec::new() };
+                d.trace.t.iter().zip(col).filter(|(t, _)| **t >= t0 && **t <= t1).map(|(t, v)| (*t, v)).collect();
+            let markers =
+                if study.channels[ch].kind.unit() == "Hz" { operations_on(&points, &d.operations) } else { Vec::new() };
             let case = &study.cases[ci];
             let label = if plot.channels.len() == 1 {
                 case.label.clone()
@@ -81,8 +116,8 @@ fn collect(study: &Study, plot: &Plot, run: &StudyRun, t0: f64, t1: f64) -> Vec<
 
 /// A point on the trace at the time of each protection operation of the case (the first
 /// sample at or after it; one marker per operation time).
-fn operations_on(points: &[(f64, f64)], run: &crate::results::CaseRun) -> Vec<(f64, f64)> {
-    let mut times: Vec<f64> = run.operations.iter().map(|o| o.t).collect();
+fn operations_on(points: &[(f64, f64)], operations: &[f64]) -> Vec<(f64, f64)> {
+    let mut times = operations.to_vec();
     times.dedup();
     times.iter().filter_map(|&t| points.iter().find(|(s, _)| *s >= t).copied()).collect()
 }

@@ -2,7 +2,7 @@
 //! a curve for one).
 
 use super::contour::{self, ContourPlot, Grid};
-use super::csv_out::{field, value};
+use super::csv_out::{field, value, value_as_written};
 use super::write_atomic;
 use crate::ir::{Ir, Metric, Sweep, SweepPlot};
 use crate::results::sweep::SweepResult;
@@ -22,19 +22,49 @@ pub fn sweep_csv(s: &Sweep, r: &SweepResult) -> String {
     out
 }
 
-/// Writes `DIR/<sweep>/sweep.csv` and one SVG per plot.
+/// Writes `DIR/<sweep>/sweep.csv` and one SVG per plot. The plots are drawn from the metric
+/// values as `sweep.csv` holds them, so the file redraws them (`merge` does).
 pub fn write_sweep(dir: &Path, ir: &Ir, r: &SweepResult) -> std::io::Result<Vec<PathBuf>> {
+    write_sweep_part(dir, ir, r, true)
+}
+
+/// [`write_sweep`], with the plots or without (a shard's part of the grid has none).
+pub fn write_sweep_part(dir: &Path, ir: &Ir, r: &SweepResult, plots: bool) -> std::io::Result<Vec<PathBuf>> {
     let s = &ir.sweeps[r.sweep];
     let base = dir.join(&s.name);
     let csv = base.join("sweep.csv");
     write_atomic(&csv, sweep_csv(s, r).as_bytes())?;
     let mut files = vec![csv];
-    for p in &s.plots {
+    let written = SweepResult {
+        values: r.values.iter().map(|v| v.iter().map(|&x| value_as_written(x)).collect()).collect(),
+        ..r.clone()
+    };
+    for p in s.plots.iter().filter(|_| plots) {
         let path = base.join(format!("{}.svg", p.name));
-        write_atomic(&path, render(s, p, r).as_bytes())?;
+        write_atomic(&path, render(s, p, &written).as_bytes())?;
         files.push(path);
     }
     Ok(files)
+}
+
+/// The rows of a `sweep.csv` [`sweep_csv`] wrote: each point's parameter values, then its
+/// metric values, as the file holds them; `None` for a file of another sweep or a row that
+/// is not one of numbers.
+pub fn read_sweep_csv(s: &Sweep, text: &str) -> Option<Vec<(Vec<f64>, Vec<f64>)>> {
+    let mut lines = text.lines();
+    let header = sweep_csv(s, &SweepResult { sweep: 0, points: Vec::new(), values: Vec::new(), failed: (0, None) });
+    if lines.next()? != header.trim_end() {
+        return None;
+    }
+    lines
+        .map(|l| {
+            let cells: Vec<f64> = l.split(',').map(str::parse).collect::<Result<_, _>>().ok()?;
+            (cells.len() == s.vars.len() + s.metrics.len()).then(|| {
+                let (p, v) = cells.split_at(s.vars.len());
+                (p.to_vec(), v.to_vec())
+            })
+        })
+        .collect()
 }
 
 fn axis(label: &str, unit: &str) -> String {

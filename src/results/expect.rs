@@ -36,8 +36,40 @@ pub struct Checked {
     pub note: Option<String>,
 }
 
+/// One side of an `expect` that names a case: the checked metric, or the metric of another
+/// case it is compared with (`… of C`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum Side {
+    /// `expect CASE METRIC …`
+    Left,
+    /// `… METRIC of CASE`
+    Right,
+}
+
+/// The metric and the case of one side of expect `k` (`None`: its right side is a number).
+pub fn side(study: &Study, k: usize, side: Side) -> Option<(&NamedMetric, usize)> {
+    let e = &study.expects[k];
+    match (side, &e.rhs) {
+        (Side::Left, _) => Some((&e.metric, e.case)),
+        (Side::Right, ExpectTarget::Metric { metric, case }) => Some((metric, *case)),
+        (Side::Right, ExpectTarget::Value(_)) => None,
+    }
+}
+
 /// Checks every `expect` of the study against the run's traces, in the order written.
 pub fn check(study: &Study, run: &StudyRun) -> Vec<Checked> {
+    check_with(study, |k, s| side_value(study, run, k, s))
+}
+
+/// The value of one side of expect `k` in a run (`None`: its case was not run, or failed).
+pub fn side_value(study: &Study, run: &StudyRun, k: usize, s: Side) -> Option<Measured> {
+    side(study, k, s).and_then(|(m, case)| value(study, run, m, case))
+}
+
+/// Checks every `expect` of the study with the values `value(k, side)` gives (`None`: the case
+/// was not run or failed), in the order written: [`check`] reads them from a run, `merge` from
+/// the values its shards kept.
+pub fn check_with(study: &Study, value: impl Fn(usize, Side) -> Option<Measured>) -> Vec<Checked> {
     study
         .expects
         .iter()
@@ -45,9 +77,9 @@ pub fn check(study: &Study, run: &StudyRun) -> Vec<Checked> {
         .map(|(k, e)| {
             let target = match &e.rhs {
                 ExpectTarget::Value(v) => Some(Ok(*v)),
-                ExpectTarget::Metric { metric: m, case } => value(study, run, m, *case),
+                ExpectTarget::Metric { .. } => value(k, Side::Right),
             };
-            let Some((value, target)) = value(study, run, &e.metric, e.case).zip(target) else {
+            let Some((value, target)) = value(k, Side::Left).zip(target) else {
                 let (value, target) = (f64::NAN, f64::NAN);
                 return Checked { expect: k, value, target, verdict: Verdict::NotEvaluated, note: None };
             };

@@ -10,6 +10,8 @@ pub mod emit;
 pub mod evaluate;
 pub mod flow;
 pub mod golden;
+pub mod output;
+pub mod shard;
 pub mod sweep;
 pub mod tune;
 
@@ -81,6 +83,8 @@ pub struct Selection {
     pub study: Option<String>,
     /// Only this case.
     pub case: Option<String>,
+    /// Only this slice of each study's selected cases (`--shard I/N`).
+    pub shard: Option<shard::Shard>,
 }
 
 /// Runs the selected studies of the root file. Cases run in parallel; results come back in
@@ -206,7 +210,8 @@ pub fn eig_case(study: &ir::Study, index: usize) -> Result<Eig, Diag> {
 }
 
 /// The selected cases of the selected studies of the root file, as `(study index, case
-/// indices)`; the same selection rules as [`run`].
+/// indices)`; the same selection rules as [`run`]. A shard keeps its slice of each study's
+/// selected cases.
 pub fn select(ir: &Ir, sel: &Selection) -> Result<Vec<(usize, Vec<usize>)>, Diag> {
     let studies: Vec<usize> = ir
         .studies
@@ -232,6 +237,10 @@ pub fn select(ir: &Ir, sel: &Selection) -> Result<Vec<(usize, Vec<usize>)>, Diag
             let names: Vec<&str> = study.cases.iter().map(|c| c.name.as_str()).collect();
             return Err(unknown_selection(format!("study `{}` has no case `{n}`", study.name), n, &names, "its cases"));
         }
+        let cases = match sel.shard {
+            Some(s) => cases[s.range(cases.len())].to_vec(),
+            None => cases,
+        };
         out.push((i, cases));
     }
     Ok(out)

@@ -4,6 +4,7 @@
 //! inside), and come back in grid order, so the output is identical for any thread count.
 
 use super::evaluate::{evaluate, variant};
+use super::shard::Shard;
 use crate::ir::{Ir, ParamTarget, Sweep};
 use crate::results::sweep::SweepResult;
 use rayon::prelude::*;
@@ -20,11 +21,19 @@ pub fn grid(s: &Sweep) -> Vec<Vec<f64>> {
 
 /// Runs sweep `index` of `ir`. `progress(n)` is called as points finish.
 pub fn run_sweep(ir: &Ir, index: usize, progress: &(dyn Fn(usize) + Sync)) -> SweepResult {
+    run_sweep_part(ir, index, None, progress)
+}
+
+/// [`run_sweep`] on a shard's slice of the grid (the whole grid for `None`).
+pub fn run_sweep_part(ir: &Ir, index: usize, shard: Option<Shard>, progress: &(dyn Fn(usize) + Sync)) -> SweepResult {
     let s = &ir.sweeps[index];
     let study = &ir.studies[s.study];
     let case = &study.cases[s.case];
     let targets: Vec<&ParamTarget> = s.vars.iter().map(|v| &v.target).collect();
-    let points = grid(s);
+    let mut points = grid(s);
+    if let Some(shard) = shard {
+        points = points[shard.range(points.len())].to_vec();
+    }
     let evaluated: Vec<(Vec<f64>, Option<String>)> = points
         .par_iter()
         .map(|p| {

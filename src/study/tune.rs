@@ -4,6 +4,7 @@
 //! and history on any number of threads.
 
 use super::evaluate::{evaluate, variant};
+use super::shard::Shard;
 use crate::ir::{Ir, ParamTarget, Tune};
 use crate::optimize::{self, Settings};
 use crate::results::tune::{TunedCase, tune_metrics};
@@ -26,13 +27,25 @@ pub fn penalised(t: &Tune, values: &[f64]) -> f64 {
 
 /// Runs tune `index` of `ir`; `progress(n)` is called per evaluation.
 pub fn run_tune(ir: &Ir, index: usize, settings: &Settings, progress: &(dyn Fn(usize) + Sync)) -> Vec<TunedCase> {
+    run_tune_part(ir, index, settings, None, progress)
+}
+
+/// [`run_tune`] on a shard's slice of the tune's cases (all of them for `None`).
+pub fn run_tune_part(
+    ir: &Ir,
+    index: usize,
+    settings: &Settings,
+    shard: Option<Shard>,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Vec<TunedCase> {
     let t = &ir.tunes[index];
+    let cases = shard.map_or(&t.cases[..], |s| &t.cases[s.range(t.cases.len())]);
     let study = &ir.studies[t.study];
     let targets: Vec<&ParamTarget> = t.vars.iter().map(|v| &v.target).collect();
     let bounds: Vec<(f64, f64)> = t.vars.iter().map(|v| (v.values[0], v.values[1])).collect();
     let wanted = tune_metrics(t);
     // Cases are independent searches: run them side by side, results in case order.
-    t.cases
+    cases
         .par_iter()
         .map(|&ci| {
             let case = &study.cases[ci];

@@ -10,7 +10,7 @@ mod parser;
 
 use crate::diagnostic::Diag;
 use crate::limits::{Limits, ReadError, read_file};
-use crate::source::{FileId, SourceMap, Span};
+use crate::source::{FileId, SourceFile, SourceMap, Span};
 use std::path::{Path, PathBuf};
 
 pub use parser::{keywords, parse};
@@ -31,26 +31,94 @@ pub fn load(path: &Path, sources: &mut SourceMap) -> Result<Module, Vec<Diag>> {
 
 /// [`load`], refusing files larger than `limits` allow.
 pub fn load_within(path: &Path, sources: &mut SourceMap, limits: &Limits) -> Result<Module, Vec<Diag>> {
-    let mut loader = Loader { sources, files: Vec::new(), stack: Vec::new(), diags: Vec::new(), limits: *limits };
+    let mut loader = Loader::new(sources, &Disk, *limits);
     let root = loader.load_root(path);
-    match root {
-        Some(root) if loader.diags.is_empty() => Ok(Module { files: loader.files, root }),
-        _ => Err(loader.diags),
-    }
+    loader.finish(root)
 }
 
 /// Parses text that is not on disk (tests, documentation examples). Includes resolve relative
 /// to `dir`.
 pub fn load_str(name: &str, text: &str, dir: &Path, sources: &mut SourceMap) -> Result<Module, Vec<Diag>> {
-    let mut loader =
-        Loader { sources, files: Vec::new(), stack: Vec::new(), diags: Vec::new(), limits: Limits::default() };
+    let mut loader = Loader::new(sources, &Disk, Limits::default());
     let id = loader.sources.add(name, dir.join(name), text);
     loader.parse_file(id);
-    if loader.diags.is_empty() { Ok(Module { files: loader.files, root: id }) } else { Err(loader.diags) }
+    loader.finish(Some(id))
+}
+
+/// Loads again the files of an earlier load, from their copies instead of the disk (`merge`
+/// re-reads the study its shards ran): `files[0]` is the root, and an include resolves to the
+/// copy whose path is the using file's directory joined with the written path (`.` and `..`
+/// resolved). The files, their names and their order come out as the first load made them.
+pub fn load_copies(files: &[SourceFile], sources: &mut SourceMap) -> Result<Module, Vec<Diag>> {
+    let copies = Copies(files);
+    let mut loader = Loader::new(sources, &copies, Limits::large());
+    let root = files.first().map(|f| {
+        let id = loader.sources.add(f.name.clone(), &f.path, f.text.clone());
+        loader.stack.push((f.path.clone(), None));
+        loader.parse_file(id);
+        loader.stack.pop();
+        id
+    });
+    loader.finish(root)
+}
+
+/// Where the loader finds the files a `use` names.
+trait Files {
+    /// The path an include is known by (canonical on disk), or why it cannot be found.
+    fn resolve(&self, written: &Path) -> Option<PathBuf>;
+    /// The text of a resolved path.
+    fn read(&self, path: &Path, limits: &Limits) -> Result<String, ReadError>;
+}
+
+/// The file system.
+struct Disk;
+
+impl Files for Disk {
+    fn resolve(&self, written: &Path) -> Option<PathBuf> {
+        written.canonicalize().ok()
+    }
+
+    fn read(&self, path: &Path, limits: &Limits) -> Result<String, ReadError> {
+        read_text(path, limits)
+    }
+}
+
+/// Copies of files loaded before.
+struct Copies<'a>(&'a [SourceFile]);
+
+impl Files for Copies<'_> {
+    fn resolve(&self, written: &Path) -> Option<PathBuf> {
+        let p = normalized(written);
+        self.0.iter().any(|f| f.path == p).then_some(p)
+    }
+
+    fn read(&self, path: &Path, _: &Limits) -> Result<String, ReadError> {
+        let f = self.0.iter().find(|f| f.path == path).ok_or_else(|| ReadError::Io("not among the copies".into()))?;
+        Ok(f.text.to_string())
+    }
+}
+
+/// `.` and `..` of a path resolved without the file system.
+fn normalized(p: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out = PathBuf::new();
+    for c in p.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                if !out.pop() {
+                    out.push("..");
+                }
+            }
+            other => out.push(other.as_os_str()),
+        }
+    }
+    out
 }
 
 struct Loader<'a> {
     sources: &'a mut SourceMap,
+    from: &'a dyn Files,
     files: Vec<(FileId, ast::File)>,
     /// Files being loaded, outermost first, with the `use` span that brought each in.
     stack: Vec<(PathBuf, Option<Span>)>,
@@ -58,7 +126,18 @@ struct Loader<'a> {
     limits: Limits,
 }
 
-impl Loader<'_> {
+impl<'a> Loader<'a> {
+    fn new(sources: &'a mut SourceMap, from: &'a dyn Files, limits: Limits) -> Self {
+        Loader { sources, from, files: Vec::new(), stack: Vec::new(), diags: Vec::new(), limits }
+    }
+
+    fn finish(self, root: Option<FileId>) -> Result<Module, Vec<Diag>> {
+        match root {
+            Some(root) if self.diags.is_empty() => Ok(Module { files: self.files, root }),
+            _ => Err(self.diags),
+        }
+    }
+
     fn load_root(&mut self, path: &Path) -> Option<FileId> {
         let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
         let text = match read_text(path, &self.limits) {
@@ -104,7 +183,7 @@ impl Loader<'_> {
 
     fn include(&mut self, dir: &Path, shown_dir: &Path, u: &ast::Use) {
         let written = dir.join(&u.path.node);
-        let Ok(canonical) = written.canonicalize() else {
+        let Some(canonical) = self.from.resolve(&written) else {
             self.diags.push(
                 Diag::error("freqstudy::include_missing", format!("included file `{}` not found", u.path.node))
                     .label(u.path.span, format!("looked for {}", shown_dir.join(&u.path.node).display()))
@@ -128,7 +207,7 @@ impl Loader<'_> {
         if self.sources.find(&canonical).is_some() {
             return; // already loaded through another path: included once
         }
-        let text = match read_text(&canonical, &self.limits) {
+        let text = match self.from.read(&canonical, &self.limits) {
             Ok(t) => t,
             Err(ReadError::TooLarge(d)) => {
                 self.diags.push((*d).label(u.path.span, "included here"));
