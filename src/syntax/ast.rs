@@ -346,6 +346,30 @@ pub enum StudyStmt {
     /// `plot NAME "title" CHANNEL… [cases …] [from … to …] [y … to …]` (boxed: the largest
     /// statement by far)
     Plot(Box<PlotDecl>),
+    /// `contingencies [at T] { trip KIND PATTERN … }`: one case per element matched.
+    Contingencies(ContingenciesDecl),
+}
+
+/// `contingencies [at T] { trip KIND PATTERN … }`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ContingenciesDecl {
+    /// When each case trips its element (`None`: the documented default).
+    pub at: Option<Quantity>,
+    /// The entries, in order.
+    pub trips: Vec<ContingencyTrip>,
+    /// The whole statement.
+    pub span: Span,
+}
+
+/// `trip KIND PATTERN` in `contingencies`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ContingencyTrip {
+    /// `line`, `transformer`, `generator`, `load` or `motor` (as written: checked when lowered).
+    pub kind: Spanned<String>,
+    /// The elements' name or pattern.
+    pub pattern: Spanned<String>,
+    /// The whole entry.
+    pub span: Span,
 }
 
 /// `isolated unit NAME { … }`

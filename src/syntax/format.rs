@@ -249,7 +249,13 @@ impl Printer<'_> {
 
     fn stmt(&mut self, pair: &Pair<Rule>, indent: usize) {
         match pair.as_rule() {
-            Rule::generator | Rule::relay | Rule::study | Rule::sweep | Rule::tune | Rule::dispatch => {
+            Rule::generator
+            | Rule::relay
+            | Rule::study
+            | Rule::sweep
+            | Rule::tune
+            | Rule::dispatch
+            | Rule::contingencies => {
                 self.body(pair, indent, false);
             }
             Rule::case => self.body(pair, indent, true),

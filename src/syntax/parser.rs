@@ -2,9 +2,10 @@
 
 use super::ast::{
     Action, AttachedDecl, AttachedKind, BranchDecl, BranchKind, BusDecl, Call, CallArg, CaseDecl, CaseStmt, ChannelRef,
-    Component, ComponentKind, DispatchDecl, EventDecl, ExpectDecl, ExpectRhs, File, GeneratorDecl, Ident, IsolatedDecl,
-    Item, MetricRef, Param, ParamValue, PlotDecl, Quantity, RecordDecl, RelayDecl, SearchStmt, SimulateDecl, StageDecl,
-    StudyDecl, StudyStmt, SweepDecl, SwitchOff, SystemDecl, TuneDecl, Use, VaryDecl, VaryValues,
+    Component, ComponentKind, ContingenciesDecl, ContingencyTrip, DispatchDecl, EventDecl, ExpectDecl, ExpectRhs, File,
+    GeneratorDecl, Ident, IsolatedDecl, Item, MetricRef, Param, ParamValue, PlotDecl, Quantity, RecordDecl, RelayDecl,
+    SearchStmt, SimulateDecl, StageDecl, StudyDecl, StudyStmt, SweepDecl, SwitchOff, SystemDecl, TuneDecl, Use,
+    VaryDecl, VaryValues,
 };
 use crate::diagnostic::Diag;
 use crate::source::{FileId, Span, Spanned};
@@ -515,10 +516,32 @@ impl Cx {
                 Rule::record => stmts.push(StudyStmt::Record(self.record(q))),
                 Rule::case => stmts.push(StudyStmt::Case(self.case(q))),
                 Rule::plot => stmts.push(StudyStmt::Plot(Box::new(self.plot(q)))),
+                Rule::contingencies => stmts.push(StudyStmt::Contingencies(self.contingencies(q))),
                 _ => {}
             }
         }
         StudyDecl { name, stmts, span }
+    }
+
+    fn contingencies(&self, p: Pair<Rule>) -> ContingenciesDecl {
+        let span = self.span(&p);
+        let mut at = None;
+        let mut trips = Vec::new();
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::quantity => at = Some(self.quantity(q)),
+                Rule::contingency => {
+                    let span = self.span(&q);
+                    let mut words = q.into_inner().filter(|r| matches!(r.as_rule(), Rule::word | Rule::pattern));
+                    let mut next =
+                        || words.next().map_or_else(|| Spanned::new(String::new(), span), |w| self.ident(&w));
+                    let (kind, pattern) = (next(), next());
+                    trips.push(ContingencyTrip { kind, pattern, span });
+                }
+                _ => {}
+            }
+        }
+        ContingenciesDecl { at, trips, span }
     }
 
     fn isolated(&self, p: Pair<Rule>) -> IsolatedDecl {
@@ -815,6 +838,9 @@ fn rule_phrase(r: Rule) -> &'static str {
         Rule::load_axis | Rule::load_split => "`p constant … q constant …`",
         Rule::dispatch_off => "`NAME … off` (elements out of service in the dispatch)",
         Rule::conventions => "`conventions psse|andes`",
+        Rule::contingencies => "`contingencies [at T] { trip KIND PATTERN … }`",
+        Rule::contingency => "`trip line|transformer|generator|load|motor PATTERN`",
+        Rule::kw_contingencies => "`contingencies`",
         Rule::expect => "`expect CASE METRIC < VALUE`",
         Rule::relation => "a comparison (`<`, `<=`, `>`, `>=`, `==`)",
         Rule::other_case => "`METRIC of CASE`",

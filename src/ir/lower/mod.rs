@@ -22,6 +22,7 @@ use expect::MW_BASE;
 use metric::channel_dim;
 use std::collections::HashMap;
 
+mod contingency;
 mod expect;
 mod metric;
 mod motors;
@@ -631,6 +632,7 @@ impl Lowerer {
                 ast::StudyStmt::Record(r) => records.push(r),
                 ast::StudyStmt::Case(c) => cases.push(c),
                 ast::StudyStmt::Plot(p) => plots.push(&**p),
+                ast::StudyStmt::Contingencies(c) => self.err(network_only(c.span, "`contingencies`")),
                 ast::StudyStmt::Dispatch(_) => {}
                 ast::StudyStmt::Off(off) => self.err(isolated_switch(off)),
                 ast::StudyStmt::Conventions { span, .. } => self.err(
@@ -851,15 +853,22 @@ impl Lowerer {
         end: f64,
     ) -> Option<Event> {
         let t = t?;
-        if t > end {
-            self.err(
-                Diag::error("freqstudy::event_after_end", format!("event at {t} s is after the end of the run"))
-                    .label(e.at.span, "after the end")
-                    .help(format!("the run ends at {end} s (`simulate`); move the event or lengthen the run")),
-            );
+        if self.after_end(t, e.at.span, end) {
             return None;
         }
         Some(Event { t, action: action?, span: e.span })
+    }
+
+    /// True, with the error reported, when an event time falls after the end of the run.
+    pub(super) fn after_end(&mut self, t: f64, at: Span, end: f64) -> bool {
+        if t > end {
+            self.err(
+                Diag::error("freqstudy::event_after_end", format!("event at {t} s is after the end of the run"))
+                    .label(at, "after the end")
+                    .help(format!("the run ends at {end} s (`simulate`); move the event or lengthen the run")),
+            );
+        }
+        t > end
     }
 
     fn set_action(&mut self, path: &[ast::Ident], value: &ast::Quantity, unit: &IsolatedUnit) -> Option<EventAction> {

@@ -20,6 +20,14 @@ pub(super) struct NetworkItems<'a> {
     pub relays: Vec<&'a ast::RelayDecl>,
 }
 
+/// Where a network study's cases come from, in the order written.
+enum Cases<'a> {
+    /// `case NAME …`
+    Written(&'a ast::CaseDecl),
+    /// `contingencies { … }`: one case per element.
+    Contingencies(&'a ast::ContingenciesDecl),
+}
+
 /// What a study is lowered against.
 pub(super) struct Context<'a> {
     pub system: &'a System,
@@ -447,7 +455,8 @@ impl Lowerer {
                 }
                 ast::StudyStmt::Event(e) => events.push(e),
                 ast::StudyStmt::Record(r) => records.push(r),
-                ast::StudyStmt::Case(c) => cases.push(c),
+                ast::StudyStmt::Case(c) => cases.push(Cases::Written(c)),
+                ast::StudyStmt::Contingencies(c) => cases.push(Cases::Contingencies(c)),
                 ast::StudyStmt::Plot(p) => plots.push(&**p),
             }
         }
@@ -483,6 +492,15 @@ impl Lowerer {
         let end = end.unwrap_or(f64::INFINITY);
         let base_events: Vec<Event> = events.iter().filter_map(|e| self.network_event(e, ctx, end)).collect();
         let channels = self.network_records(&records, s, ctx, dispatch);
+        // The cases as written, each `contingencies` statement expanded into its cases.
+        let cases: Vec<ast::CaseDecl> = cases
+            .into_iter()
+            .flat_map(|c| match c {
+                Cases::Written(c) => vec![c.clone()],
+                Cases::Contingencies(c) => self.contingency_cases(c, ctx, dispatch, end),
+            })
+            .collect();
+        let cases: Vec<&ast::CaseDecl> = cases.iter().collect();
         self.unique_names(cases.iter().map(|c| &c.name), "case");
         let dispatch = dispatch?;
         let mut base = NetworkCase {
