@@ -133,10 +133,19 @@ fn merge_refuses_missing_duplicated_and_foreign_shards_and_writes_nothing() {
     let into_shard = refused(&["merge", &dir("s1"), &dir("s1"), &dir("s2"), &dir("s3")]);
     assert!(into_shard.contains("is one of the shards' directories"), "{into_shard}");
 
+    // A manifest that names a file outside its shard's directory.
+    let manifest = tmp.path().join("s1/fig13/shard.json");
+    let text = std::fs::read_to_string(&manifest).expect("manifest");
+    assert!(text.contains("\"rt085_tr11.csv\""), "{text}");
+    std::fs::write(&manifest, text.replace("\"rt085_tr11.csv\"", "\"../../s2/fig13/rt060_tr12.csv\"")).expect("write");
+    let outside = refused(&["merge", &out, &dir("s1"), &dir("s2"), &dir("s3")]);
+    assert!(outside.contains("rt060_tr12.csv` is missing or not as"), "{outside}");
+    std::fs::write(&manifest, text).expect("write");
+
     // A shard's file that is gone, or not as written.
     std::fs::remove_file(tmp.path().join("s2/fig13/summary.csv")).expect("remove");
     let gone = refused(&["merge", &out, &dir("s1"), &dir("s2"), &dir("s3")]);
-    assert!(gone.contains("summary.csv` is missing or not as freqstudy wrote it"), "{gone}");
+    assert!(gone.contains("summary.csv` is missing or not as"), "{gone}");
     std::fs::write(tmp.path().join("s3/fig13/shard.json"), "{}").expect("write");
     let garbled = refused(&["merge", &out, &dir("s1"), &dir("s3")]);
     assert!(garbled.contains("is not a shard manifest"), "{garbled}");

@@ -412,13 +412,13 @@ fn manifests(dirs: &[PathBuf]) -> Result<Vec<Found>, MergeError> {
             let path = dir.join(MANIFEST);
             let text = std::fs::read_to_string(&path)
                 .map_err(|e| refuse(format!("cannot read `{}`: {e}", path.display()), "run the shard again"))?;
-            let manifest =
-                serde_json::from_str::<Manifest>(&text).ok().filter(|m| m.format == FORMAT).ok_or_else(|| {
-                    refuse(
-                        format!("`{}` is not a shard manifest this version of freqstudy reads", path.display()),
-                        "run the shard again with this version",
-                    )
-                })?;
+            let sound = |m: &Manifest| m.format == FORMAT && (1..=m.of).contains(&m.shard);
+            let manifest = serde_json::from_str::<Manifest>(&text).ok().filter(sound).ok_or_else(|| {
+                refuse(
+                    format!("`{}` is not a shard manifest this version of freqstudy reads", path.display()),
+                    "run the shard again with this version",
+                )
+            })?;
             found.push(Found { dir, manifest });
         }
     }
@@ -430,7 +430,9 @@ type Group<'a> = ((Kind, String), Vec<&'a Found>);
 /// The manifests by study, sweep or tune, each group's shards in order, checked: one source,
 /// one shard count, every shard once.
 fn grouped(found: &[Found]) -> Result<Vec<Group<'_>>, MergeError> {
-    let first = &found[0];
+    let Some(first) = found.first() else {
+        return Err(refuse("no shard directory given", "pass the output directory of every shard"));
+    };
     if let Some(other) = found.iter().find(|f| f.manifest.source_hash != first.manifest.source_hash) {
         return Err(refuse(
             format!(
@@ -590,7 +592,10 @@ fn plan(ir: &Ir, g: &[&Found]) -> Result<Plan, MergeError> {
             }
             for file in &item.files {
                 let from = f.dir.join(file);
-                if !from.is_file() {
+                // A file of the case itself, beside the manifest: nothing is read or written
+                // elsewhere, whatever a manifest says.
+                let own = Path::new(file).file_name().is_some_and(|n| n == file.as_str()) && case_of(file) == item.name;
+                if !own || !from.is_file() {
                     return Err(not_as_written(&from));
                 }
                 copies.push((from, item.name.clone(), file.clone()));
