@@ -22,15 +22,16 @@ Usage (from the repository root):
     python3 validation/andes/motor.py      # creates ../andes-venv if missing
 
 ANDES is installed with pip into a virtual environment outside the repository
-(`$ANDES_VENV`, default `../andes-venv`); the script re-runs itself inside it. Nothing of ANDES
-is copied into the repository, only the numbers it computes.
+(`$ANDES_VENV`, else `../andes-venv` or `../venv-andes`, whichever exists; common.py); the script
+re-runs itself inside it. Nothing of ANDES is copied into the repository, only the numbers it
+computes.
 """
 
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from compare import ROOT, ensure_venv  # noqa: E402  (the venv and its re-execution are shared)
+from common import ROOT, ensure_venv  # noqa: E402  (the venv and its re-execution are shared)
 
 OUT = ROOT / "tests" / "reference" / "andes" / "motor_dip.csv"
 END, STEP, FAULT, CLEAR = 3.0, 0.002, 1.0, 1.15
