@@ -12,25 +12,44 @@ pub const DIGITS: usize = 10;
 
 /// A value with [`DIGITS`] significant digits, scientific notation (`-2.945123456e-2`).
 pub fn value(v: f64) -> String {
+    let mut out = String::new();
+    push_value(&mut out, v);
+    out
+}
+
+/// Appends [`value`]`(v)` to `out` without a temporary string (a trace has 10⁵ cells).
+pub fn push_value(out: &mut String, v: f64) {
+    use std::fmt::Write;
     if v == 0.0 {
-        return "0".into();
+        out.push('0');
+    } else if v.is_nan() {
+        out.push_str("NaN");
+    } else if v.is_infinite() {
+        out.push_str(if v > 0.0 { "inf" } else { "-inf" });
+    } else {
+        // Writing to a String cannot fail.
+        let _ = write!(out, "{:.*e}", DIGITS - 1, v);
     }
-    if !v.is_finite() {
-        return if v.is_nan() {
-            "NaN".into()
-        } else if v > 0.0 {
-            "inf".into()
-        } else {
-            "-inf".into()
-        };
-    }
-    format!("{:.*e}", DIGITS - 1, v)
 }
 
 /// The number a value's cell holds: `v` to [`DIGITS`] significant digits, as a reader of the
 /// file gets it back (plots are drawn from it, so that the files redraw them).
 pub fn value_as_written(v: f64) -> f64 {
-    value(v).parse().unwrap_or(v)
+    use std::io::Write;
+    if v == 0.0 {
+        return 0.0; // written "0", read back +0
+    }
+    if !v.is_finite() {
+        return v;
+    }
+    // On the stack: "-d.ddddddddde-308" is 17 bytes.
+    let mut buf = [0u8; 32];
+    let mut cursor = std::io::Cursor::new(&mut buf[..]);
+    if write!(cursor, "{:.*e}", DIGITS - 1, v).is_err() {
+        return v;
+    }
+    let len = usize::try_from(cursor.position()).unwrap_or(0);
+    std::str::from_utf8(&buf[..len]).ok().and_then(|s| s.parse().ok()).unwrap_or(v)
 }
 
 /// The number a time's cell holds: `t` to the nanosecond.
@@ -63,7 +82,7 @@ pub fn trace_csv(study: &Study, trace: &Trace) -> String {
         out.push_str(&time(*t));
         for v in &trace.values[i * w..(i + 1) * w] {
             out.push(',');
-            out.push_str(&value(*v));
+            push_value(&mut out, *v);
         }
         out.push('\n');
     }

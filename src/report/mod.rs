@@ -60,10 +60,24 @@ pub struct Written {
 /// plot.
 pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> io::Result<Written> {
     let base = dir.join(&study.name);
-    let mut w = write_cases(&base, study, run)?;
+    let traces = trace_texts(study, run);
+    let mut w = write_cases(&base, study, run, &traces)?;
     let tables = StudyTables { summary: summary_text(study, run), log: log_csv(study, run) };
-    write_tables(&base, study, &tables, Some(&plot::drawn(study, run)), &mut w)?;
+    write_tables(&base, study, &tables, Some(&plot::drawn(study, run, &traces)), &mut w)?;
     Ok(w)
+}
+
+/// Each case's trace CSV (`None` for a case that did not compile), formatted once: the files
+/// and the plots (which draw the numbers as written) share it.
+pub fn trace_texts(study: &Study, run: &StudyRun) -> Vec<Option<String>> {
+    run.cases
+        .iter()
+        .map(|cr| match &cr.result {
+            Ok(o) => Some(csv_out::trace_csv(study, &o.trace)),
+            Err(CaseError::Solve(f, _)) => Some(csv_out::trace_csv(study, &f.trace)),
+            Err(CaseError::Compile(_)) => None,
+        })
+        .collect()
 }
 
 /// The files of the whole study that are not of one case: `summary.csv` and `log.csv`, one
@@ -83,9 +97,10 @@ pub fn summary_text(study: &Study, run: &StudyRun) -> String {
 
 /// The per-case files of a run under `base`: `<case>.csv` (or `<case>.failed.csv`) and, for a
 /// network with protections, `<case>.events.csv`.
-pub fn write_cases(base: &Path, study: &Study, run: &StudyRun) -> io::Result<Written> {
+pub fn write_cases(base: &Path, study: &Study, run: &StudyRun, traces: &[Option<String>]) -> io::Result<Written> {
     let mut w = Written::default();
-    for cr in &run.cases {
+    for (cr, text) in run.cases.iter().zip(traces) {
+        let text = text.as_deref().unwrap_or_default();
         let case = &study.cases[cr.case];
         if has_protections(case) && !matches!(cr.result, Err(CaseError::Compile(_))) {
             let events = base.join(format!("{}.events.csv", case.name));
@@ -93,9 +108,9 @@ pub fn write_cases(base: &Path, study: &Study, run: &StudyRun) -> io::Result<Wri
             w.files.push(events);
         }
         match &cr.result {
-            Ok(o) => w.files.push(write_trace(base, &case.name, true, csv_out::trace_csv(study, &o.trace).as_bytes())?),
-            Err(CaseError::Solve(f, _)) => {
-                w.files.push(write_trace(base, &case.name, false, csv_out::trace_csv(study, &f.trace).as_bytes())?);
+            Ok(_) => w.files.push(write_trace(base, &case.name, true, text.as_bytes())?),
+            Err(CaseError::Solve(..)) => {
+                w.files.push(write_trace(base, &case.name, false, text.as_bytes())?);
                 w.failed.push(case.name.clone());
             }
             Err(CaseError::Compile(_)) => w.failed.push(case.name.clone()),

@@ -1,6 +1,6 @@
 //! SVG plots (plotters, SVG backend only: no fonts or system libraries needed).
 
-use super::csv_out::{time_as_written, value_as_written};
+use super::csv_out::{read_trace_csv, time_as_written};
 use crate::ir::{Plot, Study};
 use crate::results::StudyRun;
 use crate::solver::Trace;
@@ -41,19 +41,16 @@ pub struct Drawn {
     pub operations: Vec<f64>,
 }
 
-/// The cases of a run that the study's plots draw, as their files hold them.
-pub fn drawn(study: &Study, run: &StudyRun) -> Vec<Drawn> {
+/// The cases of a run that the study's plots draw, as their files hold them: read back from
+/// the trace CSVs ([`super::trace_texts`], one per case of the run).
+pub fn drawn(study: &Study, run: &StudyRun, traces: &[Option<String>]) -> Vec<Drawn> {
     let plotted = |c: usize| study.plots.iter().any(|p| p.cases.contains(&c));
     run.cases
         .iter()
-        .filter(|cr| plotted(cr.case))
-        .filter_map(|cr| {
-            let o = cr.result.as_ref().ok()?;
-            let trace = Trace {
-                vars: o.trace.vars.clone(),
-                t: o.trace.t.iter().map(|&t| time_as_written(t)).collect(),
-                values: o.trace.values.iter().map(|&v| value_as_written(v)).collect(),
-            };
+        .zip(traces)
+        .filter(|(cr, _)| plotted(cr.case) && cr.result.is_ok())
+        .filter_map(|(cr, text)| {
+            let trace = read_trace_csv(study, text.as_deref()?)?;
             let operations = cr.operations.iter().map(|op| time_as_written(op.t)).collect();
             Some(Drawn { case: cr.case, trace, operations })
         })

@@ -245,7 +245,7 @@ pub fn write_study_shard(
 ) -> io::Result<Written> {
     let st = &ir.studies[run.study];
     let base = dir.join(&st.name);
-    let mut w = report::write_cases(&base, st, run)?;
+    let mut w = report::write_cases(&base, st, run, &report::trace_texts(st, run))?;
     let names = run.cases.iter().map(|c| (st.cases[c.case].name.clone(), c.result.is_ok()));
     let items = items(names, &w.files);
     let tables = StudyTables { summary: report::summary_text(st, run), log: report::log_csv(st, run) };
