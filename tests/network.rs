@@ -133,6 +133,39 @@ fn a_load_bus_islanded_without_a_source_is_de_energised_and_the_rest_settles_on_
     assert!((dpe + 0.2).abs() < 5e-4, "ΔPe = {dpe} pu on 100 MVA");
 }
 
+/// `tests/network/dead_island.study` with a 15 MW converter (a wind park) at B3: a converter
+/// cannot hold an island up alone, so B3 still goes dead, the converter stops with it (pe on
+/// its 20 MVA rating: 0.75 pu), and
+/// the rest loses the 20 MW load less the 15 MW it no longer gets.
+#[test]
+fn a_converter_left_alone_in_an_island_stops_and_the_island_is_de_energised() {
+    let mut text = std::fs::read_to_string("tests/network/dead_island.study").expect("test data");
+    let wind = "generator W3 at B3 {\n    rating 20 MVA\n    machine constant_power { Vbrk 0.7  Imax 1.1 }\n}\n";
+    text = text.replacen("dispatch base {", &format!("{wind}\ndispatch base {{\n    W3 {{ p 15 MW  q 0 Mvar }}"), 1);
+    text = text.replacen("record speed(G*) pm(G*) pe(G*)", "record speed(G*) pm(G*) pe(G*) pe(W3)", 1);
+    let ir = ir_of(&text);
+    let st = &ir.studies[0];
+    let out = study::run_case(st, &st.cases[0]).unwrap_or_else(|e| panic!("runs through the islanding: {e:?}"));
+    let col = |name: &str| {
+        let j = st.channels.iter().position(|c| c.name == name).unwrap_or_else(|| panic!("{name} recorded"));
+        out.trace.column(j)
+    };
+    let (last, first) = (|name: &str| *col(name).last().expect("rows"), |name: &str| col(name)[0]);
+    let want = "trip line L23 (bus B3 de-energised: load LD3 lost; converter W3 stopped)";
+    assert!(out.log.iter().any(|e| e.text == want), "{:?}", out.log);
+    assert!(
+        (first("pe(W3)") - 0.75).abs() < 1e-9 && last("pe(W3)") == 0.0,
+        "pe(W3) {} → {}",
+        first("pe(W3)"),
+        last("pe(W3)")
+    );
+    assert!(last("voltage(B3)") == 0.0 && (last("voltage(B2)") - 1.0).abs() < 0.05);
+    // The units lose 20 − 15 = 5 MW (0.05 pu on 100 MVA), less the change in losses.
+    let dpe = 2.0 * (last("pe(G1)") - first("pe(G1)")) + (last("pe(G2)") - first("pe(G2)"));
+    assert!((dpe + 0.05).abs() < 5e-4, "ΔPe = {dpe} pu on 100 MVA");
+    assert!(last("speed(G1)") > 0.0);
+}
+
 /// The fault study with its text edited: `(from, to)` replacements in order.
 fn fault_variant(edits: &[(&str, &str)]) -> freqstudy::ir::Ir {
     let mut t = std::fs::read_to_string("tests/network/fault_kpf.study").expect("test data");

@@ -130,6 +130,16 @@ pub struct Generator {
     pub span: Span,
 }
 
+impl Generator {
+    /// True when its machine can hold an island's voltage and frequency up: a synchronous
+    /// machine. A converter (`machine constant_power`) follows the voltage and frequency it
+    /// finds (grid-following), so an island it is left alone in goes dead (models.md,
+    /// "Constant-power source").
+    pub fn forms_grid(&self) -> bool {
+        self.machine.as_ref().is_some_and(|m| m.params.model != crate::models::constant_power::SPEC.name)
+    }
+}
+
 /// One unit feeding its own load (seed section IV.B), with the values of one case.
 #[derive(Debug, Clone, Serialize)]
 pub struct IsolatedUnit {

@@ -22,6 +22,8 @@ pub(super) struct Replayed {
     pub hazards: Vec<Hazard>,
     /// The buses each event de-energises (none where it leaves no source at all).
     pub cut_off: Vec<Vec<usize>>,
+    /// The converters each event stops with those buses.
+    pub stranded: Vec<Vec<usize>>,
 }
 
 /// The schedule of a case's events, and what replaying them found.
@@ -37,12 +39,12 @@ pub(super) fn schedule(
     // Buses the dispatch leaves without a source start de-energised (compile/network/mod.rs).
     let dead = unfed_buses(grid, top, gens, &in_service);
     let mut replay = Replay { layout, grid, gens, top: top.clone(), y, in_service, dead };
-    let mut found = Replayed { hazards: Vec::new(), cut_off: Vec::with_capacity(events.len()) };
+    let mut found = Replayed { hazards: Vec::new(), cut_off: Vec::new(), stranded: Vec::new() };
     let mut out = Vec::with_capacity(events.len());
     for e in events {
         let (mut actions, mut label) = replay.event(e)?;
         let now_dead = unfed_buses(grid, &replay.top, gens, &replay.in_service);
-        let mut cut: Vec<usize> = Vec::new();
+        let (mut cut, mut stranded) = (Vec::new(), Vec::new());
         if now_dead.len() == grid.network.buses.len() {
             if replay.dead.len() < now_dead.len() {
                 found.hazards.push(no_source_left(e));
@@ -50,11 +52,18 @@ pub(super) fn schedule(
             }
         } else {
             cut = now_dead.iter().copied().filter(|b| !replay.dead.contains(b)).collect();
-            if let Some(note) = de_energise(&cut, layout, grid, &mut actions) {
+            stranded = stranded_converters(&cut, gens, &replay.in_service);
+            for &g in &stranded {
+                actions.extend(trip_generator(g, layout)?);
+                replay.in_service[g] = false;
+            }
+            let stopped: Vec<&str> = stranded.iter().map(|&g| gens[g].name.as_str()).collect();
+            if let Some(note) = de_energise(&cut, layout, grid, &stopped, &mut actions) {
                 label = format!("{label} ({note})");
             }
         }
         found.cut_off.push(cut);
+        found.stranded.push(stranded);
         replay.dead = now_dead;
         out.push(Scheduled { t: e.t, actions, label });
     }
@@ -222,29 +231,31 @@ fn setting_name(s: RelaySetting) -> String {
 
 /// The generation the events take away (docs/metrics.md, "Frequency response"): a tripped
 /// generator's output in the power flow, a load step as written, a tripped load's power before
-/// the event, and the loads and running motors a branch trip cuts off with their buses, as
-/// `schedule` found them (`cut_off`, one list per event; negative: generation is left over).
+/// the event, and the loads, running motors and converters a branch trip cuts off with their
+/// buses, as `schedule` found them (one list per event; negative: generation is left over).
 pub(super) fn disturbance(
     events: &[ir::Event],
     layout: &Layout,
     flow: &Flow,
     grid: &Grid,
-    cut_off: &[Vec<usize>],
+    replayed: &Replayed,
 ) -> Disturbance {
     let base = grid.system.base_mva;
     let net = &grid.network;
     let lost: Vec<Option<f64>> = events
         .iter()
-        .zip(cut_off)
-        .map(|(e, cut)| match e.action {
+        .zip(replayed.cut_off.iter().zip(&replayed.stranded))
+        .map(|(e, (cut, stranded))| match e.action {
             EventAction::Trip(Element::Generator(g)) => flow.gen_p.get(g).map(|p| p * base),
             EventAction::Trip(Element::Load(i)) => layout.load_p.get(i).map(|p| -p * base),
             EventAction::LoadStep { load: Some(_), delta } => Some(delta * base),
             EventAction::Trip(Element::Line(_) | Element::Transformer(_)) => {
                 let loads = net.loads.iter().zip(&layout.load_p).filter(|(l, _)| cut.contains(&l.bus)).map(|(_, p)| *p);
                 let motors = flow.motors.iter().filter(|m| cut.contains(&net.motors[m.motor].bus)).map(|m| m.p);
+                // The converters stopped with the buses take their power with them.
+                let converters: f64 = stranded.iter().filter_map(|&g| flow.gen_p.get(g)).sum();
                 let lost: f64 = loads.chain(motors).sum();
-                (lost != 0.0).then(|| -lost * base)
+                (lost != 0.0 || converters != 0.0).then_some((converters - lost) * base)
             }
             _ => None,
         })
@@ -252,16 +263,25 @@ pub(super) fn disturbance(
     Disturbance::of(events, &lost)
 }
 
-/// Buses of the islands without a generator in service.
+/// Buses of the islands without a synchronous machine in service: a converter alone cannot
+/// hold an island's voltage up ([`ir::Generator::forms_grid`]).
 fn unfed_buses(grid: &Grid, top: &Topology, gens: &[ir::Generator], in_service: &[bool]) -> Vec<usize> {
     let island = islands(&grid.network, top);
     let mut fed = vec![false; island.iter().max().map_or(0, |m| m + 1)];
     for (g, unit) in gens.iter().enumerate() {
-        if let (Some(bus), Some(true)) = (unit.bus, in_service.get(g)) {
+        if let (Some(bus), Some(true), true) = (unit.bus, in_service.get(g), unit.forms_grid()) {
             fed[island[bus]] = true;
         }
     }
     (0..island.len()).filter(|&b| !fed[island[b]]).collect()
+}
+
+/// The converters in service on buses an event has just de-energised: with no voltage to
+/// follow they stop (a converter's loss-of-grid protection, IEEE 1547-2018 §8.1; PSS/E's
+/// REGCA1 has no island to solve either), and leave with their power.
+fn stranded_converters(cut: &[usize], gens: &[ir::Generator], in_service: &[bool]) -> Vec<usize> {
+    let on = |g: usize| in_service.get(g).copied().unwrap_or(false);
+    gens.iter().enumerate().filter(|(g, u)| on(*g) && u.bus.is_some_and(|b| cut.contains(&b))).map(|(g, _)| g).collect()
 }
 
 /// The hazard of an event after which no generator is in service: nothing is left to solve.
@@ -277,7 +297,13 @@ fn no_source_left(e: &ir::Event) -> Hazard {
 /// Switches off the buses newly left without a source, as PowerFactory does with an island
 /// that has no generator (models.md §10.2): the buses hold zero voltage, their loads are lost,
 /// their frequency meters read 0 Hz. Returns what happened, for the log.
-fn de_energise(new: &[usize], layout: &Layout, grid: &Grid, actions: &mut Vec<Action>) -> Option<String> {
+fn de_energise(
+    new: &[usize],
+    layout: &Layout,
+    grid: &Grid,
+    converters: &[&str],
+    actions: &mut Vec<Action>,
+) -> Option<String> {
     let net = &grid.network;
     if new.is_empty() {
         return None;
@@ -315,10 +341,15 @@ fn de_energise(new: &[usize], layout: &Layout, grid: &Grid, actions: &mut Vec<Ac
         [one] => format!("{buses}: load {one} lost"),
         many => format!("{buses}: loads {} lost", many.join(", ")),
     };
-    Some(match stopped.as_slice() {
+    let buses = match stopped.as_slice() {
         [] => buses,
         [one] => format!("{buses}; motor {one} stopped"),
         many => format!("{buses}; motors {} stopped", many.join(", ")),
+    };
+    Some(match converters {
+        [] => buses,
+        [one] => format!("{buses}; converter {one} stopped"),
+        many => format!("{buses}; converters {} stopped", many.join(", ")),
     })
 }
 

@@ -149,7 +149,7 @@ pub fn compile_network(study: &ir::Study, case: &ir::Case, net: &ir::NetworkCase
     let (schedule, replayed) = events::schedule(&case.events, &layout, grid, &top, &net.generators)?;
     super::check_settable(&dae, &case.events, &schedule)?;
     relays::fractions_set(&mut protected, &case.events, grid, &layout.load_p);
-    let disturbance = events::disturbance(&case.events, &layout, &flow, grid, &replayed.cut_off);
+    let disturbance = events::disturbance(&case.events, &layout, &flow, grid, &replayed);
     let hazards = replayed.hazards;
     let options = Options::new(study.end, study.step);
     Ok(Compiled { dae, z0, schedule, channels, options, notes, hazards, protected, disturbance })
