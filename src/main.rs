@@ -2,7 +2,7 @@
 
 use clap::{Parser, Subcommand};
 use freqstudy::diagnostic::{Diag, Severity};
-use freqstudy::import::{ImportOptions, LoadConversion};
+use freqstudy::import::{ImportOptions, Imported, LoadConversion, MatpowerOptions};
 use freqstudy::limits::{Limits, ReadError, read_file};
 use freqstudy::report::{self, plural};
 use freqstudy::results::{self, CaseError};
@@ -159,6 +159,17 @@ enum ImportFormat {
         #[arg(long, value_enum, default_value_t = LoadsArg::AsWritten)]
         loads: LoadsArg,
     },
+    /// A MATPOWER case file (`.m`): buses, generators as classical machines, branches.
+    Matpower {
+        /// The case file.
+        case: PathBuf,
+        /// The study module to write.
+        #[arg(short, long)]
+        out: PathBuf,
+        /// The system frequency in Hz (a MATPOWER case does not give it).
+        #[arg(long, default_value_t = 60.0)]
+        frequency: f64,
+    },
 }
 
 /// `--loads`.
@@ -253,6 +264,9 @@ fn main() -> ExitCode {
             };
             import_psse(&raw, dyr.as_deref(), &out, ImportOptions { skip_unsupported, loads }, lim)
         }
+        Command::Import(ImportFormat::Matpower { case, out, frequency }) => {
+            import_matpower(&case, &out, MatpowerOptions { frequency }, lim)
+        }
     }
 }
 
@@ -291,9 +305,27 @@ fn import_psse(raw: &Path, dyr: Option<&Path>, out_path: &Path, opts: ImportOpti
         Ok(id) => id,
         Err(code) => return code,
     };
-    match freqstudy::import::import_psse(&sources, raw_id, dyr_id, &opts) {
+    write_imported(freqstudy::import::import_psse(&sources, raw_id, dyr_id, &opts), &sources, out_path)
+}
+
+fn import_matpower(case: &Path, out_path: &Path, opts: MatpowerOptions, limits: &Limits) -> ExitCode {
+    if !(opts.frequency.is_finite() && opts.frequency > 0.0) {
+        err(&format!("error: --frequency {} is not a positive number of Hz\n", opts.frequency));
+        return ExitCode::from(EXIT_INPUT);
+    }
+    let mut sources = SourceMap::new();
+    let id = match read_case_file(case, &mut sources, limits) {
+        Ok(id) => id,
+        Err(code) => return code,
+    };
+    write_imported(freqstudy::import::import_matpower(&sources, id, &opts), &sources, out_path)
+}
+
+/// Prints an import's diagnostics and writes its module.
+fn write_imported(result: Result<Imported, Vec<Diag>>, sources: &SourceMap, out_path: &Path) -> ExitCode {
+    match result {
         Ok(imported) => {
-            print_diags(&imported.warnings, &sources);
+            print_diags(&imported.warnings, sources);
             if let Err(e) = report::write_atomic(out_path, imported.study.as_bytes()) {
                 err(&format!("error: cannot write {}: {e}\n", out_path.display()));
                 return ExitCode::from(EXIT_IO);
@@ -302,7 +334,7 @@ fn import_psse(raw: &Path, dyr: Option<&Path>, out_path: &Path, opts: ImportOpti
             ExitCode::SUCCESS
         }
         Err(diags) => {
-            print_diags(&diags, &sources);
+            print_diags(&diags, sources);
             ExitCode::from(EXIT_INPUT)
         }
     }

@@ -1,18 +1,22 @@
 //! Every file under `tests/bad/` is bad input: study files, and under `psse/` RAW and DYR
-//! files with one malformed record each (a DYR file is read with `tests/import/v33_case.raw`).
-//! Each must be refused with the diagnostics its first line names (`# expect: CODE…` in a
-//! study, `/ expect: CODE…` in the RAW header's comment or a DYR comment line), rendered with
+//! files with one malformed record each (a DYR file is read with `tests/import/v33_case.raw`),
+//! under `matpower/` MATPOWER case files. Each must be refused with the diagnostics its first
+//! line names (`# expect: CODE…` in a study, `/ expect: CODE…` in the RAW header's comment or a
+//! DYR comment line, `% expect: CODE…` in a MATPOWER case), rendered with
 //! source line, caret and help (the rendering is snapshot-tested), and without a panic.
 
 use freqstudy::diagnostic::{Diag, render_all};
-use freqstudy::import::{ImportOptions, import_psse};
+use freqstudy::import::{ImportOptions, MatpowerOptions, import_matpower, import_psse};
 use freqstudy::source::SourceMap;
 use freqstudy::study;
 use std::path::Path;
 
 fn expected_codes(text: &str) -> Vec<String> {
     let first = text.lines().next().unwrap_or_default();
-    let list = first.strip_prefix("# expect:").or_else(|| first.split_once("/ expect:").map(|(_, l)| l));
+    let list = first
+        .strip_prefix("# expect:")
+        .or_else(|| first.strip_prefix("% expect:"))
+        .or_else(|| first.split_once("/ expect:").map(|(_, l)| l));
     list.map(|l| l.split_whitespace().map(str::to_string).collect()).unwrap_or_default()
 }
 
@@ -91,4 +95,33 @@ fn every_bad_psse_file_is_refused_with_its_diagnostic() {
         insta::assert_snapshot!(render_all(&errors, &sources));
     });
     assert!(seen >= 20, "the RAW/DYR corpus has {seen} files");
+}
+
+#[test]
+fn every_bad_matpower_case_is_refused_with_its_diagnostic() {
+    let mut seen = 0;
+    insta::glob!("bad/matpower/*.m", |path| {
+        seen += 1;
+        let rel = relative(path);
+        let text = std::fs::read_to_string(path).unwrap_or_default();
+        let want = expected_codes(&text);
+        assert!(!want.is_empty(), "{} has no `% expect:` on its first line", rel.display());
+        let mut sources = SourceMap::new();
+        let name = rel.display().to_string();
+        let id = sources.add(&name, &name, text);
+        let errors: Vec<Diag> = match import_matpower(&sources, id, &MatpowerOptions::default()) {
+            Ok(imported) => panic!("{name} was imported:\n{}", imported.study),
+            Err(diags) => diags.into_iter().filter(Diag::is_error).collect(),
+        };
+        let found: Vec<&str> = errors.iter().map(|d| d.code).collect();
+        for code in &want {
+            assert!(found.contains(&code.as_str()), "{}: no {code} among {found:?}", rel.display());
+        }
+        for d in &errors {
+            assert!(!d.labels.is_empty(), "{}: {} has no span", rel.display(), d.code);
+            assert!(d.help.is_some(), "{}: {} has no help line", rel.display(), d.code);
+        }
+        insta::assert_snapshot!(render_all(&errors, &sources));
+    });
+    assert!(seen >= 10, "the MATPOWER corpus has {seen} files");
 }

@@ -38,11 +38,14 @@
 mod convert;
 mod dyr;
 mod lex;
+pub mod matpower;
 mod raw;
 mod write;
 
 #[cfg(test)]
 mod tests;
+
+pub use matpower::{MatpowerOptions, import_matpower};
 
 use crate::diagnostic::{Diag, has_errors};
 use crate::source::{FileId, SourceMap};
@@ -114,8 +117,10 @@ pub fn import_psse(
         raw: &case,
         dynamics: &dynamics,
         opts,
-        raw_name: file_name(&raw_file.name),
-        dyr_name: dyr.map(|id| file_name(&sources.file(id).name)),
+        origin: write::Origin::Psse {
+            raw_name: file_name(&raw_file.name),
+            dyr_name: dyr.map(|id| file_name(&sources.file(id).name)),
+        },
     };
     let (study, summary) = write::write(&inputs, &mut diags);
     if has_errors(&diags) {

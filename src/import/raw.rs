@@ -258,6 +258,8 @@ pub(crate) struct FixedShunt {
     pub gl: f64,
     pub bl: f64,
     pub span: Span,
+    /// The comment written instead of `fixed shunt 'ID'` (a MATPOWER transformer's charging).
+    pub note: Option<String>,
 }
 
 #[derive(Debug, Clone)]
@@ -912,6 +914,7 @@ fn parse_fixed_shunt(rec: &Rec<'_>) -> Result<FixedShunt, Diag> {
         gl: rec.num(3, "GL", 0.0)?,
         bl: rec.num(4, "BL", 0.0)?,
         span: rec.span,
+        note: None,
     })
 }
 

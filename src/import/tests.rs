@@ -845,3 +845,68 @@ fn dyr_lines_of_other_tools_are_skipped_and_mistyped_records_are_errors() {
     let (message, _) = one_error(SMALL, Some("1O 'GENCLS' 1  5.0 0.0 /\n"), "freqstudy::import_bad_number");
     assert_eq!(message, "the bus number of a DYR record is not an integer");
 }
+
+// ---------------------------------------------------------------------------------------------
+// MATPOWER cases (`tests/import/X.m` gives `X.study` and `X.diagnostics.txt`).
+
+fn matpower_golden(case: &str) -> Imported {
+    let name = format!("{case}.m");
+    let mut sources = SourceMap::new();
+    let id = sources.add(&name, &name, read(&name));
+    match import_matpower(&sources, id, &MatpowerOptions::default()) {
+        Ok(imported) => {
+            expect_file(&format!("{case}.study"), &imported.study);
+            expect_file(&format!("{case}.diagnostics.txt"), &render_all(&imported.warnings, &sources));
+            imported
+        }
+        Err(diags) => panic!("{case} did not import:\n{}", render_all(&diags, &sources)),
+    }
+}
+
+#[test]
+fn matpower_case9_and_the_feature_case() {
+    let nine = matpower_golden("case9");
+    assert!(nine.warnings.is_empty(), "{:?}", codes(&nine.warnings));
+    assert!(nine.summary.starts_with("9 buses, 9 lines, 0 transformers"), "{}", nine.summary);
+    assert!(nine.study.contains("# Not converted: mpc.gencost"), "{}", nine.study);
+    let features = matpower_golden("matpower_features");
+    assert!(features.summary.contains("3 elements out of service"), "{}", features.summary);
+}
+
+/// Garbage, truncations and byte flips of the MATPOWER test files: an import may fail, never
+/// panic.
+#[test]
+fn matpower_never_panics_on_damaged_input() {
+    let texts = [read("case9.m"), read("matpower_features.m")];
+    let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    let noise = b"[];,%.'\" \n-Inf1e9x...={}";
+    let import = |text: &str| {
+        let mut sources = SourceMap::new();
+        let id = sources.add("f.m", "f.m", text.to_string());
+        let _ = import_matpower(&sources, id, &MatpowerOptions::default());
+    };
+    for k in 0..400 {
+        let mut t = texts[k % 2].clone().into_bytes();
+        if k % 3 == 0 {
+            t.truncate((next() as usize) % (t.len() + 1));
+        }
+        for _ in 0..(k % 9) {
+            let i = (next() as usize) % t.len().max(1);
+            if i < t.len() {
+                t[i] = noise[(next() as usize) % noise.len()];
+            }
+        }
+        import(&String::from_utf8_lossy(&t));
+    }
+    for text in
+        ["", "]", "[", "mpc.bus = [", "mpc.bus = [1 2;", "mpc.baseMVA = ;", "mpc.gen = [-", "x = '", "...", "-.", "+I"]
+    {
+        import(text);
+    }
+}

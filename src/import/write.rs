@@ -188,8 +188,40 @@ pub(crate) struct Inputs<'a> {
     pub raw: &'a RawCase,
     pub dynamics: &'a Dynamics,
     pub opts: &'a ImportOptions,
-    pub raw_name: &'a str,
-    pub dyr_name: Option<&'a str>,
+    pub origin: Origin<'a>,
+}
+
+/// Where the case comes from: what the header says, what messages call it, the dispatch's
+/// name and each generator's comment.
+pub(crate) enum Origin<'a> {
+    /// `freqstudy import psse`: the RAW and DYR file names.
+    Psse { raw_name: &'a str, dyr_name: Option<&'a str> },
+    /// Another source (a MATPOWER case, a generated grid).
+    Other(OtherOrigin<'a>),
+}
+
+/// A source other than PSS/E.
+pub(crate) struct OtherOrigin<'a> {
+    /// The header's lines, without `# `.
+    pub header: Vec<String>,
+    /// What messages call the case (`the MATPOWER case`).
+    pub source: &'a str,
+    /// The system's title.
+    pub title: String,
+    /// The dispatch's name and the comment above it.
+    pub dispatch: (&'a str, &'a str),
+    /// Each generator's comment, by index (none past the end).
+    pub generator_notes: Vec<String>,
+}
+
+impl Origin<'_> {
+    /// What messages call the case.
+    fn source(&self) -> &str {
+        match self {
+            Origin::Psse { .. } => "the RAW file",
+            Origin::Other(o) => o.source,
+        }
+    }
 }
 
 struct BusInfo {
@@ -266,7 +298,7 @@ impl<'a> Writer<'a> {
                     Diag::error("freqstudy::import_duplicate_bus", format!("bus {} is defined twice", b.number))
                         .label(b.span, "second definition")
                         .label(*prev, "first definition")
-                        .help("bus numbers are unique in a RAW file"),
+                        .help(format!("bus numbers are unique in {}", self.inp.origin.source())),
                 );
                 continue;
             }
@@ -274,7 +306,11 @@ impl<'a> Writer<'a> {
             self.buses.insert(b.number, BusInfo { kv: b.base_kv, ide: b.ide, vm: b.vm });
             let name = self.names.take(bus_name(b.number), b.span, diags);
             let active = b.ide != 4;
-            let mut comment = format!("'{}', {}", comment_text(&b.name), kind_of(b.ide));
+            let mut comment = if b.name.trim().is_empty() {
+                kind_of(b.ide).to_string()
+            } else {
+                format!("'{}', {}", comment_text(&b.name), kind_of(b.ide))
+            };
             if active {
                 self.counts.buses += 1;
             } else {
@@ -297,7 +333,7 @@ impl<'a> Writer<'a> {
         diags.push(
             Diag::error(
                 "freqstudy::import_unknown_bus",
-                format!("{what} refers to bus {n}, which the RAW file does not define"),
+                format!("{what} refers to bus {n}, which {} does not define", self.inp.origin.source()),
             )
             .label(span, format!("bus {n}"))
             .help("every bus a record names must be in the bus data"),
@@ -449,7 +485,10 @@ impl<'a> Writer<'a> {
             windings: &windings,
             sbase: self.sbase,
         };
-        let note = transformer_note(t);
+        let note = match &self.inp.origin {
+            Origin::Psse { .. } => transformer_note(t),
+            Origin::Other(_) => comment_text(&t.name),
+        };
         if n == 2 {
             match convert::two_winding(&input) {
                 Ok((xf, bad)) => {
@@ -482,13 +521,11 @@ impl<'a> Writer<'a> {
         } else {
             self.counts.two_winding += 1;
         }
-        let comment = match &off {
-            Some(o) => format!("{note}, {o}"),
-            None => note.to_string(),
-        };
+        let comment: Vec<&str> =
+            [note, off.as_deref().unwrap_or_default()].into_iter().filter(|c| !c.is_empty()).collect();
         let xf = zero_guard(xf, &name, "R1-2 = X1-2 = 0", t, self.sbase, diags);
         let cells = xfmr_cells(&name, t.buses[0], &bus_name(t.buses[1]), &xf);
-        self.sections.transformers.push(cells, Some(comment), off.is_none());
+        self.sections.transformers.push(cells, (!comment.is_empty()).then(|| comment.join(", ")), off.is_none());
     }
 
     /// A three-winding transformer as its star bus and one transformer per winding, from its
@@ -561,9 +598,12 @@ impl<'a> Writer<'a> {
                 format!("b {} Mvar", num(s.bl)),
                 "}".into(),
             ],
-            Some(match &off {
-                Some(o) => format!("fixed shunt '{}', {o}", comment_text(&s.id)),
-                None => format!("fixed shunt '{}'", comment_text(&s.id)),
+            Some({
+                let what = s.note.clone().unwrap_or_else(|| format!("fixed shunt '{}'", comment_text(&s.id)));
+                match &off {
+                    Some(o) => format!("{what}, {o}"),
+                    None => what,
+                }
             }),
             off.is_none(),
         );
@@ -701,12 +741,18 @@ impl<'a> Writer<'a> {
     ) -> String {
         let dynamics = self.inp.dynamics;
         let mut out = String::new();
-        let mut comment = format!("RAW id '{}'", comment_text(&g.id));
+        let mut comment = match &self.inp.origin {
+            Origin::Psse { .. } => format!("RAW id '{}'", comment_text(&g.id)),
+            Origin::Other(o) => o.generator_notes.get(index).map(|n| comment_text(n)).unwrap_or_default(),
+        };
         if let Some(o) = off {
-            comment.push_str(", ");
+            if !comment.is_empty() {
+                comment.push_str(", ");
+            }
             comment.push_str(o);
         }
-        let _ = writeln!(out, "generator {name} at {} {{  # {comment}", bus_name(g.bus));
+        let comment = if comment.is_empty() { String::new() } else { format!("  # {comment}") };
+        let _ = writeln!(out, "generator {name} at {} {{{comment}", bus_name(g.bus));
         let mut blocks: Vec<&Block> = dynamics.blocks.iter().filter(|b| b.generator == index).collect();
         let xs = source_reactance(g, name, &blocks, zsorce);
         machine_table(g, xs).render(&mut out, "    ");
@@ -762,7 +808,7 @@ impl<'a> Writer<'a> {
             diags.push(
                 Diag::warning(
                     "freqstudy::import_no_slack",
-                    "the RAW file has no swing bus (type 3); the dispatch has no slack",
+                    format!("{} has no swing bus (type 3); the dispatch has no slack", self.inp.origin.source()),
                 )
                 .label(raw.buses[0].span, "no bus of type 3")
                 .help("set the type of the reference bus to 3"),
@@ -810,7 +856,11 @@ impl<'a> Writer<'a> {
             out.push_str(&self.sections.generators);
         }
         self.unconverted_elsewhere(&mut out);
-        out.push_str("\n# The RAW file's power flow\ndispatch raw {\n");
+        let (dispatch, comment) = match &self.inp.origin {
+            Origin::Psse { .. } => ("raw", "The RAW file's power flow"),
+            Origin::Other(o) => o.dispatch,
+        };
+        let _ = write!(out, "\n# {comment}\ndispatch {dispatch} {{\n");
         for s in slacks {
             let _ = writeln!(out, "    slack {s}");
         }
@@ -821,8 +871,13 @@ impl<'a> Writer<'a> {
 
     /// The `system` block: the case's title (or the file name), frequency and base.
     fn system(&self, out: &mut String) {
-        let title = self.raw.case.titles[0].trim();
-        let title = if title.is_empty() { self.inp.raw_name } else { title };
+        let title = match &self.inp.origin {
+            Origin::Psse { raw_name, .. } => {
+                let t = self.raw.case.titles[0].trim();
+                if t.is_empty() { raw_name } else { t }
+            }
+            Origin::Other(o) => o.title.as_str(),
+        };
         let _ = writeln!(out, "system {} {{", quote(title));
         let mut sys = Table::default();
         if let Some(f) = self.raw.case.frequency {
@@ -927,16 +982,42 @@ fn skipped_list(raw: &RawCase) -> Vec<String> {
 
 fn header(out: &mut String, inp: &Inputs<'_>, counts: &Counts) {
     let raw = inp.raw;
+    match &inp.origin {
+        Origin::Psse { raw_name, dyr_name } => psse_header(out, inp, raw_name, *dyr_name),
+        Origin::Other(o) => {
+            for l in &o.header {
+                let _ = writeln!(out, "# {}", comment_text(l));
+            }
+        }
+    }
+    let skipped = skipped_list(raw);
+    if !skipped.is_empty() {
+        let _ = writeln!(out, "# Not converted: {}.", skipped.join(", "));
+    }
+    if counts.line_shunts > 0 {
+        let _ = writeln!(out, "# Line shunts (GI/BI, GJ/BJ) are written as shunts at the line ends.");
+    }
+    if counts.switched_shunts > 0 {
+        let _ = writeln!(out, "# Switched shunts are fixed at their initial value BINIT.");
+    }
+    if counts.out_of_service > 0 {
+        let _ = writeln!(out, "# Elements out of service are written as comments.");
+    }
+}
+
+/// The header lines of a PSS/E import: the files, the case's titles, the loads' conversion.
+fn psse_header(out: &mut String, inp: &Inputs<'_>, raw_name: &str, dyr_name: Option<&str>) {
+    let raw = inp.raw;
     out.push_str("# Imported from PSS/E by `freqstudy import psse`.\n");
     let freq = raw.case.frequency.map(|f| format!(", {} Hz", num(f))).unwrap_or_default();
     let _ = writeln!(
         out,
         "# RAW file: {} (revision {}, system base {} MVA{freq})",
-        comment_text(inp.raw_name),
+        comment_text(raw_name),
         raw.case.version,
         num(raw.case.sbase)
     );
-    if let Some(d) = inp.dyr_name {
+    if let Some(d) = dyr_name {
         let _ = writeln!(
             out,
             "# DYR file: {} ({} converted, {} not converted)",
@@ -961,19 +1042,6 @@ fn header(out: &mut String, inp: &Inputs<'_>, counts: &Counts) {
             LoadConversion::ConstantCurrent => "converted to constant current (ip/iq) at the RAW file's bus voltages",
         }
     );
-    let skipped = skipped_list(raw);
-    if !skipped.is_empty() {
-        let _ = writeln!(out, "# Not converted: {}.", skipped.join(", "));
-    }
-    if counts.line_shunts > 0 {
-        let _ = writeln!(out, "# Line shunts (GI/BI, GJ/BJ) are written as shunts at the line ends.");
-    }
-    if counts.switched_shunts > 0 {
-        let _ = writeln!(out, "# Switched shunts are fixed at their initial value BINIT.");
-    }
-    if counts.out_of_service > 0 {
-        let _ = writeln!(out, "# Elements out of service are written as comments.");
-    }
 }
 
 fn summary(inp: &Inputs<'_>, c: &Counts) -> String {
@@ -1120,12 +1188,18 @@ fn machine_table(g: &Generator, xs: f64) -> Table {
     let mut t = Table::default();
     t.push(vec!["rating".into(), format!("{} MVA", num(g.mbase))], None, true);
     t.push(vec!["rs".into(), format!("{} pu", num(g.zr)), "xs".into(), format!("{} pu", num(xs))], None, true);
-    t.push(
-        vec!["qmax".into(), format!("{} Mvar", num(g.qt)), "qmin".into(), format!("{} Mvar", num(g.qb))],
-        None,
-        true,
-    );
-    t.push(vec!["pmax".into(), format!("{} MW", num(g.pt)), "pmin".into(), format!("{} MW", num(g.pb))], None, true);
+    // A limit that is not finite (a MATPOWER case's `Inf`) is left out: unlimited.
+    for (hi, lo, unit, values) in [("qmax", "qmin", "Mvar", (g.qt, g.qb)), ("pmax", "pmin", "MW", (g.pt, g.pb))] {
+        let mut cells = Vec::new();
+        for (key, v) in [(hi, values.0), (lo, values.1)] {
+            if v.is_finite() {
+                cells.extend([key.to_string(), format!("{} {unit}", num(v))]);
+            }
+        }
+        if !cells.is_empty() {
+            t.push(cells, None, true);
+        }
+    }
     t
 }
 

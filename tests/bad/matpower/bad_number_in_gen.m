@@ -1,0 +1,15 @@
+% expect: freqstudy::import_bad_number
+% A letter O for a zero in PG.
+function mpc = small
+mpc.version = '2';
+mpc.baseMVA = 100;
+mpc.bus = [
+	1	3	0	0	0	0	1	1	0	230	1	1.1	0.9;
+	2	1	50	10	0	0	1	1	0	230	1	1.1	0.9;
+];
+mpc.gen = [
+	1	5O	0	100	-100	1	100	1	100	0;
+];
+mpc.branch = [
+	1	2	0.01	0.1	0.02	100	100	100	0	0	1	-360	360;
+];
