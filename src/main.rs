@@ -77,6 +77,9 @@ enum Command {
     /// Convert another tool's case files into a study module.
     #[command(subcommand)]
     Import(ImportFormat),
+    /// Write a synthetic study module (for scale tests and benchmarks).
+    #[command(subcommand)]
+    Generate(GenerateWhat),
     /// Run every study under DIR and compare each case with its golden trace (and its
     /// `expect`s); `--bless` rewrites the golden files.
     Test {
@@ -172,6 +175,25 @@ enum ImportFormat {
     },
 }
 
+/// What `generate` writes.
+#[derive(Subcommand)]
+enum GenerateWhat {
+    /// A meshed grid of N buses: lines, loads, units with exciters and governors on about one
+    /// bus in five, a dispatch whose power flow solves, and a study in which the largest unit
+    /// but the slack trips at 1 s (20 s at 10 ms). The same seed gives the same file.
+    Grid {
+        /// Number of buses (5 to 100 000).
+        #[arg(long)]
+        buses: usize,
+        /// Seed of the random layout.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The study module to write (default: standard output).
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+    },
+}
+
 /// `--loads`.
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum LoadsArg {
@@ -264,6 +286,7 @@ fn main() -> ExitCode {
             };
             import_psse(&raw, dyr.as_deref(), &out, ImportOptions { skip_unsupported, loads }, lim)
         }
+        Command::Generate(GenerateWhat::Grid { buses, seed, out }) => generate_grid(buses, seed, out.as_deref()),
         Command::Import(ImportFormat::Matpower { case, out, frequency }) => {
             import_matpower(&case, &out, MatpowerOptions { frequency }, lim)
         }
@@ -338,6 +361,30 @@ fn write_imported(result: Result<Imported, Vec<Diag>>, sources: &SourceMap, out_
             ExitCode::from(EXIT_INPUT)
         }
     }
+}
+
+fn generate_grid(buses: usize, seed: u64, to: Option<&Path>) -> ExitCode {
+    let generated = match freqstudy::generate::grid(&freqstudy::generate::GridOptions { buses, seed }) {
+        Ok(g) => g,
+        Err(why) => {
+            err(&format!("error: {why}\n"));
+            return ExitCode::from(EXIT_INPUT);
+        }
+    };
+    match to {
+        None => {
+            out(&generated.text);
+            err(&format!("{}\n", generated.summary));
+        }
+        Some(path) => {
+            if let Err(e) = report::write_atomic(path, generated.text.as_bytes()) {
+                err(&format!("error: cannot write {}: {e}\n", path.display()));
+                return ExitCode::from(EXIT_IO);
+            }
+            out(&format!("{}\nwrote {}\n", generated.summary, path.display()));
+        }
+    }
+    ExitCode::SUCCESS
 }
 
 fn test(dir: &Path, golden: &Path, bless: bool) -> ExitCode {

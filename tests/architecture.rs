@@ -36,6 +36,8 @@ const LAYERS: &[(&str, u32)] = &[
     ("import", 5),
     // IR → DAE.
     ("compile", 6),
+    // Synthetic grids: drawn, written by the importers' writer, their power flow solved.
+    ("generate", 6),
     // What the drivers produce and the reports write.
     ("results", 7),
     ("report", 8),

@@ -36,11 +36,11 @@
 //! VECGRP) and without the induction machine section.
 
 mod convert;
-mod dyr;
+pub(crate) mod dyr;
 mod lex;
 pub mod matpower;
-mod raw;
-mod write;
+pub(crate) mod raw;
+pub(crate) mod write;
 
 #[cfg(test)]
 mod tests;
