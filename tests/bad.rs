@@ -74,6 +74,19 @@ fn import_errors(path: &Path, text: &str) -> (SourceMap, Vec<Diag>) {
     (sources, diags)
 }
 
+/// The errors of an import of bad file `rel` include every code `want`s, and each has a span
+/// and a help line.
+fn assert_refused(rel: &Path, want: &[String], errors: &[Diag]) {
+    let found: Vec<&str> = errors.iter().map(|d| d.code).collect();
+    for code in want {
+        assert!(found.contains(&code.as_str()), "{}: no {code} among {found:?}", rel.display());
+    }
+    for d in errors {
+        assert!(!d.labels.is_empty(), "{}: {} has no span", rel.display(), d.code);
+        assert!(d.help.is_some(), "{}: {} has no help line", rel.display(), d.code);
+    }
+}
+
 #[test]
 fn every_bad_psse_file_is_refused_with_its_diagnostic() {
     let mut seen = 0;
@@ -84,14 +97,7 @@ fn every_bad_psse_file_is_refused_with_its_diagnostic() {
         let want = expected_codes(&text);
         assert!(!want.is_empty(), "{} has no `/ expect:` on its first line", rel.display());
         let (sources, errors) = import_errors(path, &text);
-        let found: Vec<&str> = errors.iter().map(|d| d.code).collect();
-        for code in &want {
-            assert!(found.contains(&code.as_str()), "{}: no {code} among {found:?}", rel.display());
-        }
-        for d in &errors {
-            assert!(!d.labels.is_empty(), "{}: {} has no span", rel.display(), d.code);
-            assert!(d.help.is_some(), "{}: {} has no help line", rel.display(), d.code);
-        }
+        assert_refused(rel, &want, &errors);
         insta::assert_snapshot!(render_all(&errors, &sources));
     });
     assert!(seen >= 20, "the RAW/DYR corpus has {seen} files");
@@ -113,14 +119,7 @@ fn every_bad_matpower_case_is_refused_with_its_diagnostic() {
             Ok(imported) => panic!("{name} was imported:\n{}", imported.study),
             Err(diags) => diags.into_iter().filter(Diag::is_error).collect(),
         };
-        let found: Vec<&str> = errors.iter().map(|d| d.code).collect();
-        for code in &want {
-            assert!(found.contains(&code.as_str()), "{}: no {code} among {found:?}", rel.display());
-        }
-        for d in &errors {
-            assert!(!d.labels.is_empty(), "{}: {} has no span", rel.display(), d.code);
-            assert!(d.help.is_some(), "{}: {} has no help line", rel.display(), d.code);
-        }
+        assert_refused(rel, &want, &errors);
         insta::assert_snapshot!(render_all(&errors, &sources));
     });
     assert!(seen >= 10, "the MATPOWER corpus has {seen} files");

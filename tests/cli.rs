@@ -302,6 +302,49 @@ fn import_writes_a_module_that_checks_and_bad_input_writes_nothing() {
 }
 
 #[test]
+fn import_matpower_writes_a_module_that_checks_and_bad_input_writes_nothing() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let module = dir.path().join("case9.study").to_string_lossy().into_owned();
+    let ok = freqstudy(&["import", "matpower", "tests/import/case9.m", "--frequency", "60", "-o", &module]);
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+    assert!(String::from_utf8_lossy(&ok.stdout).starts_with("9 buses, 9 lines"));
+    let check = freqstudy(&["check", &module]);
+    assert!(check.status.success(), "{}", String::from_utf8_lossy(&check.stderr));
+    let refused = dir.path().join("refused.study");
+    let target = refused.to_string_lossy().into_owned();
+    for args in [
+        vec!["import", "matpower", "tests/bad/matpower/missing_matrix_gen.m", "-o", &target],
+        vec!["import", "matpower", "tests/import/case9.m", "--frequency", "0", "-o", &target],
+        vec!["import", "matpower", "tests/import/no_such_case.m", "-o", &target],
+    ] {
+        let out = freqstudy(&args);
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+        assert!(!refused.exists(), "{args:?} wrote {target}");
+    }
+}
+
+#[test]
+fn generate_grid_writes_the_same_module_to_a_file_and_to_stdout() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("grid.study");
+    let path = file.to_string_lossy().into_owned();
+    let written = freqstudy(&["generate", "grid", "--buses", "30", "--seed", "5", "-o", &path]);
+    assert!(written.status.success(), "{}", String::from_utf8_lossy(&written.stderr));
+    assert!(String::from_utf8_lossy(&written.stdout).starts_with("30 buses, "));
+    let printed = freqstudy(&["generate", "grid", "--buses", "30", "--seed", "5"]);
+    assert!(printed.status.success());
+    assert_eq!(std::fs::read(&file).expect("written"), printed.stdout);
+    let check = freqstudy(&["check", &path]);
+    assert!(check.status.success(), "{}", String::from_utf8_lossy(&check.stderr));
+    let refused = dir.path().join("refused.study");
+    let out = freqstudy(&["generate", "grid", "--buses", "3", "-o", &refused.to_string_lossy()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--buses 3 is outside 5..=100000"));
+    assert!(!refused.exists());
+}
+
+#[test]
 fn emit_prints_the_ast_and_the_ir_as_json_the_same_bytes_every_time() {
     for stage in ["ast", "ir"] {
         let a = freqstudy(&["emit", stage, "scenarios/validation/psse_sexs.study"]);

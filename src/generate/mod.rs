@@ -213,23 +213,14 @@ fn no_span() -> Span {
 fn module(plan: &Plan, opts: &GridOptions, dispatch: &[f64], scale: f64) -> Result<String, String> {
     let (buses, branches, loads) = network(plan);
     let (generators, dynamics, notes) = units_of(plan, dispatch);
-    let case = RawCase {
-        case: CaseId {
-            sbase: BASE_MVA,
-            version: 0,
-            frequency: Some(FREQUENCY),
-            titles: [String::new(), String::new()],
-        },
-        buses,
-        loads,
-        fixed_shunts: Vec::new(),
-        switched_shunts: Vec::new(),
-        generators,
-        branches,
-        transformers: Vec::new(),
-        skipped: Vec::new(),
-        rejected_buses: Vec::new(),
-    };
+    let mut case = RawCase::new(CaseId {
+        sbase: BASE_MVA,
+        version: 0,
+        frequency: Some(FREQUENCY),
+        titles: [String::new(), String::new()],
+    });
+    (case.buses, case.branches, case.loads) = (buses, branches, loads);
+    case.generators = generators;
     let header = header(plan, opts, scale);
     let import_opts = ImportOptions::default();
     let inputs = Inputs {
@@ -274,41 +265,12 @@ fn network(plan: &Plan) -> (Vec<Bus>, Vec<Branch>, Vec<Load>) {
     let branches = plan
         .lines
         .iter()
-        .map(|l| Branch {
-            from: l.from as i64 + 1,
-            to: l.to as i64 + 1,
-            ckt: "1".into(),
-            name: String::new(),
-            r: round(r_km * l.km, 6),
-            x: round(x_km * l.km, 6),
-            b: round(b_km * l.km, 6),
-            rating: LINE_RATING,
-            gi: 0.0,
-            bi: 0.0,
-            gj: 0.0,
-            bj: 0.0,
-            status: true,
-            switch: false,
-            span: no_span(),
-            x_span: no_span(),
+        .map(|l| {
+            let rxb = (round(r_km * l.km, 6), round(x_km * l.km, 6), round(b_km * l.km, 6));
+            Branch::line(l.from as i64 + 1, l.to as i64 + 1, "1".into(), rxb, LINE_RATING, true, (no_span(), no_span()))
         })
         .collect();
-    let loads = plan
-        .loads
-        .iter()
-        .map(|l| Load {
-            bus: l.bus as i64 + 1,
-            id: "1".into(),
-            status: true,
-            pl: l.p,
-            ql: l.q,
-            ip: 0.0,
-            iq: 0.0,
-            yp: 0.0,
-            yq: 0.0,
-            span: no_span(),
-        })
-        .collect();
+    let loads = plan.loads.iter().map(|l| Load::power(l.bus as i64 + 1, "1", (l.p, l.q), no_span())).collect();
     (buses, branches, loads)
 }
 

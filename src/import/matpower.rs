@@ -615,18 +615,7 @@ impl Convert {
             let base_kv = if kv == 0.0 { UNKNOWN_KV } else { kv };
             self.case.buses.push(Bus { number: n, name: String::new(), base_kv, ide, vm, span: r.span });
             if pd != 0.0 || qd != 0.0 {
-                self.case.loads.push(Load {
-                    bus: n,
-                    id: "1".into(),
-                    status: true,
-                    pl: pd,
-                    ql: qd,
-                    ip: 0.0,
-                    iq: 0.0,
-                    yp: 0.0,
-                    yq: 0.0,
-                    span: r.spans[2].to(r.spans[3]),
-                });
+                self.case.loads.push(Load::power(n, "1", (pd, qd), r.spans[2].to(r.spans[3])));
             }
             if gs != 0.0 || bs != 0.0 {
                 self.case.fixed_shunts.push(FixedShunt {
@@ -751,24 +740,15 @@ impl Convert {
             *n += 1;
             let ckt = n.to_string();
             if tap == 0.0 && shift == 0.0 {
-                self.case.branches.push(Branch {
+                self.case.branches.push(Branch::line(
                     from,
                     to,
                     ckt,
-                    name: String::new(),
-                    r: br,
-                    x: bx,
-                    b: bb,
+                    (br, bx, bb),
                     rating,
-                    gi: 0.0,
-                    bi: 0.0,
-                    gj: 0.0,
-                    bj: 0.0,
-                    status: status > 0,
-                    switch: false,
-                    span: r.span,
-                    x_span: r.spans[3],
-                });
+                    status > 0,
+                    (r.span, r.spans[3]),
+                ));
                 continue;
             }
             let t = if tap == 0.0 { 1.0 } else { tap };
@@ -924,18 +904,12 @@ fn convert(
     if has_errors(diags) {
         return None;
     }
-    let case = RawCase {
-        case: CaseId { sbase: base, version: 0, frequency: Some(frequency), titles: [String::new(), String::new()] },
-        buses: Vec::new(),
-        loads: Vec::new(),
-        fixed_shunts: Vec::new(),
-        switched_shunts: Vec::new(),
-        generators: Vec::new(),
-        branches: Vec::new(),
-        transformers: Vec::new(),
-        skipped: Vec::new(),
-        rejected_buses: Vec::new(),
-    };
+    let case = RawCase::new(CaseId {
+        sbase: base,
+        version: 0,
+        frequency: Some(frequency),
+        titles: [String::new(), String::new()],
+    });
     let mut c = Convert {
         case,
         dynamics: Dynamics::default(),

@@ -369,6 +369,65 @@ pub(crate) struct RawCase {
     pub rejected_buses: Vec<i64>,
 }
 
+impl RawCase {
+    /// A case with no records yet.
+    pub fn new(case: CaseId) -> Self {
+        RawCase {
+            case,
+            buses: Vec::new(),
+            loads: Vec::new(),
+            fixed_shunts: Vec::new(),
+            switched_shunts: Vec::new(),
+            generators: Vec::new(),
+            branches: Vec::new(),
+            transformers: Vec::new(),
+            skipped: Vec::new(),
+            rejected_buses: Vec::new(),
+        }
+    }
+}
+
+impl Load {
+    /// A constant-power load in service (MW, Mvar).
+    pub fn power(bus: i64, id: &str, (pl, ql): (f64, f64), span: Span) -> Self {
+        Load { bus, id: id.to_string(), status: true, pl, ql, ip: 0.0, iq: 0.0, yp: 0.0, yq: 0.0, span }
+    }
+}
+
+impl Branch {
+    /// A line without line shunts (`rxb`: r, x and the total charging b, pu on the system
+    /// base; `spans`: the record and its X).
+    pub fn line(
+        from: i64,
+        to: i64,
+        ckt: String,
+        rxb: (f64, f64, f64),
+        rating: f64,
+        status: bool,
+        spans: (Span, Span),
+    ) -> Self {
+        let (r, x, b) = rxb;
+        Branch {
+            from,
+            to,
+            ckt,
+            name: String::new(),
+            r,
+            x,
+            b,
+            rating,
+            gi: 0.0,
+            bi: 0.0,
+            gj: 0.0,
+            bj: 0.0,
+            status,
+            switch: false,
+            span: spans.0,
+            x_span: spans.1,
+        }
+    }
+}
+
 /// A non-empty section the importer does not convert.
 #[derive(Debug, Clone)]
 pub(crate) struct Skipped {
@@ -560,18 +619,7 @@ pub(crate) fn parse(text: &str, file: FileId, diags: &mut Vec<Diag>) -> Option<R
             i += 1;
         }
     }
-    let mut raw = RawCase {
-        case: CaseId { titles, ..case },
-        buses: Vec::new(),
-        loads: Vec::new(),
-        fixed_shunts: Vec::new(),
-        switched_shunts: Vec::new(),
-        generators: Vec::new(),
-        branches: Vec::new(),
-        transformers: Vec::new(),
-        skipped: Vec::new(),
-        rejected_buses: Vec::new(),
-    };
+    let mut raw = RawCase::new(CaseId { titles, ..case });
     let first = first_section(&lines[i.min(lines.len())..], file, raw.case.version);
     let end = read_sections(&mut raw, &lines, i, first, file, diags);
     if let Some(s) = end {

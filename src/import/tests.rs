@@ -69,13 +69,18 @@ fn codes(diags: &[Diag]) -> Vec<&'static str> {
 
 fn golden(case: &str, with_dyr: bool, opts: ImportOptions) -> Imported {
     let (sources, result) = run_case(case, with_dyr, opts);
+    expect_imported(case, &sources, result)
+}
+
+/// Compares an import of `case` with `case.study` and `case.diagnostics.txt`.
+fn expect_imported(case: &str, sources: &SourceMap, result: Result<Imported, Vec<Diag>>) -> Imported {
     match result {
         Ok(imported) => {
             expect_file(&format!("{case}.study"), &imported.study);
-            expect_file(&format!("{case}.diagnostics.txt"), &render_all(&imported.warnings, &sources));
+            expect_file(&format!("{case}.diagnostics.txt"), &render_all(&imported.warnings, sources));
             imported
         }
-        Err(diags) => panic!("{case} did not import:\n{}", render_all(&diags, &sources)),
+        Err(diags) => panic!("{case} did not import:\n{}", render_all(&diags, sources)),
     }
 }
 
@@ -853,14 +858,8 @@ fn matpower_golden(case: &str) -> Imported {
     let name = format!("{case}.m");
     let mut sources = SourceMap::new();
     let id = sources.add(&name, &name, read(&name));
-    match import_matpower(&sources, id, &MatpowerOptions::default()) {
-        Ok(imported) => {
-            expect_file(&format!("{case}.study"), &imported.study);
-            expect_file(&format!("{case}.diagnostics.txt"), &render_all(&imported.warnings, &sources));
-            imported
-        }
-        Err(diags) => panic!("{case} did not import:\n{}", render_all(&diags, &sources)),
-    }
+    let result = import_matpower(&sources, id, &MatpowerOptions::default());
+    expect_imported(case, &sources, result)
 }
 
 #[test]
