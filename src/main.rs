@@ -2,7 +2,7 @@
 
 use clap::{Parser, Subcommand};
 use freqstudy::diagnostic::{Diag, Severity};
-use freqstudy::import::{ImportOptions, LoadConversion};
+use freqstudy::import::{ImportOptions, Imported, LoadConversion, MatpowerOptions};
 use freqstudy::limits::{Limits, ReadError, read_file};
 use freqstudy::report::{self, plural};
 use freqstudy::results::{self, CaseError};
@@ -100,6 +100,9 @@ enum Command {
     /// Convert another tool's case files into a study module.
     #[command(subcommand)]
     Import(ImportFormat),
+    /// Write a synthetic study module (for scale tests and benchmarks).
+    #[command(subcommand)]
+    Generate(GenerateWhat),
     /// Run every study under DIR and compare each case with its golden trace (and its
     /// `expect`s); `--bless` rewrites the golden files.
     Test {
@@ -184,6 +187,36 @@ enum ImportFormat {
         /// bus voltages (PSS/E CONL).
         #[arg(long, value_enum, default_value_t = LoadsArg::AsWritten)]
         loads: LoadsArg,
+    },
+    /// A MATPOWER case file (`.m`): buses, generators as classical machines, branches.
+    Matpower {
+        /// The case file.
+        case: PathBuf,
+        /// The study module to write.
+        #[arg(short, long)]
+        out: PathBuf,
+        /// The system frequency in Hz (a MATPOWER case does not give it).
+        #[arg(long, default_value_t = 60.0)]
+        frequency: f64,
+    },
+}
+
+/// What `generate` writes.
+#[derive(Subcommand)]
+enum GenerateWhat {
+    /// A meshed grid of N buses: lines, loads, units with exciters and governors on about one
+    /// bus in five, a dispatch whose power flow solves, and a study in which the largest unit
+    /// but the slack trips at 1 s (20 s at 10 ms). The same seed gives the same file.
+    Grid {
+        /// Number of buses (5 to 100 000).
+        #[arg(long)]
+        buses: usize,
+        /// Seed of the random layout.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The study module to write (default: standard output).
+        #[arg(short, long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -282,6 +315,10 @@ fn main() -> ExitCode {
             };
             import_psse(&raw, dyr.as_deref(), &out, ImportOptions { skip_unsupported, loads }, lim)
         }
+        Command::Generate(GenerateWhat::Grid { buses, seed, out }) => generate_grid(buses, seed, out.as_deref()),
+        Command::Import(ImportFormat::Matpower { case, out, frequency }) => {
+            import_matpower(&case, &out, MatpowerOptions { frequency }, lim)
+        }
     }
 }
 
@@ -320,9 +357,27 @@ fn import_psse(raw: &Path, dyr: Option<&Path>, out_path: &Path, opts: ImportOpti
         Ok(id) => id,
         Err(code) => return code,
     };
-    match freqstudy::import::import_psse(&sources, raw_id, dyr_id, &opts) {
+    write_imported(freqstudy::import::import_psse(&sources, raw_id, dyr_id, &opts), &sources, out_path)
+}
+
+fn import_matpower(case: &Path, out_path: &Path, opts: MatpowerOptions, limits: &Limits) -> ExitCode {
+    if !(opts.frequency.is_finite() && opts.frequency > 0.0) {
+        err(&format!("error: --frequency {} is not a positive number of Hz\n", opts.frequency));
+        return ExitCode::from(EXIT_INPUT);
+    }
+    let mut sources = SourceMap::new();
+    let id = match read_case_file(case, &mut sources, limits) {
+        Ok(id) => id,
+        Err(code) => return code,
+    };
+    write_imported(freqstudy::import::import_matpower(&sources, id, &opts), &sources, out_path)
+}
+
+/// Prints an import's diagnostics and writes its module.
+fn write_imported(result: Result<Imported, Vec<Diag>>, sources: &SourceMap, out_path: &Path) -> ExitCode {
+    match result {
         Ok(imported) => {
-            print_diags(&imported.warnings, &sources);
+            print_diags(&imported.warnings, sources);
             if let Err(e) = report::write_atomic(out_path, imported.study.as_bytes()) {
                 err(&format!("error: cannot write {}: {e}\n", out_path.display()));
                 return ExitCode::from(EXIT_IO);
@@ -331,10 +386,34 @@ fn import_psse(raw: &Path, dyr: Option<&Path>, out_path: &Path, opts: ImportOpti
             ExitCode::SUCCESS
         }
         Err(diags) => {
-            print_diags(&diags, &sources);
+            print_diags(&diags, sources);
             ExitCode::from(EXIT_INPUT)
         }
     }
+}
+
+fn generate_grid(buses: usize, seed: u64, to: Option<&Path>) -> ExitCode {
+    let generated = match freqstudy::generate::grid(&freqstudy::generate::GridOptions { buses, seed }) {
+        Ok(g) => g,
+        Err(why) => {
+            err(&format!("error: {why}\n"));
+            return ExitCode::from(EXIT_INPUT);
+        }
+    };
+    match to {
+        None => {
+            out(&generated.text);
+            err(&format!("{}\n", generated.summary));
+        }
+        Some(path) => {
+            if let Err(e) = report::write_atomic(path, generated.text.as_bytes()) {
+                err(&format!("error: cannot write {}: {e}\n", path.display()));
+                return ExitCode::from(EXIT_IO);
+            }
+            out(&format!("{}\nwrote {}\n", generated.summary, path.display()));
+        }
+    }
+    ExitCode::SUCCESS
 }
 
 fn test(dir: &Path, golden: &Path, bless: bool, shard: Option<Shard>) -> ExitCode {
