@@ -115,6 +115,12 @@ impl Trace {
         Trace { vars: vars.to_vec(), ..Trace::default() }
     }
 
+    /// Room for `rows` more rows, so that recording allocates nothing inside the step loop.
+    fn reserve(&mut self, rows: usize) {
+        self.t.reserve(rows);
+        self.values.reserve(rows * self.vars.len());
+    }
+
     fn push(&mut self, t: f64, z: &[f64]) {
         self.t.push(t);
         self.values.extend(self.vars.iter().map(|&i| z[i]));
@@ -420,6 +426,8 @@ impl<'a> Run<'a> {
         self.record();
         let step = self.opts.step;
         let n_steps = ((self.opts.end / step) - 1e-9).ceil().max(0.0) as usize;
+        // One row a step and two at each event (before and after).
+        self.trace.reserve(n_steps + 2 * schedule.len());
         let mut next = 0;
         next = self.events_at(0.0, schedule, next, true)?;
         for k in 1..=n_steps {
