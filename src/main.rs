@@ -44,6 +44,10 @@ enum Command {
         /// (docs/cluster.md).
         #[arg(long, value_name = "I/N")]
         shard: Option<Shard>,
+        /// Also print what the solver did in each case: steps, Newton iterations and residuals
+        /// a step, factorisations, located crossings, wall time.
+        #[arg(long)]
+        stats: bool,
     },
     /// Run the file's sweeps: a metric at every point of a parameter grid, CSV and plots.
     Sweep {
@@ -263,8 +267,8 @@ fn main() -> ExitCode {
     let lim = &limits;
     match cli.command {
         Command::Check { files, summary } => check(&files, summary, lim),
-        Command::Run { cases: a, shard } => {
-            run(&a.file, &Selection { study: a.study, case: a.case, shard }, &a.out, lim)
+        Command::Run { cases: a, shard, stats } => {
+            run(&a.file, &Selection { study: a.study, case: a.case, shard }, &a.out, stats, lim)
         }
         Command::Flow { file, dispatch, out } => flow(&file, dispatch.as_deref(), &out, lim),
         Command::Eig(a) => eig(&a.file, &Selection { study: a.study, case: a.case, shard: None }, &a.out, lim),
@@ -539,7 +543,7 @@ fn check(files: &[PathBuf], summary: bool, limits: &Limits) -> ExitCode {
     if failed { ExitCode::from(EXIT_INPUT) } else { ExitCode::SUCCESS }
 }
 
-fn run(file: &Path, sel: &Selection, dir: &Path, limits: &Limits) -> ExitCode {
+fn run(file: &Path, sel: &Selection, dir: &Path, stats: bool, limits: &Limits) -> ExitCode {
     let Some((ir, sources)) = load(file, limits) else {
         return ExitCode::from(EXIT_INPUT);
     };
@@ -566,6 +570,9 @@ fn run(file: &Path, sel: &Selection, dir: &Path, limits: &Limits) -> ExitCode {
         match study::output::write(dir, &ir, &sources, sel, r) {
             Ok(o) => {
                 out(&report::summary_table(st, r));
+                if stats {
+                    out(&report::solver_table(st, r));
+                }
                 if let Some(s) = sel.shard {
                     out(&format!("shard {s}: {} of the study's cases\n", r.cases.len()));
                 }

@@ -592,6 +592,29 @@ fn an_island_left_without_a_source_is_de_energised_and_the_run_goes_on() {
 }
 
 #[test]
+fn run_stats_prints_the_solver_work_of_every_case_and_changes_no_file() {
+    let (plain, with) = (tempfile::tempdir().expect("tempdir"), tempfile::tempdir().expect("tempdir"));
+    let file = "scenarios/examples/island_4bus.study";
+    let a = freqstudy(&["run", file, "-o", &plain.path().to_string_lossy()]);
+    let b = freqstudy(&["run", file, "-o", &with.path().to_string_lossy(), "--stats"]);
+    assert!(a.status.success() && b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
+    let text = String::from_utf8_lossy(&b.stdout);
+    let header = text.lines().position(|l| l.starts_with("case") && l.contains("iter/step")).expect("the table");
+    let rows: Vec<Vec<&str>> = text.lines().skip(header + 1).take(4).map(|l| l.split_whitespace().collect()).collect();
+    assert_eq!(rows.iter().map(|r| r[0]).collect::<Vec<_>>(), ["A", "B", "C", "D"], "{text}");
+    for r in &rows {
+        // 50 s at 5 ms: at least 10 000 steps, and at least one Newton iteration a step.
+        let steps: usize = r[1].parse().expect("steps");
+        let iterations: f64 = r[2].parse().expect("iterations a step");
+        assert!(steps >= 10_000 && iterations >= 1.0 && iterations < 3.0, "{r:?}");
+    }
+    for f in ["A.csv", "summary.csv", "log.csv"] {
+        let read = |d: &tempfile::TempDir| std::fs::read(d.path().join("diesel_trip").join(f)).expect("written");
+        assert_eq!(read(&plain), read(&with), "{f}");
+    }
+}
+
+#[test]
 fn inputs_past_the_resource_limits_are_refused_unless_allowed() {
     let sweep = "tests/bad/sweep_too_many_points.study";
     let r = freqstudy(&["check", sweep]);

@@ -227,6 +227,41 @@ pub fn summary_table(study: &Study, run: &StudyRun) -> String {
     s
 }
 
+/// What the solver did in each case (`run --stats`): steps, and per step the Newton
+/// iterations (one triangular solve each) and residual evaluations; factorisations, located
+/// crossings and the trial steps that located them, halvings; the wall time (docs/solver.md,
+/// "Per-step work").
+pub fn solver_table(study: &Study, run: &StudyRun) -> String {
+    use std::fmt::Write;
+    let mut s = format!(
+        "{:<22} {:>7} {:>9} {:>10} {:>8} {:>9} {:>7} {:>8} {:>9} {:>8}\n",
+        "case", "steps", "iter/step", "resid/step", "factors", "crossings", "trials", "halvings", "ms", "µs/step"
+    );
+    for cr in &run.cases {
+        let name = &study.cases[cr.case].name;
+        let Ok(o) = &cr.result else {
+            let _ = writeln!(s, "{name:<22} failed");
+            continue;
+        };
+        let st = &o.stats;
+        let per_step = |n: usize| n as f64 / st.steps.max(1) as f64;
+        let _ = writeln!(
+            s,
+            "{name:<22} {:>7} {:>9.2} {:>10.2} {:>8} {:>9} {:>7} {:>8} {:>9.1} {:>8.1}",
+            st.steps,
+            per_step(st.iterations),
+            per_step(st.residuals),
+            st.factorisations,
+            st.crossings,
+            st.location_trials,
+            st.halvings,
+            cr.seconds * 1e3,
+            cr.seconds * 1e6 / st.steps.max(1) as f64,
+        );
+    }
+    s
+}
+
 /// RoCoF and the BAL-003 quantities of the frequency channels (empty without any); `n/a` for a
 /// quantity the run does not give (summary.csv: NaN; docs/metrics.md says why).
 fn frequency_table(study: &Study, rows: &[metrics::SummaryRow]) -> String {

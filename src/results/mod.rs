@@ -30,6 +30,9 @@ pub struct CaseRun {
     pub operations: Vec<Operation>,
     /// The first event and the MW it takes away (`None` when the case did not compile).
     pub disturbance: Option<Disturbance>,
+    /// Wall time to compile and integrate the case, s: for `run --stats`, never written to a
+    /// file (it depends on the machine).
+    pub seconds: f64,
 }
 
 /// One element disconnected by a protection: a relay stage shedding part of a load, a motor

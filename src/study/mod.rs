@@ -117,6 +117,7 @@ fn unknown_selection(message: String, name: &str, names: &[&str], what: &str) ->
 /// Compiles and integrates case `c` of a study, with what it used and what its protections
 /// did.
 pub fn simulate_case(study: &ir::Study, c: usize) -> CaseRun {
+    let start = std::time::Instant::now();
     let compiled = match compile(study, &study.cases[c]) {
         Ok(k) => k,
         Err(d) => {
@@ -126,6 +127,7 @@ pub fn simulate_case(study: &ir::Study, c: usize) -> CaseRun {
                 notes: Vec::new(),
                 operations: Vec::new(),
                 disturbance: None,
+                seconds: start.elapsed().as_secs_f64(),
             };
         }
     };
@@ -138,7 +140,7 @@ pub fn simulate_case(study: &ir::Study, c: usize) -> CaseRun {
         Err(CaseError::Compile(_)) => &Vec::new(),
     };
     let operations = crate::results::operations(log, &protected);
-    CaseRun { case: c, result, notes, operations, disturbance }
+    CaseRun { case: c, result, notes, operations, disturbance, seconds: start.elapsed().as_secs_f64() }
 }
 
 /// Compiles and integrates one case.
