@@ -139,10 +139,8 @@ fn a_load_bus_islanded_without_a_source_is_de_energised_and_the_rest_settles_on_
 /// the rest loses the 20 MW load less the 15 MW it no longer gets.
 #[test]
 fn a_converter_left_alone_in_an_island_stops_and_the_island_is_de_energised() {
-    let mut text = std::fs::read_to_string("tests/network/dead_island.study").expect("test data");
-    let wind = "generator W3 at B3 {\n    rating 20 MVA\n    machine constant_power { Vbrk 0.7  Imax 1.1 }\n}\n";
-    text = text.replacen("dispatch base {", &format!("{wind}\ndispatch base {{\n    W3 {{ p 15 MW  q 0 Mvar }}"), 1);
-    text = text.replacen("record speed(G*) pm(G*) pe(G*)", "record speed(G*) pm(G*) pe(G*) pe(W3)", 1);
+    let text =
+        with_converter_at_b3().replacen("record speed(G*) pm(G*) pe(G*)", "record speed(G*) pm(G*) pe(G*) pe(W3)", 1);
     let ir = ir_of(&text);
     let st = &ir.studies[0];
     let out = study::run_case(st, &st.cases[0]).unwrap_or_else(|e| panic!("runs through the islanding: {e:?}"));
@@ -164,6 +162,29 @@ fn a_converter_left_alone_in_an_island_stops_and_the_island_is_de_energised() {
     let dpe = 2.0 * (last("pe(G1)") - first("pe(G1)")) + (last("pe(G2)") - first("pe(G2)"));
     assert!((dpe + 0.05).abs() < 5e-4, "ΔPe = {dpe} pu on 100 MVA");
     assert!(last("speed(G1)") > 0.0);
+}
+
+/// `tests/network/dead_island.study` with a 20 MVA converter at B3 dispatched at 15 MW.
+fn with_converter_at_b3() -> String {
+    let text = std::fs::read_to_string("tests/network/dead_island.study").expect("test data");
+    let wind = "generator W3 at B3 {\n    rating 20 MVA\n    machine constant_power { Vbrk 0.7  Imax 1.1 }\n}\n";
+    text.replacen("dispatch base {", &format!("{wind}\ndispatch base {{\n    W3 {{ p 15 MW  q 0 Mvar }}"), 1)
+}
+
+/// Both synchronous units tripped with the converter still in service: nothing holds the grid
+/// up, and the hazard says why the converter does not count.
+#[test]
+fn a_converter_alone_is_no_source_for_the_grid() {
+    let text = with_converter_at_b3().replacen(
+        "at 1 s trip line L23",
+        "at 1 s trip generator G1\n    at 1 s trip generator G2",
+        1,
+    );
+    let ir = ir_of(&text);
+    let st = &ir.studies[0];
+    let c = compile::compile(st, &st.cases[0]).expect("compiles");
+    let what: Vec<&str> = c.hazards.iter().map(|h| h.what.as_str()).collect();
+    assert_eq!(what, ["no synchronous machine is left in service (W3 cannot hold the grid up alone)"]);
 }
 
 /// The fault study with its text edited: `(from, to)` replacements in order.

@@ -47,8 +47,9 @@ pub(super) fn schedule(
         let (mut cut, mut stranded) = (Vec::new(), Vec::new());
         if now_dead.len() == grid.network.buses.len() {
             if replay.dead.len() < now_dead.len() {
-                found.hazards.push(no_source_left(e));
-                label.push_str(" (no generator is left in service)");
+                let hazard = no_source_left(e, gens, &replay.in_service);
+                label = format!("{label} ({})", hazard.what);
+                found.hazards.push(hazard);
             }
         } else {
             cut = now_dead.iter().copied().filter(|b| !replay.dead.contains(b)).collect();
@@ -284,14 +285,18 @@ fn stranded_converters(cut: &[usize], gens: &[ir::Generator], in_service: &[bool
     gens.iter().enumerate().filter(|(g, u)| on(*g) && u.bus.is_some_and(|b| cut.contains(&b))).map(|(g, _)| g).collect()
 }
 
-/// The hazard of an event after which no generator is in service: nothing is left to solve.
-fn no_source_left(e: &ir::Event) -> Hazard {
-    Hazard {
-        t: e.t,
-        span: e.span,
-        what: "no generator is left in service".into(),
-        help: "a network needs a source: trip fewer generators".into(),
-    }
+/// The hazard of an event after which no synchronous machine is in service: nothing is left to
+/// solve (converters alone cannot hold the grid up, [`ir::Generator::forms_grid`]).
+fn no_source_left(e: &ir::Event, gens: &[ir::Generator], in_service: &[bool]) -> Hazard {
+    let on = |g: usize| in_service.get(g).copied().unwrap_or(false);
+    let converters: Vec<&str> = gens.iter().enumerate().filter(|(g, _)| on(*g)).map(|(_, u)| u.name.as_str()).collect();
+    let what = match converters.as_slice() {
+        [] => "no generator is left in service".to_string(),
+        names => {
+            format!("no synchronous machine is left in service ({} cannot hold the grid up alone)", names.join(", "))
+        }
+    };
+    Hazard { t: e.t, span: e.span, what, help: "a network needs a synchronous source: trip fewer generators".into() }
 }
 
 /// Switches off the buses newly left without a source, as PowerFactory does with an island
