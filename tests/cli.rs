@@ -606,7 +606,7 @@ fn run_stats_prints_the_solver_work_of_every_case_and_changes_no_file() {
         // 50 s at 5 ms: at least 10 000 steps, and at least one Newton iteration a step.
         let steps: usize = r[1].parse().expect("steps");
         let iterations: f64 = r[2].parse().expect("iterations a step");
-        assert!(steps >= 10_000 && iterations >= 1.0 && iterations < 3.0, "{r:?}");
+        assert!(steps >= 10_000 && (1.0..3.0).contains(&iterations), "{r:?}");
     }
     for f in ["A.csv", "summary.csv", "log.csv"] {
         let read = |d: &tempfile::TempDir| std::fs::read(d.path().join("diesel_trip").join(f)).expect("written");
