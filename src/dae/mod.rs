@@ -394,7 +394,7 @@ mod tests {
     use crate::source::{FileId, Span};
 
     /// A rotor (TM 2 s, KD 1, load 0.8) on a constant mechanical power of 0.7.
-    fn rotor_on_constant_power() -> Dae {
+    fn rotor_on_fixed_power() -> Dae {
         let span = Span::new(FileId(0), 0, 0);
         let mut b = DaeBuilder::new();
         let pm = b.add("G", span, Device::FixedPower(FixedPower { p0: 0.7, field: false, gate_flow: None }));
@@ -406,7 +406,7 @@ mod tests {
 
     #[test]
     fn wires_and_orders_states_before_algebraics() {
-        let mut dae = rotor_on_constant_power();
+        let mut dae = rotor_on_fixed_power();
         assert_eq!(dae.names, ["G.rotor.dw", "G.constant power.Pm"]);
         let z = [0.0, 0.7];
         let mut out = [0.0; 2];
@@ -423,7 +423,7 @@ mod tests {
 
     #[test]
     fn names_rows_and_structure() {
-        let dae = rotor_on_constant_power();
+        let dae = rotor_on_fixed_power();
         assert_eq!((dae.local_name(0), dae.local_name(1)), ("dw", "Pm"));
         assert_eq!(dae.row_sources(0), [1]);
         assert_eq!(dae.row_sources(1), [0]);

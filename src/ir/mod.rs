@@ -132,11 +132,13 @@ pub struct Generator {
 
 impl Generator {
     /// True when its machine can hold an island's voltage and frequency up: a synchronous
-    /// machine. A converter (`machine constant_power`) follows the voltage and frequency it
-    /// finds (grid-following), so an island it is left alone in goes dead (models.md,
+    /// machine. A converter (a machine model declared `grid_following`) follows the voltage
+    /// and frequency it finds, so an island it is left alone in goes dead (models.md,
     /// "Constant-power source").
     pub fn forms_grid(&self) -> bool {
-        self.machine.as_ref().is_some_and(|m| m.params.model != crate::models::constant_power::SPEC.name)
+        use crate::models::{registry, spec::Kind};
+        let following = |model| registry::find(Kind::Machine, model).is_some_and(|s| s.grid_following);
+        self.machine.as_ref().is_some_and(|m| !following(m.params.model))
     }
 }
 

@@ -58,6 +58,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["xf", "Pord", "dw", "Pe", "vt", "Pcmd"],
     channels: &[],
     source_reactance: None,
+    grid_following: true,
     reference: None,
     doc: "docs/models.md, Constant-power source",
     build: Build::Machine(build),

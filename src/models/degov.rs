@@ -63,6 +63,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["xa", "xb", "xi", "xl", "y2", "Pm"],
     channels: &[],
     source_reactance: None,
+    grid_following: false,
     reference: Some("nref"),
     doc: "docs/models.md, DEGOV",
     build: Build::Governor(build),

@@ -59,6 +59,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["xa", "xb", "xi", "xl", "y2", "fb", "Pm"],
     channels: &[],
     source_reactance: None,
+    grid_following: false,
     reference: Some("Pref"),
     doc: "docs/models.md, DEGOV1",
     build: Build::Governor(build),

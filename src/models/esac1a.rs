@@ -109,6 +109,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["Vm", "xLL", "VA", "VE", "xF", "VFE", "Efd"],
     channels: &[],
     source_reactance: None,
+    grid_following: false,
     reference: Some("Vref"),
     doc: "docs/models.md, ESAC1A",
     build: Build::Exciter(build),

@@ -43,6 +43,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["Vm", "xLL", "VR", "Efd", "xF", "VP"],
     channels: &[],
     source_reactance: None,
+    grid_following: false,
     reference: Some("Vref"),
     doc: "docs/models.md, EXDC2",
     build: Build::Exciter(build),

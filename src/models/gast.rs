@@ -47,6 +47,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["x1", "x2", "x3", "Pm"],
     channels: &[],
     source_reactance: None,
+    grid_following: false,
     reference: Some("Pref"),
     doc: "docs/models.md, GAST",
     build: Build::Governor(build),

@@ -36,6 +36,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["delta", "dw", "Pe", "vt", "angle"],
     channels: &[],
     source_reactance: None,
+    grid_following: false,
     reference: None,
     doc: "docs/models.md, GENCLS",
     build: Build::Machine(build),

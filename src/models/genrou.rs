@@ -43,6 +43,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["delta", "dw", "Eq'", "Ed'", "psikd", "psikq", "Pe", "Qe", "vt", "angle", "XadIfd"],
     channels: &[],
     source_reactance: Some("Xd''"),
+    grid_following: false,
     reference: None,
     doc: "docs/models.md, GENROU",
     build: Build::Machine(build),

@@ -37,6 +37,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["delta", "dw", "Eq'", "psikd", "Ed''", "Pe", "Qe", "vt", "angle", "XadIfd"],
     channels: &[],
     source_reactance: Some("Xd''"),
+    grid_following: false,
     reference: None,
     doc: "docs/models.md, GENSAL",
     build: Build::Machine(build),

@@ -55,6 +55,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["xi", "dG", "z", "xw", "Pm", "g"],
     channels: &[("gate", "g")],
     source_reactance: None,
+    grid_following: false,
     reference: Some("nref"),
     doc: "docs/models.md, hydro_linear",
     build: Build::Governor(build),

@@ -52,6 +52,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["e", "c", "g", "q", "Pm"],
     channels: &[("gate", "g"), ("flow", "q")],
     source_reactance: None,
+    grid_following: false,
     reference: Some("nref"),
     doc: "docs/models.md, HYGOV",
     build: Build::Governor(build),

@@ -67,6 +67,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["x1", "GV", "x4", "x5", "x6", "x7", "Pm"],
     channels: &[],
     source_reactance: None,
+    grid_following: false,
     reference: Some("Pref"),
     doc: "docs/models.md, IEEEG1",
     build: Build::Governor(build),

@@ -48,6 +48,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["x1", "x2", "xw", "Pm", "g"],
     channels: &[("gate", "g")],
     source_reactance: None,
+    grid_following: false,
     reference: Some("P0"),
     doc: "docs/models.md, IEEEG2",
     build: Build::Governor(build),

@@ -98,6 +98,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["Vm", "VR", "Efd", "xf"],
     channels: &[],
     source_reactance: None,
+    grid_following: false,
     reference: Some("Vref"),
     doc: "docs/models.md, IEEET1",
     build: Build::Exciter(build),

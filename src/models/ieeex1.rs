@@ -35,6 +35,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["Vm", "xLL", "VR", "Efd", "xF"],
     channels: &[],
     source_reactance: None,
+    grid_following: false,
     reference: Some("Vref"),
     doc: "docs/models.md, IEEEX1",
     build: Build::Exciter(build),

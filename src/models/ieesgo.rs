@@ -60,6 +60,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["x1", "x2", "x3", "x4", "x5", "Pm", "g"],
     channels: &[],
     source_reactance: None,
+    grid_following: false,
     reference: Some("P0"),
     doc: "docs/models.md, IEESGO",
     build: Build::Governor(build),

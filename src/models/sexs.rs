@@ -46,6 +46,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["x", "Efd"],
     channels: &[],
     source_reactance: None,
+    grid_following: false,
     reference: Some("Vref"),
     doc: "docs/models.md, SEXS",
     build: Build::Exciter(build),

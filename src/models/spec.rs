@@ -301,6 +301,9 @@ pub struct ModelSpec {
     /// A machine whose stator injects through this reactance parameter, which PSS/E's
     /// ZSORCE must equal.
     pub source_reactance: Option<&'static str>,
+    /// A converter in the machine slot that follows the voltage and frequency it finds: it
+    /// cannot hold an island up alone (docs/models.md, "Constant-power source").
+    pub grid_following: bool,
     /// Name of the parameter index after the model's parameters that events may set (the
     /// reference, `nref`/`Pref`/`Vref`), if any.
     pub reference: Option<&'static str>,
@@ -454,6 +457,7 @@ pub const fn check(spec: &ModelSpec) {
         Kind::Exciter => assert!(has_var(spec.variables, "Efd"), "an exciter owns Efd"),
         Kind::Machine => assert!(has_var(spec.variables, "dw"), "a machine owns dw"),
     }
+    assert!(!spec.grid_following || matches!(spec.kind, Kind::Machine), "only a machine follows the grid");
 }
 
 /// Declares a model's parameter struct and its table in one list (see the module docs):

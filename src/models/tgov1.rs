@@ -43,6 +43,7 @@ pub const SPEC: ModelSpec = ModelSpec {
     variables: &["x1", "x2", "Pm"],
     channels: &[],
     source_reactance: None,
+    grid_following: false,
     reference: Some("Pref"),
     doc: "docs/models.md, TGOV1",
     build: Build::Governor(build),

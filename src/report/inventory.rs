@@ -4,7 +4,7 @@ use super::plural;
 use crate::ir::inventory::{ByModel, Inventory};
 use std::fmt::Write;
 
-/// `genrou 3, constant_power 1` (and `none N` when some generator has no such block).
+/// `genrou 3, gensal 1` (and `none N` when some generator has no such block).
 fn by_model(b: &ByModel) -> String {
     let mut parts: Vec<String> = b.models.iter().map(|(m, n)| format!("{m} {n}")).collect();
     if b.none > 0 {
