@@ -143,10 +143,10 @@ pub fn write_tables(
         write_atomic(&path, text.as_bytes())?;
         w.files.push(path);
     }
-    for p in drawn.map_or(&[][..], |_| &study.plots) {
-        let svg = plot::render(study, p, drawn.unwrap_or_default());
+    let Some(drawn) = drawn else { return Ok(()) };
+    for p in &study.plots {
         let path = base.join(format!("{}.svg", p.name));
-        write_atomic(&path, svg.as_bytes())?;
+        write_atomic(&path, plot::render(study, p, drawn).as_bytes())?;
         w.files.push(path);
     }
     Ok(())

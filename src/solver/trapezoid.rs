@@ -501,8 +501,7 @@ impl<'a> Run<'a> {
         self.z.copy_from_slice(&self.zn);
         self.newton(0.0)?;
         self.zn.copy_from_slice(&self.z);
-        self.dae.residual(&self.zn, &mut self.fz);
-        self.stats.residuals += 1;
+        // The converged re-solve left `[f; g](zn)` in `fz`.
         self.fn_.copy_from_slice(&self.fz[..self.nx]);
         self.dae.guards(&self.zn, &mut self.gn);
         self.history = 0;
