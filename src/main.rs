@@ -382,12 +382,7 @@ fn write_imported(result: Result<Imported, Vec<Diag>>, sources: &SourceMap, out_
     match result {
         Ok(imported) => {
             print_diags(&imported.warnings, sources);
-            if let Err(e) = report::write_atomic(out_path, imported.study.as_bytes()) {
-                err(&format!("error: cannot write {}: {e}\n", out_path.display()));
-                return ExitCode::from(EXIT_IO);
-            }
-            out(&format!("{}\nwrote {}\n", imported.summary, out_path.display()));
-            ExitCode::SUCCESS
+            write_module(out_path, &imported.study, &imported.summary)
         }
         Err(diags) => {
             print_diags(&diags, sources);
@@ -408,15 +403,19 @@ fn generate_grid(buses: usize, seed: u64, to: Option<&Path>) -> ExitCode {
         None => {
             out(&generated.text);
             err(&format!("{}\n", generated.summary));
+            ExitCode::SUCCESS
         }
-        Some(path) => {
-            if let Err(e) = report::write_atomic(path, generated.text.as_bytes()) {
-                err(&format!("error: cannot write {}: {e}\n", path.display()));
-                return ExitCode::from(EXIT_IO);
-            }
-            out(&format!("{}\nwrote {}\n", generated.summary, path.display()));
-        }
+        Some(path) => write_module(path, &generated.text, &generated.summary),
     }
+}
+
+/// Writes a module atomically and says what it holds and where it went.
+fn write_module(path: &Path, text: &str, summary: &str) -> ExitCode {
+    if let Err(e) = report::write_atomic(path, text.as_bytes()) {
+        err(&format!("error: cannot write {}: {e}\n", path.display()));
+        return ExitCode::from(EXIT_IO);
+    }
+    out(&format!("{summary}\nwrote {}\n", path.display()));
     ExitCode::SUCCESS
 }
 

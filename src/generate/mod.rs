@@ -27,9 +27,9 @@ mod units;
 pub use layout::{BUSES_PER_UNIT, CHORD_EVERY, EXTRA_EDGE, LINE_KM, LOAD_MW, MIN_UNITS, TILE, VOLTAGE};
 
 use crate::import::dyr::{self, Dynamics};
+use crate::import::plural;
 use crate::import::raw::{Branch, Bus, CaseId, Generator, Load, RawCase};
-use crate::import::write::{self, Inputs, OtherOrigin};
-use crate::import::{ImportOptions, plural};
+use crate::import::write::{self, OtherOrigin};
 use crate::network::Topology;
 use crate::network::powerflow::{self, FlowOptions};
 use crate::source::{FileId, SourceMap, Span};
@@ -222,21 +222,15 @@ fn module(plan: &Plan, opts: &GridOptions, dispatch: &[f64], scale: f64) -> Resu
     (case.buses, case.branches, case.loads) = (buses, branches, loads);
     case.generators = generators;
     let header = header(plan, opts, scale);
-    let import_opts = ImportOptions::default();
-    let inputs = Inputs {
-        raw: &case,
-        dynamics: &dynamics,
-        opts: &import_opts,
-        origin: write::Origin::Other(OtherOrigin {
-            header,
-            source: "the generated grid",
-            title: format!("Synthetic grid, {} buses, seed {}", opts.buses, opts.seed),
-            dispatch: ("base", "The dispatch"),
-            generator_notes: notes,
-        }),
+    let origin = OtherOrigin {
+        header,
+        source: "the generated grid",
+        title: format!("Synthetic grid, {} buses, seed {}", opts.buses, opts.seed),
+        dispatch: ("base", "The dispatch"),
+        generator_notes: notes,
     };
     let mut diags = Vec::new();
-    let (text, _) = write::write(&inputs, &mut diags);
+    let (text, _) = write::write_other(&case, &dynamics, origin, &mut diags);
     if let Some(d) = diags.first() {
         return Err(format!("the generated grid is not valid: {}", d.message));
     }

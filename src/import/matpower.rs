@@ -32,8 +32,8 @@
 use super::dyr::{Block, Dynamics};
 use super::lex::parse_f64;
 use super::raw::{Branch, Bus, CaseId, FixedShunt, Generator, Load, RawCase, Transformer, Winding};
-use super::write::{self, Inputs, OtherOrigin};
-use super::{ImportOptions, Imported, file_name, plural};
+use super::write::{self, OtherOrigin};
+use super::{Imported, file_name, plural};
 use crate::diagnostic::{Diag, has_errors};
 use crate::models::registry;
 use crate::models::spec::Kind;
@@ -840,20 +840,14 @@ pub fn import_matpower(sources: &SourceMap, file: FileId, opts: &MatpowerOptions
         header.push(format!("Not converted: {}", parsed.skipped.join(", ")));
     }
     let title = parsed.function.clone().unwrap_or_else(|| name.to_string());
-    let import_opts = ImportOptions::default();
-    let inputs = Inputs {
-        raw: &case,
-        dynamics: &dynamics,
-        opts: &import_opts,
-        origin: write::Origin::Other(OtherOrigin {
-            header,
-            source: "the MATPOWER case",
-            title,
-            dispatch: ("matpower", "The case's power flow (PG, VG)"),
-            generator_notes: notes,
-        }),
+    let origin = OtherOrigin {
+        header,
+        source: "the MATPOWER case",
+        title,
+        dispatch: ("matpower", "The case's power flow (PG, VG)"),
+        generator_notes: notes,
     };
-    let (study, summary) = write::write(&inputs, &mut diags);
+    let (study, summary) = write::write_other(&case, &dynamics, origin, &mut diags);
     if has_errors(&diags) {
         return Err(diags);
     }

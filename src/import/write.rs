@@ -261,6 +261,18 @@ struct Writer<'a> {
     gen_names: Vec<Option<String>>,
 }
 
+/// Writes a case from a source other than PSS/E (a MATPOWER case, a generated grid), with the
+/// default import options. Returns the study text and the summary.
+pub(crate) fn write_other(
+    raw: &RawCase,
+    dynamics: &Dynamics,
+    origin: OtherOrigin<'_>,
+    diags: &mut Vec<Diag>,
+) -> (String, String) {
+    let opts = ImportOptions::default();
+    write(&Inputs { raw, dynamics, opts: &opts, origin: Origin::Other(origin) }, diags)
+}
+
 /// Converts and writes. Returns the study text and the summary.
 pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String) {
     let mut writer = Writer::new(inp);
