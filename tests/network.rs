@@ -171,6 +171,17 @@ fn with_converter_at_b3() -> String {
     text.replacen("dispatch base {", &format!("{wind}\ndispatch base {{\n    W3 {{ p 15 MW  q 0 Mvar }}"), 1)
 }
 
+/// The MW the islanding takes away (docs/metrics.md, "The MW lost"): the 20 MW load that goes
+/// dead, less the 15 MW of the converter that stops with it — a loss of load, negative.
+#[test]
+fn the_mw_lost_with_a_converter_island_are_its_load_less_its_generation() {
+    let ir = ir_of(&with_converter_at_b3());
+    let st = &ir.studies[0];
+    let c = compile::compile(st, &st.cases[0]).expect("compiles");
+    let lost = c.disturbance.p_lost_mw.expect("MW lost");
+    assert!((lost + 5.0).abs() < 1e-9, "{lost} MW lost");
+}
+
 /// Both synchronous units tripped with the converter still in service: nothing holds the grid
 /// up, and the hazard says why the converter does not count.
 #[test]
