@@ -711,3 +711,45 @@ fn a_known_difference_is_reported_and_does_not_fail_the_run() {
     let csv = std::fs::read_to_string(out.join("s").join("expects.csv")).expect("expects.csv");
     assert!(csv.contains("known difference") && csv.contains("known: a dip is what a load step gives"), "{csv}");
 }
+
+/// The count in `wrote N files to DIR` lines of `stdout`, summed.
+fn printed_file_count(stdout: &str) -> usize {
+    stdout.lines().filter_map(|l| l.strip_prefix("wrote ")?.split_whitespace().next()?.parse::<usize>().ok()).sum()
+}
+
+#[test]
+fn the_printed_file_count_is_what_lands_in_the_output_directory() {
+    for args in [
+        &["run", "scenarios/hygov/fig13.study"][..],
+        &["run", "scenarios/examples/island_4bus.study"],
+        &["sweep", "scenarios/linear/fig9.study"],
+        &["tune", "scenarios/hygov/tune_table6.study", "--tune", "table6_itae"],
+    ] {
+        let out = tempfile::tempdir().expect("tempdir");
+        let dir = out.path().to_string_lossy().into_owned();
+        let mut all = args.to_vec();
+        all.extend(["-o", &dir]);
+        let r = freqstudy(&all);
+        assert!(r.status.success(), "{args:?}:\n{}", String::from_utf8_lossy(&r.stderr));
+        let stdout = String::from_utf8_lossy(&r.stdout);
+        let files = files_under(out.path());
+        assert!(!files.is_empty(), "{args:?} wrote nothing");
+        assert_eq!(printed_file_count(&stdout), files.len(), "{args:?} printed\n{stdout}\nand wrote {files:?}");
+    }
+}
+
+#[test]
+fn eig_prints_a_zero_eigenvalue_as_zero_with_no_damping_ratio_or_time_constant() {
+    let r = freqstudy(&["eig", "tests/network/ufls.study"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    let zero: Vec<&str> = stdout.lines().filter(|l| l.contains("0 (at the origin)")).collect();
+    assert!(!zero.is_empty(), "no zero mode printed:\n{stdout}");
+    for line in zero {
+        let cells: Vec<&str> = line.split_whitespace().collect();
+        // mode, `0 (at the origin)` (four words), then f, ζ, τ.
+        assert_eq!(&cells[5..8], ["—", "—", "∞"], "{line}");
+    }
+    assert!(!stdout.contains("-1.000"), "a damping ratio of −1 printed:\n{stdout}");
+    assert!(!stdout.contains("e14") && !stdout.contains("e8"), "a huge time constant printed:\n{stdout}");
+}

@@ -99,11 +99,11 @@ pub struct Mode {
     pub im: f64,
     /// Frequency `|ω|/2π`, Hz.
     pub frequency_hz: f64,
-    /// Damping ratio `ζ = −σ/|λ|` (1 for a stable real mode, −1 for an unstable one, 0 at the
-    /// origin).
+    /// Damping ratio `ζ = −σ/|λ|` (1 for a stable real mode, −1 for an unstable one); NaN for
+    /// an eigenvalue at the origin ([`ORIGIN`]), where it has no meaning.
     pub damping: f64,
-    /// Time constant `−1/σ` of the mode (of its envelope when oscillatory), s; infinite when
-    /// `σ = 0`, negative when unstable.
+    /// Time constant `−1/σ` of the mode (of its envelope when oscillatory), s; negative when
+    /// unstable, infinite at the origin.
     pub time_constant: f64,
     /// Participation factor of each state (`|u_ki·w_ik|`, normalised to sum 1), in state order.
     pub participation: Vec<f64>,
@@ -112,15 +112,22 @@ pub struct Mode {
 impl Mode {
     fn new(re: f64, im: f64, participation: Vec<f64>) -> Self {
         let mag = re.hypot(im);
-        let damping = if mag == 0.0 { 0.0 } else { -re / mag };
+        // Round-off puts the angle reference's zero at ±10⁻⁸, which would read as ζ = ∓1 and
+        // τ = ∓10⁸ s: at the origin neither means anything.
+        let at_origin = mag <= ORIGIN;
         Mode {
             re,
             im,
             frequency_hz: im.abs() / std::f64::consts::TAU,
-            damping,
-            time_constant: if re == 0.0 { f64::INFINITY } else { -1.0 / re },
+            damping: if at_origin { f64::NAN } else { -re / mag },
+            time_constant: if at_origin { f64::INFINITY } else { -1.0 / re },
             participation,
         }
+    }
+
+    /// True for an eigenvalue at the origin ([`ORIGIN`]): no mode of the dynamics.
+    pub fn at_origin(&self) -> bool {
+        self.re.hypot(self.im) <= ORIGIN
     }
 }
 
@@ -243,5 +250,20 @@ mod tests {
         assert_eq!((m[0].re, m[1].re), (-1.0, -5.0));
         assert!((m[0].participation[0] - 1.0).abs() < 1e-12 && m[0].participation[1].abs() < 1e-12);
         assert_eq!(m[0].damping, 1.0);
+    }
+
+    #[test]
+    fn a_zero_mode_has_no_damping_ratio_and_an_infinite_time_constant() {
+        // Two rotors coupled by a spring: the common angle is a zero eigenvalue, which the
+        // eigen solver returns as round-off of either sign.
+        let (k, d) = (4.5, 0.6);
+        let a = matrix(&[&[0.0, 0.0, 1.0, 0.0], &[0.0, 0.0, 0.0, 1.0], &[-k, k, -d, 0.0], &[k, -k, 0.0, -d]]);
+        let m = modes(&a).expect("eigen");
+        let zero: Vec<&Mode> = m.iter().filter(|m| m.at_origin()).collect();
+        assert_eq!(zero.len(), 1, "{m:?}");
+        assert!(zero[0].damping.is_nan() && zero[0].time_constant == f64::INFINITY, "{:?}", zero[0]);
+        assert!(m.iter().filter(|m| !m.at_origin()).all(|m| m.damping > 0.0 && m.time_constant > 0.0));
+        let tiny = Mode::new(-2.5e-14, 0.0, vec![1.0]);
+        assert!(tiny.damping.is_nan() && tiny.time_constant.is_infinite());
     }
 }

@@ -139,12 +139,12 @@ pub fn events_csv(ops: &[crate::results::Operation]) -> String {
     out
 }
 
-/// Column names of `summary.csv` (docs/metrics.md defines each): the shape of the response,
-/// then the frequency metrics (empty for a channel that is not a frequency), then the case's
+/// Column names of `summary.csv` (docs/metrics.md defines each): the channel's unit (of every
+/// value but the times, s, and the MW columns), the shape of the response, then the frequency metrics (empty for a channel that is not a frequency), then the case's
 /// numbers ([`CaseMetric::ALL`]).
 pub fn summary_header() -> String {
     let mut h = format!(
-        "case,channel,initial,nadir,t_nadir,zenith,t_zenith,final,overshoot,settling_time,\
+        "case,channel,unit,initial,nadir,t_nadir,zenith,t_zenith,final,overshoot,settling_time,\
          rocof_{}ms,value_a,point_c,t_point_c,value_b,frequency_response",
         ROCOF_WINDOW_S * 1e3
     );
@@ -164,6 +164,7 @@ pub fn summary_csv(study: &Study, rows: &[SummaryRow]) -> String {
         let mut cells = vec![
             field(&study.cases[r.case].name),
             field(&study.channels[r.channel].name),
+            study.channels[r.channel].kind.unit().to_string(),
             value(s.initial),
             value(s.nadir),
             time(s.t_nadir),

@@ -48,41 +48,50 @@ pub fn eig_csv(study: &Study, eigs: &[Eig]) -> String {
     out
 }
 
-/// The modes of each case as a readable table; conjugate pairs on one line.
+/// The modes of each case as a readable table; conjugate pairs on one line, an eigenvalue at
+/// the origin as `0` with no damping ratio and an infinite time constant.
 pub fn eig_table(study: &Study, eigs: &[Eig]) -> String {
+    use super::text::{Align::Left, Align::Right, Table};
     let mut s = String::new();
     for e in eigs {
         let case = &study.cases[e.case];
         let _ =
             writeln!(s, "study {}, case {} — {} states; {}", study.name, case.name, e.matrix.n(), e.notes.join("; "));
-        let _ = writeln!(
-            s,
-            "  {:<6} {:<26} {:>8} {:>8} {:>9}  participation",
-            "mode", "eigenvalue (1/s)", "f (Hz)", "ζ", "τ (s)"
-        );
+        let mut t = Table::new(&[
+            ("mode", Left),
+            ("eigenvalue (1/s)", Left),
+            ("f (Hz)", Right),
+            ("ζ", Right),
+            ("τ (s)", Right),
+            ("participation", Left),
+        ])
+        .indented("  ");
         let mut k = 0;
+        let mut origin = 0;
         while k < e.modes.len() {
             let m = &e.modes[k];
-            let paired = m.im > 0.0 && e.modes.get(k + 1).is_some_and(|n| n.im < 0.0);
-            let (label, ev) = if paired {
-                (format!("{},{}", k + 1, k + 2), format!("{:.4} ± j{:.4}", m.re, m.im))
-            } else {
-                ((k + 1).to_string(), format!("{:.4}", m.re))
-            };
-            let f = if m.im == 0.0 { "—".into() } else { format!("{:.4}", m.frequency_hz) };
+            let paired = m.im > 0.0 && e.modes.get(k + 1).is_some_and(|n| n.im < 0.0) && !m.at_origin();
+            let label = if paired { format!("{},{}", k + 1, k + 2) } else { (k + 1).to_string() };
             let parts: Vec<String> =
                 participants(m, &e.matrix.states).iter().map(|(st, p)| format!("{st} {p:.2}")).collect();
+            let (ev, f, zeta, tau) = if m.at_origin() {
+                origin += 1;
+                ("0 (at the origin)".into(), "—".into(), "—".into(), "∞".into())
+            } else {
+                let ev = if paired { format!("{:.4} ± j{:.4}", m.re, m.im) } else { format!("{:.4}", m.re) };
+                let f = if m.im == 0.0 { "—".into() } else { format!("{:.4}", m.frequency_hz) };
+                (ev, f, format!("{:.3}", m.damping), format!("{:.3}", m.time_constant))
+            };
+            t.row(vec![label, ev, f, zeta, tau, parts.join(", ")]);
+            k += if paired { 2 } else { 1 };
+        }
+        s.push_str(&t.render());
+        if origin > 0 {
             let _ = writeln!(
                 s,
-                "  {:<6} {:<26} {:>8} {:>8.3} {:>9.3}  {}",
-                label,
-                ev,
-                f,
-                m.damping,
-                m.time_constant,
-                parts.join(", ")
+                "  at the origin: |λ| ≤ {:e} 1/s, no dynamics (a network's angle reference, an infinite bus)",
+                crate::linear::ORIGIN
             );
-            k += if paired { 2 } else { 1 };
         }
         s.push('\n');
     }

@@ -1,10 +1,10 @@
 //! The pass/fail table of a study's `expect` statements, as `run` prints it, and
 //! `expects.csv`.
 
+use super::text::{Align::Left, Align::Right, Table, eng_pair};
 use crate::ir::{ExpectTarget, Study};
 use crate::results::expect::{Checked, Verdict};
 use crate::source::{SourceMap, Span};
-use std::fmt::Write;
 
 /// The 1-based line a span starts on.
 pub fn line_of(sources: &SourceMap, span: Span) -> usize {
@@ -13,18 +13,22 @@ pub fn line_of(sources: &SourceMap, span: Span) -> usize {
     text.as_bytes()[..end].iter().filter(|&&b| b == b'\n').count() + 1
 }
 
-/// One checked expect in words: `[at, case, metric, value, relation, target, result]`.
+/// One checked expect in words: `[at, case, metric, value, relation, target, result]`, numbers
+/// at engineering precision ([`eng_pair`]: as many digits as it takes to tell the value from
+/// its target).
 fn cells(study: &Study, c: &Checked, sources: &SourceMap) -> [String; 7] {
     let e = &study.expects[c.expect];
     let at = format!("{}:{}", sources.file(e.span.file).name, line_of(sources, e.span));
+    let (value, target_value) = eng_pair(c.value, c.target);
     let mut target = match &e.rhs {
-        ExpectTarget::Value(_) => number(c.target),
+        // A number the study wrote is shown as written.
+        ExpectTarget::Value(x) => format!("{x}"),
         ExpectTarget::Metric { metric, case } => {
-            format!("{} ({} of {})", number(c.target), metric.label, study.cases[*case].name)
+            format!("{target_value} ({} of {})", metric.label, study.cases[*case].name)
         }
     };
     if let Some(w) = e.within {
-        target.push_str(&format!(" ± {}", number(w)));
+        target.push_str(&format!(" ± {w}"));
     }
     let result = match (c.verdict, &e.known) {
         (Verdict::Pass, None) => "pass",
@@ -37,7 +41,7 @@ fn cells(study: &Study, c: &Checked, sources: &SourceMap) -> [String; 7] {
         at,
         study.cases[e.case].name.clone(),
         e.metric.label.clone(),
-        number(c.value),
+        value,
         e.relation.symbol().to_string(),
         target,
         result.to_string(),
@@ -47,26 +51,28 @@ fn cells(study: &Study, c: &Checked, sources: &SourceMap) -> [String; 7] {
 /// The table, one row per checked `expect`, and the number that failed. A row names the file
 /// and line of its statement.
 pub fn table(study: &Study, checked: &[Checked], sources: &SourceMap) -> (String, usize) {
-    let mut s = String::new();
     if checked.is_empty() {
-        return (s, 0);
+        return (String::new(), 0);
     }
-    let _ = writeln!(
-        s,
-        "expect {:<28} {:<10} {:<34} {:>14} {:>2} {:>14}  result",
-        "at", "case", "metric", "value", "", "target"
-    );
+    let mut t = Table::new(&[
+        ("expect at", Left),
+        ("case", Left),
+        ("metric", Left),
+        ("value", Right),
+        ("", Left),
+        ("target", Left),
+        ("result", Left),
+    ]);
     for c in checked {
-        let [at, case, metric, value, relation, target, result] = cells(study, c, sources);
-        let _ = writeln!(s, "       {at:<28} {case:<10} {metric:<34} {value:>14} {relation:>2} {target:>14}  {result}");
+        t.row(cells(study, c, sources).to_vec());
         if let Some(note) = &c.note {
-            let _ = writeln!(s, "       {:<28} {note}", "");
+            t.note(note.clone());
         }
         if let Some(why) = study.expects[c.expect].known.as_ref().filter(|_| c.verdict == Verdict::Known) {
-            let _ = writeln!(s, "       {:<28} known: {why}", "");
+            t.note(format!("known: {why}"));
         }
     }
-    (s, checked.iter().filter(|c| c.verdict == Verdict::Fail).count())
+    (t.render(), checked.iter().filter(|c| c.verdict == Verdict::Fail).count())
 }
 
 /// `expects.csv`: `at,case,metric,value,relation,target,result,note`, one row per checked
@@ -82,8 +88,4 @@ pub fn csv(study: &Study, checked: &[Checked], sources: &SourceMap) -> String {
         s.push('\n');
     }
     s
-}
-
-fn number(v: f64) -> String {
-    if v.is_nan() { "NaN".into() } else { format!("{v:.6}") }
 }

@@ -112,31 +112,58 @@ fn operations_table(d: &Path) -> std::io::Result<Option<String>> {
     Ok(Some(table))
 }
 
-/// A CSV as an HTML table (first line the header).
+/// A CSV as an HTML table (first line the header): headers with their units, numbers at
+/// engineering precision (docs/metrics.md, "Printed precision").
 fn section_table(h: &mut String, title: &str, id: &str, csv: &str) {
     let mut lines = csv.lines();
     let _ = writeln!(h, "<h2>{title}</h2>\n<table id=\"{id}\">");
     let mut result = None;
     if let Some(head) = lines.next() {
         h.push_str("<thead><tr>");
-        table_cells(h, "th", head);
+        let names = split_csv(head);
+        for name in &names {
+            let _ = write!(h, "<th>{}</th>", escape(&with_unit(name)));
+        }
         h.push_str("</tr></thead><tbody>\n");
-        result = split_csv(head).iter().position(|c| c == "result");
+        result = names.iter().position(|c| c == "result");
     }
     for l in lines.filter(|l| !l.is_empty()) {
-        let failed = result.is_some_and(|k| split_csv(l).get(k).is_some_and(|c| c == "FAIL"));
+        let cells = split_csv(l);
+        let failed = result.is_some_and(|k| cells.get(k).is_some_and(|c| c == "FAIL"));
         let fail = if failed { " class=\"fail\"" } else { "" };
         let _ = write!(h, "<tr{fail}>");
-        table_cells(h, "td", l);
+        for c in &cells {
+            let _ = write!(h, "<td>{}</td>", escape(&readable(c)));
+        }
         h.push_str("</tr>\n");
     }
     h.push_str("</tbody></table>\n");
 }
 
-/// The fields of one CSV line as `<tag>` cells.
-fn table_cells(h: &mut String, tag: &str, line: &str) {
-    for c in split_csv(line) {
-        let _ = write!(h, "<{tag}>{}</{tag}>", escape(&c));
+/// A column name with its unit where the name fixes it (times, MW, the power flow's columns);
+/// the values in a channel's unit are read with the table's `unit` column.
+fn with_unit(name: &str) -> String {
+    let unit = match name {
+        "t" | "settling_time" => "s",
+        n if n.starts_with("t_") => "s",
+        n if n.starts_with("rocof") => "unit/s",
+        "frequency_response" => "MW/0.1 Hz",
+        n if n.ends_with("_mw") || n == "mw_shed" => "MW",
+        "v" => "pu",
+        "angle_deg" => return "angle (deg)".into(),
+        _ => return name.into(),
+    };
+    format!("{name} ({unit})")
+}
+
+/// A cell as a reader wants it: a number written in scientific notation at engineering
+/// precision ([`super::text::eng`], round-off as 0), `NaN` as `n/a`; anything else (names,
+/// times, counts) as written.
+fn readable(cell: &str) -> String {
+    match cell.parse::<f64>() {
+        Ok(v) if v.is_nan() => "n/a".into(),
+        Ok(v) if cell.contains('e') && v.is_finite() => super::text::eng(v),
+        _ => cell.to_string(),
     }
 }
 
@@ -184,5 +211,19 @@ mod tests {
         assert_eq!(split_csv("a,\"b,c\",\"d\"\"e\""), vec!["a", "b,c", "d\"e"]);
         assert_eq!(escape("<a & \"b\">"), "&lt;a &amp; &quot;b&quot;&gt;");
         assert_eq!(strip_xml_header("<?xml version=\"1.0\"?>\n<svg x>"), "<svg x>");
+    }
+
+    #[test]
+    fn report_cells_are_at_engineering_precision_and_headers_carry_units() {
+        assert_eq!(readable("-4.959986198e-3"), "-0.0049600");
+        assert_eq!(readable("3.362241041e-14"), "0");
+        assert_eq!(readable("NaN"), "n/a");
+        assert_eq!(readable("2.92"), "2.92");
+        assert_eq!(readable("CHRF_G1"), "CHRF_G1");
+        assert_eq!(with_unit("t_nadir"), "t_nadir (s)");
+        assert_eq!(with_unit("settling_time"), "settling_time (s)");
+        assert_eq!(with_unit("power_lost_mw"), "power_lost_mw (MW)");
+        assert_eq!(with_unit("frequency_response"), "frequency_response (MW/0.1 Hz)");
+        assert_eq!(with_unit("nadir"), "nadir");
     }
 }

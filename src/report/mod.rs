@@ -12,6 +12,7 @@ pub mod html;
 pub mod inventory;
 pub mod plot;
 pub mod sweep;
+pub mod text;
 pub mod tune;
 
 use crate::ir::Study;
@@ -189,9 +190,11 @@ pub fn log_csv(study: &Study, run: &StudyRun) -> String {
 }
 
 /// The summary as a text table, one line per case and channel (what `run` prints), then the
-/// frequency metrics of the frequency channels.
+/// frequency metrics of the frequency channels. Numbers at engineering precision
+/// ([`text::eng`]); values are in the row's unit, times in s.
 pub fn summary_table(study: &Study, run: &StudyRun) -> String {
     use std::fmt::Write;
+    use text::{Align::Left, Align::Right, eng};
     let mut s = String::new();
     let _ = writeln!(s, "study {} — {} s, step {} ms", study.name, study.end, study.step * 1e3);
     let mut notes: Vec<&String> = run.cases.iter().flat_map(|c| &c.notes).collect();
@@ -200,29 +203,40 @@ pub fn summary_table(study: &Study, run: &StudyRun) -> String {
     for n in notes {
         let _ = writeln!(s, "  {n}");
     }
-    let _ = writeln!(
-        s,
-        "{:<22} {:<18} {:>10} {:>6} {:>10} {:>10} {:>11}",
-        "case", "channel", "nadir", "at s", "final", "overshoot", "settle s"
-    );
+    let mut t = text::Table::new(&[
+        ("case", Left),
+        ("channel", Left),
+        ("unit", Left),
+        ("nadir", Right),
+        ("at (s)", Right),
+        ("final", Right),
+        ("overshoot", Right),
+        ("settling (s)", Right),
+    ]);
     let rows = metrics::summary_rows(study, run);
     for cr in &run.cases {
         let case = &study.cases[cr.case];
         if cr.result.is_err() {
-            let _ = writeln!(s, "{:<22} failed", case.name);
+            t.row(vec![case.name.clone(), "failed".into()]);
             continue;
         }
         for r in rows.iter().filter(|r| r.case == cr.case) {
-            let m = &r.shape;
+            let (m, ch) = (&r.shape, &study.channels[r.channel]);
             let settle =
                 if m.settling_time.is_nan() { "not settled".to_string() } else { format!("{:.2}", m.settling_time) };
-            let _ = writeln!(
-                s,
-                "{:<22} {:<18} {:>10.6} {:>6.2} {:>10.6} {:>10.6} {:>11}",
-                case.name, study.channels[r.channel].name, m.nadir, m.t_nadir, m.final_value, m.overshoot, settle
-            );
+            t.row(vec![
+                case.name.clone(),
+                ch.name.clone(),
+                ch.kind.unit().into(),
+                eng(m.nadir),
+                format!("{:.2}", m.t_nadir),
+                eng(m.final_value),
+                eng(m.overshoot),
+                settle,
+            ]);
         }
     }
+    s.push_str(&t.render());
     s.push_str(&frequency_table(study, &rows));
     s
 }
@@ -232,63 +246,73 @@ pub fn summary_table(study: &Study, run: &StudyRun) -> String {
 /// crossings and the trial steps that located them, halvings; the wall time (docs/solver.md,
 /// "Per-step work").
 pub fn solver_table(study: &Study, run: &StudyRun) -> String {
-    use std::fmt::Write;
-    let mut s = format!(
-        "{:<22} {:>7} {:>9} {:>10} {:>8} {:>9} {:>7} {:>8} {:>9} {:>8}\n",
-        "case", "steps", "iter/step", "resid/step", "factors", "crossings", "trials", "halvings", "ms", "µs/step"
-    );
+    use text::{Align::Left, Align::Right};
+    let mut t = text::Table::new(&[
+        ("case", Left),
+        ("steps", Right),
+        ("iter/step", Right),
+        ("resid/step", Right),
+        ("factors", Right),
+        ("crossings", Right),
+        ("trials", Right),
+        ("halvings", Right),
+        ("wall (ms)", Right),
+        ("per step (µs)", Right),
+    ]);
     for cr in &run.cases {
-        let name = &study.cases[cr.case].name;
+        let name = study.cases[cr.case].name.clone();
         let Ok(o) = &cr.result else {
-            let _ = writeln!(s, "{name:<22} failed");
+            t.row(vec![name, "failed".into()]);
             continue;
         };
         let st = &o.stats;
-        let per_step = |n: usize| n as f64 / st.steps.max(1) as f64;
-        let _ = writeln!(
-            s,
-            "{name:<22} {:>7} {:>9.2} {:>10.2} {:>8} {:>9} {:>7} {:>8} {:>9.1} {:>8.1}",
-            st.steps,
+        let per_step = |n: usize| format!("{:.2}", n as f64 / st.steps.max(1) as f64);
+        t.row(vec![
+            name,
+            st.steps.to_string(),
             per_step(st.iterations),
             per_step(st.residuals),
-            st.factorisations,
-            st.crossings,
-            st.location_trials,
-            st.halvings,
-            cr.seconds * 1e3,
-            cr.seconds * 1e6 / st.steps.max(1) as f64,
-        );
+            st.factorisations.to_string(),
+            st.crossings.to_string(),
+            st.location_trials.to_string(),
+            st.halvings.to_string(),
+            format!("{:.1}", cr.seconds * 1e3),
+            format!("{:.1}", cr.seconds * 1e6 / st.steps.max(1) as f64),
+        ]);
     }
-    s
+    t.render()
 }
 
 /// RoCoF and the BAL-003 quantities of the frequency channels (empty without any); `n/a` for a
 /// quantity the run does not give (summary.csv: NaN; docs/metrics.md says why).
 fn frequency_table(study: &Study, rows: &[metrics::SummaryRow]) -> String {
-    use std::fmt::Write;
-    let cell = |m: &Measured, digits: usize| m.as_ref().map_or_else(|_| "n/a".into(), |v| format!("{v:.digits$}"));
-    let mut s = String::new();
+    use text::{Align::Left, Align::Right, eng};
+    let cell = |m: &Measured| m.as_ref().map_or_else(|_| "n/a".into(), |v| eng(*v));
+    let mut t = text::Table::new(&[
+        ("case", Left),
+        ("channel", Left),
+        ("unit", Left),
+        ("RoCoF (/s)", Right),
+        ("value A", Right),
+        ("point C", Right),
+        ("at (s)", Right),
+        ("value B", Right),
+        ("MW/0.1 Hz", Right),
+    ]);
     for r in rows {
         let Some(f) = &r.frequency else { continue };
-        if s.is_empty() {
-            let _ = writeln!(
-                s,
-                "{:<22} {:<18} {:>10} {:>10} {:>10} {:>6} {:>10} {:>11}",
-                "case", "channel", "rocof /s", "value A", "point C", "at s", "value B", "MW/0.1 Hz"
-            );
-        }
-        let _ = writeln!(
-            s,
-            "{:<22} {:<18} {:>10} {:>10} {:>10} {:>6} {:>10} {:>11}",
-            study.cases[r.case].name,
-            study.channels[r.channel].name,
-            cell(&f.rocof, 6),
-            cell(&f.value_a, 6),
-            cell(&f.point_c, 6),
-            cell(&f.t_point_c, 2),
-            cell(&f.value_b, 6),
-            cell(&f.frequency_response, 3),
-        );
+        let ch = &study.channels[r.channel];
+        t.row(vec![
+            study.cases[r.case].name.clone(),
+            ch.name.clone(),
+            ch.kind.unit().into(),
+            cell(&f.rocof),
+            cell(&f.value_a),
+            cell(&f.point_c),
+            f.t_point_c.as_ref().map_or_else(|_| "n/a".into(), |v| format!("{v:.2}")),
+            cell(&f.value_b),
+            cell(&f.frequency_response),
+        ]);
     }
-    s
+    if t.is_empty() { String::new() } else { t.render() }
 }

@@ -2,6 +2,7 @@
 //! each case as trace CSVs, and one SVG per case comparing them.
 
 use super::csv_out::{field, trace_csv, value};
+use super::text::{Align::Left, Align::Right, Table, eng};
 use super::{plot, write_atomic};
 use crate::ir::{Ir, Metric};
 use crate::results::tune::{TunedCase, tune_metrics};
@@ -50,19 +51,28 @@ pub fn tune_table(ir: &Ir, index: usize, results: &[TunedCase]) -> String {
     for c in &t.constraints {
         let _ = writeln!(s, "  subject to {} {} {}", c.metric.label, if c.at_most { "<=" } else { ">=" }, c.bound);
     }
-    let fmt = |x: &[f64]| x.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(", ");
+    let fmt = |x: &[f64]| x.iter().map(|v| eng(*v)).collect::<Vec<_>>().join(", ");
+    let objective = t.objective.label.as_str();
+    let mut table = Table::new(&[
+        ("case", Left),
+        ("start", Left),
+        (objective, Right),
+        ("optimum", Left),
+        (objective, Right),
+        ("evaluations", Right),
+    ])
+    .indented("  ");
     for r in results {
-        let _ = writeln!(
-            s,
-            "  {:<22} start ({}) → {:.4}   optimum ({}) → {:.4}   [{} evaluations]",
-            study.cases[r.case].name,
-            fmt(&r.start),
-            r.start_values[0],
-            fmt(&r.optimum.x),
-            r.optimum_values[0],
-            r.optimum.evaluations
-        );
+        table.row(vec![
+            study.cases[r.case].name.clone(),
+            format!("({})", fmt(&r.start)),
+            eng(r.start_values[0]),
+            format!("({})", fmt(&r.optimum.x)),
+            eng(r.optimum_values[0]),
+            r.optimum.evaluations.to_string(),
+        ]);
     }
+    s.push_str(&table.render());
     s
 }
 
