@@ -753,3 +753,51 @@ fn eig_prints_a_zero_eigenvalue_as_zero_with_no_damping_ratio_or_time_constant()
     assert!(!stdout.contains("-1.000"), "a damping ratio of −1 printed:\n{stdout}");
     assert!(!stdout.contains("e14") && !stdout.contains("e8"), "a huge time constant printed:\n{stdout}");
 }
+
+/// The `points` of every `<polyline>` of an SVG with at least `min` points, as (x, y) pairs.
+fn polylines(svg: &str, min: usize) -> Vec<(String, Vec<(f64, f64)>)> {
+    svg.split("<polyline")
+        .skip(1)
+        .filter_map(|p| {
+            let stroke = p.split("stroke=\"").nth(1)?.split('"').next()?.to_string();
+            let points: Vec<(f64, f64)> = p
+                .split("points=\"")
+                .nth(1)?
+                .split('"')
+                .next()?
+                .split_whitespace()
+                .filter_map(|xy| {
+                    let (x, y) = xy.split_once(',')?;
+                    Some((x.parse().ok()?, y.parse().ok()?))
+                })
+                .collect();
+            (points.len() >= min).then_some((stroke, points))
+        })
+        .collect()
+}
+
+#[test]
+fn plot_colours_follow_the_cases_and_the_legend_sits_outside_the_data() {
+    let out = tempfile::tempdir().expect("tempdir");
+    let dir = out.path().to_string_lossy().into_owned();
+    let r = freqstudy(&["run", "scenarios/hygov/fig13.study", "-o", &dir]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    for plot in ["fig13_speed.svg", "fig14_power.svg"] {
+        let svg = std::fs::read_to_string(out.path().join("fig13").join(plot)).expect("plot");
+        let traces = polylines(&svg, 100);
+        assert_eq!(traces.len(), 6, "{plot}: one trace per case");
+        // The seed's colours, named in the study (`colour light_blue`, `colour red`), in both
+        // plots: the optimum light blue, r = 0.60 red.
+        assert_eq!(traces[0].0, "#5DADE2", "{plot}: the optimum's colour");
+        assert_eq!(traces[1].0, "#D62728", "{plot}: r = 0.60's colour");
+        let right = traces.iter().flat_map(|(_, p)| p).map(|p| p.0).fold(0.0, f64::max);
+        let labels: Vec<f64> = svg
+            .split("<text x=\"")
+            .skip(1)
+            .filter(|t| t.contains("r = 0.") || t.contains("r = 1."))
+            .filter_map(|t| t.split('"').next()?.parse().ok())
+            .collect();
+        assert_eq!(labels.len(), 6, "{plot}: a legend entry per case");
+        assert!(labels.iter().all(|&x| x > right), "{plot}: legend at {labels:?}, data up to x = {right}");
+    }
+}

@@ -9,6 +9,7 @@ pub mod builtins;
 pub mod catalog;
 pub mod inventory;
 mod lower;
+pub mod style;
 pub mod units;
 mod vary;
 
@@ -514,6 +515,8 @@ pub struct Case {
     pub name: String,
     /// Label for plots and tables (the name when none is written).
     pub label: String,
+    /// Its lines' colour and dash in plots.
+    pub style: style::CaseStyle,
     /// What it simulates, with this case's values.
     pub config: Config,
     /// Events in time order (base events, then the case's, stable for equal times).

@@ -1,31 +1,36 @@
 //! SVG plots (plotters, SVG backend only: no fonts or system libraries needed).
 
 use super::csv_out::{read_trace_csv, time_as_written};
-use crate::ir::{Plot, Study};
+use crate::ir::{Plot, Study, style};
 use crate::results::StudyRun;
 use crate::solver::Trace;
 use plotters::prelude::*;
 
-/// Colours for successive lines, chosen to stay distinguishable (Tableau 10).
-const PALETTE: [RGBColor; 10] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(255, 127, 14),
-    RGBColor(148, 103, 189),
-    RGBColor(23, 190, 207),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-    RGBColor(188, 189, 34),
-];
+/// Figure size, px.
+const SIZE: (u32, u32) = (1000, 560);
+
+/// Legend rows drawn beside a plot; further lines are counted in a last row.
+const LEGEND_ROWS: usize = 22;
 
 struct Line {
     label: String,
     points: Vec<(f64, f64)>,
     /// Protection operations drawn on the line (load shed, trips): frequency plots only.
     markers: Vec<(f64, f64)>,
+    colour: RGBColor,
+    /// Dash and gap lengths, px; solid when `None`.
+    dash: Option<(u32, u32)>,
 }
+
+/// The colour of the `k`-th line of a plot without cases to follow (the default order of
+/// `ir::style::COLOURS`).
+fn nth_colour(k: usize) -> RGBColor {
+    let [r, g, b] = style::COLOURS[k % style::DEFAULT_CYCLE].1;
+    RGBColor(r, g, b)
+}
+
+/// The dash of a plot's `k`-th channel when several cases share a colour: solid, dashed, dotted.
+const CHANNEL_DASH: [Option<(u32, u32)>; 3] = [None, Some((10, 5)), Some((2, 4))];
 
 /// What a plot draws of one case that ran: its trace and the times of its protection
 /// operations, as the case's CSV files hold them (10 significant digits, times to the
@@ -68,8 +73,11 @@ pub fn render(study: &Study, plot: &Plot, drawn: &[Drawn]) -> String {
 
 /// Traces against time, one line each, as an SVG document.
 pub fn traces(title: &str, y_label: &str, series: Vec<(String, Vec<(f64, f64)>)>, range: (f64, f64)) -> String {
-    let lines: Vec<Line> =
-        series.into_iter().map(|(label, points)| Line { label, points, markers: Vec::new() }).collect();
+    let lines: Vec<Line> = series
+        .into_iter()
+        .enumerate()
+        .map(|(k, (label, points))| Line { label, points, markers: Vec::new(), colour: nth_colour(k), dash: None })
+        .collect();
     time_plot(title, y_label, &lines, range, None)
 }
 
@@ -77,7 +85,7 @@ pub fn traces(title: &str, y_label: &str, series: Vec<(String, Vec<(f64, f64)>)>
 fn time_plot(title: &str, y_label: &str, lines: &[Line], range: (f64, f64), y: Option<(f64, f64)>) -> String {
     let mut svg = String::new();
     let ok = {
-        let root = SVGBackend::with_string(&mut svg, (900, 540)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
         draw(&root, title, y_label, lines, range, y).is_ok()
     };
     if ok {
@@ -89,23 +97,34 @@ fn time_plot(title: &str, y_label: &str, lines: &[Line], range: (f64, f64), y: O
     }
 }
 
+/// The lines of a plot: each case's colour follows it through the study (its `colour`, or its
+/// place in the study's case order), its channels told apart by dash; a plot of one case colours
+/// its channels instead.
 fn collect(study: &Study, plot: &Plot, drawn: &[Drawn], t0: f64, t1: f64) -> Vec<Line> {
     let mut lines = Vec::new();
+    let one_case = plot.cases.len() == 1;
     for &ci in &plot.cases {
         let Some(d) = drawn.iter().find(|d| d.case == ci) else { continue };
-        for &ch in &plot.channels {
+        let case = &study.cases[ci];
+        for (k, &ch) in plot.channels.iter().enumerate() {
             let col = d.trace.column(ch);
             let points: Vec<(f64, f64)> =
                 d.trace.t.iter().zip(col).filter(|(t, _)| **t >= t0 && **t <= t1).map(|(t, v)| (*t, v)).collect();
             let markers =
                 if study.channels[ch].kind.unit() == "Hz" { operations_on(&points, &d.operations) } else { Vec::new() };
-            let case = &study.cases[ci];
             let label = if plot.channels.len() == 1 {
                 case.label.clone()
             } else {
                 format!("{} — {}", case.label, study.channels[ch].name)
             };
-            lines.push(Line { label, points, markers });
+            let [r, g, b] = case.style.rgb(ci);
+            let (colour, channel_dash) = if one_case && plot.channels.len() > 1 {
+                (nth_colour(k), None)
+            } else {
+                (RGBColor(r, g, b), CHANNEL_DASH[k % CHANNEL_DASH.len()])
+            };
+            let dash = if case.style.dashed { Some((10, 5)) } else { channel_dash };
+            lines.push(Line { label, points, markers, colour, dash });
         }
     }
     lines
@@ -130,26 +149,6 @@ fn y_range(lines: &[Line]) -> (f64, f64) {
     }
     let pad = ((hi - lo) * 0.06).max(1e-6 * (1.0 + hi.abs()));
     (lo - pad, hi + pad)
-}
-
-/// The corner whose legend-sized box covers the fewest data points.
-fn legend_corner(lines: &[Line], (t0, t1): (f64, f64), (y0, y1): (f64, f64)) -> SeriesLabelPosition {
-    let w = 0.5 * (t1 - t0);
-    let h = (0.06 + 0.045 * lines.len() as f64).min(0.6) * (y1 - y0);
-    let corners = [
-        (SeriesLabelPosition::LowerRight, t1 - w, y0),
-        (SeriesLabelPosition::UpperRight, t1 - w, y1 - h),
-        (SeriesLabelPosition::LowerLeft, t0, y0),
-        (SeriesLabelPosition::UpperLeft, t0, y1 - h),
-    ];
-    let covered = |x: f64, y: f64| {
-        lines.iter().flat_map(|l| &l.points).filter(|(t, v)| *t >= x && *t <= x + w && *v >= y && *v <= y + h).count()
-    };
-    corners
-        .into_iter()
-        .map(|(pos, x, y)| (covered(x, y), pos))
-        .min_by_key(|(n, _)| *n)
-        .map_or(SeriesLabelPosition::LowerRight, |(_, pos)| pos)
 }
 
 /// The pieces of a polyline inside `lo ≤ y ≤ hi`, each segment cut where it crosses a bound
@@ -196,37 +195,73 @@ fn draw<DB: DrawingBackend>(
     y: Option<(f64, f64)>,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
+    let body = root.titled(title, ("sans-serif", 26))?;
+    let (plot_area, legend_area) = body.split_horizontally(SIZE.0 - legend_width(lines));
     let (y0, y1) = y.unwrap_or_else(|| y_range(lines));
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", 20))
-        .margin(16)
-        .x_label_area_size(42)
-        .y_label_area_size(78)
+    let mut chart = ChartBuilder::on(&plot_area)
+        .margin(14)
+        .x_label_area_size(52)
+        .y_label_area_size(92)
         .build_cartesian_2d(t0..t1, y0..y1)?;
-    chart.configure_mesh().x_desc("time (s)").y_desc(y_label).light_line_style(RGBColor(235, 235, 235)).draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc(y_label)
+        .axis_desc_style(("sans-serif", 20))
+        .label_style(("sans-serif", 16))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
     let band = (y0, y1);
-    for (i, l) in lines.iter().enumerate() {
-        let color = PALETTE[i % PALETTE.len()];
+    for l in lines {
         let pieces = if y.is_some() { clip(&l.points, band) } else { vec![l.points.clone()] };
-        // The first piece (or none, for a line wholly outside) carries the legend entry.
-        let mut pieces = pieces.into_iter();
-        chart
-            .draw_series(LineSeries::new(pieces.next().unwrap_or_default(), color.stroke_width(2)))?
-            .label(l.label.clone())
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+        let style = l.colour.stroke_width(2);
         for piece in pieces {
-            chart.draw_series(LineSeries::new(piece, color.stroke_width(2)))?;
+            match l.dash {
+                None => chart.draw_series(LineSeries::new(piece, style))?,
+                Some((dash, gap)) => chart.draw_series(DashedLineSeries::new(piece, dash, gap, style))?,
+            };
         }
         let shown = l.markers.iter().filter(|p| (y0..=y1).contains(&p.1));
-        chart.draw_series(shown.map(|&p| TriangleMarker::new(p, 6, color.filled())))?;
+        chart.draw_series(shown.map(|&p| TriangleMarker::new(p, 6, l.colour.filled())))?;
     }
-    chart
-        .configure_series_labels()
-        .position(legend_corner(lines, (t0, t1), (y0, y1)))
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(180, 180, 180))
-        .draw()?;
+    draw_legend(&legend_area, lines)?;
     root.present()?;
+    Ok(())
+}
+
+/// Width of the legend column beside the plot, px: the longest label's, within bounds.
+fn legend_width(lines: &[Line]) -> u32 {
+    let longest = lines.iter().take(LEGEND_ROWS).map(|l| l.label.chars().count()).max().unwrap_or(0);
+    (longest as u32 * 8 + 50).clamp(120, 400)
+}
+
+/// The legend, outside the data: one row per line (a sample of its stroke and its label), the
+/// lines past [`LEGEND_ROWS`] counted in a last row.
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    lines: &[Line],
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let font = ("sans-serif", 16).into_font();
+    let row = |k: usize| 24 + 22 * k as i32;
+    for (k, l) in lines.iter().take(LEGEND_ROWS).enumerate() {
+        let y = row(k);
+        let style = l.colour.stroke_width(2);
+        match l.dash {
+            None => area.draw(&PathElement::new([(4, y), (32, y)], style))?,
+            Some((dash, gap)) => {
+                let mut x = 4;
+                while x < 32 {
+                    area.draw(&PathElement::new([(x, y), ((x + dash as i32).min(32), y)], style))?;
+                    x += (dash + gap) as i32;
+                }
+            }
+        }
+        area.draw(&Text::new(l.label.clone(), (40, y - 7), font.clone()))?;
+    }
+    if lines.len() > LEGEND_ROWS {
+        let more = format!("… and {} more", lines.len() - LEGEND_ROWS);
+        area.draw(&Text::new(more, (40, row(LEGEND_ROWS) - 7), font.clone()))?;
+    }
     Ok(())
 }
 
@@ -234,7 +269,7 @@ fn draw<DB: DrawingBackend>(
 pub fn curve(title: &str, x_label: &str, y_label: &str, points: &[(f64, f64)]) -> String {
     let mut svg = String::new();
     let ok = {
-        let root = SVGBackend::with_string(&mut svg, (900, 540)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
         draw_curve(&root, title, x_label, y_label, points).is_ok()
     };
     if ok {
@@ -253,18 +288,31 @@ fn draw_curve<DB: DrawingBackend>(
     points: &[(f64, f64)],
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
-    let line = Line { label: y_label.to_string(), points: points.to_vec(), markers: Vec::new() };
+    let line = Line {
+        label: y_label.to_string(),
+        points: points.to_vec(),
+        markers: Vec::new(),
+        colour: nth_colour(0),
+        dash: None,
+    };
     let (y0, y1) = y_range(std::slice::from_ref(&line));
     let (x0, x1) = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
     let (x0, x1) = if x0 < x1 { (x0, x1) } else { (x0 - 1.0, x0 + 1.0) };
     let mut chart = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", 20))
-        .margin(16)
-        .x_label_area_size(42)
-        .y_label_area_size(78)
+        .caption(title, ("sans-serif", 26))
+        .margin(14)
+        .x_label_area_size(52)
+        .y_label_area_size(92)
         .build_cartesian_2d(x0..x1, y0..y1)?;
-    chart.configure_mesh().x_desc(x_label).y_desc(y_label).light_line_style(RGBColor(235, 235, 235)).draw()?;
-    chart.draw_series(LineSeries::new(points.iter().copied(), PALETTE[0].stroke_width(2)))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .axis_desc_style(("sans-serif", 20))
+        .label_style(("sans-serif", 16))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+    chart.draw_series(LineSeries::new(points.iter().copied(), line.colour.stroke_width(2)))?;
     root.present()?;
     Ok(())
 }

@@ -470,6 +470,10 @@ pub struct CaseDecl {
     pub name: Ident,
     /// Optional label for plots and tables.
     pub label: Option<Spanned<String>>,
+    /// `colour NAME` or `colour "#rrggbb"`: its lines' colour in every plot.
+    pub colour: Option<Spanned<String>>,
+    /// `dashed`: its lines are drawn dashed.
+    pub dashed: bool,
     /// What differs from the base.
     pub stmts: Vec<CaseStmt>,
     /// The whole case.

@@ -657,12 +657,14 @@ impl Cx {
     fn case(&self, p: Pair<Rule>) -> CaseDecl {
         let span = self.span(&p);
         let mut name = Spanned::new(String::new(), span);
-        let mut label = None;
+        let (mut label, mut colour, mut dashed) = (None, None, false);
         let mut stmts = Vec::new();
         for q in p.into_inner() {
             match q.as_rule() {
                 Rule::name => name = self.ident(&q),
                 Rule::string => label = Some(self.string(q)),
+                Rule::case_colour => colour = q.into_inner().last().map(|v| self.colour(v)),
+                Rule::dashed => dashed = true,
                 Rule::governor_set => stmts.push(self.governor_set(q)),
                 Rule::switch_off => stmts.push(CaseStmt::Off(self.switch_off(q))),
                 Rule::isolated => stmts.push(CaseStmt::Isolated(self.isolated(q))),
@@ -670,7 +672,12 @@ impl Cx {
                 _ => {}
             }
         }
-        CaseDecl { name, label, stmts, span }
+        CaseDecl { name, label, colour, dashed, stmts, span }
+    }
+
+    /// The value of `colour`: a name as written, a string's text.
+    fn colour(&self, v: Pair<Rule>) -> Spanned<String> {
+        if v.as_rule() == Rule::string { self.string(v) } else { self.ident(&v) }
     }
 
     fn governor_set(&self, p: Pair<Rule>) -> CaseStmt {
@@ -846,6 +853,8 @@ fn rule_phrase(r: Rule) -> &'static str {
         Rule::other_case => "`METRIC of CASE`",
         Rule::within => "`within TOLERANCE`",
         Rule::known | Rule::kw_known => "`known \"why it differs\"`",
+        Rule::case_style | Rule::case_colour | Rule::kw_colour => "`colour NAME` or `colour \"#rrggbb\"`",
+        Rule::dashed | Rule::kw_dashed => "`dashed`",
         Rule::tolerance => "`tolerance CHANNEL { abs …  rel … }`",
         Rule::dispatch | Rule::dispatch_entry | Rule::dispatch_gen => {
             "a dispatch entry (`slack G`, `G { p … v … }`, `M { p … }`, `LOAD { p … q … }`, `NAME … off`, `scale loads { … }`)"

@@ -47,6 +47,8 @@ impl Lowerer {
                 out.push(ast::CaseDecl {
                     name: Spanned::new(format!("trip_{name}"), trip.span),
                     label: Some(Spanned::new(format!("trip {} {name}", trip.kind.node), trip.span)),
+                    colour: None,
+                    dashed: false,
                     stmts: vec![ast::CaseStmt::Event(event)],
                     span: trip.span,
                 });

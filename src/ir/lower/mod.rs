@@ -1114,6 +1114,7 @@ impl Lowerer {
             return vec![Case {
                 name: BASE_CASE.into(),
                 label: BASE_CASE.into(),
+                style: super::style::CaseStyle::default(),
                 config: Config::Isolated(Box::new(unit)),
                 events: sorted(base_events.to_vec()),
                 span: s.span,
@@ -1133,6 +1134,14 @@ impl Lowerer {
         out
     }
 
+    /// A case's `colour` and `dashed`; the default style, and a diagnostic, for a bad colour.
+    pub(super) fn case_style(&mut self, c: &ast::CaseDecl) -> super::style::CaseStyle {
+        super::style::case_style(c).unwrap_or_else(|d| {
+            self.err(d);
+            super::style::CaseStyle::default()
+        })
+    }
+
     fn case(
         &mut self,
         c: &ast::CaseDecl,
@@ -1144,6 +1153,7 @@ impl Lowerer {
         let mut unit = base.clone();
         let mut events = base_events.to_vec();
         let errors_before = self.error_count();
+        let style = self.case_style(c);
         for st in &c.stmts {
             match st {
                 ast::CaseStmt::Governor { component, pattern, params, .. } => {
@@ -1177,6 +1187,7 @@ impl Lowerer {
         Some(Case {
             name: c.name.node.clone(),
             label: c.label.as_ref().map_or_else(|| c.name.node.clone(), |l| l.node.clone()),
+            style,
             config: Config::Isolated(Box::new(unit)),
             events: sorted(events),
             span: c.span,

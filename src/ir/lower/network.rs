@@ -886,6 +886,7 @@ impl Lowerer {
             return vec![Case {
                 name: BASE_CASE.into(),
                 label: BASE_CASE.into(),
+                style: crate::ir::style::CaseStyle::default(),
                 config: Config::Network(base.clone()),
                 events,
                 span: s.span,
@@ -897,6 +898,7 @@ impl Lowerer {
                 continue;
             }
             let before = self.error_count();
+            let style = self.case_style(c);
             let mut config = base.clone();
             let mut events = base_events.to_vec();
             for st in &c.stmts {
@@ -924,6 +926,7 @@ impl Lowerer {
             out.push(Case {
                 name: c.name.node.clone(),
                 label: c.label.as_ref().map_or_else(|| c.name.node.clone(), |l| l.node.clone()),
+                style,
                 config: Config::Network(config),
                 events,
                 span: c.span,
