@@ -201,38 +201,78 @@ impl miette::Diagnostic for Rendered {
 }
 
 /// The closest candidate to `name` (edit distance at most a third of its length, at least 1),
-/// for "did you mean …?" help lines. Case differences count half.
+/// for "did you mean …?" help lines. Case differences count half; swapping two neighbouring
+/// letters counts as one edit (`Dtrub` is one edit from `Dturb`).
 pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
     let limit = (name.chars().count() / 3).max(1) * 2;
     candidates
         .into_iter()
+        .filter(|c| *c != name)
         .map(|c| (edit_distance(name, c), c))
         .filter(|(d, _)| *d <= limit)
         .min_by_key(|(d, c)| (*d, *c))
         .map(|(_, c)| c)
 }
 
-/// Levenshtein distance in half-units: a change of case only costs 1, any other edit 2.
+/// What to tell the reader about a name that is not known: the candidate it probably meant,
+/// and the help line, "did you mean `X`? ACCEPTED" when a candidate is close, ACCEPTED (what
+/// may be written there) alone otherwise. Every unknown-name diagnostic builds its help line
+/// here, so that a misspelling gets the same suggestion in every context.
+pub fn suggest<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+    accepted: impl fmt::Display,
+) -> (Option<&'a str>, String) {
+    let meant = did_you_mean(name, candidates);
+    let accepted = accepted.to_string();
+    let help = match (meant, accepted.is_empty()) {
+        (Some(m), true) => format!("did you mean `{m}`?"),
+        (Some(m), false) => format!("did you mean `{m}`? {accepted}"),
+        (None, _) => accepted,
+    };
+    (meant, help)
+}
+
+/// The help line of [`suggest`] alone.
+pub fn unknown_help<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+    accepted: impl fmt::Display,
+) -> String {
+    suggest(name, candidates, accepted).1
+}
+
+/// Optimal-string-alignment distance in half-units: a change of case costs 1; an insertion, a
+/// deletion, a substitution or the swap of two neighbours 2.
 fn edit_distance(a: &str, b: &str) -> usize {
     if a.eq_ignore_ascii_case(b) {
         return 1;
     }
     let a: Vec<char> = a.chars().collect();
     let b: Vec<char> = b.chars().collect();
+    let sub = |x: char, y: char| {
+        if x == y {
+            0
+        } else if x.eq_ignore_ascii_case(&y) {
+            1
+        } else {
+            2
+        }
+    };
+    // Three rows: two back (for swaps), one back, and the current one.
+    let mut before: Vec<usize> = vec![0; b.len() + 1];
     let mut prev: Vec<usize> = (0..=b.len()).map(|j| 2 * j).collect();
     let mut cur = vec![0; b.len() + 1];
     for i in 1..=a.len() {
         cur[0] = 2 * i;
         for j in 1..=b.len() {
-            let sub = if a[i - 1] == b[j - 1] {
-                0
-            } else if a[i - 1].eq_ignore_ascii_case(&b[j - 1]) {
-                1
-            } else {
-                2
-            };
-            cur[j] = (prev[j - 1] + sub).min(prev[j] + 2).min(cur[j - 1] + 2);
+            let mut d = (prev[j - 1] + sub(a[i - 1], b[j - 1])).min(prev[j] + 2).min(cur[j - 1] + 2);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                d = d.min(before[j - 2] + 2);
+            }
+            cur[j] = d;
         }
+        std::mem::swap(&mut before, &mut prev);
         std::mem::swap(&mut prev, &mut cur);
     }
     prev[b.len()]
@@ -249,5 +289,23 @@ mod tests {
         assert_eq!(did_you_mean("chrf_g2", names), Some("CHRF_G2"));
         assert_eq!(did_you_mean("XYZ", names), None);
         assert_eq!(did_you_mean("Tww", ["Tw", "Tr", "Tg"]), Some("Tw"));
+    }
+
+    #[test]
+    fn a_swap_of_neighbours_is_one_edit() {
+        assert_eq!(edit_distance("Dtrub", "Dturb"), 2);
+        assert_eq!(edit_distance("ab", "ba"), 2);
+        assert_eq!(edit_distance("abc", "abc"), 0);
+        assert_eq!(edit_distance("kitten", "sitting"), 6);
+        assert_eq!(did_you_mean("Dtrub", ["Dturb", "Tw", "At", "qNL"]), Some("Dturb"));
+        assert_eq!(did_you_mean("sepeed", ["speed", "pm"]), Some("speed"));
+    }
+
+    #[test]
+    fn the_help_line_puts_the_suggestion_first() {
+        assert_eq!(unknown_help("Dtrub", ["Dturb"], "hygov takes Dturb"), "did you mean `Dturb`? hygov takes Dturb");
+        assert_eq!(unknown_help("XYZ", ["Dturb"], "hygov takes Dturb"), "hygov takes Dturb");
+        assert_eq!(unknown_help("Dtrub", ["Dturb"], ""), "did you mean `Dturb`?");
+        assert_eq!(suggest("Dtrub", ["Dturb"], "").0, Some("Dturb"));
     }
 }

@@ -1,7 +1,7 @@
 //! Units: every dimensional number carries one, converted here into the IR's units
 //! (seconds, per unit on the device's rating, Hz, MVA). docs/language.md lists them.
 
-use crate::diagnostic::{Diag, did_you_mean};
+use crate::diagnostic::{Diag, unknown_help};
 use crate::syntax::ast::Quantity;
 
 pub use crate::models::spec::Dim;
@@ -128,10 +128,7 @@ fn wrong_unit(q: &Quantity, dim: Dim, what: &str) -> Diag {
             .label(unit.span, format!("`{}` is not a unit of {}", unit.node, dim.noun()))
             .help(format!("use one of {accepted}"))
     } else {
-        let help = match did_you_mean(&unit.node, KNOWN_UNITS.iter().copied()) {
-            Some(s) => format!("did you mean `{s}`? {what} accepts {accepted}"),
-            None => format!("{what} accepts {accepted}"),
-        };
+        let help = unknown_help(&unit.node, KNOWN_UNITS.iter().copied(), format!("{what} accepts {accepted}"));
         Diag::error("freqstudy::unknown_unit", format!("unknown unit `{}`", unit.node))
             .label(unit.span, "not a unit freqstudy knows")
             .help(help)

@@ -16,7 +16,7 @@ pub mod sweep;
 pub mod tune;
 
 use crate::compile::{Compiled, compile};
-use crate::diagnostic::{Diag, has_errors};
+use crate::diagnostic::{Diag, has_errors, unknown_help};
 use crate::ir::{self, Ir};
 use crate::limits::Limits;
 use crate::results::{CaseError, CaseRun, Eig, FailureReport, StudyRun};
@@ -107,10 +107,7 @@ pub fn run(ir: &Ir, sel: &Selection, progress: &(dyn Fn(usize) + Sync)) -> Resul
 }
 
 fn unknown_selection(message: String, name: &str, names: &[&str], what: &str) -> Diag {
-    let help = match crate::diagnostic::did_you_mean(name, names.iter().copied()) {
-        Some(s) => format!("did you mean `{s}`? {what}: {}", names.join(", ")),
-        None => format!("{what}: {}", names.join(", ")),
-    };
+    let help = unknown_help(name, names.iter().copied(), format!("{what}: {}", names.join(", ")));
     Diag::error("freqstudy::unknown_name", message).help(help)
 }
 

@@ -4,7 +4,7 @@
 //! every check of a written trip holds for it.
 
 use super::network::Context;
-use super::{Bound, Diag, Lowerer, Spanned, ast, did_you_mean, glob_match, is_pattern};
+use super::{Bound, Diag, Lowerer, Spanned, ast, glob_match, is_pattern, unknown_help};
 
 /// When the element trips when the statement gives no time, s.
 pub const DEFAULT_TRIP_TIME_S: f64 = 1.0;
@@ -93,10 +93,7 @@ impl Lowerer {
                 .collect(),
             _ => {
                 let kinds = "a generator, line, transformer, load or motor";
-                let help = match did_you_mean(kind, KINDS) {
-                    Some(s) => format!("did you mean `{s}`? a contingency trips {kinds}"),
-                    None => format!("a contingency trips {kinds}"),
-                };
+                let help = unknown_help(kind, KINDS, format!("a contingency trips {kinds}"));
                 self.err(
                     Diag::error("freqstudy::unknown_name", format!("unknown element kind `{kind}`"))
                         .label(trip.kind.span, "not a kind of element that trips")
@@ -111,11 +108,12 @@ impl Lowerer {
         let matched: Vec<String> =
             elements.iter().filter(|e| glob_match(&trip.pattern.node, e)).map(|e| (*e).to_string()).collect();
         if matched.is_empty() {
-            let help = match did_you_mean(&trip.pattern.node, elements.iter().copied()) {
-                Some(s) => format!("did you mean `{s}`? the pattern must match at least one {kind} in service"),
-                None if elements.is_empty() => format!("this network has no {kind} in service to trip"),
-                None => format!("the pattern must match at least one {kind} in service (`*` matches every one)"),
+            let accepted = if elements.is_empty() {
+                format!("this network has no {kind} in service to trip")
+            } else {
+                format!("the pattern must match at least one {kind} in service (`*` matches every one)")
             };
+            let help = unknown_help(&trip.pattern.node, elements.iter().copied(), accepted);
             self.err(
                 Diag::error("freqstudy::unknown_name", format!("no {kind} matches `{}`", trip.pattern.node))
                     .label(trip.pattern.span, "matches nothing")

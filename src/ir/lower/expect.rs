@@ -3,7 +3,7 @@
 
 use super::Lowerer;
 use super::metric::{channel_dim, metric_dim};
-use crate::diagnostic::{Diag, did_you_mean};
+use crate::diagnostic::{Diag, unknown_help};
 use crate::ir::catalog::{Bound, ParamSpec};
 use crate::ir::units::Dim;
 use crate::ir::{ChannelKind, Expect, ExpectTarget, Metric, NamedMetric, Relation, Study, Tolerance, glob_match};
@@ -151,10 +151,11 @@ fn relation(text: &str) -> Relation {
 
 fn unknown_case(case: &ast::Ident, st: &Study) -> Diag {
     let names = st.cases.iter().map(|c| c.name.as_str());
-    let help = match did_you_mean(&case.node, names.clone()) {
-        Some(s) => format!("did you mean `{s}`?"),
-        None => format!("the cases of study `{}`: {}", st.name, names.collect::<Vec<_>>().join(", ")),
-    };
+    let help = unknown_help(
+        &case.node,
+        names.clone(),
+        format!("the cases of study `{}`: {}", st.name, names.collect::<Vec<_>>().join(", ")),
+    );
     Diag::error("freqstudy::unknown_name", format!("no case of study `{}` matches `{}`", st.name, case.node))
         .label(case.span, "no such case")
         .help(help)

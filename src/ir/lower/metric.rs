@@ -2,7 +2,7 @@
 //! study's recorded channels (docs/language.md, "Metrics"; definitions in docs/metrics.md), and
 //! the unit each is reported in.
 
-use super::{Bound, Diag, Dim, Lowerer, Metric, NamedMetric, ParamSpec, Study, TraceMetric, ast, did_you_mean};
+use super::{Bound, Diag, Dim, Lowerer, Metric, NamedMetric, ParamSpec, Study, TraceMetric, ast, unknown_help};
 use crate::ir::{COI, CaseMetric, ChannelKind, ROCOF_WINDOW_S};
 
 /// Metrics of the whole system at the initial operating point (sweeps and tunes).
@@ -105,10 +105,11 @@ impl Lowerer {
         if let Some(j) = st.channels.iter().position(|ch| ch.name == written) {
             return Some(j);
         }
-        let help = match did_you_mean(written, st.channels.iter().map(|c| c.name.as_str())) {
-            Some(s) => format!("did you mean `{s}`? metrics use channels the study records"),
-            None => format!("metrics use channels the study `{}` records; add it to its `record`", st.name),
-        };
+        let help = unknown_help(
+            written,
+            st.channels.iter().map(|c| c.name.as_str()),
+            format!("metrics use channels the study `{}` records; add it to its `record`", st.name),
+        );
         self.err(
             Diag::error("freqstudy::unknown_name", format!("`{written}` is not recorded by study `{}`", st.name))
                 .label(c.span, "not a recorded channel")
@@ -145,10 +146,7 @@ impl Lowerer {
 
     fn unknown_metric(&mut self, m: &ast::MetricRef) {
         let all = all_names();
-        let help = match did_you_mean(&m.name.node, all.iter().copied()) {
-            Some(s) => format!("did you mean `{s}`? metrics: {}", all.join(", ")),
-            None => format!("metrics: {}", all.join(", ")),
-        };
+        let help = unknown_help(&m.name.node, all.iter().copied(), format!("metrics: {}", all.join(", ")));
         self.err(
             Diag::error("freqstudy::unknown_name", format!("unknown metric `{}`", m.name.node))
                 .label(m.name.span, "no such metric")

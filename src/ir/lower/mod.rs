@@ -13,7 +13,7 @@ use super::{
     Metric, ModelBlock, NamedMetric, Network, NetworkCase, OutOfService, ParamTarget, Params, Plot, SetTarget,
     Setpoint, Shunt, Span, Study, Sweep, SweepPlot, SwitchedOff, System, TraceMetric, Tune, UnitParam, Value, Varied,
 };
-use crate::diagnostic::{Diag, did_you_mean, has_errors};
+use crate::diagnostic::{Diag, has_errors, suggest, unknown_help};
 use crate::limits::Limits;
 use crate::source::Spanned;
 use crate::syntax::Module;
@@ -267,10 +267,7 @@ impl Lowerer {
     fn unknown_model(&mut self, c: &ast::Component) {
         let kind = c.kind.node;
         let name = c.model.node.as_str();
-        let help = match did_you_mean(name, catalog::models().map(|m| m.name)) {
-            Some(s) => format!("did you mean `{s}`? {}", implemented_help(kind)),
-            None => implemented_help(kind),
-        };
+        let help = unknown_help(name, catalog::models().map(|m| m.name), implemented_help(kind));
         self.err(
             Diag::error("freqstudy::unknown_name", format!("unknown {} model `{name}`", kind.keyword()))
                 .label(c.model.span, "no such model")
@@ -352,10 +349,11 @@ impl Lowerer {
     /// `specs`: the function exists, its arguments have the right number and kind.
     fn formula(&mut self, c: &ast::Call, param: usize, specs: &[ParamSpec], rating: Option<f64>) -> Option<Formula> {
         let Some(sig) = builtins::lookup(&c.function.node) else {
-            let help = match did_you_mean(&c.function.node, builtins::BUILTINS.iter().map(|b| b.name)) {
-                Some(s) => format!("did you mean `{s}`? built-in functions: {}", builtin_list()),
-                None => format!("built-in functions: {}", builtin_list()),
-            };
+            let help = unknown_help(
+                &c.function.node,
+                builtins::BUILTINS.iter().map(|b| b.name),
+                format!("built-in functions: {}", builtin_list()),
+            );
             self.err(
                 Diag::error("freqstudy::unknown_name", format!("unknown function `{}`", c.function.node))
                     .label(c.function.span, "no such function")
@@ -408,12 +406,8 @@ impl Lowerer {
         let Some(spec) = found else {
             let all = specs.iter().chain(catalog::ISOLATED_PARAMS);
             let names = all.clone().map(|s| s.name).chain(all.flat_map(|s| s.aliases.iter().copied()));
-            let help = match did_you_mean(&n.node, names) {
-                Some(s) => {
-                    format!("did you mean `{s}`? arguments name a governor parameter or TM, H, KD, load of the unit")
-                }
-                None => "arguments name a governor parameter or TM, H, KD, load of the unit".to_string(),
-            };
+            let help =
+                unknown_help(&n.node, names, "arguments name a governor parameter or TM, H, KD, load of the unit");
             self.err(
                 Diag::error("freqstudy::unknown_name", format!("`{}` is not a parameter of this unit", n.node))
                     .label(n.span, "unknown parameter")
@@ -498,11 +492,7 @@ impl Lowerer {
     fn unknown_param(&mut self, p: &ast::Param, specs: &[ParamSpec], owner: &str) -> Option<usize> {
         let names = specs.iter().map(|s| s.name).chain(specs.iter().flat_map(|s| s.aliases.iter().copied()));
         let list = specs.iter().map(|s| s.name).collect::<Vec<_>>().join(", ");
-        let meant = did_you_mean(&p.name.node, names);
-        let help = match meant {
-            Some(s) => format!("did you mean `{s}`? {owner} takes {list}"),
-            None => format!("{owner} takes {list}"),
-        };
+        let (meant, help) = suggest(&p.name.node, names, format!("{owner} takes {list}"));
         self.err(
             Diag::error("freqstudy::unknown_parameter", format!("{owner} has no parameter `{}`", p.name.node))
                 .label(p.name.span, "unknown parameter")
@@ -702,11 +692,13 @@ impl Lowerer {
         if self.broken.contains(&name.node) {
             return None; // declared, but its own errors kept it out
         }
-        let help = match did_you_mean(&name.node, gens.iter().map(|g| g.name.as_str())) {
-            Some(s) => format!("did you mean `{s}`?"),
-            None if gens.is_empty() => "no generator is declared; add `generator NAME { … }`".into(),
-            None => format!("declared generators: {}", names_list(gens.iter().map(|g| g.name.as_str()))),
+        let names = gens.iter().map(|g| g.name.as_str());
+        let accepted = if gens.is_empty() {
+            "no generator is declared; add `generator NAME { … }`".to_string()
+        } else {
+            format!("declared generators: {}", names_list(names.clone()))
         };
+        let help = unknown_help(&name.node, names, accepted);
         self.err(
             Diag::error("freqstudy::unknown_name", format!("unknown generator `{}`", name.node))
                 .label(name.span, "not declared")
@@ -892,13 +884,11 @@ impl Lowerer {
             "governor" => self.set_governor(param, value, &unit.generator),
             "unit" => self.set_unit(param, value, unit),
             _ => {
-                let help = match did_you_mean(&what.node, ["governor", "unit"]) {
-                    Some(s) => format!(
-                        "did you mean `{s}`? paths are `{0}.governor.PARAM` or `{0}.unit.PARAM`",
-                        unit.generator.name
-                    ),
-                    None => format!("paths are `{0}.governor.PARAM` or `{0}.unit.PARAM`", unit.generator.name),
-                };
+                let help = unknown_help(
+                    &what.node,
+                    ["governor", "unit"],
+                    format!("paths are `{0}.governor.PARAM` or `{0}.unit.PARAM`", unit.generator.name),
+                );
                 self.err(
                     Diag::error(
                         "freqstudy::unknown_name",
@@ -950,10 +940,7 @@ impl Lowerer {
         let Some(i) = specs.iter().position(|s| s.is_called(&param.node)) else {
             let names = specs.iter().map(|s| s.name).chain(["nref"]);
             let list = names.clone().collect::<Vec<_>>().join(", ");
-            let help = match did_you_mean(&param.node, names) {
-                Some(s) => format!("did you mean `{s}`? a governor event sets one of {list}"),
-                None => format!("a governor event sets one of {list}"),
-            };
+            let help = unknown_help(&param.node, names, format!("a governor event sets one of {list}"));
             self.err(
                 Diag::error(
                     "freqstudy::unknown_parameter",
@@ -976,10 +963,7 @@ impl Lowerer {
             _ => None,
         };
         let Some((p, i)) = which else {
-            let help = match did_you_mean(&param.node, ["TM", "KD", "load"]) {
-                Some(s) => format!("did you mean `{s}`? the unit has TM, KD and load"),
-                None => "the unit has TM, KD and load".into(),
-            };
+            let help = unknown_help(&param.node, ["TM", "KD", "load"], "the unit has TM, KD and load");
             self.err(
                 Diag::error(
                     "freqstudy::unknown_parameter",
@@ -1055,10 +1039,7 @@ impl Lowerer {
         let devices = [unit.generator.name.as_str()];
         let matched: Vec<&str> = devices.iter().copied().filter(|d| glob_match(&c.target.node, d)).collect();
         if matched.is_empty() {
-            let help = match did_you_mean(&c.target.node, devices) {
-                Some(s) => format!("did you mean `{s}`?"),
-                None => format!("this study's unit is `{}`", unit.generator.name),
-            };
+            let help = unknown_help(&c.target.node, devices, format!("this study's unit is `{}`", unit.generator.name));
             self.err(
                 Diag::error("freqstudy::unknown_name", format!("no device of this study matches `{}`", c.target.node))
                     .label(c.target.span, "matches nothing")
@@ -1085,10 +1066,7 @@ impl Lowerer {
             return None;
         }
         let names = ChannelKind::ISOLATED.iter().map(|c| c.keyword());
-        let help = match did_you_mean(&k.node, names) {
-            Some(s) => format!("did you mean `{s}`? channels are speed, pm, gate, flow"),
-            None => "channels are speed, pm, gate, flow".into(),
-        };
+        let help = unknown_help(&k.node, names, "channels are speed, pm, gate, flow");
         self.err(
             Diag::error("freqstudy::unknown_name", format!("unknown channel `{}`", k.node))
                 .label(k.span, "no such channel")
@@ -1198,10 +1176,11 @@ impl Lowerer {
             gens.iter().map(|g| g.name.as_str()).filter(|n| glob_match(&pattern.node, n)).collect();
         if !matches.contains(&unit.generator.name.as_str()) {
             let (message, help) = if matches.is_empty() {
-                let help = match did_you_mean(&pattern.node, gens.iter().map(|g| g.name.as_str())) {
-                    Some(s) => format!("did you mean `{s}`?"),
-                    None => format!("this study's unit is `{}`", unit.generator.name),
-                };
+                let help = unknown_help(
+                    &pattern.node,
+                    gens.iter().map(|g| g.name.as_str()),
+                    format!("this study's unit is `{}`", unit.generator.name),
+                );
                 (format!("no generator matches `{}`", pattern.node), help)
             } else {
                 (
@@ -1303,12 +1282,11 @@ impl Lowerer {
                 .collect();
             if found.is_empty() {
                 let written = format!("{kind}({})", c.target.node);
-                let help = match did_you_mean(&written, channels.iter().map(|c| c.name.as_str())) {
-                    Some(s) => {
-                        format!("did you mean `{s}`? plots draw recorded channels; add it to `record` otherwise")
-                    }
-                    None => "plots draw recorded channels; add it to `record`".into(),
-                };
+                let help = unknown_help(
+                    &written,
+                    channels.iter().map(|c| c.name.as_str()),
+                    "plots draw recorded channels; add it to `record`",
+                );
                 self.err(
                     Diag::error("freqstudy::unknown_name", format!("`{written}` is not recorded"))
                         .label(c.span, "not a recorded channel")
@@ -1400,10 +1378,8 @@ impl Lowerer {
         if let Some(i) = cases.iter().position(|c| c.name == n.node) {
             return Some(i);
         }
-        let help = match did_you_mean(&n.node, cases.iter().map(|c| c.name.as_str())) {
-            Some(s) => format!("did you mean `{s}`?"),
-            None => format!("cases: {}", names_list(cases.iter().map(|c| c.name.as_str()))),
-        };
+        let names = cases.iter().map(|c| c.name.as_str());
+        let help = unknown_help(&n.node, names.clone(), format!("cases: {}", names_list(names)));
         self.err(
             Diag::error("freqstudy::unknown_name", format!("unknown case `{}`", n.node))
                 .label(n.span, "no such case")

@@ -6,7 +6,7 @@ use super::{
     BASE_CASE, Bound, Branch, Bus, Case, Channel, ChannelKind, ChannelOf, Config, Control, Conventions, Conversion,
     Diag, Dim, Dispatch, Element, Event, EventAction, Generator, Grid, Load, LoadModel, LoadPower, Lowerer, ModelBlock,
     Network, NetworkCase, OutOfService, ParamSpec, SetTarget, Setpoint, Shunt, Span, Spanned, Study, SwitchedOff,
-    System, ast, catalog, did_you_mean, glob_match, is_pattern, names_list, sorted,
+    System, ast, catalog, glob_match, is_pattern, names_list, sorted, unknown_help,
 };
 use crate::ir::COI;
 
@@ -177,11 +177,12 @@ impl Lowerer {
         if let Some(i) = buses.iter().position(|b| b.name == name.node) {
             return Some(i);
         }
-        let help = match did_you_mean(&name.node, buses.iter().map(|b| b.name.as_str())) {
-            Some(s) => format!("did you mean `{s}`?"),
-            None if buses.is_empty() => "no bus is declared; add `bus NAME 60 kV`".into(),
-            None => "declare the bus with `bus NAME VOLTAGE`".into(),
+        let accepted = if buses.is_empty() {
+            "no bus is declared; add `bus NAME 60 kV`"
+        } else {
+            "declare a bus with `bus NAME VOLTAGE`"
         };
+        let help = unknown_help(&name.node, buses.iter().map(|b| b.name.as_str()), accepted);
         self.err(
             Diag::error("freqstudy::unknown_bus", format!("unknown bus `{}`", name.node))
                 .label(name.span, "not declared")
@@ -358,16 +359,14 @@ impl Lowerer {
                     .map(|g| g.name.as_str())
                     .chain(net.branches.iter().map(|b| b.name.as_str()))
                     .chain(net.shunts.iter().map(|s| s.name.as_str()));
-                let help = match did_you_mean(n, known) {
-                    Some(s) => format!("did you mean `{s}`?"),
-                    None if net.motors.iter().any(|m| m.name == n) => {
-                        "a motor the dispatch does not name is stopped already; remove it from the list".into()
-                    }
-                    None if net.loads.iter().any(|l| l.name == n) => {
-                        format!("a load's power in this dispatch is written `{n} {{ p … MW  q … Mvar }}`")
-                    }
-                    None => "only generators, lines, transformers and shunts can be out of service".into(),
+                let accepted = if net.motors.iter().any(|m| m.name == n) {
+                    "a motor the dispatch does not name is stopped already; remove it from the list".into()
+                } else if net.loads.iter().any(|l| l.name == n) {
+                    format!("a load's power in this dispatch is written `{n} {{ p … MW  q … Mvar }}`")
+                } else {
+                    "only generators, lines, transformers and shunts can be out of service".to_string()
                 };
+                let help = unknown_help(n, known, accepted);
                 self.err(
                     Diag::error("freqstudy::unknown_name", format!("`{n}` is not a generator, branch or shunt"))
                         .label(name.span, "in the `… off` list")
@@ -569,10 +568,8 @@ impl Lowerer {
         if let Some(i) = ds.iter().position(|d| d.name == n.node) {
             return Some(i);
         }
-        let help = match did_you_mean(&n.node, ds.iter().map(|d| d.name.as_str())) {
-            Some(s) => format!("did you mean `{s}`?"),
-            None => format!("dispatches: {}", names_list(ds.iter().map(|d| d.name.as_str()))),
-        };
+        let names = ds.iter().map(|d| d.name.as_str());
+        let help = unknown_help(&n.node, names.clone(), format!("dispatches: {}", names_list(names)));
         self.err(
             Diag::error("freqstudy::unknown_name", format!("unknown dispatch `{}`", n.node))
                 .label(n.span, "no such dispatch")
@@ -684,10 +681,8 @@ impl Lowerer {
         let Some((p, k)) = found else {
             let span = path.first().map_or(motor.span, |a| a.span.to(path[path.len() - 1].span));
             let list = names.clone().collect::<Vec<_>>().join(", ");
-            let help = match path.first().and_then(|p| did_you_mean(&p.node, names)) {
-                Some(s) => format!("did you mean `{}.{s}`? a motor event sets one of {list}", motor.name),
-                None => format!("a motor event sets one of its trip settings, {list}"),
-            };
+            let written = path.iter().map(|p| p.node.as_str()).collect::<Vec<_>>().join(".");
+            let help = unknown_help(&written, names, format!("a motor event sets one of its trip settings, {list}"));
             self.err(
                 Diag::error("freqstudy::unknown_parameter", format!("motor {} has no such trip setting", motor.name))
                     .label(span, "not a trip setting")
@@ -747,10 +742,7 @@ impl Lowerer {
         if let Some(i) = names.clone().position(|n| n == name.node) {
             return Some(i);
         }
-        let help = match did_you_mean(&name.node, names) {
-            Some(s) => format!("did you mean `{s}`?"),
-            None => format!("no {what} of this network is called `{}`", name.node),
-        };
+        let help = unknown_help(&name.node, names, format!("name a {what} declared in the network"));
         self.err(
             Diag::error("freqstudy::unknown_name", format!("unknown {what} `{}`", name.node))
                 .label(name.span, "not declared")
@@ -805,10 +797,8 @@ impl Lowerer {
         }
         let Some(&(kind, of)) = ChannelKind::NETWORK.iter().find(|(ch, _)| ch.keyword() == k) else {
             let names: Vec<&str> = ChannelKind::NETWORK.iter().map(|(c, _)| c.keyword()).collect();
-            let help = match did_you_mean(k, names.iter().copied()) {
-                Some(s) => format!("did you mean `{s}`? channels: {}", names.join(", ")),
-                None => format!("channels: {}, and frequency({COI})", names.join(", ")),
-            };
+            let help =
+                unknown_help(k, names.iter().copied(), format!("channels: {}, and frequency({COI})", names.join(", ")));
             self.err(
                 Diag::error("freqstudy::unknown_name", format!("unknown channel `{k}`"))
                     .label(c.kind.span, "no such channel")
@@ -837,10 +827,7 @@ impl Lowerer {
         let broken = of == ChannelOf::Generator && self.broken.iter().any(|b| glob_match(&c.target.node, b));
         if matched.is_empty() && !broken {
             let what = of.noun();
-            let help = match did_you_mean(&c.target.node, devices.iter().copied()) {
-                Some(s) => format!("did you mean `{s}`? `{k}` is a channel of a {what}"),
-                None => format!("`{k}` is a channel of a {what}"),
-            };
+            let help = unknown_help(&c.target.node, devices.iter().copied(), format!("`{k}` is a channel of a {what}"));
             self.err(
                 Diag::error("freqstudy::unknown_name", format!("no {what} matches `{}`", c.target.node))
                     .label(c.target.span, "matches nothing")
@@ -989,10 +976,7 @@ impl Lowerer {
         names: impl IntoIterator<Item = &'a str>,
         label: &str,
     ) {
-        let help = match did_you_mean(&pattern.node, names) {
-            Some(s) => format!("did you mean `{s}`?"),
-            None => "the pattern must match at least one generator".into(),
-        };
+        let help = unknown_help(&pattern.node, names, "the pattern must match at least one generator");
         self.err(
             Diag::error("freqstudy::unknown_name", format!("no generator matches `{}`", pattern.node))
                 .label(pattern.span, label.to_string())

@@ -2,7 +2,7 @@
 //! off`, `relay R off`, `motor M off`) (docs/language.md, "Relays" and "Switches").
 
 use super::network::Context;
-use super::{Bound, Diag, Dim, Lowerer, Network, NetworkCase, ParamSpec, Span, ast, did_you_mean, glob_match};
+use super::{Bound, Diag, Dim, Lowerer, Network, NetworkCase, ParamSpec, Span, ast, glob_match, unknown_help};
 use crate::ir::{EventAction, Relay, RelaySetting, RelaySignal, RelayStage, SetTarget, System};
 use crate::models::pickup::MAX_STAGES;
 
@@ -98,10 +98,11 @@ impl Lowerer {
         if KINDS.contains(&kind.node.as_str()) {
             return Some(kind.node.as_str());
         }
-        let help = match did_you_mean(&kind.node, KINDS.iter().copied()) {
-            Some(s) => format!("did you mean `{s}`? a relay measures `underfrequency` or `rocof`"),
-            None => "a relay measures `underfrequency` (stages in Hz) or `rocof` (stages in Hz/s)".into(),
-        };
+        let help = unknown_help(
+            &kind.node,
+            KINDS.iter().copied(),
+            "a relay measures `underfrequency` (stages in Hz) or `rocof` (stages in Hz/s)",
+        );
         self.err(
             Diag::error("freqstudy::unknown_name", format!("unknown relay kind `{}`", kind.node))
                 .label(kind.span, "not a relay kind")
@@ -289,10 +290,11 @@ impl Lowerer {
                 continue;
             }
             ok = false;
-            let help = match did_you_mean(&n.node, net.loads.iter().map(|l| l.name.as_str())) {
-                Some(s) => format!("did you mean `{s}`?"),
-                None => "a relay sheds declared loads: `load NAME at BUS { … }`".into(),
-            };
+            let help = unknown_help(
+                &n.node,
+                net.loads.iter().map(|l| l.name.as_str()),
+                "a relay sheds declared loads: `load NAME at BUS { … }`",
+            );
             self.err(
                 Diag::error("freqstudy::unknown_name", format!("unknown load `{}`", n.node))
                     .label(n.span, "not declared")
@@ -419,10 +421,7 @@ impl Lowerer {
         if !hits.is_empty() {
             return Some(hits);
         }
-        let help = match did_you_mean(&p.node, names.iter().copied()) {
-            Some(s) => format!("did you mean `{s}`?"),
-            None => format!("the name must match a declared {what}"),
-        };
+        let help = unknown_help(&p.node, names.iter().copied(), format!("the name must match a declared {what}"));
         self.err(
             Diag::error("freqstudy::unknown_name", format!("no {what} matches `{}`", p.node))
                 .label(p.span, "switches nothing off")

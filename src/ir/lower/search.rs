@@ -3,7 +3,7 @@
 
 use super::{
     Bound, Case, Config, Constraint, Diag, Lowerer, NamedMetric, ParamSpec, Span, Study, Sweep, SweepPlot, Tune,
-    Varied, ast, did_you_mean,
+    Varied, ast, unknown_help,
 };
 
 /// What a block may contain, for messages and checks.
@@ -201,10 +201,8 @@ impl Lowerer {
         }
         let Some(index) = studies.iter().position(|s| s.name == name.node) else {
             if !declared.contains(&name.node.as_str()) {
-                let help = match did_you_mean(&name.node, declared.iter().copied()) {
-                    Some(s) => format!("did you mean `{s}`?"),
-                    None => format!("studies: {}", declared.join(", ")),
-                };
+                let help =
+                    unknown_help(&name.node, declared.iter().copied(), format!("studies: {}", declared.join(", ")));
                 self.err(
                     Diag::error("freqstudy::unknown_name", format!("unknown study `{}`", name.node))
                         .label(name.span, "no such study")

@@ -5,7 +5,7 @@
 
 use super::{
     Bound, Case, Config, Diag, Dim, IsolatedUnit, Lowerer, ModelBlock, NetworkCase, ParamSpec, ParamTarget, Span,
-    UnitParam, Value, Varied, ast, catalog, did_you_mean, glob_match, out_of_range,
+    UnitParam, Value, Varied, ast, catalog, glob_match, out_of_range, unknown_help,
 };
 use crate::ir::{ModelSlot, Relay, RelaySetting};
 
@@ -187,10 +187,7 @@ impl Lowerer {
             _ => {
                 let names = network.relays.iter().map(|r| r.name.as_str());
                 let names = names.chain(net.generators.iter().filter(|g| g.bus.is_some()).map(|g| g.name.as_str()));
-                let help = match did_you_mean(&first.node, names) {
-                    Some(s) => format!("did you mean `{s}`? {NETWORK_PATHS}"),
-                    None => NETWORK_PATHS.to_string(),
-                };
+                let help = unknown_help(&first.node, names, NETWORK_PATHS);
                 self.err(
                     Diag::error("freqstudy::unknown_name", "not a parameter of this network study")
                         .label(whole, "not a parameter path")
