@@ -7,7 +7,7 @@ use super::ast::{
     SearchStmt, SimulateDecl, StageDecl, StudyDecl, StudyStmt, SweepDecl, SwitchOff, SystemDecl, TuneDecl, Use,
     VaryDecl, VaryValues,
 };
-use crate::diagnostic::Diag;
+use crate::diagnostic::{Diag, unknown_help};
 use crate::source::{FileId, Span, Spanned};
 use pest::Parser as _;
 use pest::iterators::Pair;
@@ -727,13 +727,17 @@ fn empty_quantity(span: Span) -> Quantity {
 
 /// Maps a pest error to a diagnostic, with grammar rules named as a reader would name them.
 fn syntax_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Diag {
+    let expected: Vec<&'static str> = match &e.variant {
+        pest::error::ErrorVariant::ParsingError { positives, .. } => expected_words(positives),
+        pest::error::ErrorVariant::CustomError { .. } => Vec::new(),
+    };
     let e = e.renamed_rules(|r| rule_phrase(*r).to_string());
     let (start, end) = match e.location {
         pest::error::InputLocation::Pos(p) => (p, p),
         pest::error::InputLocation::Span((s, t)) => (s, t),
     };
     let message = e.variant.message().into_owned();
-    let help = syntax_help(text, start);
+    let help = syntax_help(text, start, &expected);
     // Point at the whole offending token; at the end of the file, at the last character.
     let content_end = text.trim_end().len();
     let (start, end) = if start >= content_end && content_end > 0 {
@@ -759,17 +763,37 @@ fn token_end(text: &str, start: usize) -> usize {
     start + len
 }
 
-/// A hint that depends on what was found where the parser stopped.
-fn syntax_help(text: &str, pos: usize) -> String {
+/// The words the parser would have accepted where it stopped: the keywords the expected
+/// rules' phrases quote (`trip line|transformer NAME` gives `trip`; placeholders such as
+/// `NAME` are not words).
+fn expected_words(positives: &[Rule]) -> Vec<&'static str> {
+    let mut words: Vec<&'static str> = positives
+        .iter()
+        .flat_map(|r| rule_phrase(*r).split('`').skip(1).step_by(2))
+        .filter_map(|quoted| quoted.split_whitespace().next())
+        .flat_map(|first| first.split(['|', '/']))
+        .filter(|w| is_identifier(w) && w.chars().any(|c| c.is_ascii_lowercase()))
+        .collect();
+    words.sort_unstable();
+    words.dedup();
+    words
+}
+
+/// A hint that depends on what was found where the parser stopped, and on the words it
+/// `expected` there (a misspelt keyword gets "did you mean").
+fn syntax_help(text: &str, pos: usize, expected: &[&str]) -> String {
     let found = &text[pos..token_end(text, pos)];
+    let docs = "see docs/language.md for the statements a study file may contain";
     if KEYWORDS.contains(&found) {
         format!("`{found}` is a keyword of the language and cannot be used as a name; choose another, e.g. `{found}_1`")
     } else if found.is_empty() {
         "the file ends here: is a closing `}` missing?".into()
     } else if found.starts_with('}') {
         "a block closes here; check the statement just before it".into()
+    } else if is_identifier(found) {
+        unknown_help(found, expected.iter().copied(), docs)
     } else {
-        "see docs/language.md for the statements a study file may contain".into()
+        docs.into()
     }
 }
 

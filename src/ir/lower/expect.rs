@@ -185,7 +185,11 @@ impl Lowerer {
                         format!("`{kind}({})` matches no recorded channel", c.target.node),
                     )
                     .label(c.span, "not recorded by this study")
-                    .help("a tolerance applies to channels of the study's `record` statements"),
+                    .help(unknown_help(
+                        &format!("{kind}({})", c.target.node),
+                        st.channels.iter().map(|ch| ch.name.as_str()),
+                        "a tolerance applies to channels of the study's `record` statements",
+                    )),
                 );
                 continue;
             }

@@ -869,7 +869,11 @@ impl Lowerer {
             let d =
                 Diag::error("freqstudy::unknown_name", format!("`{}` is not the unit of this study", gen_name.node))
                     .label(gen_name.span, "not in this study")
-                    .help(format!("this study's unit is `{}`", unit.generator.name));
+                    .help(unknown_help(
+                        &gen_name.node,
+                        [unit.generator.name.as_str()],
+                        format!("this study's unit is `{}`", unit.generator.name),
+                    ));
             self.err(d);
             return None;
         }
@@ -1231,9 +1235,13 @@ impl Lowerer {
             self.err(
                 Diag::error("freqstudy::unknown_name", format!("`{}` is not the unit of this study", i.unit.node))
                     .label(i.unit.span, "not this study's unit")
-                    .help(format!(
-                        "a case overrides the base unit `{}`; the unit itself cannot change",
-                        unit.generator.name
+                    .help(unknown_help(
+                        &i.unit.node,
+                        [unit.generator.name.as_str()],
+                        format!(
+                            "a case overrides the base unit `{}`; the unit itself cannot change",
+                            unit.generator.name
+                        ),
                     )),
             );
             return;

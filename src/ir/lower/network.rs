@@ -539,10 +539,16 @@ impl Lowerer {
             None => split,
         };
         if m.is_none() {
+            let known = ["constant impedance", "constant admittance", "constant current", "constant power"];
+            let help = unknown_help(
+                text,
+                known,
+                "write `loads constant impedance`, `loads constant current`, `loads constant power` or, for P and Q apart, `loads p constant current q constant impedance`",
+            );
             self.err(
                 Diag::error("freqstudy::unknown_name", format!("unknown load representation `{text}`"))
                     .label(model.span, "not a load representation")
-                    .help("write `loads constant impedance`, `loads constant current`, `loads constant power` or, for P and Q apart, `loads p constant current q constant impedance`"),
+                    .help(help),
             );
         }
         m
@@ -554,10 +560,15 @@ impl Lowerer {
             "psse" => Some(Conventions::Psse),
             "andes" => Some(Conventions::Andes),
             _ => {
+                let help = unknown_help(
+                    &name.node,
+                    ["psse", "andes"],
+                    "write `conventions psse` (the default) or `conventions andes` (docs/models.md lists what changes)",
+                );
                 self.err(
                     Diag::error("freqstudy::unknown_name", format!("unknown conventions `{}`", name.node))
                         .label(name.span, "not a set of conventions")
-                        .help("write `conventions psse` (the default) or `conventions andes` (docs/models.md lists what changes)"),
+                        .help(help),
                 );
                 None
             }
@@ -653,10 +664,16 @@ impl Lowerer {
             }
             _ => {
                 let whole = first.span.to(path[path.len() - 1].span);
+                let part = rest.first().map_or("", |p| p.node.as_str());
+                let help = unknown_help(
+                    part,
+                    ["governor", "exciter", "machine"],
+                    format!("write `{0}.governor.PARAM` or `{0}.governor.nref`", generator.name),
+                );
                 self.err(
                     Diag::error("freqstudy::unknown_name", "not a settable parameter of a generator")
                         .label(whole, "this path")
-                        .help(format!("write `{0}.governor.PARAM` or `{0}.governor.nref`", generator.name)),
+                        .help(help),
                 );
                 None
             }

@@ -267,14 +267,26 @@ impl Lowerer {
         };
         if found.is_none() {
             let span = path.first().map_or(relay.span, |a| a.span.to(path[path.len() - 1].span));
+            let written = path.iter().map(|p| p.node.as_str()).collect::<Vec<_>>().join(".");
+            let settings: Vec<String> = std::iter::once("breaker".to_string())
+                .chain(
+                    (1..=relay.stages.len())
+                        .flat_map(|k| ["threshold", "pickup", "fraction"].map(|s| format!("stage{k}.{s}"))),
+                )
+                .collect();
+            let help = unknown_help(
+                &written,
+                settings.iter().map(String::as_str),
+                format!(
+                    "write `{0}.breaker` or `{0}.stageK.threshold`, `.pickup`, `.fraction` (K from 1 to {1})",
+                    relay.name,
+                    relay.stages.len()
+                ),
+            );
             self.err(
                 Diag::error("freqstudy::unknown_parameter", format!("relay {} has no such setting", relay.name))
                     .label(span, "not a relay setting")
-                    .help(format!(
-                        "write `{0}.breaker` or `{0}.stageK.threshold`, `.pickup`, `.fraction` (K from 1 to {1})",
-                        relay.name,
-                        relay.stages.len()
-                    )),
+                    .help(help),
             );
         }
         found

@@ -112,7 +112,11 @@ impl Lowerer {
                                 format!("the isolated unit has no `{}` to vary", param.node),
                             )
                             .label(param.span, "unknown parameter")
-                            .help("vary `unit.TM`, `unit.KD` or `unit.load`"),
+                            .help(unknown_help(
+                                &param.node,
+                                ["TM", "KD", "load"],
+                                "vary `unit.TM`, `unit.KD` or `unit.load`",
+                            )),
                         );
                         return None;
                     }
@@ -204,10 +208,16 @@ impl Lowerer {
             [p] if p.node == "kpf" => false,
             [p] if p.node == "kqf" => true,
             _ => {
+                let written = rest.iter().map(|p| p.node.as_str()).collect::<Vec<_>>().join(".");
+                let help = unknown_help(
+                    &written,
+                    ["kpf", "kqf"],
+                    "write `loads.kpf` (of P) or `loads.kqf` (of Q): every load gets the value",
+                );
                 self.err(
                     Diag::error("freqstudy::unknown_parameter", "the loads are varied by their frequency sensitivity")
                         .label(whole, "not a load parameter that can be varied")
-                        .help("write `loads.kpf` (of P) or `loads.kqf` (of Q): every load gets the value"),
+                        .help(help),
                 );
                 return None;
             }
@@ -341,15 +351,22 @@ impl Lowerer {
             }
             return;
         }
-        let models =
-            super::names_list(with_block.iter().filter_map(|&i| net.generators[i].block(slot)).map(|b| b.params.model));
+        let blocks = || with_block.iter().filter_map(|&i| net.generators[i].block(slot));
+        let models = super::names_list(blocks().map(|b| b.params.model));
+        let params = blocks().flat_map(|b| catalog::model_params(b.params.model).unwrap_or(&[]));
+        let names = params.flat_map(|s| std::iter::once(s.name).chain(s.aliases.iter().copied()));
+        let help = unknown_help(
+            &param.node,
+            names,
+            format!("they are {models}; docs/models.md lists each model's parameters"),
+        );
         self.err(
             Diag::error(
                 "freqstudy::unknown_parameter",
                 format!("no {what} of the generators matching `{}` uses `{}`", g.node, param.node),
             )
             .label(param.span, "not a parameter of their models")
-            .help(format!("they are {models}; docs/models.md lists each model's parameters")),
+            .help(help),
         );
     }
 
