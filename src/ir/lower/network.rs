@@ -698,8 +698,14 @@ impl Lowerer {
         let Some((p, k)) = found else {
             let span = path.first().map_or(motor.span, |a| a.span.to(path[path.len() - 1].span));
             let list = names.clone().collect::<Vec<_>>().join(", ");
-            let written = path.iter().map(|p| p.node.as_str()).collect::<Vec<_>>().join(".");
-            let help = unknown_help(&written, names, format!("a motor event sets one of its trip settings, {list}"));
+            let written = std::iter::once(motor.name.as_str()).chain(path.iter().map(|p| p.node.as_str()));
+            let written = written.collect::<Vec<_>>().join(".");
+            let full: Vec<String> = names.map(|s| format!("{}.{s}", motor.name)).collect();
+            let help = unknown_help(
+                &written,
+                full.iter().map(String::as_str),
+                format!("a motor event sets one of its trip settings, {list}"),
+            );
             self.err(
                 Diag::error("freqstudy::unknown_parameter", format!("motor {} has no such trip setting", motor.name))
                     .label(span, "not a trip setting")
