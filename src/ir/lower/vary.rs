@@ -89,6 +89,9 @@ impl Lowerer {
         match part.node.as_str() {
             "governor" => {
                 let Some(gov) = &unit.generator.governor else {
+                    if self.broken.contains(&unit.generator.name) {
+                        return None; // its governor's own errors are reported
+                    }
                     self.err(
                         Diag::error("freqstudy::unknown_name", format!("`{}` has no governor", unit.generator.name))
                             .label(part.span, "nothing to vary")
