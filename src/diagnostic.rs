@@ -245,6 +245,9 @@ pub fn unknown_help<'a>(
 /// Optimal-string-alignment distance in half-units: a change of case costs 1; an insertion, a
 /// deletion, a substitution or the swap of two neighbours 2.
 fn edit_distance(a: &str, b: &str) -> usize {
+    if a == b {
+        return 0;
+    }
     if a.eq_ignore_ascii_case(b) {
         return 1;
     }

@@ -287,12 +287,27 @@ fn relay_setting() {
 }
 
 #[test]
-fn relay_in_a_switch() {
+fn generator_in_a_switch() {
     suggests(
         &edited(&network(), "{ governor HYDRO off }", "{ governor HYDOR off }"),
         "freqstudy::unknown_name",
         "HYDRO",
     );
+}
+
+#[test]
+fn relay_in_a_switch() {
+    suggests(&edited(&network(), "{ shedding off }", "{ relay UFSL off }"), "freqstudy::unknown_name", "UFLS");
+}
+
+#[test]
+fn network_channel_device() {
+    suggests(&edited(&network(), "pm(HYDRO) pm(DIESEL1)", "pm(HYDOR) pm(DIESEL1)"), "freqstudy::unknown_name", "HYDRO");
+}
+
+#[test]
+fn function() {
+    suggests(&edited(ISOLATED, "Tr 1.1 s", "Tr kundr_tr(Tw)"), "freqstudy::unknown_name", "kundur_tr");
 }
 
 #[test]
