@@ -1,7 +1,7 @@
 //! How a case's lines are drawn: `case NAME "label" colour C dashed` (docs/language.md,
 //! "Cases"). The colour follows the case through every plot of its study.
 
-use crate::diagnostic::{Diag, did_you_mean};
+use crate::diagnostic::{Diag, unknown_help};
 use crate::syntax::ast::CaseDecl;
 use serde::Serialize;
 
@@ -51,10 +51,7 @@ pub fn case_style(decl: &CaseDecl) -> Result<CaseStyle, Diag> {
         Some(c) => Some(parse_colour(&c.node).ok_or_else(|| {
             let names: Vec<&str> = COLOURS.iter().map(|(n, _)| *n).collect();
             let accepted = format!("a colour is one of {} or \"#rrggbb\"", names.join(", "));
-            let help = match did_you_mean(&c.node, names.iter().copied()) {
-                Some(s) => format!("did you mean `{s}`? {accepted}"),
-                None => accepted,
-            };
+            let help = unknown_help(&c.node, names.iter().copied(), accepted);
             Diag::error("freqstudy::unknown_name", format!("`{}` is not a colour", c.node))
                 .label(c.span, "not a colour")
                 .help(help)

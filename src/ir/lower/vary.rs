@@ -5,7 +5,7 @@
 
 use super::{
     Bound, Case, Config, Diag, Dim, IsolatedUnit, Lowerer, ModelBlock, NetworkCase, ParamSpec, ParamTarget, Span,
-    UnitParam, Value, Varied, ast, catalog, did_you_mean, glob_match, out_of_range,
+    UnitParam, Value, Varied, ast, catalog, glob_match, out_of_range, unknown_help,
 };
 use crate::ir::{ModelSlot, Relay, RelaySetting};
 
@@ -89,6 +89,9 @@ impl Lowerer {
         match part.node.as_str() {
             "governor" => {
                 let Some(gov) = &unit.generator.governor else {
+                    if self.broken.contains(&unit.generator.name) {
+                        return None; // its governor's own errors are reported
+                    }
                     self.err(
                         Diag::error("freqstudy::unknown_name", format!("`{}` has no governor", unit.generator.name))
                             .label(part.span, "nothing to vary")
@@ -112,7 +115,11 @@ impl Lowerer {
                                 format!("the isolated unit has no `{}` to vary", param.node),
                             )
                             .label(param.span, "unknown parameter")
-                            .help("vary `unit.TM`, `unit.KD` or `unit.load`"),
+                            .help(unknown_help(
+                                &param.node,
+                                ["TM", "KD", "load"],
+                                "vary `unit.TM`, `unit.KD` or `unit.load`",
+                            )),
                         );
                         return None;
                     }
@@ -187,10 +194,7 @@ impl Lowerer {
             _ => {
                 let names = network.relays.iter().map(|r| r.name.as_str());
                 let names = names.chain(net.generators.iter().filter(|g| g.bus.is_some()).map(|g| g.name.as_str()));
-                let help = match did_you_mean(&first.node, names) {
-                    Some(s) => format!("did you mean `{s}`? {NETWORK_PATHS}"),
-                    None => NETWORK_PATHS.to_string(),
-                };
+                let help = unknown_help(&first.node, names, NETWORK_PATHS);
                 self.err(
                     Diag::error("freqstudy::unknown_name", "not a parameter of this network study")
                         .label(whole, "not a parameter path")
@@ -207,10 +211,16 @@ impl Lowerer {
             [p] if p.node == "kpf" => false,
             [p] if p.node == "kqf" => true,
             _ => {
+                let written = rest.iter().map(|p| p.node.as_str()).collect::<Vec<_>>().join(".");
+                let help = unknown_help(
+                    &written,
+                    ["kpf", "kqf"],
+                    "write `loads.kpf` (of P) or `loads.kqf` (of Q): every load gets the value",
+                );
                 self.err(
                     Diag::error("freqstudy::unknown_parameter", "the loads are varied by their frequency sensitivity")
                         .label(whole, "not a load parameter that can be varied")
-                        .help("write `loads.kpf` (of P) or `loads.kqf` (of Q): every load gets the value"),
+                        .help(help),
                 );
                 return None;
             }
@@ -344,15 +354,22 @@ impl Lowerer {
             }
             return;
         }
-        let models =
-            super::names_list(with_block.iter().filter_map(|&i| net.generators[i].block(slot)).map(|b| b.params.model));
+        let blocks = || with_block.iter().filter_map(|&i| net.generators[i].block(slot));
+        let models = super::names_list(blocks().map(|b| b.params.model));
+        let params = blocks().flat_map(|b| catalog::model_params(b.params.model).unwrap_or(&[]));
+        let names = params.flat_map(|s| std::iter::once(s.name).chain(s.aliases.iter().copied()));
+        let help = unknown_help(
+            &param.node,
+            names,
+            format!("they are {models}; docs/models.md lists each model's parameters"),
+        );
         self.err(
             Diag::error(
                 "freqstudy::unknown_parameter",
                 format!("no {what} of the generators matching `{}` uses `{}`", g.node, param.node),
             )
             .label(param.span, "not a parameter of their models")
-            .help(format!("they are {models}; docs/models.md lists each model's parameters")),
+            .help(help),
         );
     }
 
