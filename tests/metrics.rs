@@ -157,3 +157,28 @@ fn a_run_too_short_for_value_b_says_so_in_the_summary_and_the_expect_table() {
     assert_eq!(page.matches("<tr class=\"fail\">").count(), 1, "the Value B row only");
     assert!(page.contains(why));
 }
+
+/// `settling_time(CH, BAND)`: the band written as a fraction of the peak deviation. The 2 %
+/// band written out is the default's number, `5 %` and `0.05` are the same band, a wider band
+/// is entered sooner, and a band outside (0, 1) or of the wrong unit is refused.
+#[test]
+fn a_settling_band_can_be_written_and_a_wider_band_is_entered_sooner() {
+    use freqstudy::results::expect;
+    use freqstudy::study::{self, Selection};
+    let expects = "at 1 s load step +0.1 pu\n  \
+         expect * settling_time(speed(G)) > 0 s\n  expect * settling_time(speed(G), 2 %) > 0 s\n  \
+         expect * settling_time(speed(G), 5 %) > 0 s\n  expect * settling_time(speed(G), 0.05) > 0 s";
+    let ir = common::ir_of(&common::unit_study(40.0, 10.0, expects));
+    let sel = Selection { study: None, case: None, shard: None };
+    let runs = study::run(&ir, &sel, &|_| {}).expect("runs");
+    let v: Vec<f64> = expect::check(&ir.studies[0], &runs[0]).iter().map(|c| c.value).collect();
+    assert_eq!(v[0].to_bits(), v[1].to_bits(), "{v:?}");
+    assert_eq!(v[2].to_bits(), v[3].to_bits(), "{v:?}");
+    assert!(v[2] > 0.0 && v[2] < v[0], "{v:?}");
+    for bad in ["0 %", "100 %", "5 s"] {
+        let text = common::unit_study(40.0, 10.0, &format!("expect * settling_time(speed(G), {bad}) > 0 s"));
+        let d = common::diagnostics_of(&text);
+        assert_eq!(d.len(), 1, "{bad}: {d:?}");
+        assert!(d[0].contains(if bad == "5 s" { "wrong_unit" } else { "out_of_range" }), "{bad}: {}", d[0]);
+    }
+}

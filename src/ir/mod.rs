@@ -753,8 +753,11 @@ pub enum TraceMetric {
     Overshoot,
     /// The overshoot as a fraction of the peak deviation.
     RelativeOvershoot,
-    /// Time from the disturbance into the 2 % band (NaN when not settled), s.
-    SettlingTime,
+    /// Time from the disturbance into the settling band (NaN when not settled), s.
+    SettlingTime {
+        /// The band's half-width as a fraction of the peak deviation: 0.02 unless written.
+        band: f64,
+    },
     /// Integral of time × absolute deviation from the final value, after the disturbance.
     Itae,
     /// Rate of change of frequency: the steepest mean slope over a sliding window after the

@@ -81,11 +81,7 @@ pub fn summarize(t: &[f64], x: &[f64], t_disturbance: f64) -> Option<Summary> {
     let peak = dev(p);
     let sign = (final_value - x[p]).signum();
     let overshoot = if peak > 0.0 { x[p..].iter().map(|v| sign * (v - final_value)).fold(0.0, f64::max) } else { 0.0 };
-    let settling_time = match settling(t, x, final_value, SETTLING_BAND * peak) {
-        None => 0.0,
-        Some(ts) if ts > t[n - 1] - SETTLED_TAIL * (t[n - 1] - t_disturbance) => f64::NAN,
-        Some(ts) => (ts - t_disturbance).max(0.0),
-    };
+    let settling_time = settled(t, x, final_value, SETTLING_BAND * peak, t_disturbance);
     Some(Summary {
         initial: x[0],
         nadir: x[i_min],
@@ -111,6 +107,27 @@ pub fn itae(t: &[f64], x: &[f64], t_disturbance: f64) -> f64 {
 pub fn relative_overshoot(s: &Summary, x: &[f64]) -> f64 {
     let peak = x.iter().map(|v| (v - s.final_value).abs()).fold(0.0, f64::max);
     if peak > 0.0 { s.overshoot / peak } else { 0.0 }
+}
+
+/// The settling time into a band of `band` times the peak deviation (`settling_time(CH, 5 %)`),
+/// measured and declared not settled as [`summarize`] does for the 2 % band; NaN for an empty
+/// trace.
+pub fn settling_time(t: &[f64], x: &[f64], t_disturbance: f64, band: f64) -> f64 {
+    let n = t.len().min(x.len());
+    let Some(&final_value) = x[..n].last() else { return f64::NAN };
+    let peak = x[..n].iter().map(|v| (v - final_value).abs()).fold(0.0, f64::max);
+    settled(&t[..n], &x[..n], final_value, band * peak, t_disturbance)
+}
+
+/// The settling time into `|x − final| ≤ band` from `t_disturbance`: 0 when the trace never
+/// leaves the band, NaN when it is still outside it in the last [`SETTLED_TAIL`] of the run.
+fn settled(t: &[f64], x: &[f64], final_value: f64, band: f64, t_disturbance: f64) -> f64 {
+    let end = t[t.len() - 1];
+    match settling(t, x, final_value, band) {
+        None => 0.0,
+        Some(ts) if ts > end - SETTLED_TAIL * (end - t_disturbance) => f64::NAN,
+        Some(ts) => (ts - t_disturbance).max(0.0),
+    }
 }
 
 /// The time the trace last enters `|x − final| ≤ band`, or `None` when it never leaves it.
@@ -170,9 +187,10 @@ pub(crate) fn trace_metric(kind: TraceMetric, t: &[f64], x: &[f64], frame: &Fram
         TraceMetric::Final => shape().map(|s| s.final_value),
         TraceMetric::Overshoot => shape().map(|s| s.overshoot),
         TraceMetric::RelativeOvershoot => shape().map(|s| relative_overshoot(&s, x)),
-        TraceMetric::SettlingTime => {
-            shape().and_then(|s| if s.settling_time.is_nan() { Err(NOT_SETTLED.into()) } else { Ok(s.settling_time) })
-        }
+        TraceMetric::SettlingTime { band } => shape().and_then(|s| {
+            let ts = if band == SETTLING_BAND { s.settling_time } else { settling_time(t, x, td, band) };
+            if ts.is_nan() { Err(NOT_SETTLED.into()) } else { Ok(ts) }
+        }),
         TraceMetric::Itae => shape().map(|_| itae(t, x, td)),
         TraceMetric::Rocof { window } => hz().and_then(|_| frequency::rocof(t, x, d, window)),
         TraceMetric::ValueA => hz().and_then(|_| frequency::value_a(t, x, d)),
@@ -291,5 +309,17 @@ mod tests {
         let xf = 1.0 - (-10f64).exp();
         let want = -(0.02 * xf + (1.0 - xf)).ln();
         assert!((s.settling_time - want).abs() < 1e-3, "{} vs {want}", s.settling_time);
+        // The same in a 5 % band: t = −ln(0.05·xf + e^{−10}) ≈ ln 20 ≈ 3.00 s; the 2 % band
+        // through the general function gives the summary's number exactly.
+        let want5 = -(0.05 * xf + (1.0 - xf)).ln();
+        let got5 = settling_time(&t, &x, 0.0, 0.05);
+        assert!((got5 - want5).abs() < 1e-3, "{got5} vs {want5}");
+        assert_eq!(settling_time(&t, &x, 0.0, SETTLING_BAND), s.settling_time);
+        // Measured from a disturbance at 1 s.
+        assert!((settling_time(&t, &x, 1.0, 0.05) - (want5 - 1.0)).abs() < 1e-3);
+        // Not settled in a wider band either: e^{−t/10} cut at 10 s enters its 5 % band at
+        // 9.2 s, inside the last 20 % of the run.
+        let slow: Vec<f64> = t[..=1000].iter().map(|t| (-t / 10.0).exp()).collect();
+        assert!(settling_time(&t[..=1000], &slow, 0.0, 0.05).is_nan());
     }
 }

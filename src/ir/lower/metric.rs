@@ -4,6 +4,7 @@
 
 use super::{Bound, Diag, Dim, Lowerer, Metric, NamedMetric, ParamSpec, Study, TraceMetric, ast, did_you_mean};
 use crate::ir::{COI, CaseMetric, ChannelKind, ROCOF_WINDOW_S};
+use crate::results::metrics::SETTLING_BAND;
 
 /// Metrics of the whole system at the initial operating point (sweeps and tunes).
 const SYSTEM: &[(&str, Metric)] = &[
@@ -12,14 +13,15 @@ const SYSTEM: &[(&str, Metric)] = &[
     ("least_damped_frequency", Metric::LeastDampedFrequency),
 ];
 
-/// Metrics of a recorded channel. `rocof`'s window is the default until one is written.
+/// Metrics of a recorded channel. `rocof`'s window and `settling_time`'s band are the defaults
+/// until one is written.
 const TRACE: &[(&str, TraceMetric)] = &[
     ("nadir", TraceMetric::Nadir),
     ("zenith", TraceMetric::Zenith),
     ("final", TraceMetric::Final),
     ("overshoot", TraceMetric::Overshoot),
     ("relative_overshoot", TraceMetric::RelativeOvershoot),
-    ("settling_time", TraceMetric::SettlingTime),
+    ("settling_time", TraceMetric::SettlingTime { band: SETTLING_BAND }),
     ("itae", TraceMetric::Itae),
     ("rocof", TraceMetric::Rocof { window: ROCOF_WINDOW_S }),
     ("value_a", TraceMetric::ValueA),
@@ -43,6 +45,12 @@ pub(super) fn is_frequency(kind: ChannelKind) -> bool {
 /// A window in milliseconds as a label shows it (`500`, `62.5`).
 fn milliseconds(window: f64) -> String {
     let s = format!("{:.6}", window * 1e3);
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// A fraction in per cent as a label shows it (`5`, `2.5`).
+fn percent(band: f64) -> String {
+    let s = format!("{:.6}", band * 1e2);
     s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
@@ -82,6 +90,9 @@ impl Lowerer {
         }
         let label = match kind {
             TraceMetric::Rocof { window } => format!("{name}({written}, {} ms)", milliseconds(window)),
+            TraceMetric::SettlingTime { band } if band != SETTLING_BAND => {
+                format!("{name}({written}, {} %)", percent(band))
+            }
             _ => format!("{name}({written})"),
         };
         Some(NamedMetric { label, metric: Metric::Trace { kind, channel } })
@@ -117,18 +128,26 @@ impl Lowerer {
         None
     }
 
-    /// The metric with the quantity written after its channel: `rocof`'s window, which no
-    /// other metric takes.
+    /// The metric with the quantity written after its channel: `rocof`'s window or
+    /// `settling_time`'s band, which no other metric takes.
     fn argument(&mut self, kind: TraceMetric, m: &ast::MetricRef) -> Option<TraceMetric> {
         let Some(q) = &m.argument else { return Some(kind) };
-        if !matches!(kind, TraceMetric::Rocof { .. }) {
-            self.err(
-                Diag::error("freqstudy::wrong_arguments", format!("`{}` takes a channel only", m.name.node))
-                    .label(q.span, "remove this")
-                    .help("only `rocof` takes a second argument, its window: `rocof(frequency(B1), 500 ms)`"),
-            );
-            return None;
+        match kind {
+            TraceMetric::Rocof { .. } => self.window(q),
+            TraceMetric::SettlingTime { .. } => self.band(q),
+            _ => {
+                self.err(
+                    Diag::error("freqstudy::wrong_arguments", format!("`{}` takes a channel only", m.name.node))
+                        .label(q.span, "remove this")
+                        .help("a second argument is `rocof`'s window (`500 ms`) or `settling_time`'s band (`5 %`)"),
+                );
+                None
+            }
         }
+    }
+
+    /// `rocof`'s window, a time longer than zero.
+    fn window(&mut self, q: &ast::Quantity) -> Option<TraceMetric> {
         let spec =
             ParamSpec { name: "the window", aliases: &[], dim: Dim::Time, bound: Bound::Any, meaning: "RoCoF window" };
         let window = self.value(q, &spec, None, "rocof")?.v;
@@ -141,6 +160,27 @@ impl Lowerer {
             return None;
         }
         Some(TraceMetric::Rocof { window })
+    }
+
+    /// `settling_time`'s band, a fraction of the peak deviation strictly between 0 and 1.
+    fn band(&mut self, q: &ast::Quantity) -> Option<TraceMetric> {
+        let spec = ParamSpec {
+            name: "the band",
+            aliases: &[],
+            dim: Dim::PerUnit,
+            bound: Bound::Any,
+            meaning: "settling band, a fraction of the peak deviation",
+        };
+        let band = self.value(q, &spec, None, "settling_time")?.v;
+        if !(band > 0.0 && band < 1.0) {
+            self.err(
+                Diag::error("freqstudy::out_of_range", "a settling band lies between 0 and 100 % of the peak deviation")
+                    .label(q.span, "not a band inside the peak deviation")
+                    .help("write the band's half-width as a fraction of the peak deviation, e.g. `settling_time(speed(G), 5 %)`"),
+            );
+            return None;
+        }
+        Some(TraceMetric::SettlingTime { band })
     }
 
     fn unknown_metric(&mut self, m: &ast::MetricRef) {
@@ -168,7 +208,7 @@ pub(super) fn metric_dim(m: &Metric, st: &Study) -> (Dim, f64) {
         Metric::Trace { kind, channel } => {
             let ch = st.channels[*channel].kind;
             match kind {
-                TraceMetric::SettlingTime | TraceMetric::TimePointC => (Dim::Time, 1.0),
+                TraceMetric::SettlingTime { .. } | TraceMetric::TimePointC => (Dim::Time, 1.0),
                 TraceMetric::RelativeOvershoot | TraceMetric::Itae => (Dim::PerUnit, 1.0),
                 TraceMetric::FrequencyResponse => (Dim::FrequencyResponse, 1.0),
                 // A speed deviation changes in pu/s, a frequency in Hz/s.
