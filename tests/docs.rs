@@ -217,3 +217,176 @@ fn the_language_reference_lists_every_keyword() {
     let listed: Vec<&str> = list.split_whitespace().collect();
     assert_eq!(listed, freqstudy::syntax::keywords(), "docs/language.md's keyword list is not the grammar's");
 }
+
+// ---- what the documents say is not implemented is refused ------------------------------------
+
+/// A network with a GENROU unit and its exciter, a motor, and an isolated IEEEG2 unit `U`: every
+/// probe below adds what a sentence says is refused. It checks on its own.
+const PROBE_BASE: &str = r#"system "probe" { frequency 50 Hz  base 100 MVA }
+bus B1 15 kV
+bus B2 15 kV
+line L12 B1 -- B2 { r 0 pu  x 0.1 pu  b 0 pu }
+load LD2 at B2 { p 30 MW  q 5 Mvar }
+generator G1 at B1 {
+    rating 100 MVA  rs 0 pu  xs 0.25 pu
+    machine genrou {
+        Tdo' 6.175 s  Tdo'' 0.05 s  Tqo' 1.8 s  Tqo'' 0.05 s  H 8 s  D 0.03
+        Xd 1.8  Xq 1.7  Xd' 0.3  Xq' 0.55  Xd'' 0.25  Xl 0.2  S10 0  S12 1
+    }
+    exciter sexs { TA_TB 0.4  TB 5 s  K 20  TE 1 s  EMIN -50  EMAX 50 }
+    governor tgov1 { R 0.05  T1 0.5 s  VMAX 1  VMIN 0  T2 3 s  T3 10 s  Dt 0 }
+}
+motor M1 at B2 { rating 3.51 MVA  Ra 0.006  Xa 0.09  Xm 3.5  R1 0.01  X1 0.09  H 0.5 s  FT 49.5 Hz  TF 0.1 s }
+dispatch d { slack G1  G1 { p 30 MW  v 1 pu }  M1 { p 1 MW } }
+generator U { rating 10 MVA  governor ieeeg2 { K 5  T1 0.5 s  T2 0 s  T3 0.5 s  PMAX 1  PMIN 0  T4 0.5 s } }
+study net { simulate 5 s step 10 ms  record frequency(B2) }
+study alone { isolated unit U { H 3 s  KD 1  load 0.5 pu }  simulate 5 s step 10 ms  record speed(U) }
+"#;
+
+/// The motor `M1` of [`PROBE_BASE`] with one more parameter.
+fn motor_with(param: &str) -> String {
+    PROBE_BASE.replace("TF 0.1 s }", &format!("TF 0.1 s  {param} }}"))
+}
+
+/// The isolated IEEEG2 unit of [`PROBE_BASE`] with one parameter changed.
+fn ieeeg2_with(from: &str, to: &str) -> String {
+    const BLOCK: &str = "ieeeg2 { K 5  T1 0.5 s  T2 0 s  T3 0.5 s  PMAX 1  PMIN 0  T4 0.5 s";
+    PROBE_BASE.replace(BLOCK, &BLOCK.replace(from, to))
+}
+
+/// Each claim of docs/*.md and README.md that something is not implemented (a sentence, or a
+/// table row, with a [`NOT_IMPLEMENTED_MARKERS`] phrase), by a fragment of its text, and the
+/// studies that show it: each is [`PROBE_BASE`] changed to use the thing, and must be refused
+/// with the code given.
+fn not_implemented_claims() -> Vec<(&'static str, Vec<(String, &'static str)>)> {
+    let with = |extra: &str| format!("{PROBE_BASE}{extra}\n");
+    let network_channel =
+        with("study s { isolated unit U { H 3 s  KD 1  load 0.5 pu }  simulate 5 s step 10 ms  record frequency(B2) }");
+    let set_exciter = with("study s { simulate 5 s step 10 ms  at 1 s set G1.exciter.K = 50  record frequency(B2) }");
+    let set_machine = with("study s { simulate 5 s step 10 ms  at 1 s set G1.machine.H = 5 s  record frequency(B2) }");
+    let network_tune =
+        with("tune t { study net  vary G1.governor.R from 0.03 to 0.08  minimize nadir(frequency(B2)) }");
+    let motor_sweep = with("sweep w { study net  vary M1.FT in [49 Hz, 49.5 Hz]  compute nadir(frequency(B2)) }");
+    let cim5 = || -> Vec<(String, &'static str)> {
+        ["R2 0.005", "X2 0.05", "E1 1", "SE1 0.03", "E2 1.2", "SE2 0.1"]
+            .into_iter()
+            .map(|p| (motor_with(p), "freqstudy::not_implemented"))
+            .collect()
+    };
+    vec![
+        (
+            "a network channel in an isolated-unit study; CIM5's double cage or saturation on a motor",
+            [
+                vec![
+                    (network_channel, "freqstudy::not_implemented"),
+                    (set_exciter.clone(), "freqstudy::not_implemented"),
+                    (set_machine.clone(), "freqstudy::not_implemented"),
+                    (network_tune.clone(), "freqstudy::not_implemented"),
+                ],
+                cim5(),
+            ]
+            .concat(),
+        ),
+        (
+            "A generator's exciter and machine parameters cannot be set",
+            vec![(set_exciter, "freqstudy::not_implemented"), (set_machine, "freqstudy::not_implemented")],
+        ),
+        ("CIM5's second cage (`R2`, `X2`) and saturation", cim5()),
+        ("CIM5's second cage (`R2`, `X2`, reference", cim5()),
+        ("a motor's trip settings are not varied", vec![(motor_sweep, "freqstudy::unknown_name")]),
+        ("Tunes work on isolated-unit studies only", vec![(network_tune, "freqstudy::not_implemented")]),
+        (
+            "IEEEG2's `T1`, `T3` and `T4` must be positive",
+            vec![
+                (ieeeg2_with("T1 0.5 s", "T1 0 s"), "freqstudy::out_of_range"),
+                (ieeeg2_with("T4 0.5 s", "T4 0 s"), "freqstudy::out_of_range"),
+            ],
+        ),
+    ]
+}
+
+/// The phrases that claim something is not there (case-insensitive).
+const NOT_IMPLEMENTED_MARKERS: &[&str] =
+    &["not implemented", "not_implemented", "is implemented", "are implemented", "in this version", "not yet"];
+
+/// The sentences of a Markdown page outside code blocks: a table row is one; other lines are
+/// joined into paragraphs and cut after each `. `.
+fn sentences(md: &str) -> Vec<(usize, String)> {
+    let mut out = Vec::new();
+    let mut paragraph: Option<(usize, String)> = None;
+    let mut fenced = false;
+    for (i, line) in md.lines().enumerate() {
+        let t = line.trim();
+        if t.starts_with("```") {
+            fenced = !fenced;
+        }
+        if fenced || t.starts_with("```") || t.is_empty() || t.starts_with('|') || t.starts_with('#') {
+            out.extend(paragraph.take());
+            if t.starts_with('|') && !fenced {
+                out.push((i + 1, t.to_string()));
+            }
+            continue;
+        }
+        let p = paragraph.get_or_insert((i + 1, String::new()));
+        p.1.push(' ');
+        p.1.push_str(t);
+    }
+    out.extend(paragraph);
+    out.into_iter()
+        .flat_map(|(line, p)| p.split(". ").map(|s| (line, s.trim().to_string())).collect::<Vec<_>>())
+        .collect()
+}
+
+#[test]
+fn the_base_of_the_refusal_probes_checks() {
+    let c = study::check_str("probe.study", PROBE_BASE, Path::new("."));
+    assert!(c.ir.is_some(), "the probe base does not check:\n{}", render_all(&c.diags, &c.sources));
+}
+
+/// docs/*.md and README.md say what is not implemented only where the tool refuses it: every
+/// such sentence is in [`not_implemented_claims`], whose probes must each be refused with their
+/// code; a claim no sentence makes any more fails too.
+#[test]
+fn every_not_implemented_sentence_names_something_refused() {
+    let claims = not_implemented_claims();
+    let mut used = vec![false; claims.len()];
+    let mut pages: Vec<std::path::PathBuf> = std::fs::read_dir("docs")
+        .expect("docs/")
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "md"))
+        .collect();
+    pages.push("README.md".into());
+    pages.sort();
+    let mut unprobed = Vec::new();
+    for page in &pages {
+        let md = std::fs::read_to_string(page).expect("page readable");
+        for (line, s) in sentences(&md) {
+            let lower = s.to_lowercase();
+            if !NOT_IMPLEMENTED_MARKERS.iter().any(|m| lower.contains(m)) {
+                continue;
+            }
+            match claims.iter().position(|(fragment, _)| s.contains(fragment)) {
+                Some(k) => used[k] = true,
+                None => unprobed.push(format!("{}:{line}: {s}", page.display())),
+            }
+        }
+    }
+    assert!(
+        unprobed.is_empty(),
+        "claims without a probe in tests/docs.rs (add one, or remove the sentence):\n{}",
+        unprobed.join("\n")
+    );
+    for ((fragment, probes), used) in claims.iter().zip(&used) {
+        assert!(used, "no document says \"{fragment}\" any more: remove its probe");
+        for (text, code) in probes {
+            assert_ne!(text, PROBE_BASE, "\"{fragment}\": a probe that changes nothing");
+            let c = study::check_str("probe.study", text, Path::new("."));
+            assert!(
+                c.ir.is_none() && c.diags.iter().any(|d| d.code == *code),
+                "\"{fragment}\": a probe is not refused with {code}:\n{}",
+                render_all(&c.diags, &c.sources)
+            );
+        }
+    }
+}
