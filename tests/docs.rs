@@ -2,7 +2,8 @@
 //! and docs/tutorial.md is a complete file that must check (and run, when it holds a study,
 //! with every `expect` holding), every `study-error` block must be refused, and every
 //! fragment (`study-items`, `study-statements`) must parse. Includes resolve in
-//! scenarios/hygov/.
+//! scenarios/hygov/. What the pages say of units, and of what is not implemented, is checked
+//! against the compiler.
 
 use freqstudy::diagnostic::render_all;
 use freqstudy::study;
@@ -388,5 +389,123 @@ fn every_not_implemented_sentence_names_something_refused() {
                 render_all(&c.diags, &c.sources)
             );
         }
+    }
+}
+
+// ---- the unit rules of docs/language.md and docs/tutorial.md are the compiler's --------------
+
+/// Every dimension a quantity can have (the match makes a new one fail to compile here).
+fn every_dim() -> Vec<freqstudy::models::spec::Dim> {
+    use freqstudy::models::spec::Dim;
+    let all = [
+        Dim::Time,
+        Dim::PerUnit,
+        Dim::Rate,
+        Dim::Power,
+        Dim::ApparentPower,
+        Dim::Frequency,
+        Dim::FrequencyRate,
+        Dim::InverseTime,
+        Dim::ReactivePower,
+        Dim::Voltage,
+        Dim::Angle,
+        Dim::Switch,
+        Dim::FrequencyResponse,
+        Dim::Megawatts,
+    ];
+    for d in all {
+        match d {
+            Dim::Time
+            | Dim::PerUnit
+            | Dim::Rate
+            | Dim::Power
+            | Dim::ApparentPower
+            | Dim::Frequency
+            | Dim::FrequencyRate
+            | Dim::InverseTime
+            | Dim::ReactivePower
+            | Dim::Voltage
+            | Dim::Angle
+            | Dim::Switch
+            | Dim::FrequencyResponse
+            | Dim::Megawatts => {}
+        }
+    }
+    all.to_vec()
+}
+
+/// docs/language.md's "Units" table has one row per dimension, with the units the compiler
+/// accepts (the code spans of its second column) and, in its last, whether a bare number is
+/// accepted ("accepted …", "the only form …") or refused.
+#[test]
+fn the_units_table_of_the_language_reference_is_the_compilers() {
+    let page = std::fs::read_to_string("docs/language.md").expect("docs/language.md");
+    let start = page.find("| quantity | units accepted | stored as | bare number |").expect("the units table");
+    let rows: Vec<Vec<&str>> = page[start..]
+        .lines()
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| l.trim_matches('|').split(" | ").map(str::trim).collect())
+        .collect();
+    let spans = |cell: &str| -> Vec<String> { cell.split('`').skip(1).step_by(2).map(str::to_string).collect() };
+    let dims = every_dim();
+    assert_eq!(rows.len(), dims.len(), "one row per dimension");
+    for d in dims {
+        let units: Vec<String> = d.units().iter().map(ToString::to_string).collect();
+        let row = rows
+            .iter()
+            .find(|r| spans(r[1]) == units)
+            .unwrap_or_else(|| panic!("no row of the units table accepts exactly {units:?} ({})", d.noun()));
+        let bare = row[3];
+        let says_accepted = bare.starts_with("accepted") || bare.starts_with("the only form");
+        assert!(
+            says_accepted || bare.starts_with("refused"),
+            "row {:?}: bare number neither accepted nor refused",
+            row[0]
+        );
+        assert_eq!(
+            says_accepted,
+            d.bare_ok(),
+            "row {:?}: a bare number is {}",
+            row[0],
+            if d.bare_ok() { "accepted" } else { "refused" }
+        );
+    }
+}
+
+/// docs/tutorial.md, step 1: "A time, a rate or a power carries its unit (`Tr 1.1 s`,
+/// `VELM 0.0333 pu/s`, `load 0.7 pu` below): without it the file is refused (`missing_unit`) …
+/// A per-unit ratio … may be written bare, as `R 0.05` and `Gmax 1.0` are, or with `pu` or `%`
+/// (`R 5 %`)." Each rule, on the tutorial's own step 2.
+#[test]
+fn the_tutorials_unit_rules_are_the_compilers() {
+    let md = std::fs::read_to_string("docs/tutorial.md").expect("docs/tutorial.md");
+    let words = md.split_whitespace().collect::<Vec<_>>().join(" ");
+    for claim in [
+        "(`Tr 1.1 s`, `VELM 0.0333 pu/s`, `load 0.7 pu` below)",
+        "(`missing_unit`)",
+        "as `R 0.05` and `Gmax 1.0` are",
+        "(`R 5 %`)",
+    ] {
+        assert!(words.contains(claim), "docs/tutorial.md no longer says {claim:?}: update this test");
+    }
+    let step2 = blocks(&md).into_iter().map(|(_, _, text)| text).find(|t| t.contains("study fig13")).expect("step 2");
+    let check = |text: &str| study::check_str("fig13.study", text, Path::new("scenarios/hygov"));
+    assert!(check(&step2).ir.is_some(), "step 2 checks as written, bare `R 0.05` and `Gmax 1.0` included");
+    assert!(
+        step2.contains("R 0.05 ") && step2.contains("Gmax 1.0 "),
+        "step 2 writes the droop and the gate limit bare"
+    );
+    for (bare, with_unit) in [("R 0.05 ", "R 5 % "), ("Gmax 1.0 ", "Gmax 1 pu ")] {
+        let c = check(&step2.replacen(bare, with_unit, 1));
+        assert!(c.ir.is_some(), "`{with_unit}` is refused:\n{}", render_all(&c.diags, &c.sources));
+    }
+    for (with, without) in [("Tr 1.1 s", "Tr 1.1"), ("VELM 0.0333 pu/s", "VELM 0.0333"), ("load 0.7 pu", "load 0.7")] {
+        assert!(step2.contains(with), "step 2 writes `{with}`");
+        let c = check(&step2.replacen(with, without, 1));
+        assert!(
+            c.ir.is_none() && c.diags.iter().any(|d| d.code == "freqstudy::missing_unit"),
+            "`{without}` is not refused with missing_unit"
+        );
     }
 }
