@@ -156,15 +156,23 @@ fn with_unit(name: &str) -> String {
     format!("{name} ({unit})")
 }
 
-/// A cell as a reader wants it: a number written in scientific notation at engineering
+/// A cell as a reader wants it: a number with more than [`super::text::SIGNIFICANT`]
+/// significant digits (a value written with ten, a located time `0.841493334`) at engineering
 /// precision ([`super::text::eng`], round-off as 0), `NaN` as `n/a`; anything else (names,
-/// times, counts) as written.
+/// grid times, counts) as written.
 fn readable(cell: &str) -> String {
     match cell.parse::<f64>() {
         Ok(v) if v.is_nan() => "n/a".into(),
-        Ok(v) if cell.contains('e') && v.is_finite() => super::text::eng(v),
+        Ok(v) if v.is_finite() && significant_digits(cell) > super::text::SIGNIFICANT => super::text::eng(v),
         _ => cell.to_string(),
     }
+}
+
+/// The significant digits of a number as written (`0.0049600` has 5, `-2.945e-2` 4).
+fn significant_digits(cell: &str) -> usize {
+    let mantissa = cell.split(['e', 'E']).next().unwrap_or_default();
+    let digits: String = mantissa.chars().filter(char::is_ascii_digit).collect();
+    digits.trim_start_matches('0').len()
 }
 
 /// Fields of one CSV line (quotes as `csv_out::field` writes them).
@@ -219,6 +227,9 @@ mod tests {
         assert_eq!(readable("3.362241041e-14"), "0");
         assert_eq!(readable("NaN"), "n/a");
         assert_eq!(readable("2.92"), "2.92");
+        assert_eq!(readable("8.695977644"), "8.6960");
+        assert_eq!(readable("40"), "40");
+        assert_eq!(readable("0"), "0");
         assert_eq!(readable("CHRF_G1"), "CHRF_G1");
         assert_eq!(with_unit("t_nadir"), "t_nadir (s)");
         assert_eq!(with_unit("settling_time"), "settling_time (s)");
