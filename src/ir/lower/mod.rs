@@ -52,6 +52,37 @@ struct Lowerer {
     /// reported again.
     broken: Vec<String>,
     limits: Limits,
+    /// Buses and generators by name (lookups stay constant-time in a network of any size).
+    bus_index: NameIndex,
+    generator_index: NameIndex,
+}
+
+/// The position of each name in a list, built on the first lookup in that list and rebuilt
+/// when handed another list (another address or length). A position found is checked against
+/// the list, and a name not found is looked for in the list itself, so a stale index can
+/// only cost time, never give a wrong answer.
+#[derive(Default)]
+struct NameIndex {
+    of: (usize, usize),
+    at: HashMap<String, usize>,
+}
+
+impl NameIndex {
+    /// The first position of `name` in `list`.
+    fn position<T>(&mut self, list: &[T], name_of: impl Fn(&T) -> &str, name: &str) -> Option<usize> {
+        let of = (list.as_ptr() as usize, list.len());
+        if self.of != of {
+            self.at.clear();
+            for (i, x) in list.iter().enumerate() {
+                self.at.entry(name_of(x).to_string()).or_insert(i);
+            }
+            self.of = of;
+        }
+        match self.at.get(name) {
+            Some(&i) if list.get(i).is_some_and(|x| name_of(x) == name) => Some(i),
+            _ => list.iter().position(|x| name_of(x) == name),
+        }
+    }
 }
 
 /// Name of the case run when a study has none.
@@ -153,11 +184,13 @@ impl Lowerer {
     fn generators(&mut self, decls: &[&ast::GeneratorDecl], system: &System, buses: &[Bus]) -> Vec<Generator> {
         self.unique_names(decls.iter().map(|g| &g.name), "generator");
         let mut out: Vec<Generator> = Vec::new();
+        let mut lowered_names = std::collections::HashSet::new();
         for g in decls {
-            if out.iter().any(|o| o.name == g.name.node) {
+            if lowered_names.contains(g.name.node.as_str()) {
                 continue;
             }
             if let Some(lowered) = self.generator(g, system, buses) {
+                lowered_names.insert(g.name.node.as_str());
                 out.push(lowered);
             }
         }
@@ -686,8 +719,13 @@ impl Lowerer {
     }
 
     fn find_generator<'g>(&mut self, name: &ast::Ident, gens: &'g [Generator]) -> Option<&'g Generator> {
-        if let Some(g) = gens.iter().find(|g| g.name == name.node) {
-            return Some(g);
+        self.find_generator_index(name, gens).map(|i| &gens[i])
+    }
+
+    /// The position of a generator by name, or an `unknown_name` diagnostic.
+    fn find_generator_index(&mut self, name: &ast::Ident, gens: &[Generator]) -> Option<usize> {
+        if let Some(i) = self.generator_position(gens, &name.node) {
+            return Some(i);
         }
         if self.broken.contains(&name.node) {
             return None; // declared, but its own errors kept it out
@@ -705,6 +743,11 @@ impl Lowerer {
                 .help(help),
         );
         None
+    }
+
+    /// The position of a generator by name, without a diagnostic.
+    fn generator_position(&mut self, gens: &[Generator], name: &str) -> Option<usize> {
+        self.generator_index.position(gens, |g| g.name.as_str(), name)
     }
 
     /// The unit, and whether all its parameters are valid. A unit whose generator exists but
@@ -1538,18 +1581,37 @@ pub fn is_pattern(name: &str) -> bool {
     name.contains(['*', '?'])
 }
 
-/// Glob match with `*` (any run) and `?` (one character).
+/// Glob match with `*` (any run) and `?` (one character), in O(pattern × name) steps at worst:
+/// the classic two-pointer match that, on a mismatch, goes back to the last `*` and lets it
+/// take one more character (a later `*` supersedes the earlier one, so no other backtrack is
+/// ever needed).
 pub fn glob_match(pattern: &str, name: &str) -> bool {
-    fn go(p: &[u8], n: &[u8]) -> bool {
-        match (p.first(), n.first()) {
-            (None, None) => true,
-            (Some(b'*'), _) => go(&p[1..], n) || (!n.is_empty() && go(p, &n[1..])),
-            (Some(b'?'), Some(_)) => go(&p[1..], &n[1..]),
-            (Some(a), Some(b)) if a == b => go(&p[1..], &n[1..]),
-            _ => false,
+    let p: Vec<char> = pattern.chars().collect();
+    let n: Vec<char> = name.chars().collect();
+    let (mut i, mut j) = (0, 0);
+    // The position after the last `*` seen, and where in the name it started matching.
+    let mut star: Option<(usize, usize)> = None;
+    while j < n.len() {
+        match p.get(i) {
+            Some('*') => {
+                i += 1;
+                star = Some((i, j));
+            }
+            Some(&c) if c == '?' || c == n[j] => {
+                i += 1;
+                j += 1;
+            }
+            _ => match star {
+                Some((si, sj)) => {
+                    i = si;
+                    j = sj + 1;
+                    star = Some((si, sj + 1));
+                }
+                None => return false,
+            },
         }
     }
-    go(pattern.as_bytes(), name.as_bytes())
+    p[i..].iter().all(|&c| c == '*')
 }
 
 #[cfg(test)]
@@ -1563,5 +1625,38 @@ mod tests {
         assert!(!glob_match("CHRF_G?", "CHRF_G10"));
         assert!(glob_match("*", "X"));
         assert!(!glob_match("CTCL_*", "CHRF_G1"));
+        assert!(glob_match("", ""));
+        assert!(!glob_match("", "X"));
+        assert!(glob_match("**", ""));
+        assert!(glob_match("a*b*c", "aXbYc"));
+        assert!(!glob_match("a*b*c", "aXbY"));
+    }
+
+    /// The exponential definition the matcher replaced: the reference.
+    fn naive(p: &[char], n: &[char]) -> bool {
+        match (p.first(), n.first()) {
+            (None, None) => true,
+            (Some('*'), _) => naive(&p[1..], n) || (!n.is_empty() && naive(p, &n[1..])),
+            (Some('?'), Some(_)) => naive(&p[1..], &n[1..]),
+            (Some(a), Some(b)) if a == b => naive(&p[1..], &n[1..]),
+            _ => false,
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn glob_match_agrees_with_the_naive_definition(p in "[ab*?é]{0,8}", n in "[abé]{0,10}") {
+            let (pc, nc): (Vec<char>, Vec<char>) = (p.chars().collect(), n.chars().collect());
+            proptest::prop_assert_eq!(glob_match(&p, &n), naive(&pc, &nc), "pattern {:?} name {:?}", p, n);
+        }
+    }
+
+    #[test]
+    fn many_stars_against_a_long_name_take_no_time() {
+        let name = format!("G{}", "a".repeat(40));
+        let t = std::time::Instant::now();
+        assert!(!glob_match("G*a*a*a*a*a*a*a*a*a*a*a*a*b", &name));
+        assert!(glob_match("G*a*a*a*a*a*a*a*a*a*a*a*a", &name));
+        assert!(t.elapsed().as_secs_f64() < 1.0, "{:?}", t.elapsed());
     }
 }

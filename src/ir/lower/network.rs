@@ -9,6 +9,16 @@ use super::{
     System, ast, catalog, glob_match, is_pattern, names_list, sorted, unknown_help,
 };
 use crate::ir::COI;
+use std::collections::{HashMap, HashSet};
+
+/// The first position of each name.
+fn first_positions<'a>(names: impl Iterator<Item = &'a str>) -> HashMap<&'a str, usize> {
+    let mut at = HashMap::new();
+    for (i, n) in names.enumerate() {
+        at.entry(n).or_insert(i);
+    }
+    at
+}
 
 /// The network items of a module, collected in file order.
 #[derive(Default)]
@@ -45,8 +55,10 @@ impl Lowerer {
     pub(super) fn network(&mut self, items: &NetworkItems, system: &System) -> Network {
         self.unique_names(items.buses.iter().map(|b| &b.name), "bus");
         let mut net = Network::default();
+        // Names already lowered (a duplicate is reported once, by `unique_names`, and skipped).
+        let mut taken: HashSet<(u8, &str)> = HashSet::new();
         for b in &items.buses {
-            if net.buses.iter().any(|x| x.name == b.name.node) {
+            if taken.contains(&(0, b.name.node.as_str())) {
                 continue;
             }
             let spec = ParamSpec {
@@ -57,15 +69,17 @@ impl Lowerer {
                 meaning: "nominal voltage",
             };
             if let Some(v) = self.value(&b.voltage, &spec, None, &format!("bus {}", b.name.node)) {
+                taken.insert((0, b.name.node.as_str()));
                 net.buses.push(Bus { name: b.name.node.clone(), kv: v.v, span: b.span });
             }
         }
         self.unique_names(items.branches.iter().map(|b| &b.name), "line or transformer");
         for b in &items.branches {
-            if net.branches.iter().any(|x| x.name == b.name.node) {
+            if taken.contains(&(1, b.name.node.as_str())) {
                 continue;
             }
             if let Some(branch) = self.branch(b, &net.buses, system) {
+                taken.insert((1, b.name.node.as_str()));
                 net.branches.push(branch);
             }
         }
@@ -77,15 +91,16 @@ impl Lowerer {
             self.unique_names(items.attached.iter().filter(|a| a.kind == kind).map(|a| &a.name), what);
         }
         for a in &items.attached {
-            let taken = match a.kind {
-                ast::AttachedKind::Load => net.loads.iter().any(|x| x.name == a.name.node),
-                ast::AttachedKind::Shunt => net.shunts.iter().any(|x| x.name == a.name.node),
-                ast::AttachedKind::Motor => net.motors.iter().any(|x| x.name == a.name.node),
+            let kind = match a.kind {
+                ast::AttachedKind::Load => 2,
+                ast::AttachedKind::Shunt => 3,
+                ast::AttachedKind::Motor => 4,
             };
-            if taken {
+            if taken.contains(&(kind, a.name.node.as_str())) {
                 continue;
             }
             let Some(bus) = self.find_bus(&a.bus, &net.buses) else { continue };
+            let before = (net.loads.len(), net.shunts.len(), net.motors.len());
             match a.kind {
                 ast::AttachedKind::Motor => net.motors.extend(self.motor(a, bus, system)),
                 ast::AttachedKind::Shunt => {
@@ -116,6 +131,9 @@ impl Lowerer {
                         span: a.span,
                     });
                 }
+            }
+            if (net.loads.len(), net.shunts.len(), net.motors.len()) != before {
+                taken.insert((kind, a.name.node.as_str()));
             }
         }
         net.relays = self.relays(&items.relays, &net, system);
@@ -174,7 +192,7 @@ impl Lowerer {
     }
 
     pub(super) fn find_bus(&mut self, name: &ast::Ident, buses: &[Bus]) -> Option<usize> {
-        if let Some(i) = buses.iter().position(|b| b.name == name.node) {
+        if let Some(i) = self.bus_index.position(buses, |b| b.name.as_str(), &name.node) {
             return Some(i);
         }
         let accepted = if buses.is_empty() {
@@ -189,10 +207,6 @@ impl Lowerer {
                 .help(help),
         );
         None
-    }
-
-    fn find_generator_index(&mut self, name: &ast::Ident, gens: &[Generator]) -> Option<usize> {
-        self.find_generator(name, gens).and_then(|g| gens.iter().position(|x| x.name == g.name))
     }
 
     pub(super) fn dispatches(
@@ -228,13 +242,30 @@ impl Lowerer {
         let mut motors = Vec::new();
         let mut loads: Vec<LoadPower> = Vec::new();
         let off = self.out_of_service(d, gens, net);
+        let load_at = first_positions(net.loads.iter().map(|l| l.name.as_str()));
+        let motor_at = first_positions(net.motors.iter().map(|m| m.name.as_str()));
+        let mut has_setpoint = vec![false; gens.len()];
+        let mut has_power = vec![false; net.loads.len()];
         for (name, params, span) in &d.generators {
-            let generator = gens.iter().any(|g| g.name == name.node) || self.broken.contains(&name.node);
-            if let Some(l) = net.loads.iter().position(|l| l.name == name.node).filter(|_| !generator) {
-                loads.extend(self.load_power(l, (name, params, *span), &loads, net, system, &d.name.node));
+            let generator = self.generator_position(gens, &name.node).is_some() || self.broken.contains(&name.node);
+            if let Some(&l) = load_at.get(name.node.as_str()).filter(|_| !generator) {
+                if has_power[l] {
+                    self.err(
+                        Diag::error(
+                            "freqstudy::duplicate_name",
+                            format!("`{}` has two entries in dispatch `{}`", name.node, d.name.node),
+                        )
+                        .label(*span, "second entry")
+                        .help("give each load one entry"),
+                    );
+                    continue;
+                }
+                let power = self.load_power(l, (name, params, *span), net, system, &d.name.node);
+                has_power[l] |= power.is_some();
+                loads.extend(power);
                 continue;
             }
-            if let Some(m) = net.motors.iter().position(|m| m.name == name.node).filter(|_| !generator) {
+            if let Some(&m) = motor_at.get(name.node.as_str()).filter(|_| !generator) {
                 let run = self.motor_run(m, (name, params, *span), &motors, system, &d.name.node);
                 motors.extend(run);
                 continue;
@@ -259,7 +290,7 @@ impl Lowerer {
                 );
                 continue;
             }
-            if setpoints.iter().any(|s| s.generator == g) {
+            if has_setpoint[g] {
                 self.err(
                     Diag::error(
                         "freqstudy::duplicate_name",
@@ -286,10 +317,15 @@ impl Lowerer {
                     continue;
                 }
             };
+            has_setpoint[g] = true;
             setpoints.push(Setpoint { generator: g, p, control });
         }
+        let mut is_off = vec![false; gens.len()];
+        for &g in &off.generators {
+            is_off[g] = true;
+        }
         for (i, g) in gens.iter().enumerate() {
-            if g.bus.is_some() && !setpoints.iter().any(|s| s.generator == i) && !off.generators.contains(&i) {
+            if g.bus.is_some() && !has_setpoint[i] && !is_off[i] {
                 self.err(
                     Diag::error(
                         "freqstudy::missing_parameter",
@@ -340,7 +376,7 @@ impl Lowerer {
         let mut off = OutOfService::default();
         for name in &d.off {
             let n = name.node.as_str();
-            if let Some(g) = gens.iter().position(|g| g.name == n) {
+            if let Some(g) = self.generator_position(gens, n) {
                 if d.slack.iter().any(|s| s.node == n) {
                     self.err(
                         Diag::error("freqstudy::conflicting_parameters", format!("the slack `{n}` is out of service"))
@@ -383,22 +419,10 @@ impl Lowerer {
         &mut self,
         load: usize,
         (name, params, span): (&ast::Ident, &[ast::Param], Span),
-        earlier: &[LoadPower],
         net: &Network,
         system: &System,
         dispatch: &str,
     ) -> Option<LoadPower> {
-        if earlier.iter().any(|l| l.load == load) {
-            self.err(
-                Diag::error(
-                    "freqstudy::duplicate_name",
-                    format!("`{}` has two entries in dispatch `{dispatch}`", name.node),
-                )
-                .label(span, "second entry")
-                .help("give each load one entry"),
-            );
-            return None;
-        }
         let owner = format!("the power of load {} in dispatch {dispatch}", name.node);
         let v = self.block(params, catalog::LOAD_POWER_PARAMS, Some(system.base_mva), &owner);
         let declared = net.loads[load].at_nominal_voltage();
