@@ -5,6 +5,7 @@
 //! through [`read_file`].
 
 use crate::diagnostic::Diag;
+use std::io::Read;
 use std::path::Path;
 
 /// The bounds.
@@ -50,21 +51,62 @@ pub enum ReadError {
     Io(String),
 }
 
-/// Reads a whole input file, refusing it before reading when it is larger than `limits` allow.
+/// Reads a whole input file, refusing it before reading when it is larger than `limits` allow
+/// or not a regular file (a directory, a FIFO, a device: a FIFO would block the read, a device
+/// such as `/dev/zero` never ends), and reading at most one byte past the limit, so the limit
+/// holds while reading too (a file that grows after it was measured).
 pub fn read_file(path: &Path, limits: &Limits) -> Result<Vec<u8>, ReadError> {
     let io = |e: std::io::Error| ReadError::Io(e.to_string());
+    // The kind is looked at before opening: opening a FIFO for reading blocks until a writer comes.
     let meta = std::fs::metadata(path).map_err(io)?;
-    if meta.is_dir() {
-        return Err(ReadError::Io("is a directory".into()));
-    }
+    regular(&meta)?;
+    let too_large = |size: String| {
+        let d = Diag::error("freqstudy::too_large", format!("`{}` is {size} bytes", path.display())).help(format!(
+            "input files are limited to {} bytes; is it the right file{}?",
+            limits.file_bytes,
+            limits.way_out()
+        ));
+        ReadError::TooLarge(Box::new(d))
+    };
     if meta.len() > limits.file_bytes {
-        let d =
-            Diag::error("freqstudy::too_large", format!("`{}` is {} bytes", path.display(), meta.len())).help(format!(
-                "input files are limited to {} bytes; is it the right file{}?",
-                limits.file_bytes,
-                limits.way_out()
-            ));
-        return Err(ReadError::TooLarge(Box::new(d)));
+        return Err(too_large(meta.len().to_string()));
     }
-    std::fs::read(path).map_err(io)
+    let file = std::fs::File::open(path).map_err(io)?;
+    // The file opened may not be the one measured (replaced in between): measured again.
+    regular(&file.metadata().map_err(io)?)?;
+    let mut bytes = Vec::new();
+    file.take(limits.file_bytes.saturating_add(1)).read_to_end(&mut bytes).map_err(io)?;
+    if bytes.len() as u64 > limits.file_bytes {
+        return Err(too_large(format!("more than {}", limits.file_bytes)));
+    }
+    Ok(bytes)
+}
+
+/// Refuses anything but a regular file, saying what it is.
+fn regular(meta: &std::fs::Metadata) -> Result<(), ReadError> {
+    let kind = meta.file_type();
+    if kind.is_file() {
+        return Ok(());
+    }
+    let what = if kind.is_dir() { "a directory" } else { special_kind(&kind) };
+    Err(ReadError::Io(format!("is not a regular file ({what})")))
+}
+
+#[cfg(unix)]
+fn special_kind(kind: &std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if kind.is_fifo() {
+        "a FIFO"
+    } else if kind.is_char_device() || kind.is_block_device() {
+        "a device"
+    } else if kind.is_socket() {
+        "a socket"
+    } else {
+        "not a file"
+    }
+}
+
+#[cfg(not(unix))]
+fn special_kind(_: &std::fs::FileType) -> &'static str {
+    "not a file"
 }
