@@ -21,15 +21,17 @@ pub struct FileOutcome {
     pub problems: Vec<String>,
 }
 
-/// The `.study` files under `dir`, recursively, sorted.
+/// The `.study` files under `dir`, recursively, sorted. Symbolic links to directories are not
+/// followed (two links to `.` would make the walk endless); a link to a file is read.
 pub fn scenario_files(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     let Ok(entries) = std::fs::read_dir(dir) else { return out };
     for e in entries.flatten() {
         let p = e.path();
-        if p.is_dir() {
+        let Ok(kind) = e.file_type() else { continue };
+        if kind.is_dir() {
             out.extend(scenario_files(&p));
-        } else if p.extension().is_some_and(|x| x == "study") {
+        } else if !(kind.is_symlink() && p.is_dir()) && p.extension().is_some_and(|x| x == "study") {
             out.push(p);
         }
     }
