@@ -819,6 +819,26 @@ mod tests {
     }
 
     #[test]
+    fn an_all_nan_field_is_drawn_on_its_axes_in_bounded_time() {
+        let (xs, ys, values) = example_axes();
+        let nan = vec![f64::NAN; values.len()];
+        let svg = crate::report::plot::tests::within(20, move || {
+            let grid = Grid { xs: &xs, ys: &ys, values: &nan };
+            let plot = ContourPlot {
+                title: "no finite points",
+                x_label: "x",
+                y_label: "y",
+                grid,
+                levels: &LEVELS,
+                boundary: Some(0.0),
+            };
+            render(&plot)
+        });
+        assert!(svg.starts_with("<svg") && !svg.contains("could not be drawn"));
+        assert!(bold_texts(&svg).is_empty(), "no level is drawn");
+    }
+
+    #[test]
     fn level_text_prints_levels_as_typed() {
         assert_eq!(level_text(0.1 * 3.0), "0.3");
         assert_eq!(level_text(-0.0), "0");

@@ -265,12 +265,15 @@ fn draw_legend<DB: DrawingBackend>(
     Ok(())
 }
 
-/// A single curve `y(x)` (a one-parameter sweep).
+/// A single curve `y(x)` (a one-parameter sweep). Points that are not finite are left out; a
+/// plot without any finite point is drawn empty, on unit axes, and its title says so.
 pub fn curve(title: &str, x_label: &str, y_label: &str, points: &[(f64, f64)]) -> String {
+    let points: Vec<(f64, f64)> = points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
+    let title = if points.is_empty() { format!("{title} (no finite points)") } else { title.to_string() };
     let mut svg = String::new();
     let ok = {
         let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
-        draw_curve(&root, title, x_label, y_label, points).is_ok()
+        draw_curve(&root, &title, x_label, y_label, &points).is_ok()
     };
     if ok {
         svg
@@ -297,7 +300,13 @@ fn draw_curve<DB: DrawingBackend>(
     };
     let (y0, y1) = y_range(std::slice::from_ref(&line));
     let (x0, x1) = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let (x0, x1) = if x0 < x1 { (x0, x1) } else { (x0 - 1.0, x0 + 1.0) };
+    let (x0, x1) = if x0 < x1 {
+        (x0, x1)
+    } else if x0.is_finite() {
+        (x0 - 1.0, x0 + 1.0)
+    } else {
+        (0.0, 1.0) // no point: the axes alone
+    };
     let mut chart = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 26))
         .margin(14)
@@ -318,8 +327,32 @@ fn draw_curve<DB: DrawingBackend>(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::clip;
+pub(crate) mod tests {
+    use super::{clip, curve};
+
+    /// Runs `f` on another thread and fails if it has not finished within `secs` seconds.
+    pub(crate) fn within<T: Send + 'static>(secs: u64, f: impl FnOnce() -> T + Send + 'static) -> T {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = tx.send(f());
+        });
+        match rx.recv_timeout(std::time::Duration::from_secs(secs)) {
+            Ok(v) => v,
+            Err(_) => panic!("did not finish within {secs} s"),
+        }
+    }
+
+    #[test]
+    fn a_curve_of_nan_points_only_is_drawn_empty_and_says_so() {
+        let nan = vec![(0.1, f64::NAN), (0.2, f64::NAN), (f64::NAN, 1.0)];
+        let svg = within(20, move || curve("r sweep", "r (pu)", "nadir", &nan));
+        assert!(svg.contains("r sweep (no finite points)"), "{svg}");
+        assert!(!svg.contains("could not be drawn"));
+        // NaN points among finite ones are dropped, the rest drawn.
+        let some = vec![(0.1, 1.0), (0.2, f64::NAN), (0.3, 2.0)];
+        let svg = within(20, move || curve("r sweep", "r (pu)", "nadir", &some));
+        assert!(svg.contains("<polyline") && !svg.contains("no finite points") && !svg.contains("NaN"), "{svg}");
+    }
 
     #[test]
     fn a_trace_is_cut_where_it_leaves_the_band_and_resumes_where_it_comes_back() {

@@ -87,8 +87,14 @@ pub fn render(s: &Sweep, p: &SweepPlot, r: &SweepResult) -> String {
             } else {
                 (even_levels(&values, 8), None)
             };
+            // An all-NaN field is drawn on its axes; the title says why it has no line.
+            let title = if values.iter().any(|v| v.is_finite()) {
+                p.title.clone()
+            } else {
+                format!("{} (no finite points)", p.title)
+            };
             contour::render(&ContourPlot {
-                title: &p.title,
+                title: &title,
                 x_label: &axis(&x.label, x.unit),
                 y_label: &axis(&y.label, y.unit),
                 grid: Grid { xs: &x.values, ys: &y.values, values: &grid_values },
