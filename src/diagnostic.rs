@@ -5,8 +5,12 @@
 //! produce diagnostics without holding the source text. Codes are listed in
 //! `docs/diagnostics.md`; tests and documentation refer to them.
 
-use crate::source::{SourceMap, Span};
-use miette::{GraphicalReportHandler, GraphicalTheme, LabeledSpan, NamedSource, SourceCode};
+use crate::source::{SourceFile, SourceMap, Span};
+use miette::{
+    GraphicalReportHandler, GraphicalTheme, LabeledSpan, MietteError, MietteSpanContents, SourceCode, SourceSpan,
+    SpanContents,
+};
+use std::collections::BTreeMap;
 use std::fmt;
 
 /// How serious a diagnostic is.
@@ -96,9 +100,47 @@ impl Diag {
     }
 }
 
-/// Renders a list of diagnostics, one after the other.
+/// The most diagnostics rendered in full by [`render_all`] and [`render_list`]; the rest are
+/// counted by code.
+pub const SHOWN: usize = 50;
+
+/// Renders a list of diagnostics, one after the other (the plain form of [`render_list`]).
 pub fn render_all(diags: &[Diag], sources: &SourceMap) -> String {
-    diags.iter().map(|d| d.render_plain(sources)).collect()
+    let handler = GraphicalReportHandler::new_themed(GraphicalTheme::unicode_nocolor()).with_width(100);
+    render_many(diags, sources, &handler)
+}
+
+/// Renders a list of diagnostics for a terminal: the first [`SHOWN`] in full, then one line
+/// that counts the others by code.
+pub fn render_list(diags: &[Diag], sources: &SourceMap, color: bool) -> String {
+    let theme = if color { GraphicalTheme::unicode() } else { GraphicalTheme::unicode_nocolor() };
+    render_many(diags, sources, &GraphicalReportHandler::new_themed(theme).with_width(100))
+}
+
+fn render_many(diags: &[Diag], sources: &SourceMap, handler: &GraphicalReportHandler) -> String {
+    let mut out: String = diags.iter().take(SHOWN).map(|d| d.render_with(handler, sources)).collect();
+    if diags.len() > SHOWN {
+        let rest = &diags[SHOWN..];
+        let mut by_code: BTreeMap<&str, usize> = BTreeMap::new();
+        for d in rest {
+            *by_code.entry(d.code).or_default() += 1;
+        }
+        let mut counts: Vec<(&str, usize)> = by_code.into_iter().collect();
+        counts.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(b.0)));
+        let errors = rest.iter().filter(|d| d.is_error()).count();
+        let what = match (errors, rest.len() - errors) {
+            (e, 0) => format!("{e} more error{}", if e == 1 { "" } else { "s" }),
+            (0, w) => format!("{w} more warning{}", if w == 1 { "" } else { "s" }),
+            (e, w) => format!("{e} more error{} and {w} warning{}", plural(e), plural(w)),
+        };
+        let list: Vec<String> = counts.iter().map(|(c, n)| format!("{n} × {c}")).collect();
+        out.push_str(&format!("… and {what} not shown: {}\n", list.join(", ")));
+    }
+    out
+}
+
+fn plural(n: usize) -> &'static str {
+    if n == 1 { "" } else { "s" }
 }
 
 /// True when any diagnostic is an error.
@@ -109,18 +151,18 @@ pub fn has_errors(diags: &[Diag]) -> bool {
 /// A diagnostic bound to its source text, in the shape miette wants. Labels in a file other
 /// than the primary one become related diagnostics of their own ("first defined here").
 #[derive(Debug)]
-struct Rendered {
+struct Rendered<'a> {
     code: &'static str,
     message: String,
     help: Option<String>,
     severity: Severity,
-    source: Option<NamedSource<String>>,
+    source: Option<Excerpt<'a>>,
     labels: Vec<LabeledSpan>,
-    related: Vec<Rendered>,
+    related: Vec<Rendered<'a>>,
 }
 
-impl Rendered {
-    fn new(diag: &Diag, sources: &SourceMap) -> Self {
+impl<'a> Rendered<'a> {
+    fn new(diag: &Diag, sources: &'a SourceMap) -> Self {
         let primary = diag.labels.first().map(|l| l.span.file);
         let mut labels = Vec::new();
         let mut related = Vec::new();
@@ -143,9 +185,9 @@ impl Rendered {
                 related.push(Rendered::new(&sub, sources));
             }
         }
-        let source = primary.map(|f| {
-            let file = sources.file(f);
-            NamedSource::new(file.name.clone(), file.text.to_string())
+        let source = primary.map(|f| Excerpt {
+            file: sources.file(f),
+            labels: labels.iter().map(|l| (l.offset(), l.offset() + l.len())).collect(),
         });
         Rendered {
             code: diag.code,
@@ -159,16 +201,16 @@ impl Rendered {
     }
 }
 
-impl fmt::Display for Rendered {
+impl fmt::Display for Rendered<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.message)
     }
 }
 
-impl std::error::Error for Rendered {}
+impl std::error::Error for Rendered<'_> {}
 
-impl miette::Diagnostic for Rendered {
-    fn code<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
+impl miette::Diagnostic for Rendered<'_> {
+    fn code<'r>(&'r self) -> Option<Box<dyn fmt::Display + 'r>> {
         Some(Box::new(self.code))
     }
 
@@ -179,7 +221,7 @@ impl miette::Diagnostic for Rendered {
         })
     }
 
-    fn help<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
+    fn help<'r>(&'r self) -> Option<Box<dyn fmt::Display + 'r>> {
         self.help.as_ref().map(|h| Box::new(h) as Box<dyn fmt::Display>)
     }
 
@@ -191,12 +233,126 @@ impl miette::Diagnostic for Rendered {
         if self.labels.is_empty() { None } else { Some(Box::new(self.labels.iter().cloned())) }
     }
 
-    fn related<'a>(&'a self) -> Option<Box<dyn Iterator<Item = &'a dyn miette::Diagnostic> + 'a>> {
+    fn related<'r>(&'r self) -> Option<Box<dyn Iterator<Item = &'r dyn miette::Diagnostic> + 'r>> {
         if self.related.is_empty() {
             None
         } else {
             Some(Box::new(self.related.iter().map(|r| r as &dyn miette::Diagnostic)))
         }
+    }
+}
+
+/// A line longer than this (bytes) is not shown whole: only [`MARGIN`] bytes either side of
+/// the label on it.
+const LONG_LINE: usize = 400;
+/// What is kept of a long line either side of a label.
+const MARGIN: usize = 120;
+
+/// A file's text as miette reads it for one diagnostic. miette's own reading of a `str` scans
+/// the text from its start for every span (and a `NamedSource` is a copy of it), so a long
+/// file with many diagnostics took time in their product; this one finds lines by binary
+/// search in the file's line index and hands miette a few lines around each span. A line
+/// longer than [`LONG_LINE`] is cut to [`MARGIN`] bytes either side of the span, so that
+/// the columns miette pads to stay small (it panics past 65 535) and a long line is not
+/// printed once per diagnostic on it.
+#[derive(Debug)]
+struct Excerpt<'a> {
+    file: &'a SourceFile,
+    /// The diagnostic's labels in this file (start, end): a cut never goes through one.
+    labels: Vec<(usize, usize)>,
+}
+
+impl Excerpt<'_> {
+    /// The start and end (after its line break) of line `k`.
+    fn line(&self, k: usize) -> (usize, usize) {
+        let starts = self.file.line_starts();
+        (starts[k], starts.get(k + 1).copied().unwrap_or(self.file.text.len()))
+    }
+
+    fn long(&self, k: usize) -> bool {
+        let (a, b) = self.line(k);
+        b - a > LONG_LINE
+    }
+
+    /// `at` moved left past any label it would cut, then to a character boundary.
+    fn cut_left(&self, mut at: usize, floor: usize) -> usize {
+        for &(a, b) in &self.labels {
+            if a < at && at < b {
+                at = a.max(floor);
+            }
+        }
+        while at > floor && !self.file.text.is_char_boundary(at) {
+            at -= 1;
+        }
+        at
+    }
+
+    /// `at` moved right past any label it would cut, then to a character boundary.
+    fn cut_right(&self, mut at: usize, ceiling: usize) -> usize {
+        for &(a, b) in &self.labels {
+            if a < at && at < b {
+                at = b.min(ceiling);
+            }
+        }
+        while at < ceiling && !self.file.text.is_char_boundary(at) {
+            at += 1;
+        }
+        at
+    }
+}
+
+impl SourceCode for Excerpt<'_> {
+    fn read_span<'b>(
+        &'b self,
+        span: &SourceSpan,
+        before: usize,
+        after: usize,
+    ) -> Result<Box<dyn SpanContents<'b> + 'b>, MietteError> {
+        let text = self.file.text.as_bytes();
+        let (off, end) = (span.offset(), span.offset() + span.len());
+        if end > text.len() {
+            return Err(MietteError::OutOfBounds);
+        }
+        let (first, last) = (self.file.line_of(off), self.file.line_of(end.saturating_sub(1).max(off)));
+        let is_label = self.labels.contains(&(off, end));
+        if !is_label && (first..=last).any(|k| self.long(k)) {
+            // A span miette made by joining two labels' contexts across a long line: refused,
+            // so the two are shown apart, each cut around its own label.
+            return Err(MietteError::OutOfBounds);
+        }
+        // miette's reading, on whole lines enough around the span to give the same answer.
+        let lines = self.file.line_starts();
+        // From one byte before the span: miette looks there for the end of an empty span.
+        let w_line = self.file.line_of(off.saturating_sub(1)).saturating_sub(before);
+        let w0 = lines[w_line];
+        let w1 = lines.get(last + after + 3).copied().unwrap_or(text.len());
+        let window = &text[w0..w1];
+        let c = <[u8] as SourceCode>::read_span(window, &(off - w0, span.len()).into(), before, after)?;
+        let (mut s, mut e) = (c.span().offset() + w0, c.span().offset() + w0 + c.span().len());
+        let mut line = c.line() + w_line;
+        if self.long(first) {
+            let (first_start, _) = self.line(first);
+            let cut = self.cut_left(off.saturating_sub(MARGIN).max(first_start), first_start);
+            if cut > s {
+                // The lines before are dropped with the start of this one.
+                s = cut;
+                line = first;
+            }
+        }
+        if self.long(last) {
+            let (_, last_end) = self.line(last);
+            let cut = self.cut_right((end + MARGIN).min(last_end), last_end);
+            e = e.min(cut.max(s));
+        }
+        let data = &text[s..e];
+        Ok(Box::new(MietteSpanContents::new_named(
+            self.file.name.clone(),
+            data,
+            (s, e - s).into(),
+            line,
+            c.column(),
+            c.line_count() + w_line,
+        )))
     }
 }
 
@@ -284,6 +440,77 @@ fn edit_distance(a: &str, b: &str) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use crate::source::FileId;
+
+    fn one_file(text: &str) -> (SourceMap, FileId) {
+        let mut sources = SourceMap::new();
+        let id = sources.add("t.study", "t.study", text);
+        (sources, id)
+    }
+
+    #[test]
+    fn a_label_far_along_a_long_line_is_shown_with_the_line_cut_around_it() {
+        let text = format!("a\n{}x{}\nb\n", " ".repeat(70_000), " ".repeat(70_000));
+        let (sources, f) = one_file(&text);
+        let d = Diag::error("freqstudy::syntax", "here").label(Span::new(f, 70_002, 70_003), "this").help("h");
+        let out = d.render_plain(&sources);
+        assert!(out.contains("[t.study:2:70001]") && out.contains("╰── this"), "{out}");
+        assert!(out.len() < 2 * (LONG_LINE + 2 * MARGIN), "{} bytes", out.len());
+        // Two labels far apart on that line: each shown on its own cut, none panics.
+        let d = d.label(Span::new(f, 5, 6), "and here");
+        let out = d.render_plain(&sources);
+        assert!(out.contains("╰── this") && out.contains("╰── and here"), "{out}");
+        assert!(out.len() < 4 * (LONG_LINE + 2 * MARGIN), "{} bytes", out.len());
+    }
+
+    #[test]
+    fn the_excerpt_reads_what_miette_reads_from_the_whole_text() {
+        // Short lines, \r\n and lone \r breaks, spans anywhere, empty ones included.
+        let text = "ab\ncd\r\nef\rgh\n\nij klm\nn\n";
+        let (sources, f) = one_file(text);
+        let file = sources.file(f);
+        for off in 0..text.len() {
+            for len in 0..=(text.len() - off).min(6) {
+                let excerpt = Excerpt { file, labels: vec![(off, off + len)] };
+                for (before, after) in [(0, 0), (1, 1), (2, 2)] {
+                    let span: SourceSpan = (off, len).into();
+                    let want = text.read_span(&span, before, after);
+                    let got = excerpt.read_span(&span, before, after);
+                    match (want, got) {
+                        (Ok(w), Ok(g)) => {
+                            let at = format!("{off}+{len} ({before}, {after})");
+                            assert_eq!(w.data(), g.data(), "{at}");
+                            assert_eq!(w.span(), g.span(), "{at}");
+                            assert_eq!(
+                                (w.line(), w.column(), w.line_count()),
+                                (g.line(), g.column(), g.line_count()),
+                                "{at}"
+                            );
+                        }
+                        (Err(_), Err(_)) => {}
+                        (w, g) => panic!("{off}+{len}: {:?} vs {:?}", w.is_ok(), g.is_ok()),
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn past_fifty_diagnostics_the_rest_are_counted_by_code() {
+        let (sources, f) = one_file("x\n");
+        let mut diags: Vec<Diag> =
+            (0..60).map(|_| Diag::error("freqstudy::syntax", "bad").label(Span::new(f, 0, 1), "here")).collect();
+        diags.extend((0..3).map(|_| Diag::warning("freqstudy::unused", "odd").label(Span::new(f, 0, 1), "here")));
+        let out = render_all(&diags, &sources);
+        assert_eq!(out.matches("× bad").count(), SHOWN);
+        assert!(
+            out.ends_with(
+                "… and 10 more errors and 3 warnings not shown: 10 × freqstudy::syntax, 3 × freqstudy::unused\n"
+            ),
+            "{out}"
+        );
+    }
 
     #[test]
     fn suggests_close_names_only() {

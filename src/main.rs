@@ -511,7 +511,7 @@ fn emit(file: &Path, stage: study::emit::Stage, sel: &Selection, to: Option<&Pat
 
 fn print_diags(diags: &[Diag], sources: &SourceMap) {
     let color = std::io::stderr().is_terminal();
-    let text: String = diags.iter().map(|d| d.render_terminal(sources, color)).collect();
+    let text = freqstudy::diagnostic::render_list(diags, sources, color);
     err(&text);
 }
 

@@ -4,7 +4,7 @@
 //! Diagnostics, including solver failures, use it to point back at the line that caused them.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 /// Index of a file in a [`SourceMap`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
@@ -69,6 +69,48 @@ pub struct SourceFile {
     pub path: PathBuf,
     /// The full text.
     pub text: Arc<str>,
+    /// Where each line starts, found once on first use (see [`SourceFile::line_starts`]).
+    line_starts: OnceLock<Vec<usize>>,
+}
+
+impl SourceFile {
+    /// A file with its name, path and text.
+    pub fn new(name: impl Into<String>, path: impl AsRef<Path>, text: impl Into<Arc<str>>) -> Self {
+        SourceFile {
+            name: name.into(),
+            path: path.as_ref().to_path_buf(),
+            text: text.into(),
+            line_starts: OnceLock::new(),
+        }
+    }
+
+    /// The byte offset of the start of every line, the first at 0: a line ends at `\n`, at
+    /// `\r\n` or at a lone `\r` (the way diagnostics count lines). Computed on first use, so
+    /// that finding the line of a span is a binary search, however many spans are looked up.
+    pub fn line_starts(&self) -> &[usize] {
+        self.line_starts.get_or_init(|| {
+            let bytes = self.text.as_bytes();
+            let mut starts = vec![0];
+            let mut i = 0;
+            while i < bytes.len() {
+                match bytes[i] {
+                    b'\r' if bytes.get(i + 1) == Some(&b'\n') => {
+                        i += 1;
+                        starts.push(i + 1);
+                    }
+                    b'\r' | b'\n' => starts.push(i + 1),
+                    _ => {}
+                }
+                i += 1;
+            }
+            starts
+        })
+    }
+
+    /// The line (from 0) that byte `offset` lies in.
+    pub fn line_of(&self, offset: usize) -> usize {
+        self.line_starts().partition_point(|&s| s <= offset).saturating_sub(1)
+    }
 }
 
 /// All files read for one run.
@@ -85,7 +127,7 @@ impl SourceMap {
 
     /// Adds a file and returns its id.
     pub fn add(&mut self, name: impl Into<String>, path: impl AsRef<Path>, text: impl Into<Arc<str>>) -> FileId {
-        self.files.push(SourceFile { name: name.into(), path: path.as_ref().to_path_buf(), text: text.into() });
+        self.files.push(SourceFile::new(name, path, text));
         FileId((self.files.len() - 1) as u32)
     }
 

@@ -369,11 +369,8 @@ pub fn merge(out: &Path, dirs: &[PathBuf], limits: &Limits) -> Result<Merged, Me
     let found = manifests(dirs)?;
     let groups = grouped(&found)?;
     let first = &groups[0].1[0].manifest;
-    let files: Vec<SourceFile> = first
-        .sources
-        .iter()
-        .map(|s| SourceFile { name: s.name.clone(), path: s.path.clone(), text: s.text.as_str().into() })
-        .collect();
+    let files: Vec<SourceFile> =
+        first.sources.iter().map(|s| SourceFile::new(s.name.clone(), &s.path, s.text.as_str())).collect();
     let mut sources = SourceMap::new();
     let module = crate::syntax::load_copies(&files, &mut sources).map_err(MergeError::Input)?;
     let (ir, diags) = crate::ir::lower_within(&module, limits);
