@@ -801,3 +801,195 @@ fn plot_colours_follow_the_cases_and_the_legend_sits_outside_the_data() {
         assert!(labels.iter().all(|&x| x > right), "{plot}: legend at {labels:?}, data up to x = {right}");
     }
 }
+
+/// Runs the binary with `args` in `dir`, failing the test if it has not exited within `secs`
+/// seconds (the process is killed first); its output and the time it took.
+fn within_in(dir: &Path, secs: u64, args: &[&str]) -> (std::process::Output, std::time::Duration) {
+    use std::io::Read;
+    use std::process::Stdio;
+    let start = std::time::Instant::now();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_freqstudy"))
+        .args(args)
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("binary runs");
+    // Read both pipes meanwhile, so that a long output cannot stall the process.
+    let drain = |mut r: Box<dyn Read + Send>| {
+        std::thread::spawn(move || {
+            let mut v = Vec::new();
+            let _ = r.read_to_end(&mut v);
+            v
+        })
+    };
+    let out = drain(Box::new(child.stdout.take().expect("stdout")));
+    let err = drain(Box::new(child.stderr.take().expect("stderr")));
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait") {
+            break s;
+        }
+        if start.elapsed() > std::time::Duration::from_secs(secs) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("`freqstudy {}` did not finish within {secs} s", args.join(" "));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let elapsed = start.elapsed();
+    let output = std::process::Output {
+        status,
+        stdout: out.join().expect("stdout reader"),
+        stderr: err.join().expect("stderr reader"),
+    };
+    (output, elapsed)
+}
+
+fn within(secs: u64, args: &[&str]) -> (std::process::Output, std::time::Duration) {
+    within_in(Path::new(env!("CARGO_MANIFEST_DIR")), secs, args)
+}
+
+/// A one-unit study whose unit is named `unit`, recording `record`, with `body` added.
+fn one_unit(unit: &str, record: &str, body: &str) -> String {
+    format!(
+        "generator {unit} {{ rating 7.1375 MVA  governor hygov {{ {} }} }}\n\
+         study s {{\n  isolated unit {unit} {{ TM 2.87 s  KD 1  load 0.7 pu }}\n  simulate 10 s step 10 ms\n  \
+         record {record}\n{body}}}\n",
+        common::HYGOV_SEED
+    )
+}
+
+#[test]
+fn a_diagnostic_past_column_65535_is_printed_without_a_panic() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("wide.study");
+    std::fs::write(&file, format!("{}x\n", " ".repeat(65_600))).expect("write");
+    let file = file.to_string_lossy().into_owned();
+    let out = dir.path().join("out").to_string_lossy().into_owned();
+    for args in [vec!["check", &file], vec!["run", &file, "-o", &out]] {
+        let (r, _) = within(20, &args);
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        // The true line and column in the header; only the part of the line around it shown.
+        assert!(stderr.contains("freqstudy::syntax") && stderr.contains("wide.study:1:65601]"), "{stderr}");
+        assert!(stderr.len() < 4000, "{args:?}: {} bytes of diagnostics", stderr.len());
+    }
+}
+
+#[test]
+fn a_pattern_of_many_stars_is_matched_in_bounded_time() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let unit = format!("G{}", "a".repeat(40));
+    let file = dir.path().join("stars.study");
+    std::fs::write(&file, one_unit(&unit, "speed(G*a*a*a*a*a*a*a*a*a*a*a*a*b)", "")).expect("write");
+    let (r, took) = within(20, &["check", &file.to_string_lossy()]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("matches nothing"), "{stderr}");
+    assert!(took.as_secs_f64() < 5.0, "{took:?}");
+}
+
+#[test]
+fn freqstudy_test_does_not_follow_links_to_directories() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad/duplicate_generator.study"),
+        dir.path().join("x.study"),
+    )
+    .expect("copy");
+    for link in ["a", "b"] {
+        if std::os::unix::fs::symlink(".", dir.path().join(link)).is_err() {
+            eprintln!("skipped: no symbolic links here");
+            return;
+        }
+    }
+    let d = dir.path().to_string_lossy().into_owned();
+    let golden = dir.path().join("golden").to_string_lossy().into_owned();
+    let (r, _) = within(20, &["test", &d, "--golden", &golden]);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(stdout.contains("1 files, 0 cases: 1 failed"), "{stdout}");
+}
+
+/// A FIFO at `path`, or false where `mkfifo` is not available.
+fn mkfifo(path: &Path) -> bool {
+    Command::new("mkfifo").arg(path).status().is_ok_and(|s| s.success())
+}
+
+#[test]
+fn a_fifo_or_a_device_is_refused_as_not_a_regular_file_without_reading_it() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    std::fs::write(dir.path().join("zero.study"), "use \"/dev/zero\"\n").expect("write");
+    let mut cases = vec![(vec!["check", "zero.study"], "cannot read included file `/dev/zero`")];
+    if mkfifo(&dir.path().join("fifo.study")) {
+        std::fs::write(dir.path().join("uses_fifo.study"), "use \"fifo.study\"\n").expect("write");
+        cases.push((vec!["check", "fifo.study"], "cannot read `fifo.study`"));
+        cases.push((vec!["run", "fifo.study", "-o", "out"], "cannot read `fifo.study`"));
+        cases.push((vec!["check", "uses_fifo.study"], "cannot read included file `fifo.study`"));
+    } else {
+        eprintln!("skipped the FIFO cases: no mkfifo here");
+    }
+    for (args, what) in cases {
+        let (r, took) = within_in(dir.path(), 20, &args);
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains(what) && stderr.contains("is not a regular file"), "{args:?}: {stderr}");
+        assert!(took.as_secs_f64() < 5.0, "{args:?} took {took:?}");
+    }
+    assert!(!dir.path().join("out").exists(), "nothing written");
+}
+
+#[test]
+fn thousands_of_diagnostics_are_printed_quickly_the_first_fifty_in_full() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let expects = "  expect * nadir(speed(H)) > 0.9 pu\n".repeat(20_000);
+    std::fs::write(dir.path().join("expects.study"), one_unit("G", "speed(G)", &expects)).expect("write");
+    let record = vec!["speed(H)"; 4000].join(" ");
+    std::fs::write(dir.path().join("one_line.study"), one_unit("G", &record, "")).expect("write");
+    for (file, n) in [("expects.study", 20_000), ("one_line.study", 4000)] {
+        let (r, took) = within_in(dir.path(), 30, &["check", file]);
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(1), "{file}");
+        assert!(took.as_secs_f64() < 10.0, "{file} took {took:?}");
+        assert!(stderr.len() < 1 << 20, "{file}: {} bytes of diagnostics", stderr.len());
+        let rest = n - freqstudy::diagnostic::SHOWN;
+        let more = format!("… and {rest} more errors not shown: {rest} × freqstudy::unknown_name");
+        assert!(stderr.contains(&more), "{file}: {}", &stderr[stderr.len().saturating_sub(400)..]);
+        assert!(stderr.contains(&format!("{file}: {n} errors")), "{file}");
+        let shown = stderr.lines().filter(|l| *l == "freqstudy::unknown_name").count();
+        assert_eq!(shown, freqstudy::diagnostic::SHOWN, "{file}");
+    }
+}
+
+/// A generated grid of `buses` buses, written to `dir`.
+fn generated_grid(dir: &Path, buses: usize, seed: u64) -> PathBuf {
+    let file = dir.join(format!("grid{buses}.study"));
+    let f = file.to_string_lossy().into_owned();
+    let r = freqstudy(&["generate", "grid", "--buses", &buses.to_string(), "--seed", &seed.to_string(), "-o", &f]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    file
+}
+
+#[test]
+fn check_of_a_20000_bus_grid_takes_seconds_not_minutes() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = generated_grid(dir.path(), 20_000, 1).to_string_lossy().into_owned();
+    let (r, took) = within(60, &["check", &file]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(took.as_secs_f64() < 20.0, "check took {took:?}");
+}
+
+#[test]
+#[ignore = "generates a 50 000-bus grid: a minute or more"]
+fn check_and_flow_of_a_50000_bus_grid_are_bounded() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = generated_grid(dir.path(), 50_000, 5).to_string_lossy().into_owned();
+    let out = dir.path().join("out").to_string_lossy().into_owned();
+    for args in [vec!["check", &file], vec!["flow", &file, "-o", &out]] {
+        let (r, took) = within(120, &args);
+        assert!(r.status.success(), "{args:?}: {}", String::from_utf8_lossy(&r.stderr));
+        eprintln!("{args:?}: {took:?}");
+        assert!(took.as_secs_f64() < 40.0, "{args:?} took {took:?}");
+    }
+}
