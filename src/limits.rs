@@ -88,12 +88,12 @@ fn regular(meta: &std::fs::Metadata) -> Result<(), ReadError> {
     if kind.is_file() {
         return Ok(());
     }
-    let what = if kind.is_dir() { "a directory" } else { special_kind(&kind) };
+    let what = if kind.is_dir() { "a directory" } else { special_kind(kind) };
     Err(ReadError::Io(format!("is not a regular file ({what})")))
 }
 
 #[cfg(unix)]
-fn special_kind(kind: &std::fs::FileType) -> &'static str {
+fn special_kind(kind: std::fs::FileType) -> &'static str {
     use std::os::unix::fs::FileTypeExt;
     if kind.is_fifo() {
         "a FIFO"
@@ -107,6 +107,6 @@ fn special_kind(kind: &std::fs::FileType) -> &'static str {
 }
 
 #[cfg(not(unix))]
-fn special_kind(_: &std::fs::FileType) -> &'static str {
+fn special_kind(_: std::fs::FileType) -> &'static str {
     "not a file"
 }

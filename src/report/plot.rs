@@ -336,10 +336,8 @@ pub(crate) mod tests {
         std::thread::spawn(move || {
             let _ = tx.send(f());
         });
-        match rx.recv_timeout(std::time::Duration::from_secs(secs)) {
-            Ok(v) => v,
-            Err(_) => panic!("did not finish within {secs} s"),
-        }
+        rx.recv_timeout(std::time::Duration::from_secs(secs))
+            .unwrap_or_else(|e| panic!("did not finish within {secs} s ({e})"))
     }
 
     #[test]

@@ -320,12 +320,29 @@ impl Lowerer {
             has_setpoint[g] = true;
             setpoints.push(Setpoint { generator: g, p, control });
         }
+        self.missing_setpoints(d, gens, &has_setpoint, &off);
+        if slack.is_empty() && d.slack.is_empty() {
+            self.err(
+                Diag::error("freqstudy::no_slack", format!("dispatch `{}` has no slack generator", d.name.node))
+                    .label(d.name.span, "no `slack` statement")
+                    .help("write `slack GENERATOR`: one generator per island takes up the power balance"),
+            );
+        }
+        let scale = self.dispatch_scale(d, !loads.is_empty(), system);
+        if self.error_count() > before {
+            return None;
+        }
+        Some(Dispatch { name: d.name.node.clone(), slack, setpoints, scale, loads, off, motors, span: d.span })
+    }
+
+    /// Every generator of the network needs a set-point in a dispatch, or `off`.
+    fn missing_setpoints(&mut self, d: &ast::DispatchDecl, gens: &[Generator], has: &[bool], off: &OutOfService) {
         let mut is_off = vec![false; gens.len()];
         for &g in &off.generators {
             is_off[g] = true;
         }
         for (i, g) in gens.iter().enumerate() {
-            if g.bus.is_some() && !has_setpoint[i] && !is_off[i] {
+            if g.bus.is_some() && !has[i] && !is_off[i] {
                 self.err(
                     Diag::error(
                         "freqstudy::missing_parameter",
@@ -339,18 +356,6 @@ impl Lowerer {
                 );
             }
         }
-        if slack.is_empty() && d.slack.is_empty() {
-            self.err(
-                Diag::error("freqstudy::no_slack", format!("dispatch `{}` has no slack generator", d.name.node))
-                    .label(d.name.span, "no `slack` statement")
-                    .help("write `slack GENERATOR`: one generator per island takes up the power balance"),
-            );
-        }
-        let scale = self.dispatch_scale(d, !loads.is_empty(), system);
-        if self.error_count() > before {
-            return None;
-        }
-        Some(Dispatch { name: d.name.node.clone(), slack, setpoints, scale, loads, off, motors, span: d.span })
     }
 
     /// `scale loads { p … q … }`, which per-load entries exclude.
