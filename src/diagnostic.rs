@@ -501,12 +501,12 @@ mod tests {
         let (sources, f) = one_file("x\n");
         let mut diags: Vec<Diag> =
             (0..60).map(|_| Diag::error("freqstudy::syntax", "bad").label(Span::new(f, 0, 1), "here")).collect();
-        diags.extend((0..3).map(|_| Diag::warning("freqstudy::unused", "odd").label(Span::new(f, 0, 1), "here")));
+        diags.extend((0..3).map(|_| Diag::warning("freqstudy::unknown_name", "odd").label(Span::new(f, 0, 1), "here")));
         let out = render_all(&diags, &sources);
         assert_eq!(out.matches("× bad").count(), SHOWN);
         assert!(
             out.ends_with(
-                "… and 10 more errors and 3 warnings not shown: 10 × freqstudy::syntax, 3 × freqstudy::unused\n"
+                "… and 10 more errors and 3 warnings not shown: 10 × freqstudy::syntax, 3 × freqstudy::unknown_name\n"
             ),
             "{out}"
         );

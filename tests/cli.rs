@@ -983,8 +983,8 @@ fn check_of_a_20000_bus_grid_takes_seconds_not_minutes() {
 #[test]
 #[ignore = "generates a 20 000-bus grid and solves its flow: a minute"]
 fn flow_of_a_20000_bus_grid_is_bounded() {
-    // `generate grid` finds no power flow past about 20 000 buses (30 000, 40 000 and 50 000
-    // with seeds 1 to 6 do not converge), so this is the largest generated grid.
+    // `generate grid` finds no power flow past about 20 000 buses (30 000 and 40 000 with seed
+    // 1, 50 000 with seeds 1 to 6 do not converge), so this is the largest generated grid.
     let dir = tempfile::tempdir().expect("tempdir");
     let file = generated_grid(dir.path(), 20_000, 1).to_string_lossy().into_owned();
     let out = dir.path().join("out").to_string_lossy().into_owned();
