@@ -743,6 +743,10 @@ pub struct Varied {
 /// (docs/metrics.md, "RoCoF").
 pub const ROCOF_WINDOW_S: f64 = 0.5;
 
+/// Width of the settling band of `settling_time` when none is written, and of `summary.csv`'s
+/// `settling_time`, as a fraction of the peak deviation (docs/metrics.md).
+pub const SETTLING_BAND: f64 = 0.02;
+
 /// What a trace metric measures (docs/metrics.md).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub enum TraceMetric {

@@ -22,8 +22,7 @@ use crate::compile::Disturbance;
 use crate::ir::{self, CaseMetric, ChannelKind, TraceMetric};
 use serde::Serialize;
 
-/// Width of the settling band, as a fraction of the peak deviation.
-pub const SETTLING_BAND: f64 = 0.02;
+pub use crate::ir::SETTLING_BAND;
 
 /// The trace must stay in the band over this last fraction of the time after the disturbance
 /// for the run to count as settled.

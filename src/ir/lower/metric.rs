@@ -3,8 +3,7 @@
 //! the unit each is reported in.
 
 use super::{Bound, Diag, Dim, Lowerer, Metric, NamedMetric, ParamSpec, Study, TraceMetric, ast, unknown_help};
-use crate::ir::{COI, CaseMetric, ChannelKind, ROCOF_WINDOW_S};
-use crate::results::metrics::SETTLING_BAND;
+use crate::ir::{COI, CaseMetric, ChannelKind, ROCOF_WINDOW_S, SETTLING_BAND};
 
 /// Metrics of the whole system at the initial operating point (sweeps and tunes).
 const SYSTEM: &[(&str, Metric)] = &[
