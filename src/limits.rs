@@ -110,3 +110,25 @@ fn special_kind(kind: std::fs::FileType) -> &'static str {
 fn special_kind(_: std::fs::FileType) -> &'static str {
     "not a file"
 }
+
+/// The input among `inputs` that `output` would overwrite: the same file by path, through a
+/// link, or as a hard link. `None` when `output` does not exist yet.
+pub fn overwritten_input<'a>(output: &Path, inputs: &[&'a Path]) -> Option<&'a Path> {
+    let out = std::fs::canonicalize(output).ok()?;
+    let out_meta = std::fs::metadata(&out).ok();
+    inputs.iter().copied().find(|input| {
+        let Ok(p) = std::fs::canonicalize(input) else { return false };
+        p == out || same_inode(out_meta.as_ref(), std::fs::metadata(&p).ok().as_ref())
+    })
+}
+
+#[cfg(unix)]
+fn same_inode(a: Option<&std::fs::Metadata>, b: Option<&std::fs::Metadata>) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    matches!((a, b), (Some(a), Some(b)) if a.dev() == b.dev() && a.ino() == b.ino())
+}
+
+#[cfg(not(unix))]
+fn same_inode(_: Option<&std::fs::Metadata>, _: Option<&std::fs::Metadata>) -> bool {
+    false
+}

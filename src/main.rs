@@ -351,7 +351,23 @@ fn unreadable(path: &Path, why: &str) -> Diag {
         .help("check the path; study files are UTF-8 text, RAW and DYR files any text")
 }
 
+/// Refuses an output path that is one of the command's inputs (`import … -o in.raw`).
+fn output_is_input(out_path: &Path, inputs: &[&Path]) -> Option<ExitCode> {
+    let input = freqstudy::limits::overwritten_input(out_path, inputs)?;
+    let d = Diag::error(
+        "freqstudy::output_is_input",
+        format!("`{}` is an input of this command and would be overwritten", out_path.display()),
+    )
+    .help(format!("write the module to another file than `{}` (`-o CASE.study`)", input.display()));
+    print_diags(&[d], &SourceMap::new());
+    Some(ExitCode::from(EXIT_INPUT))
+}
+
 fn import_psse(raw: &Path, dyr: Option<&Path>, out_path: &Path, opts: ImportOptions, limits: &Limits) -> ExitCode {
+    let inputs: Vec<&Path> = std::iter::once(raw).chain(dyr).collect();
+    if let Some(code) = output_is_input(out_path, &inputs) {
+        return code;
+    }
     let mut sources = SourceMap::new();
     let raw_id = match read_case_file(raw, &mut sources, limits) {
         Ok(id) => id,
@@ -368,6 +384,9 @@ fn import_matpower(case: &Path, out_path: &Path, opts: MatpowerOptions, limits: 
     if !(opts.frequency.is_finite() && opts.frequency > 0.0) {
         err(&format!("error: --frequency {} is not a positive number of Hz\n", opts.frequency));
         return ExitCode::from(EXIT_INPUT);
+    }
+    if let Some(code) = output_is_input(out_path, &[case]) {
+        return code;
     }
     let mut sources = SourceMap::new();
     let id = match read_case_file(case, &mut sources, limits) {

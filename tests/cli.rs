@@ -992,3 +992,28 @@ fn flow_of_a_20000_bus_grid_is_bounded() {
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     assert!(took.as_secs_f64() < 40.0, "flow took {took:?}");
 }
+
+#[test]
+fn import_refuses_to_write_over_its_own_input_and_leaves_it_intact() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let raw = dir.path().join("in.raw");
+    let dyr = dir.path().join("in.dyr");
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/import");
+    std::fs::copy(case.join("v33_case.raw"), &raw).expect("raw");
+    std::fs::write(&dyr, "").expect("dyr");
+    let link = dir.path().join("link.raw");
+    std::os::unix::fs::symlink(&raw, &link).expect("symlink");
+    let before = std::fs::read(&raw).expect("read");
+    let (r, d, l) = (raw.to_string_lossy(), dyr.to_string_lossy(), link.to_string_lossy());
+    for (args, target) in [
+        (vec!["import", "psse", &*r, &*d, "-o", &*r], &*r),
+        (vec!["import", "psse", &*r, &*d, "-o", &*d], &*d),
+        (vec!["import", "psse", &*r, "-o", &*l], &*l),
+        (vec!["import", "matpower", &*r, "-o", &*r], &*r),
+    ] {
+        let o = freqstudy(&args);
+        assert_eq!(o.status.code(), Some(1), "{args:?} wrote over {target}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("freqstudy::output_is_input"), "{args:?}");
+    }
+    assert_eq!(std::fs::read(&raw).expect("read"), before, "the RAW file changed");
+}

@@ -743,6 +743,11 @@ pub struct Varied {
 /// (docs/metrics.md, "RoCoF").
 pub const ROCOF_WINDOW_S: f64 = 0.5;
 
+/// The CSV files of a study's output directory that are not a case's (`summary.csv`, …,
+/// `eig.csv` of `freqstudy eig`): no case may be named after one, or its trace and the table
+/// would be one file.
+pub const RESERVED_CASE_NAMES: [&str; 5] = ["summary", "log", "expects", "flow_buses", "eig"];
+
 /// Width of the settling band of `settling_time` when none is written, and of `summary.csv`'s
 /// `settling_time`, as a fraction of the peak deviation (docs/metrics.md).
 pub const SETTLING_BAND: f64 = 0.02;

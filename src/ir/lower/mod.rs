@@ -165,6 +165,22 @@ impl Lowerer {
         system
     }
 
+    /// Case names: unique, and none the name of a study's table ([`super::RESERVED_CASE_NAMES`]).
+    pub(super) fn case_names<'a>(&mut self, names: impl Iterator<Item = &'a ast::Ident> + Clone) {
+        self.unique_names(names.clone(), "case");
+        for n in names.filter(|n| super::RESERVED_CASE_NAMES.contains(&n.node.as_str())) {
+            self.err(
+                Diag::error("freqstudy::duplicate_name", format!("a case cannot be called `{}`", n.node))
+                    .label(n.span, format!("its trace would be written over `{}.csv`", n.node))
+                    .help(format!(
+                        "rename the case (e.g. `{}_case`); {} are the names of a study's tables",
+                        n.node,
+                        super::RESERVED_CASE_NAMES.join(", ")
+                    )),
+            );
+        }
+    }
+
     fn unique_names<'a>(&mut self, names: impl Iterator<Item = &'a ast::Ident>, what: &str) {
         let mut seen: HashMap<&str, &ast::Ident> = HashMap::new();
         for n in names {
@@ -685,7 +701,7 @@ impl Lowerer {
         let end = end.unwrap_or(f64::INFINITY);
         let base_events: Vec<Event> = events.iter().filter_map(|e| self.event(e, &unit, end)).collect();
         let channels = self.records(&records, s, &unit);
-        self.unique_names(cases.iter().map(|c| &c.name), "case");
+        self.case_names(cases.iter().map(|c| &c.name));
         let cases = self.cases(&cases, s, &unit, &base_events, gens, end);
         let plots = self.plots(&plots, &channels, &cases, end);
         let (end, step) = (end_known?, step?);

@@ -529,7 +529,7 @@ impl Lowerer {
             })
             .collect();
         let cases: Vec<&ast::CaseDecl> = cases.iter().collect();
-        self.unique_names(cases.iter().map(|c| &c.name), "case");
+        self.case_names(cases.iter().map(|c| &c.name));
         let dispatch = dispatch?;
         let mut base = NetworkCase {
             dispatch,
