@@ -1017,3 +1017,26 @@ fn import_refuses_to_write_over_its_own_input_and_leaves_it_intact() {
     }
     assert_eq!(std::fs::read(&raw).expect("read"), before, "the RAW file changed");
 }
+
+#[test]
+fn an_empty_file_is_one_error_in_every_command_and_a_byte_order_mark_is_no_error() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let empty = dir.path().join("empty.study");
+    std::fs::write(&empty, "\n# nothing but a comment\n\n").expect("write");
+    let e = empty.to_string_lossy();
+    for command in ["check", "run", "eig", "sweep", "tune", "flow"] {
+        let o = freqstudy(&[command, &e]);
+        assert_eq!(o.status.code(), Some(1), "{command} of an empty file");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("freqstudy::empty_file"), "{command}");
+    }
+    // A study written by an editor that puts a byte-order mark first reads as without it.
+    let hygov = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/hygov");
+    let unit = hygov.join("chrf_g1.study").display().to_string();
+    let fig13 = std::fs::read_to_string(hygov.join("fig13.study"))
+        .expect("fig13")
+        .replace("use \"chrf_g1.study\"", &format!("use \"{unit}\""));
+    let bom = dir.path().join("bom.study");
+    std::fs::write(&bom, format!("\u{feff}{fig13}")).expect("write");
+    let o = freqstudy(&["check", &bom.to_string_lossy()]);
+    assert!(o.status.success(), "a byte-order mark refused:\n{}", String::from_utf8_lossy(&o.stderr));
+}

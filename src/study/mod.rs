@@ -56,11 +56,25 @@ pub fn check_str(name: &str, text: &str, dir: &Path) -> Checked {
     finish_check(sources, module, &Limits::default())
 }
 
+/// A file on the command line with no statement at all (empty, or comments only): the same
+/// error for every command, rather than `run` doing nothing and `sweep` finding no sweep.
+fn empty_root(module: &syntax::Module) -> Option<Diag> {
+    let (_, file) = module.files.iter().find(|(id, _)| *id == module.root)?;
+    file.items.is_empty().then(|| {
+        Diag::error("freqstudy::empty_file", "the file holds no statement")
+            .label(crate::source::Span::new(module.root, 0, 0), "nothing here but blanks and comments")
+            .help("a study file declares `generator`s (or a network) and a `study`; docs/tutorial.md starts from an empty file")
+    })
+}
+
 fn finish_check(sources: SourceMap, module: Result<syntax::Module, Vec<Diag>>, limits: &Limits) -> Checked {
     let module = match module {
         Ok(m) => m,
         Err(diags) => return Checked { sources, ir: None, diags },
     };
+    if let Some(d) = empty_root(&module) {
+        return Checked { sources, ir: None, diags: vec![d] };
+    }
     let (ir, mut diags) = ir::lower_within(&module, limits);
     if let Some(ir) = &ir {
         // Initialisation errors are input errors too: report them all now.

@@ -236,5 +236,10 @@ fn file_name(p: &Path) -> String {
 
 fn read_text(path: &Path, limits: &Limits) -> Result<String, ReadError> {
     let bytes = read_file(path, limits)?;
-    String::from_utf8(bytes).map_err(|_| ReadError::Io("the file is not UTF-8 text".into()))
+    let text = String::from_utf8(bytes).map_err(|_| ReadError::Io("the file is not UTF-8 text".into()))?;
+    // A byte-order mark (some Windows editors write one) is no part of the text.
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_string(),
+        None => text,
+    })
 }
