@@ -763,6 +763,7 @@ fn tune(file: &Path, only: Option<&str>, dir: &Path, shard: Option<Shard>, limit
         return ExitCode::from(EXIT_INPUT);
     }
     let settings = study::tune::settings();
+    let mut status = ExitCode::SUCCESS;
     for i in chosen {
         let t = &ir.tunes[i];
         let cases = shard.map_or(t.cases.len(), |sh| sh.range(t.cases.len()).len());
@@ -784,8 +785,15 @@ fn tune(file: &Path, only: Option<&str>, dir: &Path, shard: Option<Shard>, limit
                 return ExitCode::from(EXIT_IO);
             }
         }
+        for r in &results {
+            if let Some(why) = freqstudy::results::tune::no_optimum(t, r) {
+                let case = &ir.studies[t.study].cases[r.case].name;
+                err(&format!("error: tune `{}`, case `{case}` has no optimum: {why}\n", t.name));
+                status = ExitCode::from(EXIT_RUN);
+            }
+        }
     }
-    ExitCode::SUCCESS
+    status
 }
 
 fn flow(file: &Path, only: Option<&str>, dir: &Path, limits: &Limits) -> ExitCode {

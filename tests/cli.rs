@@ -1040,3 +1040,21 @@ fn an_empty_file_is_one_error_in_every_command_and_a_byte_order_mark_is_no_error
     let o = freqstudy(&["check", &bom.to_string_lossy()]);
     assert!(o.status.success(), "a byte-order mark refused:\n{}", String::from_utf8_lossy(&o.stderr));
 }
+
+#[test]
+fn a_tune_with_no_feasible_point_reports_no_optimum_names_the_constraint_and_exits_2() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("tune.study");
+    // Without an event the speed deviation stays at 0: a nadir of at least +0.1 pu is never met.
+    let text = format!(
+        "{}\ntune impossible {{\n    study s\n    vary governor.Tr from 0.5 s to 5 s\n    minimize itae(speed(G))\n    subject_to nadir(speed(G)) >= 0.1 pu\n}}\n",
+        common::unit_study(10.0, 10.0, "")
+    );
+    std::fs::write(&file, text).expect("write");
+    let out = dir.path().join("out");
+    let o = freqstudy(&["tune", &file.to_string_lossy(), "-o", &out.to_string_lossy()]);
+    let (stdout, stderr) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.status.code(), Some(2), "{stdout}\n{stderr}");
+    assert!(stdout.contains("no feasible point"), "{stdout}");
+    assert!(stderr.contains("has no optimum") && stderr.contains("nadir(speed(G)) >= 0.1"), "{stderr}");
+}

@@ -67,7 +67,7 @@ pub fn tune_table(ir: &Ir, index: usize, results: &[TunedCase]) -> String {
             study.cases[r.case].name.clone(),
             format!("({})", fmt(&r.start)),
             eng(r.start_values[0]),
-            format!("({})", fmt(&r.optimum.x)),
+            if r.optimum.value.is_finite() { format!("({})", fmt(&r.optimum.x)) } else { "no feasible point".into() },
             eng(r.optimum_values[0]),
             r.optimum.evaluations.to_string(),
         ]);

@@ -25,3 +25,30 @@ pub struct TunedCase {
 pub fn tune_metrics(t: &Tune) -> Vec<NamedMetric> {
     std::iter::once(t.objective.clone()).chain(t.constraints.iter().map(|c| c.metric.clone())).collect()
 }
+
+/// Why a tuned case has no optimum, or `None` when its search found a feasible point: the
+/// search ends on +∞ only when no point it evaluated met every constraint (or gave a value of
+/// the objective). Names each constraint the reported point breaks.
+pub fn no_optimum(t: &Tune, r: &TunedCase) -> Option<String> {
+    if r.optimum.value.is_finite() {
+        return None;
+    }
+    let broken: Vec<String> = t
+        .constraints
+        .iter()
+        .zip(r.optimum_values.iter().skip(1))
+        .filter(|(c, v)| !(if c.at_most { **v <= c.bound } else { **v >= c.bound }))
+        .map(|(c, v)| {
+            format!("{} {} {} (it is {v:.6} there)", c.metric.label, if c.at_most { "<=" } else { ">=" }, c.bound)
+        })
+        .collect();
+    let evaluations = r.optimum.evaluations;
+    Some(if broken.is_empty() {
+        format!("none of the {evaluations} points evaluated gave a value of {}", t.objective.label)
+    } else {
+        format!(
+            "none of the {evaluations} points evaluated meets every constraint; at the point reported: {}",
+            broken.join(", ")
+        )
+    })
+}
