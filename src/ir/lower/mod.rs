@@ -1015,7 +1015,42 @@ impl Lowerer {
             return None;
         };
         let v = self.value(value, &specs[i], Some(unit.rating_mva), "the governor")?;
+        self.set_keeps_limits(gov, specs[i].name, v.v, value.span)?;
         Some(EventAction::Set { target: target(Some(i), specs[i].name), value: v.v })
+    }
+
+    /// A `set` of a limit must keep the model's ordering with its pair (`Gmin < Gmax`, as the
+    /// block is checked: [`Self::check_block`]), against the pair's value in the block.
+    fn set_keeps_limits(&mut self, gov: &ModelBlock, name: &str, v: f64, span: Span) -> Option<()> {
+        let spec = catalog::model_spec(gov.params.model)?;
+        for lim in spec.limits {
+            let (lo, hi, other) = match name {
+                n if n == lim.lo => (Some(v), gov.params.get(lim.hi).map(|p| p.v), lim.hi),
+                n if n == lim.hi => (gov.params.get(lim.lo).map(|p| p.v), Some(v), lim.lo),
+                _ => continue,
+            };
+            let (Some(lo), Some(hi)) = (lo, hi) else { continue };
+            if lo >= hi && !(lim.zero_hi_computed && hi == 0.0) {
+                self.err(
+                    Diag::error("freqstudy::out_of_range", format!("{} must be below {}", lim.lo, lim.hi))
+                        .label(
+                            span,
+                            format!(
+                                "{name} = {v}, with {other} = {} in the block",
+                                if other == lim.hi { hi } else { lo }
+                            ),
+                        )
+                        .help(format!(
+                            "the {} limits need {} < {}; set a value that keeps them apart",
+                            spec.name.to_uppercase(),
+                            lim.lo,
+                            lim.hi
+                        )),
+                );
+                return None;
+            }
+        }
+        Some(())
     }
 
     fn set_unit(&mut self, param: &ast::Ident, value: &ast::Quantity, unit: &IsolatedUnit) -> Option<EventAction> {
