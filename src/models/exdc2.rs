@@ -11,7 +11,7 @@
 //! TE dEfd/dt  = VR − (KE + S_E(Efd))·Efd
 //! ```
 //!
-//! The code is the DC exciter core shared with IEEEX1 and IEEET1 (`dc_exciter.rs`, which
+//! The code is the DC exciter core shared with IEEEX1 and IEEET1 (`exciter/dc.rs`, which
 //! documents the zero time constants, the `TA = 0` windup clamp, the moving-bound rule and
 //! PSS/E's special values). [`STANDARD`] is models.md's choice: `VT`-scaled limits (IEEE DC2,
 //! OpenIPSL's ESDC2A, GridDyn), no speed factor. [`ANDES`] is ANDES 2.0's EXDC2: fixed limits,
@@ -21,11 +21,11 @@
 //! of order `Δω` in the switching point only.
 
 use super::Device;
-use super::dc_exciter::{DcExciter, dc_model};
+use super::exciter::dc::{DcExciter, dc_model};
 use super::exciter::ExciterInitError;
 use super::spec::{self, Build, Conventions, ExciterStart, InitError, Kind, Limits, ModelSpec, Started, Values};
 
-pub use super::dc_exciter::{DcLimits, DcParams, DcVariant};
+pub use super::exciter::dc::{DcLimits, DcParams, DcVariant};
 
 /// EXDC2 parameters: the DC exciter core's, PSS/E DYR order.
 pub type Exdc2Params = DcParams;
@@ -59,7 +59,7 @@ fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
 }
 
 /// Index of `V_ref` in [`super::Model::set`]: right after the parameters.
-pub const VREF: usize = super::dc_exciter::VREF;
+pub const VREF: usize = super::exciter::dc::VREF;
 
 /// models.md §5.4: limits `VRMIN·VT`, `VRMAX·VT`, no speed factor, PSS/E's special values.
 pub const STANDARD: DcVariant =
@@ -97,7 +97,7 @@ dc_model!(Exdc2, "exdc2");
 mod tests {
     use super::*;
     use crate::models::Model;
-    use crate::models::dc_exciter::testing::{bypass_combinations, efd_vr, local, run};
+    use crate::models::exciter::dc::testing::{bypass_combinations, efd_vr, local, run};
     use crate::models::nonwindup::Limit;
     use crate::models::testing::model_jacobian_mismatch;
 

@@ -11,12 +11,12 @@
 //! ```
 //!
 //! The equations are IEEEX1's without the lead–lag, so the code is the shared DC exciter core
-//! (`dc_exciter.rs`, fixed limits, no speed factor); see there for the limit modes, the zero
+//! (`exciter/dc.rs`, fixed limits, no speed factor); see there for the limit modes, the zero
 //! time constants (`TR = 0` and `TA = 0` make `Vm`, `VR` algebraic, listed after the states;
 //! `TA = 0` gives a windup clamp `VR = clamp(KA·u, VRMIN, VRMAX)`) and PSS/E's special values
 //! for `KE = 0` and `VRMAX = 0`, resolved at [`Ieeet1::init`] and stored in the instance.
 
-use super::dc_exciter::{self, DcExciter, DcLimits, DcVariant, DcParams};
+use super::exciter::dc::{self, DcExciter, DcLimits, DcVariant, DcParams};
 use super::exciter::ExciterInitError;
 use super::spec::{self, Build, ExciterStart, InitError, Kind, Limits, ModelSpec, Started, Values};
 use super::{Device, Model, Scalar};
@@ -116,7 +116,7 @@ fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
 pub const VREF: usize = Ieeet1Params::COUNT;
 
 /// IEEET1 catalogue index (then `V_ref`) → the core's EXDC2 index (no `TB`, `TC`).
-const TO_CORE: [usize; VREF + 1] = [0, 1, 2, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, dc_exciter::VREF];
+const TO_CORE: [usize; VREF + 1] = [0, 1, 2, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, dc::VREF];
 
 /// IEEE type 1: fixed limits, no speed factor, PSS/E's special values.
 const VARIANT: DcVariant = DcVariant { limits: DcLimits::Fixed, speed_factor: false, special_values: true };
@@ -200,7 +200,7 @@ impl Model for Ieeet1 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::dc_exciter::testing::{local, run};
+    use crate::models::exciter::dc::testing::{local, run};
     use crate::models::exciter::saturation_through;
     use crate::models::nonwindup::Limit;
     use crate::models::testing::model_jacobian_mismatch;

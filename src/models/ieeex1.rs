@@ -6,18 +6,18 @@
 //! IEEEX1 has a speed factor). Same 16 parameters as EXDC2 ([`Ieeex1Params`] is
 //! [`DcParams`]). With `TB = TC = 0` it is IEEET1 (§5.2).
 //!
-//! The code is the DC exciter core (`dc_exciter.rs`). [`STANDARD`] is models.md's choice, the
+//! The code is the DC exciter core (`exciter/dc.rs`). [`STANDARD`] is models.md's choice, the
 //! IEEE DC1 definition and OpenIPSL's IEEEX1: fixed limits, PSS/E's special values (`KE = 0`,
 //! `VRMAX = 0`). [`ANDES`] is ANDES 2.0's IEEEX1 (also GridDyn's): limits `VRMIN·VT`,
 //! `VRMAX·VT`, no special values. ANDES puts `VR` exactly on a moving bound at every
-//! evaluation, where ours follows it with the lag `TA` (see `dc_exciter.rs`).
+//! evaluation, where ours follows it with the lag `TA` (see `exciter/dc.rs`).
 
 use super::Device;
-use super::dc_exciter::{DcExciter, dc_model};
+use super::exciter::dc::{DcExciter, dc_model};
 use super::exciter::ExciterInitError;
 use super::spec::{self, Build, Conventions, ExciterStart, InitError, Kind, Limits, ModelSpec, Started, Values};
 
-pub use super::dc_exciter::{DcLimits, DcVariant, DcParams};
+pub use super::exciter::dc::{DcLimits, DcVariant, DcParams};
 
 /// IEEEX1 parameters: EXDC2's, same order.
 pub type Ieeex1Params = DcParams;
@@ -51,7 +51,7 @@ fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
 }
 
 /// Index of `V_ref` in [`super::Model::set`]: right after the parameters.
-pub const VREF: usize = super::dc_exciter::VREF;
+pub const VREF: usize = super::exciter::dc::VREF;
 
 /// models.md §5.5: fixed limits, no speed factor, PSS/E's special values.
 pub const STANDARD: DcVariant = DcVariant { limits: DcLimits::Fixed, speed_factor: false, special_values: true };
@@ -90,7 +90,7 @@ dc_model!(Ieeex1, "ieeex1");
 mod tests {
     use super::*;
     use crate::models::Model;
-    use crate::models::dc_exciter::testing::{bypass_combinations, efd_vr, local, run};
+    use crate::models::exciter::dc::testing::{bypass_combinations, efd_vr, local, run};
     use crate::models::exciter::saturation_through;
     use crate::models::ieeet1::{Ieeet1, Ieeet1Params};
     use crate::models::nonwindup::Limit;

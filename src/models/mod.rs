@@ -12,7 +12,6 @@
 //! algebraic.
 
 pub mod bypass;
-pub mod dc_exciter;
 pub mod exciter;
 pub mod machine;
 pub mod nonwindup;

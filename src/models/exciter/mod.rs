@@ -1,12 +1,15 @@
 //! What the exciters share (reference models.md §5): the saturation curve of a DC exciter or
 //! an alternator through two general points (§4.3), the lead–lag block with its zero-time-
 //! constant bypass (§0.3), and the error an exciter returns when it cannot start at the
-//! machine's field voltage.
+//! machine's field voltage; and in `dc.rs` the DC commutator exciter core that IEEET1, EXDC2
+//! and IEEEX1 are variants of.
 //!
 //! Every exciter owns a variable `Efd` (the machine's field voltage on the `XadIfd` base) and
 //! reads the machine's terminal voltage magnitude `vt`; ESAC1A also reads the field current
 //! `ifd` (`XadIfd`) and the DC types may read the speed deviation `dw`. Its reference `V_ref`
 //! is set at initialisation and sits at parameter index "catalogue length" for [`super::Model::set`].
+
+pub mod dc;
 
 use super::Scalar;
 use super::machine::Saturation;

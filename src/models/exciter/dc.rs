@@ -39,11 +39,11 @@
 //! `KE = VRMAX/(10·Efd0) − S_E(Efd0)` with that `VRMAX` (so that `VR0 = VRMAX/10`). The order
 //! only matters when both are zero. The resolved values are stored in the instance.
 
-use super::bypass;
-use super::exciter::{ExciterInitError, lead_lag, saturation_through};
-use super::machine::Saturation;
-use super::nonwindup::Limit;
-use super::{Scalar, c};
+use super::{ExciterInitError, lead_lag, saturation_through};
+use crate::models::bypass;
+use crate::models::machine::Saturation;
+use crate::models::nonwindup::Limit;
+use crate::models::{Scalar, c};
 
 crate::params! {
     /// EXDC2 and IEEEX1 parameters, PSS/E DYR order, on the
@@ -111,7 +111,7 @@ pub struct DcVariant {
 }
 
 /// Where the regulator output `VR` is (models.md §0.3).
-pub use super::nonwindup::Limit as RegulatorMode;
+pub use crate::models::nonwindup::Limit as RegulatorMode;
 
 /// Canonical index of the transducer output `Vm`.
 const VM: usize = 0;
@@ -197,8 +197,8 @@ struct Frame {
     s: Slots,
 }
 
-/// A DC exciter instance (the shared core of [`super::ieeet1::Ieeet1`],
-/// [`super::exdc2::Exdc2`] and [`super::ieeex1::Ieeex1`]).
+/// A DC exciter instance (the shared core of [`crate::models::ieeet1::Ieeet1`],
+/// [`crate::models::exdc2::Exdc2`] and [`crate::models::ieeex1::Ieeex1`]).
 #[derive(Debug, Clone)]
 pub struct DcExciter {
     /// Parameters, with PSS/E's special values resolved (`KE`, `VRMAX`, `VRMIN`).
@@ -352,7 +352,7 @@ impl DcExciter {
         (u, y * p.ka)
     }
 
-    /// The residual (see [`super::Model::residual`]).
+    /// The residual (see [`crate::models::Model::residual`]).
     pub fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
         let p = &self.p;
         let s = self.frame().s;
@@ -495,7 +495,7 @@ fn special_values(p: &mut DcParams, sat: &Saturation, efd0: f64) -> Result<(), E
     Ok(())
 }
 
-/// Implements [`super::Model`] for a wrapper `{ core: DcExciter }` with inputs `vt`, `dw`.
+/// Implements [`crate::models::Model`] for a wrapper `{ core: DcExciter }` with inputs `vt`, `dw`.
 macro_rules! dc_model {
     ($ty:ty, $kind:literal) => {
         impl $crate::models::Model for $ty {
