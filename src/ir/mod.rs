@@ -924,6 +924,18 @@ pub struct Constraint {
     pub bound: f64,
 }
 
+impl Constraint {
+    /// True when the metric's value `v` meets the constraint.
+    pub fn holds(&self, v: f64) -> bool {
+        if self.at_most { v <= self.bound } else { v >= self.bound }
+    }
+
+    /// `<=` or `>=`, as written.
+    pub fn relation(&self) -> &'static str {
+        if self.at_most { "<=" } else { ">=" }
+    }
+}
+
 /// `tune NAME { … }`, resolved.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Tune {

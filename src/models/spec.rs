@@ -140,6 +140,13 @@ pub struct Limits {
     pub zero_hi_computed: bool,
 }
 
+impl Limits {
+    /// True when values `lo`, `hi` of the pair are out of order (and not PSS/E's computed `hi = 0`).
+    pub fn out_of_order(&self, lo: f64, hi: f64) -> bool {
+        lo >= hi && !(self.zero_hi_computed && hi == 0.0)
+    }
+}
+
 /// Two optional parameters of which exactly one must be written (they select the form).
 #[derive(Debug, Clone, Copy)]
 pub struct OneOf {

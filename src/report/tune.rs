@@ -49,7 +49,7 @@ pub fn tune_table(ir: &Ir, index: usize, results: &[TunedCase]) -> String {
     let vars: Vec<&str> = t.vars.iter().map(|v| v.label.as_str()).collect();
     let _ = writeln!(s, "tune {} — minimize {} over {}", t.name, t.objective.label, vars.join(", "));
     for c in &t.constraints {
-        let _ = writeln!(s, "  subject to {} {} {}", c.metric.label, if c.at_most { "<=" } else { ">=" }, c.bound);
+        let _ = writeln!(s, "  subject to {} {} {}", c.metric.label, c.relation(), c.bound);
     }
     let fmt = |x: &[f64]| x.iter().map(|v| eng(*v)).collect::<Vec<_>>().join(", ");
     let objective = t.objective.label.as_str();

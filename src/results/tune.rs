@@ -37,10 +37,8 @@ pub fn no_optimum(t: &Tune, r: &TunedCase) -> Option<String> {
         .constraints
         .iter()
         .zip(r.optimum_values.iter().skip(1))
-        .filter(|(c, v)| !(if c.at_most { **v <= c.bound } else { **v >= c.bound }))
-        .map(|(c, v)| {
-            format!("{} {} {} (it is {v:.6} there)", c.metric.label, if c.at_most { "<=" } else { ">=" }, c.bound)
-        })
+        .filter(|(c, v)| !c.holds(**v))
+        .map(|(c, v)| format!("{} {} {} (it is {v:.6} there)", c.metric.label, c.relation(), c.bound))
         .collect();
     let evaluations = r.optimum.evaluations;
     Some(if broken.is_empty() {

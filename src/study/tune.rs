@@ -20,8 +20,7 @@ pub fn settings() -> Settings {
 /// The objective with the constraints applied: +∞ where a constraint is violated or a value
 /// cannot be computed.
 pub fn penalised(t: &Tune, values: &[f64]) -> f64 {
-    let feasible =
-        t.constraints.iter().zip(&values[1..]).all(|(c, v)| if c.at_most { *v <= c.bound } else { *v >= c.bound });
+    let feasible = t.constraints.iter().zip(&values[1..]).all(|(c, v)| c.holds(*v));
     if feasible && values[0].is_finite() { values[0] } else { f64::INFINITY }
 }
 

@@ -611,9 +611,7 @@ impl Lowerer {
         for lim in spec.limits {
             let (lo, hi) = (lim.lo, lim.hi);
             let (Some(l), Some(h)) = (p.get(lo), p.get(hi)) else { continue };
-            // `hi = 0` asks PSS/E to compute both limits at initialisation (models.md §5.2).
-            let computed = lim.zero_hi_computed && h.v == 0.0;
-            if l.v >= h.v && !computed {
+            if lim.out_of_order(l.v, h.v) {
                 self.err(
                     Diag::error("freqstudy::out_of_range", format!("{lo} must be below {hi}{in_case}"))
                         .label(l.span, format!("{lo} = {}", l.v))
@@ -1030,7 +1028,7 @@ impl Lowerer {
                 _ => continue,
             };
             let (Some(lo), Some(hi)) = (lo, hi) else { continue };
-            if lo >= hi && !(lim.zero_hi_computed && hi == 0.0) {
+            if lim.out_of_order(lo, hi) {
                 self.err(
                     Diag::error("freqstudy::out_of_range", format!("{} must be below {}", lim.lo, lim.hi))
                         .label(
