@@ -15,17 +15,30 @@ pub struct Limits {
     pub file_bytes: u64,
     /// Most integration steps in one run (every step is recorded).
     pub steps: f64,
+    /// Most memory the traces of one study's run may take, bytes (every case's trace is
+    /// held until the outputs are written).
+    pub trace_bytes: f64,
     /// Most points of one sweep.
     pub sweep_points: usize,
     /// Whether these are the raised bounds of `--allow-large` (for the help text).
     pub raised: bool,
+    /// The process's address-space limit (`ulimit -v`), bytes, when it lowered `trace_bytes`.
+    pub address_space: Option<f64>,
 }
 
 impl Default for Limits {
     /// What a study needs: the seed's longest run is 4·10⁴ steps, its largest sweep 3·10⁴
-    /// points, its largest file 30 kB.
+    /// points, its largest file 30 kB; 4 GB of traces is a sixth of the 24 GB machine of
+    /// docs/performance.md.
     fn default() -> Self {
-        Limits { file_bytes: 16 << 20, steps: 1e7, sweep_points: 1_000_000, raised: false }
+        Limits {
+            file_bytes: 16 << 20,
+            steps: 1e7,
+            trace_bytes: 4e9,
+            sweep_points: 1_000_000,
+            raised: false,
+            address_space: None,
+        }
     }
 }
 
@@ -33,13 +46,55 @@ impl Limits {
     /// `--allow-large`: a hundred times the defaults and more, still below what would exhaust
     /// memory outright (10⁸ recorded steps are 0.8 GB per channel).
     pub fn large() -> Self {
-        Limits { file_bytes: 4 << 30, steps: 1e8, sweep_points: 100_000_000, raised: true }
+        Limits {
+            file_bytes: 4 << 30,
+            steps: 1e8,
+            trace_bytes: 64e9,
+            sweep_points: 100_000_000,
+            raised: true,
+            address_space: None,
+        }
     }
 
     /// The end of a `too_large` help line: how to go further.
     pub fn way_out(&self) -> &'static str {
         if self.raised { "" } else { ", or pass `--allow-large`" }
     }
+
+    /// These limits with the trace memory bounded by what the process may map: under an
+    /// address-space limit (`ulimit -v`) a run that needs more would abort when an allocation
+    /// fails, so the traces may take at most half of it (the rest is the program, its threads'
+    /// stacks and allocator arenas, and the text of the outputs).
+    #[must_use]
+    pub fn within_address_space(self) -> Self {
+        address_space_limit().map_or(self, |cap| self.with_address_space(cap))
+    }
+
+    fn with_address_space(mut self, cap: f64) -> Self {
+        if cap / 2.0 < self.trace_bytes {
+            self.trace_bytes = cap / 2.0;
+            self.address_space = Some(cap);
+        }
+        self
+    }
+
+    /// The end of a `too_large` help line on trace memory: how to go further.
+    pub fn trace_way_out(&self) -> String {
+        match self.address_space {
+            Some(cap) => format!(", or raise the address-space limit of {:.2} GB (`ulimit -v`)", cap / 1e9),
+            None => self.way_out().to_string(),
+        }
+    }
+}
+
+#[cfg(unix)]
+fn address_space_limit() -> Option<f64> {
+    rustix::process::getrlimit(rustix::process::Resource::As).current.map(|b| b as f64)
+}
+
+#[cfg(not(unix))]
+fn address_space_limit() -> Option<f64> {
+    None
 }
 
 /// Why an input file was not read.

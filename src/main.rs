@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 use freqstudy::diagnostic::{Diag, Severity};
 use freqstudy::import::{ImportOptions, Imported, LoadConversion, MatpowerOptions};
 use freqstudy::limits::{Limits, ReadError, read_file};
+use freqstudy::report::transaction::{self, DirLock};
 use freqstudy::report::{self, plural};
 use freqstudy::results::{self, CaseError};
 use freqstudy::source::{FileId, SourceMap};
@@ -263,7 +264,7 @@ const EXIT_EXPECT: u8 = 4;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let limits = if cli.allow_large { Limits::large() } else { Limits::default() };
+    let limits = if cli.allow_large { Limits::large() } else { Limits::default() }.within_address_space();
     let lim = &limits;
     match cli.command {
         Command::Check { files, summary } => check(&files, summary, lim),
@@ -498,7 +499,7 @@ fn fmt(files: &[PathBuf], check: bool, limits: &Limits) -> ExitCode {
         if check {
             out(&freqstudy::syntax::format::diff(&text, &formatted, &f.display().to_string()));
             status = ExitCode::from(EXIT_INPUT);
-        } else if let Err(e) = report::write_atomic(f, formatted.as_bytes()) {
+        } else if let Err(e) = report::rewrite_in_place(f, formatted.as_bytes()) {
             err(&format!("error: cannot write {}: {e}\n", f.display()));
             return ExitCode::from(EXIT_IO);
         } else {
@@ -565,6 +566,17 @@ fn run(file: &Path, sel: &Selection, dir: &Path, stats: bool, limits: &Limits) -
     let Some((ir, sources)) = load(file, limits) else {
         return ExitCode::from(EXIT_INPUT);
     };
+    let names: Vec<&str> = match study::select(&ir, sel) {
+        Ok(chosen) => chosen.iter().map(|(i, _)| ir.studies[*i].name.as_str()).collect(),
+        Err(d) => {
+            print_diags(&[d], &sources);
+            return ExitCode::from(EXIT_INPUT);
+        }
+    };
+    let locks = match lock_outputs(dir, &names) {
+        Ok(l) => l,
+        Err(code) => return code,
+    };
     let total: usize = ir.studies.iter().filter(|s| s.in_root).map(|s| s.cases.len()).sum();
     let bar = progress_bar(total);
     let runs = match study::run(&ir, sel, &|n| bar.inc(n as u64)) {
@@ -577,7 +589,8 @@ fn run(file: &Path, sel: &Selection, dir: &Path, stats: bool, limits: &Limits) -
     };
     bar.finish_and_clear();
     let mut status = ExitCode::SUCCESS;
-    for r in &runs {
+    // `study::run` returns the studies of `study::select` in its order, one run each.
+    for (r, lock) in runs.iter().zip(&locks) {
         let st = &ir.studies[r.study];
         for cr in &r.cases {
             if let Err(CaseError::Solve(f, report)) = &cr.result {
@@ -585,8 +598,9 @@ fn run(file: &Path, sel: &Selection, dir: &Path, stats: bool, limits: &Limits) -
                 status = ExitCode::from(EXIT_RUN);
             }
         }
-        match study::output::write(dir, &ir, &sources, sel, r) {
-            Ok(o) => {
+        match lock.replace(|d| study::output::write(d, &ir, &sources, sel, r)) {
+            Ok(mut o) => {
+                o.written.files.iter_mut().for_each(|p| *p = lock.final_path(p));
                 out(&report::summary_table(st, r));
                 if stats {
                     out(&report::solver_table(st, r));
@@ -595,6 +609,11 @@ fn run(file: &Path, sel: &Selection, dir: &Path, stats: bool, limits: &Limits) -
                     out(&format!("shard {s}: {} of the study's cases\n", r.cases.len()));
                 }
                 out(&format!("wrote {} files to {}\n", o.written.files.len(), dir.join(&st.name).display()));
+                if let Some(case) = &sel.case {
+                    out(&format!(
+                        "  (the directory holds case `{case}` alone: files of an earlier run's other cases are gone)\n"
+                    ));
+                }
                 if !o.written.failed.is_empty() {
                     err(&format!("failed cases: {}\n", o.written.failed.join(", ")));
                 }
@@ -690,6 +709,11 @@ fn eig(file: &Path, sel: &Selection, dir: &Path, limits: &Limits) -> ExitCode {
             }
         }
     }
+    let names: Vec<&str> = results.iter().map(|(st, _)| st.name.as_str()).collect();
+    let _locks = match lock_outputs(dir, &names) {
+        Ok(l) => l,
+        Err(code) => return code,
+    };
     for (st, eigs) in &results {
         out(&report::eig::eig_table(st, eigs));
         let path = dir.join(&st.name).join("eig.csv");
@@ -717,8 +741,13 @@ fn sweep(file: &Path, only: Option<&str>, dir: &Path, shard: Option<Shard>, limi
         ));
         return ExitCode::from(EXIT_INPUT);
     }
+    let names: Vec<&str> = chosen.iter().map(|&i| ir.sweeps[i].name.as_str()).collect();
+    let locks = match lock_outputs(dir, &names) {
+        Ok(l) => l,
+        Err(code) => return code,
+    };
     let mut status = ExitCode::SUCCESS;
-    for i in chosen {
+    for (i, lock) in chosen.into_iter().zip(&locks) {
         let s = &ir.sweeps[i];
         let all: usize = s.vars.iter().map(|v| v.values.len()).product();
         let total = shard.map_or(all, |sh| sh.range(all).len());
@@ -734,10 +763,10 @@ fn sweep(file: &Path, only: Option<&str>, dir: &Path, shard: Option<Shard>, limi
                 "warning: {n} of {total} points could not be evaluated (first: {why}); their metrics are NaN\n"
             ));
         }
-        let written = match shard {
-            Some(sh) => study::shard::write_sweep_shard(dir, &ir, &sources, sh, &r),
-            None => report::sweep::write_sweep(dir, &ir, &r),
-        };
+        let written = lock.replace_files(|d| match shard {
+            Some(sh) => study::shard::write_sweep_shard(d, &ir, &sources, sh, &r),
+            None => report::sweep::write_sweep(d, &ir, &r),
+        });
         match written {
             Ok(files) => out(&format!("wrote {} files to {}\n", files.len(), dir.join(&s.name).display())),
             Err(e) => {
@@ -762,9 +791,14 @@ fn tune(file: &Path, only: Option<&str>, dir: &Path, shard: Option<Shard>, limit
         err(&format!("error: no tune to run{which}; tunes in this file: {list}\n"));
         return ExitCode::from(EXIT_INPUT);
     }
+    let names: Vec<&str> = chosen.iter().map(|&i| ir.tunes[i].name.as_str()).collect();
+    let locks = match lock_outputs(dir, &names) {
+        Ok(l) => l,
+        Err(code) => return code,
+    };
     let settings = study::tune::settings();
     let mut status = ExitCode::SUCCESS;
-    for i in chosen {
+    for (i, lock) in chosen.into_iter().zip(&locks) {
         let t = &ir.tunes[i];
         let cases = shard.map_or(t.cases.len(), |sh| sh.range(t.cases.len()).len());
         let bar = progress_bar(cases * settings.max_evaluations);
@@ -774,10 +808,10 @@ fn tune(file: &Path, only: Option<&str>, dir: &Path, shard: Option<Shard>, limit
         out(&report::tune::tune_table(&ir, i, &results));
         let evaluations: usize = results.iter().map(|r| r.optimum.evaluations).sum();
         out(&format!("{evaluations} evaluations in {:.2} s\n", started.elapsed().as_secs_f64()));
-        let written = match shard {
-            Some(sh) => study::shard::write_tune_shard(dir, &ir, &sources, i, sh, &results),
-            None => report::tune::write_tune(dir, &ir, i, &results),
-        };
+        let written = lock.replace_files(|d| match shard {
+            Some(sh) => study::shard::write_tune_shard(d, &ir, &sources, i, sh, &results),
+            None => report::tune::write_tune(d, &ir, i, &results),
+        });
         match written {
             Ok(files) => out(&format!("wrote {} files to {}\n", files.len(), dir.join(&t.name).display())),
             Err(e) => {
@@ -826,6 +860,28 @@ fn flow(file: &Path, only: Option<&str>, dir: &Path, limits: &Limits) -> ExitCod
         }
     }
     status
+}
+
+/// The locks of the output directories `dir/NAME` a command is about to write, taken before
+/// it computes anything; a directory another process writes is refused.
+fn lock_outputs(dir: &Path, names: &[&str]) -> Result<Vec<DirLock>, ExitCode> {
+    let mut locks = Vec::new();
+    for name in names {
+        match transaction::lock(dir, name) {
+            Ok(l) => locks.push(l),
+            Err(e @ transaction::LockError::Busy(_)) => {
+                let d = Diag::error("freqstudy::output_locked", e.to_string())
+                    .help("wait for the other command to finish, or write to another directory with `-o DIR`");
+                print_diags(&[d], &SourceMap::new());
+                return Err(ExitCode::from(EXIT_IO));
+            }
+            Err(transaction::LockError::Io(e)) => {
+                err(&format!("error: cannot lock the outputs of `{name}` under {}: {e}\n", dir.display()));
+                return Err(ExitCode::from(EXIT_IO));
+            }
+        }
+    }
+    Ok(locks)
 }
 
 fn progress_bar(total: usize) -> indicatif::ProgressBar {

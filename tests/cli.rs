@@ -543,8 +543,10 @@ fn a_run_killed_mid_way_leaves_the_previous_results_intact() {
     let (s, o) = (study.to_string_lossy().into_owned(), out.to_string_lossy().into_owned());
     std::fs::write(&study, text("20 s step 10 ms")).expect("write");
     assert!(freqstudy(&["run", &s, "-o", &o]).status.success());
-    let before: Vec<(PathBuf, Vec<u8>)> =
-        files_under(&out).into_iter().map(|p| (p.clone(), std::fs::read(&p).expect("read"))).collect();
+    let snapshot = |out: &Path| -> Vec<(PathBuf, Vec<u8>)> {
+        files_under(out).into_iter().map(|p| (p.clone(), std::fs::read(&p).expect("read"))).collect()
+    };
+    let before = snapshot(&out);
     // The same study, now long enough to be killed while it integrates.
     std::fs::write(&study, text("4000 s step 1 ms")).expect("write");
     let mut child = Command::new(env!("CARGO_BIN_EXE_freqstudy"))
@@ -558,9 +560,8 @@ fn a_run_killed_mid_way_leaves_the_previous_results_intact() {
     assert!(child.try_wait().expect("status").is_none(), "the long run ended before it could be killed");
     child.kill().expect("kill");
     let _ = child.wait();
-    let after: Vec<(PathBuf, Vec<u8>)> =
-        files_under(&out).into_iter().map(|p| (p.clone(), std::fs::read(&p).expect("read"))).collect();
-    assert_eq!(before, after, "the previous results are untouched and no partial file is left");
+    let after = snapshot(&out);
+    assert!(after == before, "the previous results are untouched and no partial file is left");
 }
 
 #[test]
@@ -732,7 +733,9 @@ fn the_printed_file_count_is_what_lands_in_the_output_directory() {
         let r = freqstudy(&all);
         assert!(r.status.success(), "{args:?}:\n{}", String::from_utf8_lossy(&r.stderr));
         let stdout = String::from_utf8_lossy(&r.stdout);
-        let files = files_under(out.path());
+        // The lock beside each output directory is not an output.
+        let files: Vec<PathBuf> =
+            files_under(out.path()).into_iter().filter(|p| p.extension().is_none_or(|x| x != "lock")).collect();
         assert!(!files.is_empty(), "{args:?} wrote nothing");
         assert_eq!(printed_file_count(&stdout), files.len(), "{args:?} printed\n{stdout}\nand wrote {files:?}");
     }
@@ -1057,4 +1060,232 @@ fn a_tune_with_no_feasible_point_reports_no_optimum_names_the_constraint_and_exi
     assert_eq!(o.status.code(), Some(2), "{stdout}\n{stderr}");
     assert!(stdout.contains("no feasible point"), "{stdout}");
     assert!(stderr.contains("has no optimum") && stderr.contains("nadir(speed(G)) >= 0.1"), "{stderr}");
+}
+
+/// A study `name` of `cases` plotted cases of the fig13 unit (r = 0.60, 0.61, …), `seconds`
+/// long at 10 ms, whose load steps by `step` pu: each step gives other bytes in every trace.
+fn fig13_cases_study(name: &str, cases: usize, seconds: u64, step: &str) -> String {
+    use std::fmt::Write;
+    let mut case_lines = String::new();
+    for k in 0..cases {
+        let _ = writeln!(case_lines, "    case c{k} {{ governor CHRF_G1 {{ r 0.{} }} }}", 60 + k);
+    }
+    format!(
+        "use \"chrf_g1.study\"\nstudy {name} {{\n    isolated unit CHRF_G1 {{ H 1.435 s  KD 1  load 0.7 pu }}\n    \
+         simulate {seconds} s step 10 ms\n    at 1 s load step +{step} pu\n    record speed(CHRF_G1) pm(CHRF_G1) gate(CHRF_G1)\n\
+         {case_lines}    plot speed \"speed\" speed(CHRF_G1)\n}}\n"
+    )
+}
+
+fn ten_case_study(step: &str) -> String {
+    fig13_cases_study("ten", 10, 60, step)
+}
+
+/// Every file under `dir`, with its bytes, by path relative to `dir`.
+fn contents(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    files_under(dir)
+        .into_iter()
+        .map(|p| (p.strip_prefix(dir).expect("under dir").to_path_buf(), std::fs::read(&p).expect("read")))
+        .collect()
+}
+
+/// The kill loop of docs/reliability.md, "Nothing lost": `kills` runs of two alternating
+/// variants of a ten-case study into one directory, each killed (SIGKILL) at a pseudo-random
+/// time — half anywhere in the run, half just after its staging directory appears, so that
+/// many land while files are being written. After every kill the study's directory must be
+/// exactly one complete run, A's or B's, with no temporary inside it; what a killed writer
+/// leaves beside it is hidden and removed by the next run. Returns how many kills landed
+/// while writing.
+fn kill_loop(kills: usize) -> usize {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    std::fs::copy("scenarios/hygov/chrf_g1.study", tmp.path().join("chrf_g1.study")).expect("copy");
+    let variants = ["0.1", "0.12"].map(|step| {
+        let path = tmp.path().join(format!("ten_{step}.study"));
+        std::fs::write(&path, ten_case_study(step)).expect("write");
+        path.to_string_lossy().into_owned()
+    });
+    let run_to = |study: &str, out: &Path| {
+        let r = freqstudy(&["run", study, "-o", &out.to_string_lossy()]);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    };
+    let started = std::time::Instant::now();
+    let refs = variants.clone().map(|v| {
+        let out = tmp.path().join(format!("ref{}", v.len()));
+        run_to(&v, &out);
+        contents(&out.join("ten"))
+    });
+    let full_run = started.elapsed().as_secs_f64() / 2.0;
+    assert_ne!(refs[0], refs[1]);
+    let out = tmp.path().join("out");
+    run_to(&variants[0], &out);
+    let staging = |out: &Path| {
+        std::fs::read_dir(out)
+            .expect("out")
+            .flatten()
+            .any(|e| e.file_name().to_string_lossy().starts_with(".ten.staging-"))
+    };
+    let (mut seed, mut while_writing) = (0x2545_f491_4f6c_dd1du64, 0);
+    for k in 0..kills {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        let fraction = (seed >> 11) as f64 / (1u64 << 53) as f64;
+        let mut child = Command::new(env!("CARGO_BIN_EXE_freqstudy"))
+            .args(["run", &variants[k % 2], "-o", &out.to_string_lossy()])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("starts");
+        let spawned = std::time::Instant::now();
+        if k % 2 == 0 {
+            std::thread::sleep(std::time::Duration::from_secs_f64(fraction * 1.2 * full_run));
+        } else {
+            while !staging(&out) && spawned.elapsed().as_secs_f64() < 4.0 * full_run + 5.0 {
+                std::thread::sleep(std::time::Duration::from_micros(200));
+            }
+            std::thread::sleep(std::time::Duration::from_secs_f64(fraction * 0.02));
+        }
+        let _ = child.kill();
+        let _ = child.wait();
+        if staging(&out) {
+            while_writing += 1;
+        }
+        let now = contents(&out.join("ten"));
+        assert!(now == refs[0] || now == refs[1], "kill {k}: the directory mixes two runs or is incomplete");
+        for e in std::fs::read_dir(&out).expect("out").flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            assert!(
+                name == "ten" || name == ".ten.lock" || name.starts_with(".ten.staging-"),
+                "kill {k}: unexpected `{name}` in the output directory"
+            );
+        }
+    }
+    run_to(&variants[1], &out);
+    assert_eq!(contents(&out.join("ten")), refs[1]);
+    assert!(!staging(&out), "the next run removes what killed runs left");
+    while_writing
+}
+
+/// The loop of issue 16: 100 kills; a few seconds.
+#[test]
+fn killed_runs_never_leave_a_directory_that_mixes_two_runs() {
+    let while_writing = kill_loop(100);
+    eprintln!("{while_writing} of 100 kills landed while the outputs were written");
+    assert!(while_writing > 0, "no kill landed while writing: the loop proves nothing");
+}
+
+#[test]
+fn a_second_run_into_a_directory_being_written_is_refused_and_the_first_finishes() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    std::fs::copy("scenarios/hygov/chrf_g1.study", tmp.path().join("chrf_g1.study")).expect("copy");
+    let study = tmp.path().join("ten.study");
+    std::fs::write(&study, ten_case_study("0.1").replace("simulate 60 s", "simulate 600 s")).expect("write");
+    let (s, out) = (study.to_string_lossy().into_owned(), tmp.path().join("out"));
+    let o = out.to_string_lossy().into_owned();
+    let first = Command::new(env!("CARGO_BIN_EXE_freqstudy"))
+        .args(["run", &s, "-o", &o])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("starts");
+    // The lock file appears once the first run holds the lock (it takes it before anything else).
+    let lock = out.join(".ten.lock");
+    let waited = std::time::Instant::now();
+    while !lock.exists() && waited.elapsed().as_secs() < 30 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    let second = freqstudy(&["run", &s, "-o", &o]);
+    let stderr = String::from_utf8_lossy(&second.stderr);
+    assert_eq!(second.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("freqstudy::output_locked"), "{stderr}");
+    assert!(stderr.contains("another freqstudy command is writing"), "{stderr}");
+    let done = first.wait_with_output().expect("first run");
+    assert!(done.status.success());
+    assert_eq!(files_under(&out.join("ten")).len(), 10 + 4 + 1, "ten traces, summary, log, expects, source, the plot");
+    // Another study's directory is not locked by it.
+    let other = freqstudy(&["run", "scenarios/hygov/fig13.study", "-o", &o]);
+    assert!(other.status.success());
+}
+
+#[test]
+fn run_of_one_case_replaces_the_directory_says_so_and_keeps_eig() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let o = tmp.path().to_string_lossy().into_owned();
+    assert!(freqstudy(&["run", "scenarios/hygov/fig13.study", "-o", &o]).status.success());
+    assert!(freqstudy(&["eig", "scenarios/hygov/fig13.study", "-o", &o]).status.success());
+    std::fs::write(tmp.path().join("fig13/.rt085_tr11.csv.tmp-4242"), "left by a killed run").expect("write");
+    let r = freqstudy(&["run", "scenarios/hygov/fig13.study", "-o", &o, "--case", "rt060_tr12"]);
+    assert!(r.status.success());
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(stdout.contains("the directory holds case `rt060_tr12` alone"), "{stdout}");
+    let names: Vec<String> = files_under(&tmp.path().join("fig13"))
+        .iter()
+        .map(|p| p.file_name().expect("name").to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "eig.csv",
+            "expects.csv",
+            "fig13_speed.svg",
+            "fig14_power.svg",
+            "log.csv",
+            "rt060_tr12.csv",
+            "source.study",
+            "summary.csv"
+        ]
+    );
+    let summary = std::fs::read_to_string(tmp.path().join("fig13/summary.csv")).expect("summary");
+    assert!(!summary.contains("rt085_tr11"), "the summary is of this run's case alone");
+}
+
+fn many_long_cases(cases: usize, seconds: u64) -> String {
+    fig13_cases_study("long", cases, seconds, "0.1")
+}
+
+#[test]
+fn a_study_whose_traces_would_not_fit_in_memory_is_refused_with_what_it_needs() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    std::fs::copy("scenarios/hygov/chrf_g1.study", tmp.path().join("chrf_g1.study")).expect("copy");
+    // Ten plotted cases of 10⁷ steps: about 7.4 GB of traces, past the 4 GB of the defaults.
+    let study = tmp.path().join("long.study");
+    std::fs::write(&study, many_long_cases(10, 100_000)).expect("write");
+    let s = study.to_string_lossy().into_owned();
+    let r = freqstudy(&["check", &s]);
+    assert_eq!(r.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(stderr.contains("freqstudy::too_large"), "{stderr}");
+    assert!(stderr.contains("the traces of study `long` would take 7.4 GB"), "{stderr}");
+    assert!(stderr.contains("10 cases × 10000001 steps × 3 channels"), "{stderr}");
+    assert!(stderr.contains("or pass `--allow-large`"), "{stderr}");
+    assert!(freqstudy(&["check", "--allow-large", &s]).status.success());
+}
+
+#[cfg(unix)]
+#[test]
+fn under_an_address_space_limit_the_trace_bound_follows_it_and_says_so() {
+    // The run of the issue: 12 cases × 2·10⁶ steps (1.1 GB resident) under a 700 MB
+    // `ulimit -v` aborted in an allocation (exit 134, no diagnostic); with the plots' copies and
+    // one case's text it needs 1.7 GB.
+    let tmp = tempfile::tempdir().expect("tempdir");
+    std::fs::copy("scenarios/hygov/chrf_g1.study", tmp.path().join("chrf_g1.study")).expect("copy");
+    let study = tmp.path().join("long.study");
+    std::fs::write(&study, many_long_cases(12, 20_000)).expect("write");
+    let script = format!(
+        "ulimit -v 700000 && exec '{}' run '{}' -o '{}'",
+        env!("CARGO_BIN_EXE_freqstudy"),
+        study.display(),
+        tmp.path().join("out").display()
+    );
+    let r = Command::new("sh").args(["-c", &script]).output().expect("sh");
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("freqstudy::too_large") && stderr.contains("would take 1.7 GB"), "{stderr}");
+    let help = stderr.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(help.contains("at most 0.36 GB of traces per study run"), "{stderr}");
+    assert!(help.contains("raise the address-space limit of 0.72 GB (`ulimit -v`)"), "{stderr}");
+    assert!(!tmp.path().join("out/long").exists(), "nothing written");
 }

@@ -361,3 +361,36 @@ fn an_empty_file_stays_empty() {
     assert_eq!(fmt("\n\n  \n"), "");
     assert_eq!(fmt("# only a comment"), "# only a comment\n");
 }
+
+#[cfg(unix)]
+#[test]
+fn fmt_writes_through_a_symbolic_link_and_keeps_the_mode_and_the_hard_links() {
+    use std::os::unix::fs::{MetadataExt, PermissionsExt, symlink};
+    let dir = tempfile::tempdir().expect("tempdir");
+    let messy = "study s {\nisolated unit G { load 0.7 pu }\n  simulate 10 s step 10 ms\n  record   speed(G)\n}\n";
+    let (target, hard, link) = (dir.path().join("t.study"), dir.path().join("h.study"), dir.path().join("l.study"));
+    std::fs::write(&target, messy).expect("write");
+    std::fs::set_permissions(&target, std::fs::Permissions::from_mode(0o755)).expect("chmod");
+    std::fs::hard_link(&target, &hard).expect("hard link");
+    symlink(&target, &link).expect("symlink");
+
+    let out = freqstudy(&["fmt", &link.to_string_lossy()]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink(), "the link is still a link");
+    let formatted = format(messy).unwrap();
+    for p in [&target, &hard, &link] {
+        assert_eq!(std::fs::read_to_string(p).unwrap(), formatted, "{}", p.display());
+    }
+    let meta = std::fs::metadata(&target).unwrap();
+    assert_eq!(meta.permissions().mode() & 0o777, 0o755, "the mode is kept");
+    assert_eq!(meta.nlink(), 2, "the hard link is kept");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 3, "no backup or temporary left");
+
+    // A file with one link is replaced atomically, and keeps its mode too.
+    let single = dir.path().join("s.study");
+    std::fs::write(&single, messy).expect("write");
+    std::fs::set_permissions(&single, std::fs::Permissions::from_mode(0o600)).expect("chmod");
+    assert_eq!(freqstudy(&["fmt", &single.to_string_lossy()]).status.code(), Some(0));
+    assert_eq!(std::fs::read_to_string(&single).unwrap(), formatted);
+    assert_eq!(std::fs::metadata(&single).unwrap().permissions().mode() & 0o777, 0o600);
+}

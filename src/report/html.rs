@@ -30,6 +30,9 @@ pub fn write_reports(dir: &Path) -> io::Result<Vec<PathBuf>> {
     studies.sort();
     let mut written = Vec::new();
     for d in studies {
+        let name = d.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        // A run swapping the directory in meanwhile would drop the page: wait for none.
+        let _lock = super::transaction::lock(dir, &name)?;
         let page = d.join("report.html");
         super::write_atomic(&page, page_of(&d)?.as_bytes())?;
         written.push(page);

@@ -13,6 +13,7 @@ pub mod inventory;
 pub mod plot;
 pub mod sweep;
 pub mod text;
+pub mod transaction;
 pub mod tune;
 
 use crate::ir::Study;
@@ -28,15 +29,51 @@ pub fn plural(n: usize) -> &'static str {
 
 /// Writes `bytes` to `path` through a temporary file and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    write_atomic_with(path, bytes, None)
+}
+
+/// [`write_atomic`], the new file given `permissions` when set.
+fn write_atomic_with(path: &Path, bytes: &[u8], permissions: Option<std::fs::Permissions>) -> io::Result<()> {
     let dir = path.parent().unwrap_or_else(|| Path::new("."));
     std::fs::create_dir_all(dir)?;
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let result = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    let result = std::fs::write(&tmp, bytes)
+        .and_then(|()| permissions.map_or(Ok(()), |p| std::fs::set_permissions(&tmp, p)))
+        .and_then(|()| std::fs::rename(&tmp, path));
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// Rewrites an existing file the user named (`fmt`): through a symbolic link to its target,
+/// keeping its permissions, and, when it has other hard links, in place so that they all see
+/// the new text — after a copy of the old bytes is written beside it (`.NAME.fmt-backup-PID`,
+/// removed once the new bytes are on disk), since an in-place write is not atomic.
+pub fn rewrite_in_place(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    let target = std::fs::canonicalize(path)?;
+    let meta = std::fs::metadata(&target)?;
+    if hard_links(&meta) <= 1 {
+        return write_atomic_with(&target, bytes, Some(meta.permissions()));
+    }
+    let dir = target.parent().unwrap_or_else(|| Path::new("."));
+    let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let backup = dir.join(format!(".{name}.fmt-backup-{}", std::process::id()));
+    write_atomic(&backup, &std::fs::read(&target)?)?;
+    let mut file = std::fs::OpenOptions::new().write(true).truncate(true).open(&target)?;
+    io::Write::write_all(&mut file, bytes).and_then(|()| file.sync_all())?;
+    std::fs::remove_file(&backup)
+}
+
+#[cfg(unix)]
+fn hard_links(meta: &std::fs::Metadata) -> u64 {
+    std::os::unix::fs::MetadataExt::nlink(meta)
+}
+
+#[cfg(not(unix))]
+fn hard_links(_: &std::fs::Metadata) -> u64 {
+    1
 }
 
 /// Removes a file if it exists.
@@ -61,24 +98,20 @@ pub struct Written {
 /// plot.
 pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> io::Result<Written> {
     let base = dir.join(&study.name);
-    let traces = trace_texts(study, run);
-    let mut w = write_cases(&base, study, run, &traces)?;
+    let (mut w, drawn) = write_cases(&base, study, run, true)?;
     let tables = StudyTables { summary: summary_text(study, run), log: log_csv(study, run) };
-    write_tables(&base, study, &tables, Some(&plot::drawn(study, run, &traces)), &mut w)?;
+    write_tables(&base, study, &tables, Some(&drawn), &mut w)?;
     Ok(w)
 }
 
-/// Each case's trace CSV (`None` for a case that did not compile), formatted once: the files
-/// and the plots (which draw the numbers as written) share it.
-pub fn trace_texts(study: &Study, run: &StudyRun) -> Vec<Option<String>> {
-    run.cases
-        .iter()
-        .map(|cr| match &cr.result {
-            Ok(o) => Some(csv_out::trace_csv(study, &o.trace)),
-            Err(CaseError::Solve(f, _)) => Some(csv_out::trace_csv(study, &f.trace)),
-            Err(CaseError::Compile(_)) => None,
-        })
-        .collect()
+/// A case's trace CSV (`None` for a case that did not compile). The file and the plots (which
+/// draw the numbers as written) share it.
+pub fn trace_text(study: &Study, cr: &crate::results::CaseRun) -> Option<String> {
+    match &cr.result {
+        Ok(o) => Some(csv_out::trace_csv(study, &o.trace)),
+        Err(CaseError::Solve(f, _)) => Some(csv_out::trace_csv(study, &f.trace)),
+        Err(CaseError::Compile(_)) => None,
+    }
 }
 
 /// The files of the whole study that are not of one case: `summary.csv` and `log.csv`, one
@@ -97,27 +130,34 @@ pub fn summary_text(study: &Study, run: &StudyRun) -> String {
 }
 
 /// The per-case files of a run under `base`: `<case>.csv` (or `<case>.failed.csv`) and, for a
-/// network with protections, `<case>.events.csv`.
-pub fn write_cases(base: &Path, study: &Study, run: &StudyRun, traces: &[Option<String>]) -> io::Result<Written> {
+/// network with protections, `<case>.events.csv`; with `draw`, what the plots draw of each
+/// case, read back from its file's text. One case's text is held at a time, so a run's
+/// memory is its traces, not their text as well.
+pub fn write_cases(base: &Path, study: &Study, run: &StudyRun, draw: bool) -> io::Result<(Written, Vec<plot::Drawn>)> {
     let mut w = Written::default();
-    for (cr, text) in run.cases.iter().zip(traces) {
-        let text = text.as_deref().unwrap_or_default();
+    let mut drawn = Vec::new();
+    for cr in &run.cases {
+        let text = trace_text(study, cr);
         let case = &study.cases[cr.case];
         if has_protections(case) && !matches!(cr.result, Err(CaseError::Compile(_))) {
             let events = base.join(format!("{}.events.csv", case.name));
             write_atomic(&events, csv_out::events_csv(&cr.operations).as_bytes())?;
             w.files.push(events);
         }
+        let bytes = text.as_deref().unwrap_or_default().as_bytes();
         match &cr.result {
-            Ok(_) => w.files.push(write_trace(base, &case.name, true, text.as_bytes())?),
+            Ok(_) => w.files.push(write_trace(base, &case.name, true, bytes)?),
             Err(CaseError::Solve(..)) => {
-                w.files.push(write_trace(base, &case.name, false, text.as_bytes())?);
+                w.files.push(write_trace(base, &case.name, false, bytes)?);
                 w.failed.push(case.name.clone());
             }
             Err(CaseError::Compile(_)) => w.failed.push(case.name.clone()),
         }
+        if draw && let Some(d) = text.as_deref().and_then(|t| plot::drawn_case(study, cr, t)) {
+            drawn.push(d);
+        }
     }
-    Ok(w)
+    Ok((w, drawn))
 }
 
 /// The trace file of a case: `<case>.csv` when it ran to the end (`ok`), `<case>.failed.csv`

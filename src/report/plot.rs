@@ -2,7 +2,7 @@
 
 use super::csv_out::{read_trace_csv, time_as_written};
 use crate::ir::{Plot, Study, style};
-use crate::results::StudyRun;
+use crate::results::CaseRun;
 use crate::solver::Trace;
 use plotters::prelude::*;
 
@@ -46,20 +46,16 @@ pub struct Drawn {
     pub operations: Vec<f64>,
 }
 
-/// The cases of a run that the study's plots draw, as their files hold them: read back from
-/// the trace CSVs ([`super::trace_texts`], one per case of the run).
-pub fn drawn(study: &Study, run: &StudyRun, traces: &[Option<String>]) -> Vec<Drawn> {
-    let plotted = |c: usize| study.plots.iter().any(|p| p.cases.contains(&c));
-    run.cases
-        .iter()
-        .zip(traces)
-        .filter(|(cr, _)| plotted(cr.case) && cr.result.is_ok())
-        .filter_map(|(cr, text)| {
-            let trace = read_trace_csv(study, text.as_deref()?)?;
-            let operations = cr.operations.iter().map(|op| time_as_written(op.t)).collect();
-            Some(Drawn { case: cr.case, trace, operations })
-        })
-        .collect()
+/// What the study's plots draw of one case, as its file holds it: read back from its trace
+/// CSV ([`super::trace_text`]); `None` for a case no plot draws or that failed.
+pub fn drawn_case(study: &Study, cr: &CaseRun, text: &str) -> Option<Drawn> {
+    let plotted = study.plots.iter().any(|p| p.cases.contains(&cr.case));
+    if !plotted || cr.result.is_err() {
+        return None;
+    }
+    let trace = read_trace_csv(study, text)?;
+    let operations = cr.operations.iter().map(|op| time_as_written(op.t)).collect();
+    Some(Drawn { case: cr.case, trace, operations })
 }
 
 /// Renders one `plot` statement of a study as an SVG document.

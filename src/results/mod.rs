@@ -131,6 +131,9 @@ impl FailureReport {
             FailureKind::NotSteady { derivative } => {
                 format!("the initial point is not a steady state (derivative {derivative:.3e})")
             }
+            FailureKind::OutOfMemory { bytes } => {
+                format!("its trace needs {:.0} MB, which the system could not give", *bytes as f64 / 1e6)
+            }
         };
         let Some(row) = f.row.filter(|&r| r < dae.len()) else {
             return FailureReport { what, location: None, span: None, last_good: Vec::new(), hazard: None };

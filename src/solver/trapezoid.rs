@@ -115,10 +115,12 @@ impl Trace {
         Trace { vars: vars.to_vec(), ..Trace::default() }
     }
 
-    /// Room for `rows` more rows, so that recording allocates nothing inside the step loop.
-    fn reserve(&mut self, rows: usize) {
-        self.t.reserve(rows);
-        self.values.reserve(rows * self.vars.len());
+    /// Room for `rows` more rows, so that recording allocates nothing inside the step loop;
+    /// the bytes it takes when the system cannot give them.
+    fn try_reserve(&mut self, rows: usize) -> Result<(), usize> {
+        let values = rows.saturating_mul(self.vars.len());
+        let bytes = rows.saturating_add(values).saturating_mul(size_of::<f64>());
+        self.t.try_reserve_exact(rows).and_then(|()| self.values.try_reserve_exact(values)).map_err(|_| bytes)
     }
 
     fn push(&mut self, t: f64, z: &[f64]) {
@@ -207,6 +209,11 @@ pub enum FailureKind {
     NotSteady {
         /// The offending derivative.
         derivative: f64,
+    },
+    /// The memory for the trace could not be had.
+    OutOfMemory {
+        /// What the trace needs.
+        bytes: usize,
     },
 }
 
@@ -427,7 +434,9 @@ impl<'a> Run<'a> {
         let step = self.opts.step;
         let n_steps = ((self.opts.end / step) - 1e-9).ceil().max(0.0) as usize;
         // One row a step and two at each event (before and after).
-        self.trace.reserve(n_steps + 2 * schedule.len());
+        self.trace
+            .try_reserve(n_steps + 2 * schedule.len())
+            .map_err(|bytes| self.fault(0.0, FailureKind::OutOfMemory { bytes }, None))?;
         let mut next = 0;
         next = self.events_at(0.0, schedule, next, true)?;
         for k in 1..=n_steps {
@@ -906,6 +915,20 @@ mod tests {
         let (slot, equation) = dae.describe_row(1);
         assert_eq!((slot.name.as_str(), equation), ("P", "0 = y − output (probe output)"));
         assert_eq!(dae.names[slot.vars[0]], "P.probe.x");
+    }
+
+    #[test]
+    fn a_trace_the_system_cannot_hold_fails_the_run_at_its_start_with_the_bytes_it_needs() {
+        let mut b = DaeBuilder::new();
+        let probe = Probe { fault: ProbeFault::Root, t_fault: 1e300, k: 1.0, on: false };
+        b.add("P", Span::new(FileId(0), 0, 0), Device::Probe(probe));
+        let mut dae = b.build().expect("no inputs");
+        let opts = Options { steady_tol: f64::INFINITY, ..Options::new(1e17, 0.01) };
+        let f = simulate(&mut dae, &[0.0, 1.0], &[], &[0, 1], opts).expect_err("no memory for 10¹⁹ rows");
+        let FailureKind::OutOfMemory { bytes } = f.kind else { panic!("{:?}", f.kind) };
+        assert!(bytes as f64 > 1e18, "{bytes}");
+        assert_eq!(f.t, 0.0);
+        assert_eq!(f.trace.len(), 1, "the initial row only");
     }
 
     #[test]

@@ -177,6 +177,7 @@ pub fn failure_diag(study: &ir::Study, case: &ir::Case, f: &Failure, r: &Failure
         FailureKind::Singular => "freqstudy::solver_singular",
         FailureKind::Chattering { .. } => "freqstudy::solver_chattering",
         FailureKind::NotSteady { .. } => "freqstudy::init_not_steady",
+        FailureKind::OutOfMemory { .. } => "freqstudy::out_of_memory",
     };
     let message = format!("case `{}` of study `{}` failed at t = {:.6} s: {}", case.name, study.name, f.t, r.what);
     let label = r.location.as_ref().map_or_else(|| "in this case".to_string(), |l| format!("in {l}"));
@@ -196,10 +197,12 @@ pub fn failure_diag(study: &ir::Study, case: &ir::Case, f: &Failure, r: &Failure
         }
         (None, None) => String::new(),
     };
-    let advice = if r.hazard.is_some() {
-        ""
-    } else {
-        "; check the device's parameters and the disturbance, or try a smaller step"
+    let advice = match f.kind {
+        _ if r.hazard.is_some() => "",
+        FailureKind::OutOfMemory { .. } => {
+            "; every recorded channel takes 8 bytes a step: record fewer channels, lengthen the step, or run fewer cases at once (`--case`)"
+        }
+        _ => "; check the device's parameters and the disturbance, or try a smaller step",
     };
     let mut diag = Diag::error(code, message).label(r.span.unwrap_or(case.span), label);
     if let Some(h) = &r.hazard {

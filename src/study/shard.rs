@@ -245,7 +245,7 @@ pub fn write_study_shard(
 ) -> io::Result<Written> {
     let st = &ir.studies[run.study];
     let base = dir.join(&st.name);
-    let mut w = report::write_cases(&base, st, run, &report::trace_texts(st, run))?;
+    let (mut w, _) = report::write_cases(&base, st, run, false)?;
     let names = run.cases.iter().map(|c| (st.cases[c.case].name.clone(), c.result.is_ok()));
     let items = items(names, &w.files);
     let tables = StudyTables { summary: report::summary_text(st, run), log: report::log_csv(st, run) };
@@ -672,7 +672,15 @@ fn plan_sweep(ir: &Ir, index: usize, g: &[&Found]) -> Result<Made, MergeError> {
 }
 
 impl Plan {
+    /// Writes the merged directory `out/NAME` as one transaction (`report::transaction`).
     fn write(self, out: &Path, ir: &Ir, sources: &SourceMap) -> io::Result<MergedPart> {
+        let lock = report::transaction::lock(out, &self.name)?;
+        let mut part = lock.replace(|d| self.write_under(d, ir, sources))?;
+        part.written.files.iter_mut().for_each(|p| *p = lock.final_path(p));
+        Ok(part)
+    }
+
+    fn write_under(self, out: &Path, ir: &Ir, sources: &SourceMap) -> io::Result<MergedPart> {
         let base = out.join(&self.name);
         let mut w = Written { files: Vec::new(), failed: self.failed };
         for (from, case, file) in &self.copies {

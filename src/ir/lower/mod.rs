@@ -706,7 +706,44 @@ impl Lowerer {
         if !unit_ok {
             return None;
         }
-        Some(self.with_checks(Study::lowered(s, in_root, (end, step), (channels, cases, plots)), &checks))
+        let study = self.with_checks(Study::lowered(s, in_root, (end, step), (channels, cases, plots)), &checks);
+        self.trace_memory(&study);
+        Some(study)
+    }
+
+    /// Refuses a study whose run would hold more trace memory than the limits allow: every
+    /// case's trace (a time and a value per recorded channel, 8 bytes each, a row a step) is
+    /// kept until the outputs are written, a plotted case's once more as its plots draw it,
+    /// and one case's CSV text at a time (at most 24 bytes a number).
+    pub(super) fn trace_memory(&mut self, study: &Study) {
+        let rows = study.end / study.step + 1.0;
+        let row_bytes = 8.0 * (study.channels.len() as f64 + 1.0);
+        let plotted = |c: usize| study.plots.iter().any(|p| p.cases.contains(&c));
+        let copies: f64 = (0..study.cases.len()).map(|c| if plotted(c) { 2.0 } else { 1.0 }).sum();
+        let bytes = rows * row_bytes * (copies + 3.0);
+        if bytes <= self.limits.trace_bytes {
+            return;
+        }
+        self.err(
+            Diag::error(
+                "freqstudy::too_large",
+                format!("the traces of study `{}` would take {:.1} GB", study.name, bytes / 1e9),
+            )
+            .label(
+                study.span,
+                format!(
+                    "{} case{} × {rows:.0} steps × {} channels",
+                    study.cases.len(),
+                    if study.cases.len() == 1 { "" } else { "s" },
+                    study.channels.len()
+                ),
+            )
+            .help(format!(
+                "at most {:.2} GB of traces per study run; record fewer channels, lengthen the step, shorten the run or split the cases over studies{}",
+                self.limits.trace_bytes / 1e9,
+                self.limits.trace_way_out()
+            )),
+        );
     }
 
     fn one<'a, T: HasSpan>(&mut self, items: &[&'a T], s: &ast::StudyDecl, what: &str, example: &str) -> Option<&'a T> {

@@ -545,7 +545,9 @@ impl Lowerer {
         let cases = self.network_cases(&cases, s, &base, &base_events, ctx, end);
         let plots = self.plots(&plots, &channels, &cases, end);
         let (end, step) = (end_known?, step?);
-        Some(self.with_checks(Study::lowered(s, in_root, (end, step), (channels, cases, plots)), &checks))
+        let study = self.with_checks(Study::lowered(s, in_root, (end, step), (channels, cases, plots)), &checks);
+        self.trace_memory(&study);
+        Some(study)
     }
 
     /// `loads constant impedance|current|power`.
