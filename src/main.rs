@@ -124,6 +124,20 @@ enum Command {
         #[arg(long, value_name = "I/N")]
         shard: Option<Shard>,
     },
+    /// Compare two versions of a study: the metrics that moved (beyond the study's tolerance
+    /// marked), cases added, removed or renamed, `expect` verdicts that flipped, relay
+    /// operations that appeared or vanished, and the parameters that changed. Each side is a
+    /// study file (run now), an output directory of `run`, or REV:path (a study file at a git
+    /// revision). Exit 0: nothing moved; 1: something did; 2: an error (docs/review.md).
+    Diff {
+        /// The old side.
+        old: String,
+        /// The new side.
+        new: String,
+        /// Print markdown (a CI job's summary) instead of text tables.
+        #[arg(long)]
+        markdown: bool,
+    },
     /// Write one self-contained HTML page per study under DIR (the outputs of `run`):
     /// summary, expectations, plots, event log, source (`DIR/<study>/report.html`).
     Report {
@@ -278,6 +292,7 @@ fn main() -> ExitCode {
         Command::Merge { out, dirs } => merge(&out, &dirs, lim),
         Command::Test { dir, golden, bless, shard } => test(&dir, &golden, bless, shard),
         Command::Fmt { files, check } => fmt(&files, check, lim),
+        Command::Diff { old, new, markdown } => diff(&old, &new, markdown, lim),
         Command::Report { dir } => match report::html::write_reports(&dir) {
             Ok(pages) if !pages.is_empty() => {
                 for p in &pages {
@@ -860,6 +875,37 @@ fn flow(file: &Path, only: Option<&str>, dir: &Path, limits: &Limits) -> ExitCod
         }
     }
     status
+}
+
+/// Exit status of `diff` when a side could not be loaded.
+const EXIT_DIFF_ERROR: u8 = 2;
+
+fn diff(old: &str, new: &str, markdown: bool, limits: &Limits) -> ExitCode {
+    use freqstudy::study::diff::{self, SideError, SideSpec};
+    let mut sides = Vec::new();
+    for spec in [SideSpec::parse(old), SideSpec::parse(new)] {
+        let bar = progress_bar(0);
+        let loaded = diff::load(&spec, limits, &|n| bar.inc(n as u64));
+        bar.finish_and_clear();
+        match loaded {
+            Ok(side) => sides.push(side),
+            Err(SideError::Input(diags, sources)) => {
+                err(&format!("error: `{spec}` cannot be run:\n"));
+                print_diags(&diags, &sources);
+                return ExitCode::from(EXIT_DIFF_ERROR);
+            }
+            Err(SideError::Other(d)) => {
+                print_diags(&[d], &SourceMap::new());
+                return ExitCode::from(EXIT_DIFF_ERROR);
+            }
+        }
+    }
+    let (a, b) = (&sides[0], &sides[1]);
+    let c = diff::compare(a, b);
+    let found =
+        report::diff::Found { old: &a.label, new: &b.label, studies: &c.studies, lone: &c.lone, params: &c.params };
+    out(&report::diff::render(&found, markdown));
+    if found.moved() { ExitCode::from(1) } else { ExitCode::SUCCESS }
 }
 
 /// The locks of the output directories `dir/NAME` a command is about to write, taken before

@@ -4,6 +4,7 @@
 
 pub mod contour;
 pub mod csv_out;
+pub mod diff;
 pub mod eig;
 pub mod expect;
 pub mod flow;

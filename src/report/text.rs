@@ -142,6 +142,27 @@ impl Table {
         s
     }
 
+    /// The table in GitHub markdown: a header row, the alignment row, one row per line (a
+    /// note becomes a row whose second cell holds it); `|` in a cell is escaped.
+    pub fn markdown(&self) -> String {
+        let row = |cells: &[String]| {
+            let escaped: Vec<String> = (0..self.headers.len())
+                .map(|k| cells.get(k).map_or(String::new(), |c| c.replace('|', "\\|")))
+                .collect();
+            format!("| {} |\n", escaped.join(" | "))
+        };
+        let mut s = row(&self.headers);
+        let rule: Vec<&str> = self.align.iter().map(|a| if *a == Align::Right { "---:" } else { "---" }).collect();
+        s.push_str(&format!("|{}|\n", rule.join("|")));
+        for line in &self.lines {
+            match line {
+                Line::Cells(cells) => s.push_str(&row(cells)),
+                Line::Note(text) => s.push_str(&row(&[String::new(), text.clone()])),
+            }
+        }
+        s
+    }
+
     fn push_line(&self, s: &mut String, cells: &[String], widths: &[usize]) {
         let mut line = self.indent.clone();
         for (k, (w, a)) in widths.iter().zip(&self.align).enumerate() {

@@ -7,6 +7,7 @@
 //! It sits below both `report` and the drivers in `study` (docs/architecture.md, "Layers"), so
 //! a report never imports a driver: drivers compute these values, reports write them.
 
+pub mod diff;
 pub mod expect;
 pub mod frequency;
 pub mod metrics;

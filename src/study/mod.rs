@@ -6,6 +6,7 @@
 //! The whole front end runs before anything is simulated, and everything is simulated before
 //! anything is written, so bad input never leaves a partial output.
 
+pub mod diff;
 pub mod emit;
 pub mod evaluate;
 pub mod flow;

@@ -1,0 +1,141 @@
+//! What `freqstudy diff` prints: per study, the cases that came, went or were renamed, a table
+//! of the metrics that moved beyond the tolerance (case, channel, metric, old, new, change;
+//! those within it counted), the `expect` verdicts that flipped and the operations that appeared or
+//! vanished; then the parameters that changed. As text for a terminal, or as markdown for a
+//! CI job's summary (`--markdown`).
+
+use super::text::{Align, Table, eng};
+use crate::results::diff::{ParamChange, StudyDiff};
+use std::fmt::Write;
+
+/// At most this many parameter changes are listed; the rest are counted.
+const MAX_PARAMS: usize = 40;
+
+/// Everything a diff found, ready to print.
+#[derive(Debug, Clone, Default)]
+pub struct Found<'a> {
+    /// The sides, as written.
+    pub old: &'a str,
+    /// The new side.
+    pub new: &'a str,
+    /// Studies of both sides, compared.
+    pub studies: &'a [StudyDiff],
+    /// Studies of one side only: (name, in the new side).
+    pub lone: &'a [(String, bool)],
+    /// Parameters.
+    pub params: &'a [ParamChange],
+}
+
+impl Found<'_> {
+    /// True when the review has something to look at (the exit status 1 of `diff`).
+    pub fn moved(&self) -> bool {
+        self.studies.iter().any(StudyDiff::moved) || !self.lone.is_empty() || !self.params.is_empty()
+    }
+}
+
+fn change(old: f64, new: f64) -> String {
+    let d = new - old;
+    if !d.is_finite() {
+        return "—".into();
+    }
+    let sign = if d > 0.0 { "+" } else { "" };
+    if old != 0.0 && old.is_finite() {
+        format!("{sign}{} ({sign}{:.2} %)", eng(d), 100.0 * d / old.abs())
+    } else {
+        format!("{sign}{}", eng(d))
+    }
+}
+
+/// The text of a diff; `markdown` for GitHub's job summary.
+pub fn render(f: &Found, markdown: bool) -> String {
+    let mut s = String::new();
+    let heading = |s: &mut String, level: usize, text: &str| {
+        if markdown {
+            let _ = writeln!(s, "\n{} {text}\n", "#".repeat(level));
+        } else {
+            let _ = writeln!(s, "{text}");
+        }
+    };
+    heading(&mut s, 2, &format!("freqstudy diff {} → {}", f.old, f.new));
+    if !f.moved() && f.studies.iter().all(|d| d.changes.is_empty()) {
+        let _ = writeln!(s, "no change");
+        return s;
+    }
+    for (name, added) in f.lone {
+        let _ = writeln!(s, "study `{name}` {}", if *added { "added" } else { "removed" });
+    }
+    for d in f.studies {
+        study(&mut s, d, markdown, &heading);
+    }
+    parameters(&mut s, f.params, markdown, &heading);
+    s
+}
+
+type Heading<'a> = dyn Fn(&mut String, usize, &str) + 'a;
+
+fn study(s: &mut String, d: &StudyDiff, markdown: bool, heading: &Heading) {
+    heading(s, 3, &format!("study {}", d.study));
+    let list = |s: &mut String, what: &str, names: &[String]| {
+        if !names.is_empty() {
+            let _ = writeln!(s, "{what}: {}", names.join(", "));
+        }
+    };
+    list(s, "cases added", &d.added);
+    list(s, "cases removed", &d.removed);
+    let renamed: Vec<String> = d.renamed.iter().map(|(a, b)| format!("{a} → {b}")).collect();
+    list(s, "cases renamed (same results)", &renamed);
+    if d.changes.is_empty() && !d.moved() {
+        let _ = writeln!(s, "no metric moved");
+    }
+    let beyond: Vec<_> = d.changes.iter().filter(|c| c.beyond).collect();
+    let within = d.changes.len() - beyond.len();
+    if !beyond.is_empty() {
+        let mut t = Table::new(&[
+            ("case", Align::Left),
+            ("channel", Align::Left),
+            ("metric", Align::Left),
+            ("unit", Align::Left),
+            ("old", Align::Right),
+            ("new", Align::Right),
+            ("change", Align::Right),
+        ]);
+        for c in beyond {
+            t.row(vec![
+                c.case.clone(),
+                c.channel.clone(),
+                c.metric.clone(),
+                c.unit.clone(),
+                eng(c.old),
+                eng(c.new),
+                change(c.old, c.new),
+            ]);
+        }
+        s.push_str(&if markdown { t.markdown() } else { t.render() });
+    }
+    if within > 0 {
+        let _ = writeln!(s, "{within} more metric{} moved within the tolerance", super::plural(within));
+    }
+    for f in &d.flips {
+        let _ = writeln!(s, "expect flipped: {} {}: {} → {}", f.case, f.statement, f.old, f.new);
+    }
+    for o in &d.operations {
+        let how = if o.appeared { "appeared" } else { "vanished" };
+        let _ = writeln!(s, "operation {how}: {} {} at {} s", o.case, o.what, eng(o.t));
+    }
+}
+
+fn parameters(s: &mut String, params: &[ParamChange], markdown: bool, heading: &Heading) {
+    if params.is_empty() {
+        return;
+    }
+    heading(s, 3, "parameters");
+    let mut t = Table::new(&[("where", Align::Left), ("old", Align::Right), ("new", Align::Right)]);
+    let number = |t: &str| t.parse::<f64>().map_or_else(|_| t.to_string(), eng);
+    for p in params.iter().take(MAX_PARAMS) {
+        t.row(vec![p.path.clone(), number(&p.old), number(&p.new)]);
+    }
+    s.push_str(&if markdown { t.markdown() } else { t.render() });
+    if params.len() > MAX_PARAMS {
+        let _ = writeln!(s, "… and {} more", params.len() - MAX_PARAMS);
+    }
+}
