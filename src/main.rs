@@ -137,6 +137,10 @@ enum Command {
         /// Print markdown (a CI job's summary) instead of text tables.
         #[arg(long)]
         markdown: bool,
+        /// Write the overlay plots of every moved case here: `DIR/<study>/<case>.<channel>.svg`,
+        /// the old trace dashed, the new solid.
+        #[arg(short, long)]
+        out: Option<PathBuf>,
     },
     /// Write one self-contained HTML page per study under DIR (the outputs of `run`):
     /// summary, expectations, plots, event log, source (`DIR/<study>/report.html`).
@@ -292,7 +296,7 @@ fn main() -> ExitCode {
         Command::Merge { out, dirs } => merge(&out, &dirs, lim),
         Command::Test { dir, golden, bless, shard } => test(&dir, &golden, bless, shard),
         Command::Fmt { files, check } => fmt(&files, check, lim),
-        Command::Diff { old, new, markdown } => diff(&old, &new, markdown, lim),
+        Command::Diff { old, new, markdown, out } => diff(&old, &new, markdown, out.as_deref(), lim),
         Command::Report { dir } => match report::html::write_reports(&dir) {
             Ok(pages) if !pages.is_empty() => {
                 for p in &pages {
@@ -880,7 +884,7 @@ fn flow(file: &Path, only: Option<&str>, dir: &Path, limits: &Limits) -> ExitCod
 /// Exit status of `diff` when a side could not be loaded.
 const EXIT_DIFF_ERROR: u8 = 2;
 
-fn diff(old: &str, new: &str, markdown: bool, limits: &Limits) -> ExitCode {
+fn diff(old: &str, new: &str, markdown: bool, plots: Option<&Path>, limits: &Limits) -> ExitCode {
     use freqstudy::study::diff::{self, SideError, SideSpec};
     let mut sides = Vec::new();
     for spec in [SideSpec::parse(old), SideSpec::parse(new)] {
@@ -905,6 +909,20 @@ fn diff(old: &str, new: &str, markdown: bool, limits: &Limits) -> ExitCode {
     let found =
         report::diff::Found { old: &a.label, new: &b.label, studies: &c.studies, lone: &c.lone, params: &c.params };
     out(&report::diff::render(&found, markdown));
+    if let Some(dir) = plots {
+        for d in &c.studies {
+            let sides = (a.studies.iter().find(|s| s.study == d.study), b.studies.iter().find(|s| s.study == d.study));
+            let (Some(old), Some(new)) = sides else { continue };
+            for (file, svg) in report::diff::overlays(old, new, d) {
+                let path = dir.join(&d.study).join(file);
+                if let Err(e) = report::write_atomic(&path, svg.as_bytes()) {
+                    err(&format!("error: cannot write {}: {e}\n", path.display()));
+                    return ExitCode::from(EXIT_DIFF_ERROR);
+                }
+                out(&format!("wrote {}\n", path.display()));
+            }
+        }
+    }
     if found.moved() { ExitCode::from(1) } else { ExitCode::SUCCESS }
 }
 

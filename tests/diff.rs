@@ -193,3 +193,24 @@ fn markdown_output_is_a_table_a_ci_summary_can_show() {
     assert!(out.contains("| case | channel | metric | unit | old | new | change |"), "{out}");
     assert!(out.contains("|---|---|---|---|---:|---:|---:|"), "{out}");
 }
+
+#[test]
+fn overlay_plots_are_written_for_the_moved_case_alone() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let a = fig13_in(tmp.path(), "a.study", |t| t);
+    let b = fig13_in(tmp.path(), "b.study", |t| t.replace(OPTIMUM, "governor CHRF_G1 { r 0.72  Tr 5.0 s }"));
+    let plots = tmp.path().join("plots");
+    let (code, out, err) = diff(&[&a.to_string_lossy(), &b.to_string_lossy(), "-o", &plots.to_string_lossy()]);
+    assert_eq!(code, Some(1), "{out}{err}");
+    let mut files: Vec<String> = std::fs::read_dir(plots.join("fig13"))
+        .expect("plots written")
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    assert_eq!(files, ["rt085_tr11.gate_CHRF_G1.svg", "rt085_tr11.pm_CHRF_G1.svg", "rt085_tr11.speed_CHRF_G1.svg"]);
+    let svg = std::fs::read_to_string(plots.join("fig13/rt085_tr11.speed_CHRF_G1.svg")).expect("svg");
+    assert!(svg.contains(">\nold\n</text>") && svg.contains(">\nnew\n</text>"), "a legend of both");
+    // The old trace, dashed, is drawn as many short polylines; the new as one per piece.
+    assert!(svg.matches("<polyline").count() > 50, "the old trace is dashed");
+}

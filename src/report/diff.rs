@@ -5,7 +5,7 @@
 //! CI job's summary (`--markdown`).
 
 use super::text::{Align, Table, eng};
-use crate::results::diff::{ParamChange, StudyDiff};
+use crate::results::diff::{ParamChange, StudyDiff, StudyOutputs};
 use std::fmt::Write;
 
 /// At most this many parameter changes are listed; the rest are counted.
@@ -138,4 +138,47 @@ fn parameters(s: &mut String, params: &[ParamChange], markdown: bool, heading: &
     if params.len() > MAX_PARAMS {
         let _ = writeln!(s, "… and {} more", params.len() - MAX_PARAMS);
     }
+}
+
+/// A trace CSV as columns: the names after `t`, and each one's points.
+fn columns(text: &str) -> Vec<(String, Vec<(f64, f64)>)> {
+    let mut reader = csv::ReaderBuilder::new().flexible(true).from_reader(text.as_bytes());
+    let mut cols: Vec<(String, Vec<(f64, f64)>)> = match reader.headers() {
+        Ok(h) => h.iter().skip(1).map(|n| (n.to_string(), Vec::new())).collect(),
+        Err(_) => return Vec::new(),
+    };
+    for record in reader.records().flatten() {
+        let mut cells = record.iter().map(|c| c.trim().parse::<f64>().unwrap_or(f64::NAN));
+        let Some(t) = cells.next() else { continue };
+        for ((_, points), v) in cols.iter_mut().zip(cells) {
+            points.push((t, v));
+        }
+    }
+    cols
+}
+
+/// The overlay plots of a study's moved cases (`diff -o DIR`): for each case with a metric
+/// beyond the tolerance and each channel both traces hold, the old trace dashed and the new
+/// solid, as `(file name, SVG)`, the file named `<case>.<channel>.svg`.
+pub fn overlays(old: &StudyOutputs, new: &StudyOutputs, d: &StudyDiff) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for (old_case, new_case) in d.moved_cases() {
+        let (Some(a), Some(b)) = (old.traces.get(&old_case), new.traces.get(&new_case)) else { continue };
+        let (a, b) = (columns(a), columns(b));
+        for (name, new_points) in b {
+            let Some((_, old_points)) = a.iter().find(|(n, _)| *n == name) else { continue };
+            let end = |p: &[(f64, f64)]| p.last().map_or(0.0, |x| x.0);
+            let range = (0.0, end(old_points).max(end(&new_points)).max(f64::MIN_POSITIVE));
+            let title = format!("{} {new_case}: {name}, old (dashed) and new", d.study);
+            let file = format!("{new_case}.{}.svg", file_stem(&name));
+            out.push((file, super::plot::overlay(&title, &name, old_points.clone(), new_points, range)));
+        }
+    }
+    out
+}
+
+/// A channel name as a file name: `speed(CHRF_G1)` → `speed_CHRF_G1`.
+fn file_stem(channel: &str) -> String {
+    let s: String = channel.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '_' }).collect();
+    s.trim_matches('_').to_string()
 }

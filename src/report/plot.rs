@@ -77,6 +77,22 @@ pub fn traces(title: &str, y_label: &str, series: Vec<(String, Vec<(f64, f64)>)>
     time_plot(title, y_label, &lines, range, None)
 }
 
+/// The old and the new trace of one channel on one plot (`diff -o`): the old dashed grey,
+/// the new solid in the first colour.
+pub fn overlay(title: &str, y_label: &str, old: Vec<(f64, f64)>, new: Vec<(f64, f64)>, range: (f64, f64)) -> String {
+    let lines = [
+        Line {
+            label: "old".into(),
+            points: old,
+            markers: Vec::new(),
+            colour: RGBColor(120, 120, 120),
+            dash: Some((10, 5)),
+        },
+        Line { label: "new".into(), points: new, markers: Vec::new(), colour: nth_colour(0), dash: None },
+    ];
+    time_plot(title, y_label, &lines, range, None)
+}
+
 /// `y`: the y axis range as written (traces clipped to it), else fitted to the traces.
 fn time_plot(title: &str, y_label: &str, lines: &[Line], range: (f64, f64), y: Option<(f64, f64)>) -> String {
     let mut svg = String::new();

@@ -23,6 +23,8 @@ pub struct StudyOutputs {
     pub expects: Option<String>,
     /// `<case>.events.csv` of each case that has one, by case name.
     pub events: BTreeMap<String, String>,
+    /// `<case>.csv` (or `<case>.failed.csv`) of each case, by case name.
+    pub traces: BTreeMap<String, String>,
 }
 
 /// One metric of one case and channel that moved.
@@ -101,6 +103,18 @@ pub struct StudyDiff {
 }
 
 impl StudyDiff {
+    /// The cases with a metric beyond the tolerance, as (old name, new name).
+    pub fn moved_cases(&self) -> Vec<(String, String)> {
+        let mut out: Vec<(String, String)> = Vec::new();
+        for c in self.changes.iter().filter(|c| c.beyond) {
+            let old = self.renamed.iter().find(|(_, n)| *n == c.case).map_or(c.case.clone(), |(o, _)| o.clone());
+            if !out.iter().any(|(_, n)| *n == c.case) {
+                out.push((old, c.case.clone()));
+            }
+        }
+        out
+    }
+
     /// True when something moved beyond the tolerance, a case came or went, a verdict flipped
     /// or an operation appeared or vanished: what a review must look at (exit status 1).
     pub fn moved(&self) -> bool {

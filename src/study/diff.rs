@@ -142,6 +142,8 @@ fn outputs_of_run(st: &Study, run: &StudyRun, sources: &SourceMap) -> StudyOutpu
         .filter(|cr| !cr.operations.is_empty())
         .map(|cr| (st.cases[cr.case].name.clone(), report::csv_out::events_csv(&cr.operations)))
         .collect();
+    let traces =
+        run.cases.iter().filter_map(|cr| Some((st.cases[cr.case].name.clone(), report::trace_text(st, cr)?))).collect();
     StudyOutputs {
         study: st.name.clone(),
         step: st.step,
@@ -149,6 +151,7 @@ fn outputs_of_run(st: &Study, run: &StudyRun, sources: &SourceMap) -> StudyOutpu
         summary: report::summary_text(st, run),
         expects: Some(report::expect::csv(st, &checked, sources)),
         events,
+        traces,
     }
 }
 
@@ -185,11 +188,15 @@ fn read_dir(dir: &Path, label: String, limits: &Limits) -> Result<Side, SideErro
 fn outputs_of_dir(d: &Path, ir: Option<&Ir>) -> std::io::Result<StudyOutputs> {
     let name = d.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let read = |f: &str| std::fs::read_to_string(d.join(f));
-    let mut events = std::collections::BTreeMap::new();
+    let (mut events, mut traces) = (std::collections::BTreeMap::new(), std::collections::BTreeMap::new());
     for entry in std::fs::read_dir(d)?.flatten() {
         let file = entry.file_name().to_string_lossy().into_owned();
         if let Some(case) = file.strip_suffix(".events.csv") {
             events.insert(case.to_string(), std::fs::read_to_string(entry.path())?);
+        } else if let Some(case) = file.strip_suffix(".failed.csv").or_else(|| file.strip_suffix(".csv"))
+            && !crate::ir::RESERVED_CASE_NAMES.contains(&case)
+        {
+            traces.insert(case.to_string(), std::fs::read_to_string(entry.path())?);
         }
     }
     let study = ir.and_then(|ir| ir.studies.iter().find(|s| s.name == name));
@@ -200,6 +207,7 @@ fn outputs_of_dir(d: &Path, ir: Option<&Ir>) -> std::io::Result<StudyOutputs> {
         summary: read("summary.csv")?,
         expects: read("expects.csv").ok(),
         events,
+        traces,
     })
 }
 
