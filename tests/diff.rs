@@ -214,3 +214,35 @@ fn overlay_plots_are_written_for_the_moved_case_alone() {
     // The old trace, dashed, is drawn as many short polylines; the new as one per piece.
     assert!(svg.matches("<polyline").count() > 50, "the old trace is dashed");
 }
+
+#[test]
+fn the_ci_review_script_writes_the_markdown_summary_of_a_pull_request() {
+    let repo = tempfile::tempdir().expect("tempdir");
+    let dir = repo.path();
+    git(dir, &["init", "-q", "-b", "main"]);
+    git(dir, &["config", "user.email", "review@example.org"]);
+    git(dir, &["config", "user.name", "Review"]);
+    std::fs::create_dir_all(dir.join("studies")).expect("mkdir");
+    fig13_in(&dir.join("studies"), "fig13.study", |t| t);
+    git(dir, &["add", "."]);
+    git(dir, &["commit", "-qm", "fig13"]);
+    git(dir, &["checkout", "-qb", "retune"]);
+    fig13_in(&dir.join("studies"), "fig13.study", |t| t.replace(OPTIMUM, "governor CHRF_G1 { r 0.60  Tr 1.2 s }"));
+    git(dir, &["commit", "-qam", "retune the optimum"]);
+    let summary = dir.join("summary.md");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("ci/github/review.sh");
+    let r = Command::new("sh")
+        .arg(&script)
+        .current_dir(dir)
+        .env("BASE", "main")
+        .env("FREQSTUDY", env!("CARGO_BIN_EXE_freqstudy"))
+        .env("GITHUB_STEP_SUMMARY", &summary)
+        .output()
+        .expect("sh");
+    let md = std::fs::read_to_string(&summary).unwrap_or_default();
+    assert_eq!(r.status.code(), Some(1), "{md}{}", String::from_utf8_lossy(&r.stderr));
+    assert!(md.contains("## freqstudy diff main:studies/fig13.study → HEAD:studies/fig13.study"), "{md}");
+    assert!(md.contains("| case | channel | metric | unit | old | new | change |"), "{md}");
+    assert!(md.contains("| rt085_tr11 | speed(CHRF_G1) | nadir |"), "{md}");
+    assert!(!md.contains("canonical layout"), "fig13 is formatted: {md}");
+}
