@@ -1242,17 +1242,19 @@ fn run_of_one_case_replaces_the_directory_says_so_and_keeps_eig() {
     assert!(!summary.contains("rt085_tr11"), "the summary is of this run's case alone");
 }
 
-fn many_long_cases(cases: usize, seconds: u64) -> String {
-    fig13_cases_study("long", cases, seconds, "0.1")
+/// `long.study` of `cases` plotted fig13 cases, `seconds` long, in a new temporary directory.
+fn long_study(cases: usize, seconds: u64) -> (tempfile::TempDir, PathBuf) {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    std::fs::copy("scenarios/hygov/chrf_g1.study", tmp.path().join("chrf_g1.study")).expect("copy");
+    let study = tmp.path().join("long.study");
+    std::fs::write(&study, fig13_cases_study("long", cases, seconds, "0.1")).expect("write");
+    (tmp, study)
 }
 
 #[test]
 fn a_study_whose_traces_would_not_fit_in_memory_is_refused_with_what_it_needs() {
-    let tmp = tempfile::tempdir().expect("tempdir");
-    std::fs::copy("scenarios/hygov/chrf_g1.study", tmp.path().join("chrf_g1.study")).expect("copy");
     // Ten plotted cases of 10⁷ steps: about 7.4 GB of traces, past the 4 GB of the defaults.
-    let study = tmp.path().join("long.study");
-    std::fs::write(&study, many_long_cases(10, 100_000)).expect("write");
+    let (_tmp, study) = long_study(10, 100_000);
     let s = study.to_string_lossy().into_owned();
     let r = freqstudy(&["check", &s]);
     assert_eq!(r.status.code(), Some(1));
@@ -1270,10 +1272,7 @@ fn under_an_address_space_limit_the_trace_bound_follows_it_and_says_so() {
     // The run of the issue: 12 cases × 2·10⁶ steps (1.1 GB resident) under a 700 MB
     // `ulimit -v` aborted in an allocation (exit 134, no diagnostic); with the plots' copies and
     // one case's text it needs 1.7 GB.
-    let tmp = tempfile::tempdir().expect("tempdir");
-    std::fs::copy("scenarios/hygov/chrf_g1.study", tmp.path().join("chrf_g1.study")).expect("copy");
-    let study = tmp.path().join("long.study");
-    std::fs::write(&study, many_long_cases(12, 20_000)).expect("write");
+    let (tmp, study) = long_study(12, 20_000);
     let script = format!(
         "ulimit -v 700000 && exec '{}' run '{}' -o '{}'",
         env!("CARGO_BIN_EXE_freqstudy"),

@@ -26,6 +26,14 @@ fn diff(args: &[&str]) -> (Option<i32>, String, String) {
 
 const OPTIMUM: &str = "governor CHRF_G1 { r 0.85  Tr 1.1 s }";
 
+/// fig13 as shipped (`a.study`) and with its optimum case retuned to r 0.72, Tr 5 s
+/// (`b.study`), in `dir`.
+fn retuned_pair(dir: &Path) -> (PathBuf, PathBuf) {
+    let a = fig13_in(dir, "a.study", |t| t);
+    let b = fig13_in(dir, "b.study", |t| t.replace(OPTIMUM, "governor CHRF_G1 { r 0.72  Tr 5.0 s }"));
+    (a, b)
+}
+
 #[test]
 fn the_same_study_twice_is_no_change_and_exit_0() {
     let tmp = tempfile::tempdir().expect("tempdir");
@@ -39,8 +47,7 @@ fn the_same_study_twice_is_no_change_and_exit_0() {
 #[test]
 fn a_retuned_governor_moves_its_case_names_the_parameters_and_flips_an_expect() {
     let tmp = tempfile::tempdir().expect("tempdir");
-    let a = fig13_in(tmp.path(), "a.study", |t| t);
-    let b = fig13_in(tmp.path(), "b.study", |t| t.replace(OPTIMUM, "governor CHRF_G1 { r 0.72  Tr 5.0 s }"));
+    let (a, b) = retuned_pair(tmp.path());
     let (code, out, err) = diff(&[&a.to_string_lossy(), &b.to_string_lossy()]);
     assert_eq!(code, Some(1), "{out}{err}");
     // The nadir against two independent runs of the two tunings.
@@ -185,8 +192,7 @@ fn a_revision_or_path_that_does_not_exist_is_a_clear_error_and_exit_2() {
 #[test]
 fn markdown_output_is_a_table_a_ci_summary_can_show() {
     let tmp = tempfile::tempdir().expect("tempdir");
-    let a = fig13_in(tmp.path(), "a.study", |t| t);
-    let b = fig13_in(tmp.path(), "b.study", |t| t.replace(OPTIMUM, "governor CHRF_G1 { r 0.72  Tr 5.0 s }"));
+    let (a, b) = retuned_pair(tmp.path());
     let (code, out, _) = diff(&["--markdown", &a.to_string_lossy(), &b.to_string_lossy()]);
     assert_eq!(code, Some(1));
     assert!(out.contains("## freqstudy diff"), "{out}");
@@ -197,8 +203,7 @@ fn markdown_output_is_a_table_a_ci_summary_can_show() {
 #[test]
 fn overlay_plots_are_written_for_the_moved_case_alone() {
     let tmp = tempfile::tempdir().expect("tempdir");
-    let a = fig13_in(tmp.path(), "a.study", |t| t);
-    let b = fig13_in(tmp.path(), "b.study", |t| t.replace(OPTIMUM, "governor CHRF_G1 { r 0.72  Tr 5.0 s }"));
+    let (a, b) = retuned_pair(tmp.path());
     let plots = tmp.path().join("plots");
     let (code, out, err) = diff(&[&a.to_string_lossy(), &b.to_string_lossy(), "-o", &plots.to_string_lossy()]);
     assert_eq!(code, Some(1), "{out}{err}");
