@@ -189,6 +189,7 @@ fn compile_isolated(study: &ir::Study, case: &ir::Case, unit: &ir::IsolatedUnit)
         z0[i] = pl0;
     }
     let channels = study.channels.iter().map(|c| channel_index(&dae, &ids, c)).collect::<Result<Vec<_>, _>>()?;
+    check_load_stays_positive(unit, &case.events)?;
     let schedule = case.events.iter().map(|e| schedule_entry(e, &ids)).collect::<Result<Vec<_>, _>>()?;
     check_settable(&dae, &case.events, &schedule)?;
     Ok(Compiled {
@@ -202,6 +203,47 @@ fn compile_isolated(study: &ir::Study, case: &ir::Case, unit: &ir::IsolatedUnit)
         protected: Vec::new(),
         disturbance: Disturbance::of(&case.events, &step_power(&case.events, unit.generator.rating_mva)),
     })
+}
+
+/// Replays an isolated unit's load through its events (in time order) and refuses a
+/// `load step` that takes it below 0, the range of `load` in the text and in a `set`.
+fn check_load_stays_positive(unit: &ir::IsolatedUnit, events: &[ir::Event]) -> Result<(), Diag> {
+    let (mut load, mut from) = (unit.load.v, (unit.load.span, "the initial load"));
+    for e in events {
+        match e.action {
+            EventAction::LoadStep { delta, .. } => {
+                let before = load;
+                load += delta;
+                // A step back to exactly zero may round a hair below it.
+                if load < -1e-12 * before.abs().max(delta.abs()) {
+                    return Err(Diag::error(
+                        "freqstudy::out_of_range",
+                        format!(
+                            "this load step takes the load of {} to {} pu; load must be >= 0 pu",
+                            unit.generator.name,
+                            rounded(load)
+                        ),
+                    )
+                    .label(e.span, format!("{delta:+} pu on a load of {} pu", rounded(before)))
+                    .label(from.0, from.1)
+                    .help(format!(
+                        "the load is {} pu before this step, so a step can take off at most that; make the step smaller or the load larger",
+                        rounded(before)
+                    )));
+                }
+            }
+            EventAction::Set { target: SetTarget::Unit { param: UnitParam::Load, .. }, value } => {
+                (load, from) = (value, (e.span, "the load set here"));
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// A value for a message: rounded to 10⁻⁶, so that sums of steps print as written.
+pub(super) fn rounded(x: f64) -> f64 {
+    (x * 1e6).round() / 1e6
 }
 
 /// An isolated unit's events' MW lost: a load step, in pu of the unit's rating.

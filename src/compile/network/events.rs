@@ -8,7 +8,7 @@ use super::switch::{
     BUS_ENERGISED, LOAD_SCALE, METER_ENERGISED, MOTOR_CONNECTED, RELAY_BLOCKED, admittance, motor_trip, relay_setting,
 };
 use super::{Layout, admittance_rows};
-use crate::compile::{Disturbance, Hazard, internal};
+use crate::compile::{Disturbance, Hazard, internal, rounded};
 use crate::diagnostic::Diag;
 use crate::ir::{self, Element, EventAction, Grid, RelaySetting, SetTarget};
 use crate::network::powerflow::Flow;
@@ -38,7 +38,8 @@ pub(super) fn schedule(
     let in_service: Vec<bool> = layout.units.iter().map(Option::is_some).collect();
     // Buses the dispatch leaves without a source start de-energised (compile/network/mod.rs).
     let dead = unfed_buses(grid, top, gens, &in_service);
-    let mut replay = Replay { layout, grid, gens, top: top.clone(), y, in_service, dead };
+    let loads = vec![LoadState::Scaled(1.0); grid.network.loads.len()];
+    let mut replay = Replay { layout, grid, gens, top: top.clone(), y, in_service, dead, loads };
     let mut found = Replayed { hazards: Vec::new(), cut_off: Vec::new(), stranded: Vec::new() };
     let mut out = Vec::with_capacity(events.len());
     for e in events {
@@ -82,6 +83,17 @@ struct Replay<'a> {
     in_service: Vec<bool>,
     /// Buses without a source (de-energised).
     dead: Vec<usize>,
+    /// Each load's scale (`LOAD_SCALE`), or the event that tripped it.
+    loads: Vec<LoadState>,
+}
+
+/// A load as the events so far left it.
+#[derive(Clone, Copy)]
+enum LoadState {
+    /// In service, its components scaled by this factor (1 at the start).
+    Scaled(f64),
+    /// Tripped by the event at this time, s, written here.
+    Tripped(f64, crate::source::Span),
 }
 
 impl Replay<'_> {
@@ -110,6 +122,9 @@ impl Replay<'_> {
                 (trip_generator(*g, layout)?, format!("trip generator {}", self.gens[*g].name))
             }
             EventAction::Trip(Element::Load(i)) => {
+                if let Some(state) = self.loads.get_mut(*i) {
+                    *state = LoadState::Tripped(e.t, e.span);
+                }
                 let action = Action::Set { device: layout.loads[*i].0, param: LOAD_SCALE, value: 0.0 };
                 (vec![action], format!("trip load {}", net.loads[*i].name))
             }
@@ -120,7 +135,9 @@ impl Replay<'_> {
             }
             EventAction::LoadStep { load: Some(i), delta } => {
                 self.live_load(*i, e)?;
-                (load_step(*i, *delta, layout, e)?, format!("load step {} {delta:+} pu", net.loads[*i].name))
+                let actions = load_step(*i, *delta, layout, e)?;
+                self.step_load(*i, *delta, e)?;
+                (actions, format!("load step {} {delta:+} pu", net.loads[*i].name))
             }
             EventAction::Set { target, value } => self.set(target, *value, e)?,
             EventAction::LoadStep { load: None, .. } => {
@@ -204,6 +221,51 @@ impl Replay<'_> {
             .help(format!(
                 "an earlier event left bus {bus} without a source; step the load before that event, or another load"
             )))
+    }
+}
+
+impl Replay<'_> {
+    /// Follows a load step on load `i`'s scale: a tripped load cannot be stepped (the step
+    /// would put it back on its bus), and a step cannot take the load's active power past 0
+    /// (every component is scaled, so a negative scale would turn the load into a source).
+    fn step_load(&mut self, i: usize, delta: f64, e: &ir::Event) -> Result<(), Diag> {
+        let load = &self.grid.network.loads[i];
+        let base = self.grid.system.base_mva;
+        let p0 = self.layout.load_p[i];
+        let state = self.loads.get_mut(i).ok_or_else(|| internal("a load step on an unknown load"))?;
+        match *state {
+            LoadState::Tripped(t, trip) => Err(Diag::error(
+                "freqstudy::event_sequence",
+                format!("load {} is stepped after it was tripped at {t} s", load.name),
+            )
+            .label(e.span, "this step")
+            .label(trip, "the trip")
+            .help(format!(
+                "a tripped load is off its bus; step {0} before the trip, remove the trip, or step another load",
+                load.name
+            ))),
+            LoadState::Scaled(scale) => {
+                let after = scale + delta / p0;
+                // A step back to exactly zero may round a hair below it.
+                if after < -1e-12 * scale.abs().max(1.0) {
+                    return Err(Diag::error(
+                        "freqstudy::out_of_range",
+                        format!(
+                            "this load step takes load {} to {} MW; a load step cannot take a load past 0",
+                            load.name,
+                            rounded(after * p0 * base)
+                        ),
+                    )
+                    .label(e.span, format!("{:+} MW on {} MW", rounded(delta * base), rounded(scale * p0 * base)))
+                    .help(format!(
+                        "a step scales every component of the load, so it can take off at most the {} MW the load draws before it; make the step smaller, or trip the load",
+                        rounded(scale * p0 * base)
+                    )));
+                }
+                *state = LoadState::Scaled(after);
+                Ok(())
+            }
+        }
     }
 }
 
