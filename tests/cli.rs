@@ -582,6 +582,28 @@ fn an_overflowing_residual_is_named_and_no_infinity_is_written() {
 }
 
 #[test]
+fn a_solution_that_rings_every_step_fails_its_case_naming_time_equation_and_device() {
+    // Dturb 1e300: Pm alternated between 0.7 and 0.9 every step and the summary showed 0.9.
+    let out = tempfile::tempdir().expect("tempdir");
+    let dir = out.path().to_string_lossy().into_owned();
+    let r = freqstudy(&["run", "tests/solver_faults/ringing.study", "-o", &dir]);
+    assert_eq!(r.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(stderr.contains("freqstudy::solver_ringing"), "{stderr}");
+    assert!(
+        stderr.contains("case `stiff` of study `ringing` failed at t = 1.520000 s: the solution rings"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("alternates between 0.700000 and 0.900000 every step since t = 1.020000 s"), "{stderr}");
+    assert!(stderr.contains("(turbine power, eq. 8)` of CHRF_G1 (hygov, mode free)"), "equation, device: {stderr}");
+    assert!(!stderr.contains("case `sound`") && !stderr.contains("case `damped`"), "{stderr}");
+    let summary = std::fs::read_to_string(out.path().join("ringing/summary.csv")).expect("summary written");
+    assert!(summary.contains("sound") && summary.contains("damped") && !summary.contains("stiff"), "{summary}");
+    assert!(out.path().join("ringing/stiff.failed.csv").exists() && !out.path().join("ringing/stiff.csv").exists());
+    assert!(out.path().join("ringing/sound.csv").exists() && out.path().join("ringing/damped.csv").exists());
+}
+
+#[test]
 fn an_island_left_without_a_source_is_de_energised_and_the_run_goes_on() {
     let out = tempfile::tempdir().expect("tempdir");
     let dir = out.path().to_string_lossy().into_owned();

@@ -135,6 +135,10 @@ impl FailureReport {
             FailureKind::OutOfMemory { bytes } => {
                 format!("its trace needs {:.0} MB, which the system could not give", *bytes as f64 / 1e6)
             }
+            FailureKind::Ringing { since, low, high } => format!(
+                "the solution rings: {} alternates between {low:.6} and {high:.6} every step since t = {since:.6} s without decaying (a mode far faster than the step, which the trapezoidal rule does not damp)",
+                f.row.and_then(|r| dae.names.get(r)).map_or("a variable", String::as_str)
+            ),
         };
         let Some(row) = f.row.filter(|&r| r < dae.len()) else {
             return FailureReport { what, location: None, span: None, last_good: Vec::new(), hazard: None };

@@ -44,6 +44,9 @@ pub struct Options {
     pub guard_tol: f64,
     /// Largest `|dx/dt|` accepted at the initial point.
     pub steady_tol: f64,
+    /// Equal steps in a row over which a variable that alternates up and down every step
+    /// without decaying to half its swing is called ringing.
+    pub ringing_steps: usize,
 }
 
 impl Options {
@@ -60,6 +63,7 @@ impl Options {
             time_tol: 1e-9,
             guard_tol: 1e-10,
             steady_tol: 1e-6,
+            ringing_steps: 50,
         }
     }
 }
@@ -215,6 +219,16 @@ pub enum FailureKind {
         /// What the trace needs.
         bytes: usize,
     },
+    /// A variable alternated between two values every step without decaying: a mode far
+    /// faster than the step, which the trapezoidal rule does not damp (its amplification
+    /// tends to −1 as λh → −∞), so the trace is a numerical artefact.
+    Ringing {
+        /// Time the alternation began, s.
+        since: f64,
+        /// The two values it alternates between, at the last step.
+        low: f64,
+        high: f64,
+    },
 }
 
 /// A failed run: where, why, and what was computed up to then.
@@ -325,6 +339,10 @@ struct Run<'a> {
     stats: Stats,
     /// Dead times: the histories of the delayed signals.
     delays: Vec<DelayLine>,
+    /// Per variable: equal steps in a row it alternated up and down, and its swing when the
+    /// alternation began ([`Run::watch_ringing`]).
+    alternations: Vec<usize>,
+    first_swing: Vec<f64>,
 }
 
 impl<'a> Run<'a> {
@@ -385,6 +403,8 @@ impl<'a> Run<'a> {
             log: Vec::new(),
             stats: Stats::default(),
             delays,
+            alternations: vec![0; n],
+            first_swing: vec![0.0; n],
         };
         run.check_steady().map_err(|e| Box::new(run.failure(e)))?;
         Ok(run)
@@ -570,6 +590,7 @@ impl<'a> Run<'a> {
             let crossed = self.gtrial.iter().zip(&self.gn).any(|(g1, _)| *g1 < -self.opts.guard_tol);
             if !crossed {
                 self.accept(h);
+                self.watch_ringing(h)?;
                 continue;
             }
             crossings += 1;
@@ -611,6 +632,46 @@ impl<'a> Run<'a> {
         self.t += h;
         self.stats.steps += 1;
         self.remember();
+    }
+
+    /// After an accepted step of length `h`: counts, per variable, the equal steps in a row
+    /// in which it moved opposite to the step before by more than noise, and refuses a run
+    /// in which one kept alternating for `ringing_steps` steps with its swing shrunk by less
+    /// than half. A physical oscillation is resolved by several steps per period; one of two
+    /// steps that does not decay is the trapezoidal rule's undamped response to a mode far
+    /// faster than the step (docs/solver.md, "Ringing"). Steps cut at an event or a crossing
+    /// restart the count (`history`).
+    fn watch_ringing(&mut self, h: f64) -> Result<(), Fault> {
+        let steady = self.history >= 2 && close_step(self.hprev2, h);
+        if !steady {
+            self.alternations.fill(0);
+            return Ok(());
+        }
+        for i in 0..self.n {
+            let (now, before) = (self.zn[i] - self.zprev[i], self.zprev[i] - self.zprev2[i]);
+            let swing = now.abs();
+            // Well above Newton's tolerances, so that converged noise never counts.
+            let noise = 1e-6 * (1.0 + self.zn[i].abs());
+            if now * before >= 0.0 || swing <= noise {
+                self.alternations[i] = 0;
+                continue;
+            }
+            if self.alternations[i] == 0 {
+                self.first_swing[i] = swing;
+            }
+            self.alternations[i] += 1;
+            if self.alternations[i] < self.opts.ringing_steps {
+                continue;
+            }
+            if swing >= 0.5 * self.first_swing[i] {
+                let since = self.t - self.opts.ringing_steps as f64 * h;
+                let (low, high) = (self.zn[i].min(self.zprev[i]), self.zn[i].max(self.zprev[i]));
+                return Err(self.fault(h, FailureKind::Ringing { since, low, high }, Some(i)));
+            }
+            // Decaying: a stiff mode being damped, slowly; watch the next stretch afresh.
+            self.alternations[i] = 0;
+        }
+        Ok(())
     }
 
     /// A guard crossed zero inside a step of length `h` (`zfull`, `gtrial` hold the end

@@ -179,6 +179,7 @@ pub fn failure_diag(study: &ir::Study, case: &ir::Case, f: &Failure, r: &Failure
         FailureKind::Chattering { .. } => "freqstudy::solver_chattering",
         FailureKind::NotSteady { .. } => "freqstudy::init_not_steady",
         FailureKind::OutOfMemory { .. } => "freqstudy::out_of_memory",
+        FailureKind::Ringing { .. } => "freqstudy::solver_ringing",
     };
     let message = format!("case `{}` of study `{}` failed at t = {:.6} s: {}", case.name, study.name, f.t, r.what);
     let label = r.location.as_ref().map_or_else(|| "in this case".to_string(), |l| format!("in {l}"));
@@ -202,6 +203,9 @@ pub fn failure_diag(study: &ir::Study, case: &ir::Case, f: &Failure, r: &Failure
         _ if r.hazard.is_some() => "",
         FailureKind::OutOfMemory { .. } => {
             "; every recorded channel takes 8 bytes a step: record fewer channels, lengthen the step, or run fewer cases at once (`--case`)"
+        }
+        FailureKind::Ringing { .. } => {
+            "; look for a parameter of extreme magnitude in the device's block or the case (a gain or damping far outside its usual range, a time constant far below the step); a step shorter than the mode's time constant damps it"
         }
         _ => "; check the device's parameters and the disturbance, or try a smaller step",
     };
