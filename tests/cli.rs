@@ -1044,6 +1044,32 @@ fn import_refuses_to_write_over_its_own_input_and_leaves_it_intact() {
 }
 
 #[test]
+fn import_refuses_what_check_would_refuse_exits_1_and_writes_nothing() {
+    // A TGOV1 droop of 0 and a BASFRQ of 0: the import used to write both (the second as
+    // 50 Hz), and only a later `check` refused the first.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("case.study");
+    let o = out.to_string_lossy();
+    for (raw, dyr, code) in [
+        (
+            "tests/import/v33_case.raw",
+            Some("tests/bad/psse/dyr_refused_by_check_tgov1_r_zero.dyr"),
+            "freqstudy::import_refused_by_check",
+        ),
+        ("tests/bad/psse/raw_out_of_range_basfrq_zero.raw", None, "freqstudy::import_out_of_range"),
+    ] {
+        let mut args = vec!["import", "psse", raw];
+        args.extend(dyr);
+        args.extend(["-o", &*o]);
+        let r = freqstudy(&args);
+        assert_eq!(r.status.code(), Some(1), "{args:?}");
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert!(stderr.contains(code), "{stderr}");
+        assert!(!out.exists(), "{args:?} wrote the module");
+    }
+}
+
+#[test]
 fn an_empty_file_is_one_error_in_every_command_and_a_byte_order_mark_is_no_error() {
     let dir = tempfile::tempdir().expect("tempdir");
     let empty = dir.path().join("empty.study");

@@ -230,7 +230,7 @@ fn module(plan: &Plan, opts: &GridOptions, dispatch: &[f64], scale: f64) -> Resu
         generator_notes: notes,
     };
     let mut diags = Vec::new();
-    let (text, _) = write::write_other(&case, &dynamics, origin, &mut diags);
+    let text = write::write_other(&case, &dynamics, origin, &mut diags).text;
     if let Some(d) = diags.first() {
         return Err(format!("the generated grid is not valid: {}", d.message));
     }

@@ -847,11 +847,8 @@ pub fn import_matpower(sources: &SourceMap, file: FileId, opts: &MatpowerOptions
         dispatch: ("matpower", "The case's power flow (PG, VG)"),
         generator_notes: notes,
     };
-    let (study, summary) = write::write_other(&case, &dynamics, origin, &mut diags);
-    if has_errors(&diags) {
-        return Err(diags);
-    }
-    Ok(Imported { study, warnings: diags, summary })
+    let written = write::write_other(&case, &dynamics, origin, &mut diags);
+    super::finish(written, crate::source::Span::new(file, 0, 0), diags)
 }
 
 /// The case as the writer's records, the GENCLS blocks and the generators' comments.

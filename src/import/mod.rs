@@ -19,12 +19,12 @@
 //!   machine, against some 2 800 lines here, and its 0.x interface moves fast.
 //!
 //! The hand parser is `lex` (fields with spans), `raw` (records by revision; the layouts are
-//! tabulated there), `dyr` (DYR records), `convert` (transformer arithmetic) and `write` (the
-//! output text).
+//! tabulated there), `dyr` (DYR records), `convert` (transformer arithmetic), `write` (the
+//! output text) and `verify` (the output checked as `check` would, refusals on their records).
 //!
 //! # What is converted
 //!
-//! Case identification (SBASE, BASFRQ), buses, loads, fixed shunts, switched shunts (fixed at
+//! Case identification (SBASE, BASFRQ: PSS/E's 60 Hz when left out), buses, loads, fixed shunts, switched shunts (fixed at
 //! BINIT), generators, non-transformer branches (line shunts GI/BI, GJ/BJ become shunts at the
 //! line ends), v34/v35 system switching devices (as lines of their X), two- and
 //! three-winding transformers (three windings to a star bus), and the DYR records of
@@ -40,6 +40,7 @@ pub(crate) mod dyr;
 mod lex;
 pub mod matpower;
 pub(crate) mod raw;
+mod verify;
 pub(crate) mod write;
 
 #[cfg(test)]
@@ -122,9 +123,32 @@ pub fn import_psse(
             dyr_name: dyr.map(|id| file_name(&sources.file(id).name)),
         },
     };
-    let (study, summary) = write::write(&inputs, &mut diags);
+    let written = write::write(&inputs, &mut diags);
+    finish(written, crate::source::Span::new(raw, 0, 0), diags)
+}
+
+/// The written module, unless the import or `check` refuses it (nothing is written then).
+fn finish(written: write::Written, fallback: crate::source::Span, mut diags: Vec<Diag>) -> Result<Imported, Vec<Diag>> {
+    if !has_errors(&diags) {
+        let refusals = verify::refusals(&written.text, &written.origins, fallback);
+        // A dispatch without a slack the import warned about already, on the swing bus: its
+        // warnings become the errors.
+        let mut promoted = false;
+        if refusals.iter().any(|(code, _)| *code == "freqstudy::no_slack") {
+            for d in diags.iter_mut().filter(|d| d.code == "freqstudy::import_no_slack") {
+                d.severity = crate::diagnostic::Severity::Error;
+                d.help = Some(format!(
+                    "{}; `freqstudy check` refuses a dispatch without a slack, so nothing is written",
+                    d.help.as_deref().unwrap_or("give the island a swing bus with a generator in service")
+                ));
+                promoted = true;
+            }
+        }
+        let kept = refusals.into_iter().filter(|(code, _)| !(promoted && *code == "freqstudy::no_slack"));
+        diags.extend(kept.map(|(_, d)| d));
+    }
     if has_errors(&diags) {
         return Err(diags);
     }
-    Ok(Imported { study, warnings: diags, summary })
+    Ok(Imported { study: written.text, warnings: diags, summary: written.summary })
 }

@@ -891,14 +891,7 @@ fn parse_header(rec: &Rec<'_>, file: FileId, diags: &mut Vec<Diag>) -> Option<Ca
             return None;
         }
     };
-    let frequency = match rec.num(5, "BASFRQ", 0.0) {
-        Ok(v) if v > 0.0 => Some(v),
-        Ok(_) => None,
-        Err(d) => {
-            diags.push(d);
-            None
-        }
-    };
+    let frequency = base_frequency(rec, diags);
     match rec.int(0, "IC", 0) {
         Ok(1) => diags.push(
             Diag::warning(
@@ -913,6 +906,44 @@ fn parse_header(rec: &Rec<'_>, file: FileId, diags: &mut Vec<Diag>) -> Option<Ca
     }
     let _ = file;
     Some(CaseId { sbase, version, frequency, titles: [String::new(), String::new()] })
+}
+
+/// PSS/E's base frequency when BASFRQ is left out, Hz (the RAW format's default).
+pub(crate) const PSSE_DEFAULT_FREQUENCY: f64 = 60.0;
+
+/// BASFRQ: left out, PSS/E's 60 Hz with a warning (the study language's default is 50 Hz, so
+/// the value is always written); not positive, an error (no frequency to fall back on that the
+/// file could mean).
+fn base_frequency(rec: &Rec<'_>, diags: &mut Vec<Diag>) -> Option<f64> {
+    let Some(field) = rec.get(5) else {
+        diags.push(
+            Diag::warning(
+                "freqstudy::import_default_frequency",
+                format!("the case identification record gives no BASFRQ: {PSSE_DEFAULT_FREQUENCY} Hz, PSS/E's default"),
+            )
+            .label(rec.span, "no BASFRQ (field 6)")
+            .help("the module is written with `frequency 60 Hz`; write BASFRQ in the RAW file (50 or 60) if the network runs at another frequency"),
+        );
+        return Some(PSSE_DEFAULT_FREQUENCY);
+    };
+    match parse_f64(field.text) {
+        Some(v) if v > 0.0 && v.is_finite() => Some(v),
+        Some(v) => {
+            diags.push(
+                Diag::error(
+                    "freqstudy::import_out_of_range",
+                    format!("the base frequency BASFRQ must be positive, not {v}"),
+                )
+                .label(field.span, format!("BASFRQ = {v}"))
+                .help("BASFRQ is the network's base frequency in Hz (50 or 60); left out, PSS/E takes 60"),
+            );
+            None
+        }
+        None => {
+            diags.push(rec.bad_number(field, "BASFRQ"));
+            None
+        }
+    }
 }
 
 fn parse_bus(rec: &Rec<'_>) -> Result<Bus, Diag> {

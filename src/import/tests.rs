@@ -613,10 +613,12 @@ fn import_missing_sections_when_q_is_missing() {
 #[test]
 fn import_no_slack_for_a_swing_bus_without_generator() {
     // G1 out of service (STAT 0): swing bus B1 has no generator.
+    // `check` refuses the dispatch without a slack, so the import's warning is an error.
     let raw = small_with(&[("0.0,1.0,1, 100.0", "0.0,1.0,0, 100.0")]);
     let (sources, result, diags) = import_all(&raw, None);
-    assert!(!result.unwrap().study.contains("slack"));
-    let d = the(&diags, "freqstudy::import_no_slack", Severity::Warning, &sources);
+    assert!(result.is_err());
+    let d = the(&diags, "freqstudy::import_no_slack", Severity::Error, &sources);
+    assert!(!diags.iter().any(|d| d.code == "freqstudy::import_refused_by_check"), "said once");
     assert_eq!(d.message, "swing bus B1 has no generator in service");
     assert_eq!(at(d, 0, &sources), (4, 1, "1,'A', 20.0,3, 1, 1, 1,1.00,0.0"));
 }
@@ -625,8 +627,8 @@ fn import_no_slack_for_a_swing_bus_without_generator() {
 fn import_no_slack_without_a_swing_bus() {
     let raw = small_with(&[("1,'A', 20.0,3,", "1,'A', 20.0,2,")]);
     let (sources, result, diags) = import_all(&raw, None);
-    assert!(result.is_ok());
-    let d = the(&diags, "freqstudy::import_no_slack", Severity::Warning, &sources);
+    assert!(result.is_err());
+    let d = the(&diags, "freqstudy::import_no_slack", Severity::Error, &sources);
     assert!(d.message.contains("no swing bus (type 3)"), "{}", d.message);
     assert_eq!(at(d, 0, &sources), (4, 1, "1,'A', 20.0,2, 1, 1, 1,1.00,0.0"), "the first bus");
 }
@@ -908,4 +910,118 @@ fn matpower_never_panics_on_damaged_input() {
     {
         import(text);
     }
+}
+
+#[test]
+fn import_takes_60_hz_with_a_warning_when_basfrq_is_left_out() {
+    // PSS/E's default; the study language's own default is 50 Hz, so the value is written.
+    for header in ["0, 100.00, 33, 0, 0 / small case\n", "0, 100.00, 33, 0, 0,  / small case\n"] {
+        let raw = small_with(&[("0, 100.00, 33, 0, 0, 60.00 / small case\n", header)]);
+        let (sources, result, diags) = import_all(&raw, None);
+        let study = result.expect("imported").study;
+        assert!(study.contains("frequency  60 Hz"), "{study}");
+        let d = the(&diags, "freqstudy::import_default_frequency", Severity::Warning, &sources);
+        assert!(d.message.contains("no BASFRQ: 60 Hz, PSS/E's default"), "{}", d.message);
+        assert_eq!(at(d, 0, &sources).0, 1, "on the case identification record");
+    }
+}
+
+#[test]
+fn import_refuses_a_basfrq_that_is_not_positive() {
+    for (value, shown) in [("0.0", "0"), ("-60.0", "-60")] {
+        let raw = small_with(&[("0, 0, 60.00 / small", &format!("0, 0, {value} / small"))]);
+        let (sources, result, diags) = import_all(&raw, None);
+        assert!(result.is_err(), "BASFRQ {value} imported");
+        let d = the(&diags, "freqstudy::import_out_of_range", Severity::Error, &sources);
+        assert_eq!(d.message, format!("the base frequency BASFRQ must be positive, not {shown}"));
+        assert_eq!(at(d, 0, &sources), (1, 22, value));
+    }
+}
+
+/// The v33 test case with `raw_edit` and `dyr_edit` made (each `(old, new)` once), unsupported
+/// DYR models skipped.
+fn v33_with(
+    raw_edit: Option<(&str, &str)>,
+    dyr_edit: Option<(&str, &str)>,
+) -> (SourceMap, Result<Imported, Vec<Diag>>) {
+    let edit = |mut text: String, e: Option<(&str, &str)>| {
+        if let Some((old, new)) = e {
+            assert_eq!(text.matches(old).count(), 1, "{old:?} is not once in the case");
+            text = text.replacen(old, new, 1);
+        }
+        text
+    };
+    let raw = edit(read("v33_case.raw"), raw_edit);
+    let dyr = edit(read("v33_case.dyr"), dyr_edit);
+    let opts = ImportOptions { skip_unsupported: true, ..ImportOptions::default() };
+    run_texts("v33_case.raw", &raw, Some(("v33_case.dyr", &dyr)), opts)
+}
+
+#[test]
+fn import_refuses_what_check_would_refuse_on_the_record_it_came_from() {
+    // Each defect PSS/E's format lets through but the written module's `check` refuses:
+    // (RAW edit, DYR edit, message, (file, line, column, text) of the first label).
+    type Case<'a> = (Option<(&'a str, &'a str)>, Option<(&'a str, &'a str)>, &'a str, (&'a str, usize, usize, &'a str));
+    let windv1 = "1.02500,   0.000,   0.000,   200.00";
+    let cases: [Case; 6] = [
+        (
+            Some((windv1, "0.00000,   0.000,   0.000,   200.00")),
+            None,
+            "transformer T101_201_1: tap must be > 0 pu",
+            (
+                "v33_case.raw",
+                26,
+                4,
+                "101,   201,     0,'1 ',1,1,1, 0.00000E+0, 0.00000E+0,2,'GSU 1       ',1,   1,1.0000,   0,1.0000,   0,1.0000,   0,1.0000,'YNd1        '",
+            ),
+        ),
+        (
+            Some(("   101,'GEN 1       ',  13.8000", "   101,'GEN 1       ',   0.0000")),
+            None,
+            "bus B101: the nominal voltage must be > 0 kV",
+            (
+                "v33_case.raw",
+                4,
+                4,
+                "101,'GEN 1       ',   0.0000,3,   1,   1,   1,1.05000,   0.0000,1.10000,0.90000,1.10000,0.90000",
+            ),
+        ),
+        (
+            None,
+            Some(("0.6 0.05 4.0 0.0", "0.6 0.05 -4.0 0.0")),
+            "the machine of generator G101_1 (genrou): H must be > 0 s",
+            ("v33_case.dyr", 2, 38, "-4.0"),
+        ),
+        (
+            None,
+            Some(("0.05 0.5 1.05 0.3 1.0", "0.05 0.5 0.3 1.05 1.0")),
+            "the governor of generator G101_1 (tgov1): VMIN must be below VMAX",
+            ("v33_case.dyr", 4, 33, "1.05"),
+        ),
+        (
+            None,
+            Some(("'TGOV1'  1   0.05 0.5", "'TGOV1'  1   0.0 0.5")),
+            "the governor of generator G101_1 (tgov1): R must be > 0 pu",
+            ("v33_case.dyr", 4, 20, "0.0"),
+        ),
+        (
+            None,
+            Some(("'TGOV1'  1   0.05 0.5", "'TGOV1'  1   0.05 0.0")),
+            "the governor of generator G101_1 (tgov1): T1 must be > 0 s",
+            ("v33_case.dyr", 4, 25, "0.0"),
+        ),
+    ];
+    for (raw_edit, dyr_edit, message, (file, line, column, text)) in cases {
+        let (sources, result) = v33_with(raw_edit, dyr_edit);
+        let diags = result.expect_err(message);
+        let d = the(&diags, "freqstudy::import_refused_by_check", Severity::Error, &sources);
+        assert_eq!(d.message, message);
+        let span = d.labels[0].span;
+        assert_eq!(sources.file(span.file).name, file, "{message}");
+        assert_eq!(at(d, 0, &sources), (line, column, text), "{message}");
+        assert!(d.help.as_deref().is_some_and(|h| h.contains("nothing is written")), "{message}");
+        assert!(!diags.iter().any(|d| d.code == "freqstudy::unknown_bus"), "no echo of a refused bus");
+    }
+    // The unedited case passes the same check.
+    assert!(v33_with(None, None).1.is_ok());
 }

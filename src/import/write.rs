@@ -126,14 +126,21 @@ fn join_braces(cells: Vec<String>) -> Vec<String> {
     out
 }
 
-/// Names handed out, so two elements never share one.
+/// Names handed out, so two elements never share one, with the record each came from.
 #[derive(Default)]
 struct Names {
     used: HashSet<String>,
+    origins: HashMap<String, Span>,
 }
 
 impl Names {
     fn take(&mut self, wanted: String, span: Span, diags: &mut Vec<Diag>) -> String {
+        let name = self.unique(wanted, span, diags);
+        self.origins.insert(name.clone(), span);
+        name
+    }
+
+    fn unique(&mut self, wanted: String, span: Span, diags: &mut Vec<Diag>) -> String {
         if self.used.insert(wanted.clone()) {
             return wanted;
         }
@@ -244,6 +251,33 @@ struct Sections {
     generators: String,
 }
 
+/// Where the written text comes from: each element's record, and each generator's DYR
+/// blocks with the fields of their values, so that a refusal of the written module can point
+/// at the input ([`super::verify`]).
+#[derive(Debug, Default)]
+pub(crate) struct Origins {
+    /// Element name (bus, branch, shunt, load, generator) → its record.
+    pub elements: HashMap<String, Span>,
+    /// (generator name, block kind) → the DYR record and the field of each parameter.
+    pub blocks: HashMap<(String, Kind), BlockOrigin>,
+}
+
+/// A DYR block as written: its record and, per parameter name, the field of its value.
+#[derive(Debug, Clone)]
+pub(crate) struct BlockOrigin {
+    pub span: Span,
+    pub values: Vec<(&'static str, Span)>,
+}
+
+/// What [`write`] produces.
+pub(crate) struct Written {
+    /// The `.study` text.
+    pub text: String,
+    /// One line: counts of what was converted.
+    pub summary: String,
+    pub origins: Origins,
+}
+
 /// The state of one conversion. Each section of the RAW file has its method, and `write`
 /// calls them in file order, which is the order the names are handed out and the
 /// diagnostics come in.
@@ -259,6 +293,7 @@ struct Writer<'a> {
     sections: Sections,
     /// Per RAW generator, its name if it is written in service: the dispatch lists only those.
     gen_names: Vec<Option<String>>,
+    blocks: HashMap<(String, Kind), BlockOrigin>,
 }
 
 /// Writes a case from a source other than PSS/E (a MATPOWER case, a generated grid), with the
@@ -268,13 +303,13 @@ pub(crate) fn write_other(
     dynamics: &Dynamics,
     origin: OtherOrigin<'_>,
     diags: &mut Vec<Diag>,
-) -> (String, String) {
+) -> Written {
     let opts = ImportOptions::default();
     write(&Inputs { raw, dynamics, opts: &opts, origin: Origin::Other(origin) }, diags)
 }
 
-/// Converts and writes. Returns the study text and the summary.
-pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String) {
+/// Converts and writes: the study text, the summary, and where each element came from.
+pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> Written {
     let mut writer = Writer::new(inp);
     writer.buses(diags);
     writer.lines(diags);
@@ -283,7 +318,9 @@ pub(crate) fn write(inp: &Inputs<'_>, diags: &mut Vec<Diag>) -> (String, String)
     writer.loads(diags);
     writer.generators(diags);
     let slacks = writer.slacks(diags);
-    (writer.text(&slacks), summary(inp, &writer.counts))
+    let text = writer.text(&slacks);
+    let origins = Origins { elements: std::mem::take(&mut writer.names.origins), blocks: writer.blocks };
+    Written { text, summary: summary(inp, &writer.counts), origins }
 }
 
 impl<'a> Writer<'a> {
@@ -298,6 +335,7 @@ impl<'a> Writer<'a> {
             counts: Counts::default(),
             sections: Sections::default(),
             gen_names: Vec::new(),
+            blocks: HashMap::new(),
         }
     }
 
@@ -777,6 +815,8 @@ impl<'a> Writer<'a> {
             if off.is_none() {
                 self.counts.blocks += 1;
             }
+            let values = b.params.iter().map(|p| p.name).zip(b.value_spans.iter().copied()).collect();
+            self.blocks.insert((name.to_string(), b.kind), BlockOrigin { span: b.span, values });
             out.push_str(&block_text(b));
         }
         for u in dynamics.unconverted.iter().filter(|u| u.generator == Some(index)) {

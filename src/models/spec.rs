@@ -107,7 +107,7 @@ impl ParamSpec {
 }
 
 /// What a model is, and so where a study may name it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Kind {
     /// A synchronous machine (`machine MODEL { … }`).
     Machine,
