@@ -62,6 +62,10 @@ pub fn load_copies(files: &[SourceFile], sources: &mut SourceMap) -> Result<Modu
     loader.finish(root)
 }
 
+/// How many files deep a chain of `use` may go below the file on the command line: far more
+/// than any layout needs, and the loader's recursion stays shallow.
+pub const MAX_INCLUDE_DEPTH: usize = 100;
+
 /// Where the loader finds the files a `use` names.
 trait Files {
     /// The path an include is known by (canonical on disk), or why it cannot be found.
@@ -207,6 +211,16 @@ impl<'a> Loader<'a> {
         if self.sources.find(&canonical).is_some() {
             return; // already loaded through another path: included once
         }
+        if self.stack.len() > MAX_INCLUDE_DEPTH {
+            self.diags.push(
+                Diag::error("freqstudy::include_too_deep", format!("includes nested more than {MAX_INCLUDE_DEPTH} deep"))
+                    .label(u.span, format!("this `use` goes {} files below the file on the command line", self.stack.len()))
+                    .help(format!(
+                        "a chain of `use` from the file on the command line may be {MAX_INCLUDE_DEPTH} files deep; include the shared files from one file side by side instead of each from the one before"
+                    )),
+            );
+            return;
+        }
         let text = match self.from.read(&canonical, &self.limits) {
             Ok(t) => t,
             Err(ReadError::TooLarge(d)) => {
@@ -242,4 +256,34 @@ fn read_text(path: &Path, limits: &Limits) -> Result<String, ReadError> {
         Some(rest) => rest.to_string(),
         None => text,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A chain of `n` files, each using the next; the path of the first.
+    fn chain(dir: &Path, n: usize) -> PathBuf {
+        for i in 0..n {
+            let text =
+                if i + 1 < n { format!("use \"f{}.study\"\n", i + 1) } else { "generator G { rating 1 MVA }\n".into() };
+            std::fs::write(dir.join(format!("f{i}.study")), text).expect("write");
+        }
+        dir.join("f0.study")
+    }
+
+    #[test]
+    fn includes_nested_past_the_limit_are_refused_by_their_depth() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let mut sources = SourceMap::new();
+        // 10 000 deep, as found: refused at the limit, with a message that says so.
+        let diags = load(&chain(dir.path(), 10_000), &mut sources).expect_err("too deep");
+        assert_eq!(diags.len(), 1, "{diags:?}");
+        assert_eq!(diags[0].code, "freqstudy::include_too_deep");
+        assert_eq!(diags[0].message, format!("includes nested more than {MAX_INCLUDE_DEPTH} deep"));
+        assert!(sources.len() <= MAX_INCLUDE_DEPTH + 1, "files past the limit were read");
+        // Exactly at the limit, a chain loads.
+        let at_limit = tempfile::tempdir().expect("tempdir");
+        assert!(load(&chain(at_limit.path(), MAX_INCLUDE_DEPTH + 1), &mut SourceMap::new()).is_ok());
+    }
 }

@@ -21,6 +21,9 @@ struct StudyParser;
 pub fn parse(file: FileId, text: &str) -> Result<File, Diag> {
     let mut pairs = StudyParser::parse(Rule::file, text).map_err(|e| syntax_error(file, text, e))?;
     let root = pairs.next().ok_or_else(|| Diag::error("freqstudy::syntax", "empty parse"))?;
+    if let Some(d) = root.clone().into_inner().flatten().find_map(|p| out_of_float_range(file, &p)) {
+        return Err(d);
+    }
     let cx = Cx { file };
     let items = root.into_inner().filter(|p| p.as_rule() != Rule::EOI).map(|p| cx.item(p)).collect();
     Ok(File { items })
@@ -733,6 +736,36 @@ fn empty_quantity(span: Span) -> Quantity {
 }
 
 /// Maps a pest error to a diagnostic, with grammar rules named as a reader would name them.
+/// A number literal that a 64-bit float cannot hold: past ±1.8e308 it would read as ±∞ (and
+/// then be refused as "must be > 0" or the like), below 2.2e-308 as 0. Said as what it is.
+fn out_of_float_range(file: FileId, p: &Pair<Rule>) -> Option<Diag> {
+    if p.as_rule() != Rule::number {
+        return None;
+    }
+    let text = p.as_str();
+    let value = text.parse::<f64>().ok()?;
+    let mantissa = text.split(['e', 'E']).next().unwrap_or(text);
+    let nonzero = mantissa.chars().any(|c| c.is_ascii_digit() && c != '0');
+    let (what, help) = if value.is_infinite() {
+        ("overflows", "the largest number a study file can hold is about 1.8e308; write the value in range")
+    } else if value == 0.0 && nonzero {
+        ("underflows to 0", "the smallest number a study file can hold is about 2.2e-308; write 0 if that is meant")
+    } else {
+        return None;
+    };
+    let shown =
+        if text.len() > 24 { format!("{}… ({} characters)", &text[..20], text.len()) } else { text.to_string() };
+    let s = p.as_span();
+    Some(
+        Diag::error(
+            "freqstudy::number_out_of_range",
+            format!("the number `{shown}` {what}: it does not fit a 64-bit float"),
+        )
+        .label(Span::new(file, s.start(), s.end()), what)
+        .help(help),
+    )
+}
+
 fn syntax_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Diag {
     let expected: Vec<&'static str> = match &e.variant {
         pest::error::ErrorVariant::ParsingError { positives, .. } => expected_words(positives),
@@ -743,6 +776,9 @@ fn syntax_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Diag {
         pest::error::InputLocation::Pos(p) => (p, p),
         pest::error::InputLocation::Span((s, t)) => (s, t),
     };
+    if let Some(d) = character_error(file, text, start) {
+        return d;
+    }
     let message = e.variant.message().into_owned();
     let help = syntax_help(text, start, &expected);
     // Point at the whole offending token; at the end of the file, at the last character.
@@ -758,6 +794,66 @@ fn syntax_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Diag {
     Diag::error("freqstudy::syntax", format!("syntax error: {message}"))
         .label(Span::new(file, start, end), message)
         .help(help)
+}
+
+/// A parse that stopped on a character the grammar has no place for, or on a string that never
+/// closes, said as that rather than as what the grammar expected there: a control character
+/// (a NUL byte), a letter outside ASCII in a name (`Gé`), a `"` without its closing quote.
+fn character_error(file: FileId, text: &str, at: usize) -> Option<Diag> {
+    let c = text.get(at..)?.chars().next()?;
+    let here = Span::new(file, at, at + c.len_utf8());
+    let code = "freqstudy::syntax";
+    if c.is_control() && !c.is_whitespace() {
+        let u = format!("U+{:04X}", u32::from(c));
+        return Some(
+            Diag::error(code, format!("syntax error: a control character ({u}) in the text"))
+                .label(here, format!("{u} here"))
+                .help(
+                    "a study file is text: remove the character (an editor or a copy from a binary file put it there)",
+                ),
+        );
+    }
+    if !c.is_ascii() {
+        let in_name = text[..at].chars().next_back().is_some_and(|p| p.is_ascii_alphanumeric() || p == '_');
+        let message = if in_name {
+            format!("syntax error: `{c}` cannot be part of a name")
+        } else {
+            format!("syntax error: `{c}` is not allowed here")
+        };
+        return Some(
+            Diag::error(code, message)
+                .label(here, "not an ASCII letter, digit or `_`")
+                .help("names are ASCII letters, digits and `_` (keywords and units are ASCII too); other characters may be written in strings and comments"),
+        );
+    }
+    if c == '"' && !closed_on_its_line(&text[at + 1..]) {
+        let line_end = text[at..].find('\n').map_or(text.len(), |i| at + i);
+        return Some(
+            Diag::error(code, "syntax error: the string is not terminated")
+                .label(
+                    Span::new(file, at, line_end.max(at + 1)),
+                    "this string opens here and has no closing `\"` on its line",
+                )
+                .help("close the string with `\"` on the same line (a `\"` inside a string is written `\\\"`)"),
+        );
+    }
+    None
+}
+
+/// True when the string whose text starts `rest` (after its opening quote) closes on its line.
+fn closed_on_its_line(rest: &str) -> bool {
+    let mut chars = rest.chars();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' => return true,
+            '\\' => {
+                chars.next();
+            }
+            '\n' => return false,
+            _ => {}
+        }
+    }
+    false
 }
 
 fn token_end(text: &str, start: usize) -> usize {
