@@ -24,6 +24,9 @@ pub struct Limits {
     pub raised: bool,
     /// The process's address-space limit (`ulimit -v`), bytes, when it lowered `trace_bytes`.
     pub address_space: Option<f64>,
+    /// Whether a `use` may name a file outside the directory of the file on the command line
+    /// (`--allow-outside`; docs/language.md, "Files: `use`").
+    pub allow_outside: bool,
 }
 
 impl Default for Limits {
@@ -38,6 +41,7 @@ impl Default for Limits {
             sweep_points: 1_000_000,
             raised: false,
             address_space: None,
+            allow_outside: false,
         }
     }
 }
@@ -53,7 +57,14 @@ impl Limits {
             sweep_points: 100_000_000,
             raised: true,
             address_space: None,
+            allow_outside: false,
         }
+    }
+
+    /// These limits with `use` of files anywhere allowed.
+    #[must_use]
+    pub fn anywhere(self) -> Self {
+        Limits { allow_outside: true, ..self }
     }
 
     /// The end of a `too_large` help line: how to go further.

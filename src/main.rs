@@ -23,6 +23,10 @@ struct Cli {
     /// sweeps over 10⁶ points (raised to 4 GiB, 10⁸ and 10⁸).
     #[arg(long, global = true)]
     allow_large: bool,
+    /// Let `use` include files outside the directory of the study file given (and its
+    /// subdirectories).
+    #[arg(long, global = true)]
+    allow_outside: bool,
 }
 
 #[derive(Subcommand)]
@@ -283,6 +287,7 @@ const EXIT_EXPECT: u8 = 4;
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let limits = if cli.allow_large { Limits::large() } else { Limits::default() }.within_address_space();
+    let limits = Limits { allow_outside: cli.allow_outside, ..limits };
     let lim = &limits;
     match cli.command {
         Command::Check { files, summary } => check(&files, summary, lim),

@@ -7,6 +7,7 @@
 
 use freqstudy::diagnostic::{Diag, render_all};
 use freqstudy::import::{ImportOptions, MatpowerOptions, import_matpower, import_psse};
+use freqstudy::limits::Limits;
 use freqstudy::source::SourceMap;
 use freqstudy::study;
 use std::path::Path;
@@ -32,7 +33,8 @@ fn every_bad_input_is_refused_with_its_diagnostic() {
         let text = std::fs::read_to_string(path).unwrap_or_default();
         let want = expected_codes(&text);
         assert!(!want.is_empty(), "{} has no `# expect:` line", rel.display());
-        let c = study::check(rel);
+        // Some use the shipped scenarios' modules (`../../scenarios/…`), outside tests/bad/.
+        let c = study::check_within(rel, &Limits::default().anywhere());
         assert!(c.ir.is_none(), "{} was accepted", rel.display());
         for code in &want {
             assert!(

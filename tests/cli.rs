@@ -198,7 +198,7 @@ fn a_solver_failure_is_reported_and_its_trace_kept_apart() {
     // A good result of the same case from an earlier run must not survive under the good name.
     std::fs::create_dir_all(out.path().join("collapse")).expect("dir");
     std::fs::write(out.path().join("collapse/base.csv"), "stale").expect("stale file");
-    let r = freqstudy(&["run", "tests/solver_faults/collapse.study", "-o", &dir]);
+    let r = freqstudy(&["run", "--allow-outside", "tests/solver_faults/collapse.study", "-o", &dir]);
     assert_eq!(r.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&r.stderr);
     assert!(stderr.contains("freqstudy::solver_newton"), "{stderr}");
@@ -513,7 +513,7 @@ fn report_makes_one_page_with_every_plot_table_case_and_the_source() {
 fn a_network_left_without_a_source_is_reported_at_the_event_with_its_trace_kept() {
     let out = tempfile::tempdir().expect("tempdir");
     let dir = out.path().to_string_lossy().into_owned();
-    let r = freqstudy(&["run", "tests/solver_faults/all_generators_tripped.study", "-o", &dir]);
+    let r = freqstudy(&["run", "--allow-outside", "tests/solver_faults/all_generators_tripped.study", "-o", &dir]);
     assert_eq!(r.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&r.stderr);
     assert!(stderr.contains("failed at t = 1.000000 s"), "time named: {stderr}");
@@ -568,7 +568,7 @@ fn a_run_killed_mid_way_leaves_the_previous_results_intact() {
 fn an_overflowing_residual_is_named_and_no_infinity_is_written() {
     let out = tempfile::tempdir().expect("tempdir");
     let dir = out.path().to_string_lossy().into_owned();
-    let r = freqstudy(&["run", "tests/solver_faults/overflow.study", "-o", &dir]);
+    let r = freqstudy(&["run", "--allow-outside", "tests/solver_faults/overflow.study", "-o", &dir]);
     assert_eq!(r.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&r.stderr);
     assert!(stderr.contains("freqstudy::solver_not_finite"), "{stderr}");
@@ -586,7 +586,7 @@ fn a_solution_that_rings_every_step_fails_its_case_naming_time_equation_and_devi
     // Dturb 1e300: Pm alternated between 0.7 and 0.9 every step and the summary showed 0.9.
     let out = tempfile::tempdir().expect("tempdir");
     let dir = out.path().to_string_lossy().into_owned();
-    let r = freqstudy(&["run", "tests/solver_faults/ringing.study", "-o", &dir]);
+    let r = freqstudy(&["run", "--allow-outside", "tests/solver_faults/ringing.study", "-o", &dir]);
     assert_eq!(r.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&r.stderr);
     assert!(stderr.contains("freqstudy::solver_ringing"), "{stderr}");
@@ -640,11 +640,12 @@ fn run_stats_prints_the_solver_work_of_every_case_and_changes_no_file() {
 #[test]
 fn inputs_past_the_resource_limits_are_refused_unless_allowed() {
     let sweep = "tests/bad/sweep_too_many_points.study";
-    let r = freqstudy(&["check", sweep]);
+    // It uses a shipped scenario's module, outside tests/bad/.
+    let r = freqstudy(&["check", "--allow-outside", sweep]);
     assert_eq!(r.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&r.stderr);
     assert!(stderr.contains("freqstudy::too_large") && stderr.contains("or pass `--allow-large`"), "{stderr}");
-    let r = freqstudy(&["check", "--allow-large", sweep]);
+    let r = freqstudy(&["check", "--allow-large", "--allow-outside", sweep]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     // 10⁹ steps are beyond even the raised limit, and the help says no more about the flag.
     let r = freqstudy(&["check", "--allow-large", "tests/bad/too_many_steps.study"]);
@@ -946,7 +947,7 @@ fn mkfifo(path: &Path) -> bool {
 fn a_fifo_or_a_device_is_refused_as_not_a_regular_file_without_reading_it() {
     let dir = tempfile::tempdir().expect("tempdir");
     std::fs::write(dir.path().join("zero.study"), "use \"/dev/zero\"\n").expect("write");
-    let mut cases = vec![(vec!["check", "zero.study"], "cannot read included file `/dev/zero`")];
+    let mut cases = vec![(vec!["check", "--allow-outside", "zero.study"], "cannot read included file `/dev/zero`")];
     if mkfifo(&dir.path().join("fifo.study")) {
         std::fs::write(dir.path().join("uses_fifo.study"), "use \"fifo.study\"\n").expect("write");
         cases.push((vec!["check", "fifo.study"], "cannot read `fifo.study`"));
@@ -963,6 +964,48 @@ fn a_fifo_or_a_device_is_refused_as_not_a_regular_file_without_reading_it() {
         assert!(took.as_secs_f64() < 5.0, "{args:?} took {took:?}");
     }
     assert!(!dir.path().join("out").exists(), "nothing written");
+}
+
+#[test]
+fn a_use_outside_the_study_directory_is_refused_without_reading_it_unless_allowed() {
+    // `use "../../etc/passwd"` was read and its first lines echoed in the syntax error.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let project = dir.path().join("project");
+    std::fs::create_dir_all(project.join("sub")).expect("mkdir");
+    let secret = dir.path().join("secret.study");
+    std::fs::write(&secret, "SECRET-LINE not a study\n").expect("write");
+    std::os::unix::fs::symlink(&secret, project.join("link.study")).expect("symlink");
+    let unit = "generator G { rating 1 MVA }\n";
+    std::fs::write(project.join("sub/unit.study"), unit).expect("write");
+    let cases = [
+        ("up.study", "use \"../secret.study\"\n"),
+        ("passwd.study", "use \"../../../../../../../../../../etc/passwd\"\n"),
+        ("absolute.study", &*format!("use \"{}\"\n", secret.display())),
+        ("through_link.study", "use \"link.study\"\n"),
+    ];
+    for (file, text) in cases {
+        std::fs::write(project.join(file), text).expect("write");
+        let (r, _) = within_in(&project, 20, &["check", file]);
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(1), "{file}: {stderr}");
+        assert!(
+            stderr.contains("freqstudy::include_outside") && stderr.contains("--allow-outside"),
+            "{file}: {stderr}"
+        );
+        assert!(
+            !stderr.contains("SECRET") && !stderr.contains("root:"),
+            "{file} echoed what it must not read: {stderr}"
+        );
+    }
+    // Below the study's directory is inside; `--allow-outside` reads anywhere.
+    std::fs::write(project.join("down.study"), "use \"sub/unit.study\"\n").expect("write");
+    assert!(within_in(&project, 20, &["check", "down.study"]).0.status.success());
+    let (r, _) = within_in(&project, 20, &["check", "--allow-outside", "up.study"]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(stderr.contains("SECRET-LINE") && !stderr.contains("include_outside"), "{stderr}");
+    // The study's directory is the file's, wherever the command runs from.
+    let from_above = freqstudy(&["check", &project.join("down.study").to_string_lossy()]);
+    assert!(from_above.status.success(), "{}", String::from_utf8_lossy(&from_above.stderr));
 }
 
 #[test]
@@ -1088,7 +1131,7 @@ fn an_empty_file_is_one_error_in_every_command_and_a_byte_order_mark_is_no_error
         .replace("use \"chrf_g1.study\"", &format!("use \"{unit}\""));
     let bom = dir.path().join("bom.study");
     std::fs::write(&bom, format!("\u{feff}{fig13}")).expect("write");
-    let o = freqstudy(&["check", &bom.to_string_lossy()]);
+    let o = freqstudy(&["check", "--allow-outside", &bom.to_string_lossy()]);
     assert!(o.status.success(), "a byte-order mark refused:\n{}", String::from_utf8_lossy(&o.stderr));
 }
 

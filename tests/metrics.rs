@@ -134,7 +134,7 @@ fn a_run_too_short_for_value_b_says_so_in_the_summary_and_the_expect_table() {
     let file = dir.path().join("short.study");
     std::fs::write(&file, study).expect("write");
     let out = dir.path().join("out");
-    let r = freqstudy(&["run", &file.to_string_lossy(), "-o", &out.to_string_lossy()]);
+    let r = freqstudy(&["run", "--allow-outside", &file.to_string_lossy(), "-o", &out.to_string_lossy()]);
     let stdout = String::from_utf8_lossy(&r.stdout);
     assert_eq!(r.status.code(), Some(4), "the expect on Value B fails:\n{stdout}");
     let why = "the run ends 29 s after the event at 1 s; Value B needs 52 s (simulate at least 53 s)";

@@ -32,6 +32,9 @@ pub fn load(path: &Path, sources: &mut SourceMap) -> Result<Module, Vec<Diag>> {
 /// [`load`], refusing files larger than `limits` allow.
 pub fn load_within(path: &Path, sources: &mut SourceMap, limits: &Limits) -> Result<Module, Vec<Diag>> {
     let mut loader = Loader::new(sources, &Disk, *limits);
+    // Includes resolve from where the file is (a link on the command line is followed).
+    let file = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+    loader.tree = Some(Tree::of(file.parent().unwrap_or(Path::new(""))));
     let root = loader.load_root(path);
     loader.finish(root)
 }
@@ -40,6 +43,7 @@ pub fn load_within(path: &Path, sources: &mut SourceMap, limits: &Limits) -> Res
 /// to `dir`.
 pub fn load_str(name: &str, text: &str, dir: &Path, sources: &mut SourceMap) -> Result<Module, Vec<Diag>> {
     let mut loader = Loader::new(sources, &Disk, Limits::default());
+    loader.tree = Some(Tree::of(dir));
     let id = loader.sources.add(name, dir.join(name), text);
     loader.parse_file(id);
     loader.finish(Some(id))
@@ -51,7 +55,8 @@ pub fn load_str(name: &str, text: &str, dir: &Path, sources: &mut SourceMap) -> 
 /// resolved). The files, their names and their order come out as the first load made them.
 pub fn load_copies(files: &[SourceFile], sources: &mut SourceMap) -> Result<Module, Vec<Diag>> {
     let copies = Copies(files);
-    let mut loader = Loader::new(sources, &copies, Limits::large());
+    // The copies were read under the first load's rule: no tree to keep them in.
+    let mut loader = Loader::new(sources, &copies, Limits::large().anywhere());
     let root = files.first().map(|f| {
         let id = loader.sources.add(f.name.clone(), &f.path, f.text.clone());
         loader.stack.push((f.path.clone(), None));
@@ -120,9 +125,42 @@ fn normalized(p: &Path) -> PathBuf {
     out
 }
 
+/// The directory tree a `use` may reach: the directory of the file on the command line and
+/// below (docs/language.md, "Files: `use`"), as written (made absolute, `.` and `..` resolved)
+/// and as the file system resolves it (links followed).
+struct Tree {
+    written: PathBuf,
+    resolved: Option<PathBuf>,
+}
+
+impl Tree {
+    fn of(dir: &Path) -> Self {
+        let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
+        let written = normalized(&std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf()));
+        Tree { written, resolved: dir.canonicalize().ok() }
+    }
+
+    /// Whether `path` lies in the tree: by its written form (before the file system is asked
+    /// anything about it), or once resolved.
+    fn holds_written(&self, path: &Path) -> bool {
+        let p = normalized(&std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf()));
+        p.starts_with(&self.written) || self.resolved.as_ref().is_some_and(|r| p.starts_with(r))
+    }
+
+    fn holds_resolved(&self, canonical: &Path) -> bool {
+        self.resolved.as_ref().is_some_and(|r| canonical.starts_with(r)) || canonical.starts_with(&self.written)
+    }
+
+    fn shown(&self) -> String {
+        self.resolved.as_ref().unwrap_or(&self.written).display().to_string()
+    }
+}
+
 struct Loader<'a> {
     sources: &'a mut SourceMap,
     from: &'a dyn Files,
+    /// Where includes may come from; `None` reads anywhere (copies of an earlier load).
+    tree: Option<Tree>,
     files: Vec<(FileId, ast::File)>,
     /// Files being loaded, outermost first, with the `use` span that brought each in.
     stack: Vec<(PathBuf, Option<Span>)>,
@@ -132,7 +170,7 @@ struct Loader<'a> {
 
 impl<'a> Loader<'a> {
     fn new(sources: &'a mut SourceMap, from: &'a dyn Files, limits: Limits) -> Self {
-        Loader { sources, from, files: Vec::new(), stack: Vec::new(), diags: Vec::new(), limits }
+        Loader { sources, from, tree: None, files: Vec::new(), stack: Vec::new(), diags: Vec::new(), limits }
     }
 
     fn finish(self, root: Option<FileId>) -> Result<Module, Vec<Diag>> {
@@ -187,6 +225,10 @@ impl<'a> Loader<'a> {
 
     fn include(&mut self, dir: &Path, shown_dir: &Path, u: &ast::Use) {
         let written = dir.join(&u.path.node);
+        // Outside the tree, nothing is asked of the file system and nothing is read.
+        if self.outside(&written, None, u) {
+            return;
+        }
         let Some(canonical) = self.from.resolve(&written) else {
             self.diags.push(
                 Diag::error("freqstudy::include_missing", format!("included file `{}` not found", u.path.node))
@@ -207,6 +249,9 @@ impl<'a> Loader<'a> {
                     .help("a file may not include itself, directly or through others; move the shared part into a third file"),
             );
             return;
+        }
+        if self.outside(&written, Some(&canonical), u) {
+            return; // a link out of the tree
         }
         if self.sources.find(&canonical).is_some() {
             return; // already loaded through another path: included once
@@ -241,6 +286,32 @@ impl<'a> Loader<'a> {
         self.stack.push((canonical, Some(u.span)));
         self.parse_file(id);
         self.stack.pop();
+    }
+}
+
+impl Loader<'_> {
+    /// True, with the error reported, when an include lies outside the tree a `use` may reach
+    /// (by its written path, or by `canonical` once links are followed) and `--allow-outside`
+    /// was not given. The message names the path as written, never anything the file holds.
+    fn outside(&mut self, written: &Path, canonical: Option<&Path>, u: &ast::Use) -> bool {
+        let Some(tree) = self.tree.as_ref().filter(|_| !self.limits.allow_outside) else { return false };
+        let inside = match canonical {
+            None => tree.holds_written(written),
+            Some(c) => tree.holds_resolved(c),
+        };
+        if inside {
+            return false;
+        }
+        let how = if canonical.is_some() { "it leads there through a link" } else { "it names a path there" };
+        self.diags.push(
+            Diag::error(
+                "freqstudy::include_outside",
+                format!("included file `{}` is outside the study's directory", u.path.node),
+            )
+            .label(u.path.span, format!("outside {}: {how}", tree.shown()))
+            .help("a `use` reads files in the directory of the file on the command line and below; move the file there, or pass `--allow-outside` to include files from anywhere"),
+        );
+        true
     }
 }
 

@@ -48,7 +48,7 @@ def run_all():
         out = os.path.join(OUT, v)
         for cmd in ("tune", "sweep"):
             print(f"freqstudy {cmd} validation/table6/{v}.study -o out/table6/{v}", file=sys.stderr)
-            subprocess.run([EXE, cmd, study, "-o", out], check=True, stdout=subprocess.DEVNULL)
+            subprocess.run([EXE, cmd, "--allow-outside", study, "-o", out], check=True, stdout=subprocess.DEVNULL)
 
 
 def num(s):
