@@ -29,14 +29,19 @@ fn blocks(md: &str) -> Vec<(String, usize, String)> {
     out
 }
 
+/// Where an example's `use` resolves (docs/language.md says so): the linear unit's directory
+/// for an example of it, else the hydro unit's. A `use` reads only in that directory.
+fn example_dir(text: &str) -> &'static Path {
+    Path::new(if text.contains("use \"kundur_unit.study\"") { "scenarios/linear" } else { "scenarios/hygov" })
+}
+
 /// Checks every `study` block of a document (and runs it, with its `expect`s), and refuses
 /// every `study-error` block. Returns the number of blocks.
 fn check_blocks(doc: &str) -> usize {
     let md = std::fs::read_to_string(doc).expect("document");
-    let dir = Path::new("scenarios/hygov");
     let found = blocks(&md);
     for (kind, line, text) in &found {
-        let c = study::check_str("example.study", text, dir);
+        let c = study::check_str("example.study", text, example_dir(text));
         match kind.as_str() {
             "study" => {
                 let Some(ir) = c.ir else {

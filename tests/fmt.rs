@@ -84,13 +84,14 @@ fn every_scenario_formats_idempotently_and_keeps_its_ir() {
 #[test]
 fn every_language_example_formats_idempotently_and_keeps_its_ir() {
     let md = std::fs::read_to_string(root().join("docs/language.md")).expect("docs");
-    let dir = root().join("scenarios/hygov");
     let (mut n, mut block) = (0, None::<String>);
     for line in md.lines() {
         match (&mut block, line.strip_prefix("```")) {
             (None, Some(info)) if info.trim() == "study" => block = Some(String::new()),
             (Some(text), Some("")) => {
-                assert_keeps_meaning("example.study", text, &dir);
+                // As tests/docs.rs resolves the examples' `use`.
+                let unit = if text.contains("use \"kundur_unit.study\"") { "linear" } else { "hygov" };
+                assert_keeps_meaning("example.study", text, &root().join("scenarios").join(unit));
                 n += 1;
                 block = None;
             }
