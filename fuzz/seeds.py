@@ -1,20 +1,22 @@
 #!/usr/bin/env python3
 """Seed corpora of the `run`, `sweep` and `tune` fuzz targets, made from the shipped scenarios.
 
-Each seed is a scenario of at most MAX_BYTES (includes inlined) shortened to a tiny simulation, so that the targets (which only run a
-study whose work fits their budget) run it rather than skip it:
+Each seed is a scenario of at most MAX_BYTES (includes inlined) shortened to a tiny
+simulation, so that the targets (which only simulate a study whose work fits their budget) run
+it rather than skip it:
 
 * every `use "FILE"` is replaced by the file's text (once per file), since the targets resolve
   includes in an empty directory;
-* every `simulate END step STEP` becomes `simulate E s step STEP`, E the latest event time of the
-  file plus 0.2 s, at least 0.5 s, its step coarsened to at most 50 steps a run, and a plot's time range (`from 0 s to 20 s`) is dropped;
+* every `simulate END step STEP` becomes `simulate E s step S`, E the latest event time of the
+  file plus 0.2 s, at least 0.5 s, and S the step coarsened to at most 50 steps a run; a plot's
+  time range (`from 0 s to 20 s`) is dropped;
 * a sweep's `vary P from A to B step C` becomes `vary P in [A, B]`, and a list keeps its first
   two values;
 * a tune's `study S` becomes `study S case C`, C the first case of S, so that one case is tuned;
-  every sweep of an isolated-unit study is also written as a tune (`compute M, ...` → `minimize M`, its plots dropped,
-  `in [A, B]` → `from A to B`), as the scenarios have only one file of tunes, and every tune
-  as a sweep of its objective and constrained metrics at its bounds (the scenarios' sweeps
-  compute eigenvalue metrics only).
+* as the scenarios have one file of tunes, every sweep of an isolated-unit study is also
+  written as a tune (`compute M, ...` → `minimize M`, its plots dropped, `in [A, B]` → `from A
+  to B`), and every tune as a sweep of its objective and constrained metrics at its bounds (the
+  scenarios' sweeps compute eigenvalue metrics only).
 
 Usage: fuzz/seeds.py [OUT]   (default: fuzz/corpus; writes OUT/run, OUT/sweep, OUT/tune)
 """
