@@ -32,12 +32,14 @@ fuzz_target!(|data: &[u8]| {
             }
         }
         // What `run` writes and prints, without the files.
-        let traces = report::trace_texts(st, r);
-        for (cr, text) in r.cases.iter().zip(&traces) {
-            if let (Ok(_), Some(text)) = (&cr.result, text) {
+        let mut drawn = Vec::new();
+        for cr in &r.cases {
+            let Some(text) = report::trace_text(st, cr) else { continue };
+            if cr.result.is_ok() {
                 let data = text.split_once('\n').map_or("", |(_, rows)| rows);
                 assert!(!data.contains("NaN") && !data.contains("inf"), "a non-finite value written in a trace");
             }
+            drawn.extend(report::plot::drawn_case(st, cr, &text));
         }
         let _ = report::summary_text(st, r);
         let _ = report::log_csv(st, r);
@@ -46,7 +48,6 @@ fuzz_target!(|data: &[u8]| {
         let checked = expect::check(st, r);
         let _ = report::expect::table(st, &checked, &sources);
         let _ = report::expect::csv(st, &checked, &sources);
-        let drawn = report::plot::drawn(st, r, &traces);
         for p in &st.plots {
             let _ = report::plot::render(st, p, &drawn);
         }
