@@ -145,6 +145,10 @@ enum Command {
         /// the old trace dashed, the new solid.
         #[arg(short, long)]
         out: Option<PathBuf>,
+        /// Write one self-contained HTML page of the tables and the overlay plots (a CI job's
+        /// artefact).
+        #[arg(long, value_name = "FILE")]
+        html: Option<PathBuf>,
     },
     /// Write one self-contained HTML page per study under DIR (the outputs of `run`):
     /// summary, expectations, plots, event log, source (`DIR/<study>/report.html`).
@@ -301,7 +305,10 @@ fn main() -> ExitCode {
         Command::Merge { out, dirs } => merge(&out, &dirs, lim),
         Command::Test { dir, golden, bless, shard } => test(&dir, &golden, bless, shard),
         Command::Fmt { files, check } => fmt(&files, check, lim),
-        Command::Diff { old, new, markdown, out } => diff(&old, &new, markdown, out.as_deref(), lim),
+        Command::Diff { old, new, markdown, out, html } => {
+            let format = if markdown { report::diff::Format::Markdown } else { report::diff::Format::Text };
+            diff(&old, &new, format, (out.as_deref(), html.as_deref()), lim)
+        }
         Command::Report { dir } => match report::html::write_reports(&dir) {
             Ok(pages) if !pages.is_empty() => {
                 for p in &pages {
@@ -889,7 +896,13 @@ fn flow(file: &Path, only: Option<&str>, dir: &Path, limits: &Limits) -> ExitCod
 /// Exit status of `diff` when a side could not be loaded.
 const EXIT_DIFF_ERROR: u8 = 2;
 
-fn diff(old: &str, new: &str, markdown: bool, plots: Option<&Path>, limits: &Limits) -> ExitCode {
+fn diff(
+    old: &str,
+    new: &str,
+    format: report::diff::Format,
+    to: (Option<&Path>, Option<&Path>),
+    limits: &Limits,
+) -> ExitCode {
     use freqstudy::study::diff::{self, SideError, SideSpec};
     let mut sides = Vec::new();
     for spec in [SideSpec::parse(old), SideSpec::parse(new)] {
@@ -913,20 +926,26 @@ fn diff(old: &str, new: &str, markdown: bool, plots: Option<&Path>, limits: &Lim
     let c = diff::compare(a, b);
     let found =
         report::diff::Found { old: &a.label, new: &b.label, studies: &c.studies, lone: &c.lone, params: &c.params };
-    out(&report::diff::render(&found, markdown));
-    if let Some(dir) = plots {
-        for d in &c.studies {
-            let sides = (a.studies.iter().find(|s| s.study == d.study), b.studies.iter().find(|s| s.study == d.study));
-            let (Some(old), Some(new)) = sides else { continue };
-            for (file, svg) in report::diff::overlays(old, new, d) {
-                let path = dir.join(&d.study).join(file);
-                if let Err(e) = report::write_atomic(&path, svg.as_bytes()) {
-                    err(&format!("error: cannot write {}: {e}\n", path.display()));
-                    return ExitCode::from(EXIT_DIFF_ERROR);
-                }
-                out(&format!("wrote {}\n", path.display()));
-            }
+    out(&report::diff::render(&found, format));
+    let (plots, page) = to;
+    let mut overlays = Vec::new();
+    for d in &c.studies {
+        let sides = (a.studies.iter().find(|s| s.study == d.study), b.studies.iter().find(|s| s.study == d.study));
+        if let (Some(old), Some(new)) = sides {
+            overlays.extend(report::diff::overlays(old, new, d).into_iter().map(|(f, svg)| (d.study.clone(), f, svg)));
         }
+    }
+    let mut files: Vec<(PathBuf, String)> = plots
+        .map_or_else(Vec::new, |dir| overlays.iter().map(|(st, f, svg)| (dir.join(st).join(f), svg.clone())).collect());
+    if let Some(p) = page {
+        files.push((p.to_path_buf(), report::diff::page(&found, &overlays)));
+    }
+    for (path, text) in files {
+        if let Err(e) = report::write_atomic(&path, text.as_bytes()) {
+            err(&format!("error: cannot write {}: {e}\n", path.display()));
+            return ExitCode::from(EXIT_DIFF_ERROR);
+        }
+        out(&format!("wrote {}\n", path.display()));
     }
     if found.moved() { ExitCode::from(1) } else { ExitCode::SUCCESS }
 }

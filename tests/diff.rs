@@ -251,3 +251,21 @@ fn the_ci_review_script_writes_the_markdown_summary_of_a_pull_request() {
     assert!(md.contains("| rt085_tr11 | speed(CHRF_G1) | nadir |"), "{md}");
     assert!(!md.contains("canonical layout"), "fig13 is formatted: {md}");
 }
+
+#[test]
+fn the_html_page_holds_the_tables_and_the_overlays_in_one_file() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let (a, b) = retuned_pair(tmp.path());
+    let page = tmp.path().join("diff.html");
+    let (code, out, err) = diff(&[&a.to_string_lossy(), &b.to_string_lossy(), "--html", &page.to_string_lossy()]);
+    assert_eq!(code, Some(1), "{out}{err}");
+    let html = std::fs::read_to_string(&page).expect("page written");
+    assert!(html.starts_with("<!DOCTYPE html>") && html.ends_with("</html>\n"));
+    assert!(
+        html.contains("<th class=\"text\">case</th>") && html.contains("<td class=\"text\">rt085_tr11</td>"),
+        "{html}"
+    );
+    assert_eq!(html.matches("<svg").count(), 3, "the three channels of the moved case, inline");
+    assert!(html.contains("expect flipped: rt085_tr11"), "the flipped verdict");
+    assert!(!html.contains("src=\"") && !html.contains("href=\""), "self-contained");
+}

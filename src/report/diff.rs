@@ -46,46 +46,106 @@ fn change(old: f64, new: f64) -> String {
     }
 }
 
-/// The text of a diff; `markdown` for GitHub's job summary.
-pub fn render(f: &Found, markdown: bool) -> String {
-    let mut s = String::new();
-    let heading = |s: &mut String, level: usize, text: &str| {
-        if markdown {
-            let _ = writeln!(s, "\n{} {text}\n", "#".repeat(level));
-        } else {
-            let _ = writeln!(s, "{text}");
-        }
-    };
-    heading(&mut s, 2, &format!("freqstudy diff {} → {}", f.old, f.new));
-    if !f.moved() && f.studies.iter().all(|d| d.changes.is_empty()) {
-        let _ = writeln!(s, "no change");
-        return s;
-    }
-    for (name, added) in f.lone {
-        let _ = writeln!(s, "study `{name}` {}", if *added { "added" } else { "removed" });
-    }
-    for d in f.studies {
-        study(&mut s, d, markdown, &heading);
-    }
-    parameters(&mut s, f.params, markdown, &heading);
-    s
+/// How a diff is printed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Aligned text tables, for a terminal.
+    Text,
+    /// GitHub markdown, for a CI job's summary.
+    Markdown,
+    /// The body of an HTML page ([`page`]).
+    Html,
 }
 
-type Heading<'a> = dyn Fn(&mut String, usize, &str) + 'a;
+/// What is printed, in one format.
+struct Out {
+    format: Format,
+    s: String,
+}
 
-fn study(s: &mut String, d: &StudyDiff, markdown: bool, heading: &Heading) {
-    heading(s, 3, &format!("study {}", d.study));
-    let list = |s: &mut String, what: &str, names: &[String]| {
-        if !names.is_empty() {
-            let _ = writeln!(s, "{what}: {}", names.join(", "));
-        }
-    };
-    list(s, "cases added", &d.added);
-    list(s, "cases removed", &d.removed);
+impl Out {
+    fn heading(&mut self, level: usize, text: &str) {
+        let _ = match self.format {
+            Format::Text => writeln!(self.s, "{text}"),
+            Format::Markdown => writeln!(self.s, "\n{} {text}\n", "#".repeat(level)),
+            Format::Html => writeln!(self.s, "<h{level}>{}</h{level}>", super::html::escape(text)),
+        };
+    }
+
+    fn line(&mut self, text: &str) {
+        let _ = match self.format {
+            Format::Text => writeln!(self.s, "{text}"),
+            Format::Markdown => writeln!(self.s, "{text}  "),
+            Format::Html => writeln!(self.s, "<p>{}</p>", super::html::escape(text)),
+        };
+    }
+
+    fn table(&mut self, t: &Table) {
+        let text = match self.format {
+            Format::Text => t.render(),
+            Format::Markdown => t.markdown(),
+            Format::Html => t.html(),
+        };
+        self.s.push_str(&text);
+    }
+}
+
+/// The text of a diff in `format`.
+pub fn render(f: &Found, format: Format) -> String {
+    let mut o = Out { format, s: String::new() };
+    o.heading(2, &format!("freqstudy diff {} → {}", f.old, f.new));
+    if !f.moved() && f.studies.iter().all(|d| d.changes.is_empty()) {
+        o.line("no change");
+        return o.s;
+    }
+    for (name, added) in f.lone {
+        o.line(&format!("study `{name}` {}", if *added { "added" } else { "removed" }));
+    }
+    for d in f.studies {
+        study(&mut o, d);
+    }
+    parameters(&mut o, f.params);
+    o.s
+}
+
+/// A self-contained HTML page of a diff (`diff --html`): the tables, then the overlay plots
+/// `(study, file, SVG)` inline, in the style of the report pages.
+pub fn page(f: &Found, overlays: &[(String, String, String)]) -> String {
+    let mut h = format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>diff {} → {} — freqstudy</title>\n<style>{}</style></head>\n<body>\n",
+        super::html::escape(f.old),
+        super::html::escape(f.new),
+        super::html::STYLE
+    );
+    h.push_str(&render(f, Format::Html));
+    if !overlays.is_empty() {
+        h.push_str("<h3>Old (dashed) and new traces of the cases that moved</h3>\n");
+    }
+    for (study, file, svg) in overlays {
+        let _ = writeln!(
+            h,
+            "<figure class=\"plot\">{}<figcaption>{}/{}</figcaption></figure>",
+            super::html::strip_xml_header(svg),
+            super::html::escape(study),
+            super::html::escape(file)
+        );
+    }
+    h.push_str("</body></html>\n");
+    h
+}
+
+fn study(o: &mut Out, d: &StudyDiff) {
+    o.heading(3, &format!("study {}", d.study));
     let renamed: Vec<String> = d.renamed.iter().map(|(a, b)| format!("{a} → {b}")).collect();
-    list(s, "cases renamed (same results)", &renamed);
+    for (what, names) in
+        [("cases added", &d.added), ("cases removed", &d.removed), ("cases renamed (same results)", &renamed)]
+    {
+        if !names.is_empty() {
+            o.line(&format!("{what}: {}", names.join(", ")));
+        }
+    }
     if d.changes.is_empty() && !d.moved() {
-        let _ = writeln!(s, "no metric moved");
+        o.line("no metric moved");
     }
     let beyond: Vec<_> = d.changes.iter().filter(|c| c.beyond).collect();
     let within = d.changes.len() - beyond.len();
@@ -110,33 +170,33 @@ fn study(s: &mut String, d: &StudyDiff, markdown: bool, heading: &Heading) {
                 change(c.old, c.new),
             ]);
         }
-        s.push_str(&if markdown { t.markdown() } else { t.render() });
+        o.table(&t);
     }
     if within > 0 {
-        let _ = writeln!(s, "{within} more metric{} moved within the tolerance", super::plural(within));
+        o.line(&format!("{within} more metric{} moved within the tolerance", super::plural(within)));
     }
     for f in &d.flips {
-        let _ = writeln!(s, "expect flipped: {} {}: {} → {}", f.case, f.statement, f.old, f.new);
+        o.line(&format!("expect flipped: {} {}: {} → {}", f.case, f.statement, f.old, f.new));
     }
-    for o in &d.operations {
-        let how = if o.appeared { "appeared" } else { "vanished" };
-        let _ = writeln!(s, "operation {how}: {} {} at {} s", o.case, o.what, eng(o.t));
+    for op in &d.operations {
+        let how = if op.appeared { "appeared" } else { "vanished" };
+        o.line(&format!("operation {how}: {} {} at {} s", op.case, op.what, eng(op.t)));
     }
 }
 
-fn parameters(s: &mut String, params: &[ParamChange], markdown: bool, heading: &Heading) {
+fn parameters(o: &mut Out, params: &[ParamChange]) {
     if params.is_empty() {
         return;
     }
-    heading(s, 3, "parameters");
+    o.heading(3, "parameters");
     let mut t = Table::new(&[("where", Align::Left), ("old", Align::Right), ("new", Align::Right)]);
     let number = |t: &str| t.parse::<f64>().map_or_else(|_| t.to_string(), eng);
     for p in params.iter().take(MAX_PARAMS) {
         t.row(vec![p.path.clone(), number(&p.old), number(&p.new)]);
     }
-    s.push_str(&if markdown { t.markdown() } else { t.render() });
+    o.table(&t);
     if params.len() > MAX_PARAMS {
-        let _ = writeln!(s, "… and {} more", params.len() - MAX_PARAMS);
+        o.line(&format!("… and {} more", params.len() - MAX_PARAMS));
     }
 }
 

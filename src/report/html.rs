@@ -197,18 +197,18 @@ fn split_csv(line: &str) -> Vec<String> {
     out
 }
 
-fn strip_xml_header(svg: &str) -> &str {
+pub(crate) fn strip_xml_header(svg: &str) -> &str {
     svg.find("<svg").map_or(svg, |i| &svg[i..])
 }
 
-fn escape(s: &str) -> String {
+pub(crate) fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
-const STYLE: &str = "body{font-family:system-ui,sans-serif;margin:2em auto;max-width:72em;color:#222}\
+pub(crate) const STYLE: &str = "body{font-family:system-ui,sans-serif;margin:2em auto;max-width:72em;color:#222}\
 table{border-collapse:collapse;font-size:0.85em;margin-bottom:1.5em}\
 th,td{border:1px solid #ccc;padding:0.2em 0.5em;text-align:right}th{background:#f0f0f0}\
-td:first-child,td:nth-child(2){text-align:left}tr.fail td{background:#fdd}\
+td:first-child,td:nth-child(2),.text{text-align:left}tr.fail td{background:#fdd}\
 figure.plot{margin:1em 0}figure.plot svg{max-width:100%;height:auto}\
 pre.source{background:#f8f8f8;border:1px solid #ddd;padding:1em;overflow-x:auto;font-size:0.85em}\
 footer{color:#888;font-size:0.8em;margin-top:2em}";

@@ -163,6 +163,42 @@ impl Table {
         s
     }
 
+    /// The table as an HTML `<table>`: numbers right-aligned as in the report pages' style,
+    /// names left-aligned by the class `text`.
+    pub fn html(&self) -> String {
+        use super::html::escape;
+        let cell = |tag: &str, k: usize, text: &str| {
+            let class = if self.align.get(k) == Some(&Align::Left) { " class=\"text\"" } else { "" };
+            format!("<{tag}{class}>{}</{tag}>", escape(text))
+        };
+        let mut s = String::from("<table><thead><tr>");
+        for (k, h) in self.headers.iter().enumerate() {
+            s.push_str(&cell("th", k, h));
+        }
+        s.push_str("</tr></thead><tbody>\n");
+        for line in &self.lines {
+            s.push_str("<tr>");
+            match line {
+                Line::Cells(cells) => {
+                    for k in 0..self.headers.len() {
+                        s.push_str(&cell("td", k, cells.get(k).map_or("", String::as_str)));
+                    }
+                }
+                Line::Note(text) => {
+                    let _ = write!(
+                        s,
+                        "<td></td><td colspan=\"{}\">{}</td>",
+                        self.headers.len().saturating_sub(1),
+                        escape(text)
+                    );
+                }
+            }
+            s.push_str("</tr>\n");
+        }
+        s.push_str("</tbody></table>\n");
+        s
+    }
+
     fn push_line(&self, s: &mut String, cells: &[String], widths: &[usize]) {
         let mut line = self.indent.clone();
         for (k, (w, a)) in widths.iter().zip(&self.align).enumerate() {
