@@ -257,7 +257,7 @@ fn step_power(events: &[ir::Event], rating_mva: f64) -> Vec<Option<f64>> {
 
 /// Replays the `set` events (in time order, on copies of the devices) and refuses one that
 /// sets a parameter its model cannot change during a run — one that fixes the model's
-/// layout or history (a time constant to or from 0, DEGOV's `TD`, DEGOV1's `M`) — rather
+/// layout or history (a time constant to or from 0, a dead time, a form switch) — rather
 /// than let the solver ignore it.
 pub(super) fn check_settable(dae: &Dae, events: &[ir::Event], schedule: &[Scheduled]) -> Result<(), Diag> {
     let mut devices: Vec<Device> = dae.slots.iter().map(|s| s.device.clone()).collect();

@@ -192,7 +192,7 @@ fn count_error(rec: &Record<'_>, dyr_name: &str, line: usize, icons: &[&str], pa
 }
 
 /// The values as numbers; the leading ICONs (IEEEG1's JBUS and M) and a switch the model reads
-/// (DEGOV1's M) must be integers.
+/// ([`Dim::Switch`]) must be integers.
 fn numbers(values: &[Field<'_>], icons: &[&str], params: &[ParamSpec], dyr_name: &str) -> Result<Vec<f64>, Diag> {
     let mut out = Vec::with_capacity(values.len());
     for (k, f) in values.iter().enumerate() {

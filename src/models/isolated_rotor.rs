@@ -7,7 +7,7 @@
 //! `PL` is the constant-power load on the unit's rating; `KD` the load damping. The division
 //! by `1 + Δω` turns the power difference into a torque, as PSS/E's swing equation does.
 //!
-//! For a governor with electrical-power feedback (DEGOV1 `M = 1`) the rotor also owns `Pe`, the
+//! For a governor with electrical-power feedback (a droop on Pe) the rotor also owns `Pe`, the
 //! power its load draws: the power the swing equation balances against `Pm`,
 //!
 //! ```text

@@ -39,7 +39,7 @@ pub enum Dim {
     Voltage,
     /// An angle: `deg`, `rad` (stored in radians).
     Angle,
-    /// A switch that selects a form of the model (DEGOV1's `M`, a PSS/E ICON): a bare whole
+    /// A switch that selects a form of the model (a PSS/E ICON such as a feedback selector): a bare whole
     /// number, no unit.
     Switch,
     /// A frequency response: `MW/0.1Hz`, NERC BAL-003's unit (metrics only).
@@ -287,7 +287,7 @@ pub struct ModelSpec {
     /// Names of the integer values a DYR record holds before the parameters and the model
     /// does not read (IEEEG1's JBUS and M; the importer keeps them as a comment). A first one
     /// named `JBUS` is a bus number the importer checks. An ICON that selects the model's form
-    /// (DEGOV1's M) is a parameter of dimension [`Dim::Switch`] instead, in its DYR place.
+    /// (a feedback selector) is a parameter of dimension [`Dim::Switch`] instead, in its DYR place.
     pub dyr_icons: &'static [&'static str],
     /// Which block it belongs in.
     pub kind: Kind,
@@ -563,7 +563,7 @@ macro_rules! params {
 }
 
 /// The tables `parts` one after the other, as one table of `N` parameters: the table of a model
-/// that extends another's (DEGOV1's is DEGOV's between a switch and the droop path). `N` must
+/// that extends another's (a base table, then the extension's own parameters). `N` must
 /// be the sum of the lengths (checked while the program compiles).
 pub const fn join<const N: usize>(parts: &[&[ParamSpec]]) -> [ParamSpec; N] {
     let mut out = [parts[0][0]; N];

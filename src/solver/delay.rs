@@ -1,4 +1,4 @@
-//! Dead times (models.md §3.1, DEGOV's engine): the history of each delayed signal at the
+//! Dead times (models.md §3.1, a diesel engine's): the history of each delayed signal at the
 //! accepted points, and its value at an earlier time by linear interpolation. The delay is at
 //! least the step, so the value a step needs is always in the past: it is a known parameter of
 //! the step, and the residual and its Jacobian stay free of memory.
