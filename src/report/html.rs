@@ -22,6 +22,22 @@ pub fn sources_text(sources: &SourceMap) -> String {
     s
 }
 
+/// The files of a [`sources_text`] again, as (name, text), in order.
+pub fn sources_of_text(text: &str) -> Vec<(String, String)> {
+    let mut files: Vec<(String, String)> = Vec::new();
+    for line in text.lines() {
+        match (line.strip_prefix("# file: "), files.last_mut()) {
+            (Some(name), _) => files.push((name.to_string(), String::new())),
+            (None, Some((_, body))) => {
+                body.push_str(line);
+                body.push('\n');
+            }
+            (None, None) => {}
+        }
+    }
+    files
+}
+
 /// Writes `DIR/<study>/report.html` for every study directory under `dir` (one holding a
 /// `summary.csv`); returns the pages written.
 pub fn write_reports(dir: &Path) -> io::Result<Vec<PathBuf>> {
@@ -216,6 +232,18 @@ footer{color:#888;font-size:0.8em;margin-top:2em}";
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_kept_source_reads_back_as_its_files() {
+        let mut sources = SourceMap::new();
+        sources.add("a.study", "a.study", "use \"b.study\"\nstudy s {}\n");
+        sources.add("b.study", "b.study", "# a comment\ngenerator G {}\n");
+        let files = sources_of_text(&sources_text(&sources));
+        let names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, ["a.study", "b.study"]);
+        assert_eq!(files[0].1.trim_end(), "use \"b.study\"\nstudy s {}");
+        assert_eq!(files[1].1.trim_end(), "# a comment\ngenerator G {}");
+    }
 
     #[test]
     fn csv_fields_and_html_are_escaped() {

@@ -53,7 +53,7 @@ pub struct Flip {
     pub case: String,
     /// The checked metric, relation and target as written.
     pub statement: String,
-    /// Verdict before (`pass`, `FAIL`, `known difference`, or `absent`).
+    /// Verdict before (`pass`, `FAIL`, `known difference`).
     pub old: String,
     /// Verdict after.
     pub new: String,
@@ -297,19 +297,12 @@ fn flips(old: Option<&str>, new: Option<&str>, renamed: &[(String, String)]) -> 
     let a: BTreeMap<(String, String), String> =
         verdicts(old).into_iter().map(|((case, s), v)| ((rename(&case), s), v)).collect();
     let b = verdicts(new);
-    let keys: BTreeSet<&(String, String)> = a.keys().chain(b.keys()).collect();
-    let absent = || "absent".to_string();
-    keys.into_iter()
-        .filter_map(|k| {
-            let (x, y) = (a.get(k).cloned().unwrap_or_else(absent), b.get(k).cloned().unwrap_or_else(absent));
-            // An expect written or removed with the study is in the parameter diff; a verdict
-            // that changed is here.
-            (x != y && x != "absent" && y != "absent").then(|| Flip {
-                case: k.0.clone(),
-                statement: k.1.clone(),
-                old: x,
-                new: y,
-            })
+    // An expect written or removed with the study is in the parameter diff; a verdict that
+    // changed is here.
+    a.into_iter()
+        .filter_map(|(k, old)| {
+            let new = b.get(&k).filter(|v| **v != old)?.clone();
+            Some(Flip { case: k.0, statement: k.1, old, new })
         })
         .collect()
 }

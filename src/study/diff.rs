@@ -214,11 +214,10 @@ fn outputs_of_dir(d: &Path, ir: Option<&Ir>) -> std::io::Result<StudyOutputs> {
 /// The IR of the source a run kept (`source.study`: each file after a `# file: NAME` line).
 fn ir_of_outputs(d: &Path, limits: &Limits) -> Option<Ir> {
     let text = std::fs::read_to_string(d.join(report::html::SOURCE_FILE)).ok()?;
-    let mut files = Vec::new();
-    for chunk in text.split("# file: ").skip(1) {
-        let (name, body) = chunk.split_once('\n')?;
-        files.push(crate::source::SourceFile::new(name.to_string(), Path::new(name), body));
-    }
+    let files: Vec<crate::source::SourceFile> = report::html::sources_of_text(&text)
+        .into_iter()
+        .map(|(name, body)| crate::source::SourceFile::new(name.clone(), Path::new(&name), body))
+        .collect();
     let mut sources = SourceMap::new();
     let module = crate::syntax::load_copies(&files, &mut sources).ok()?;
     crate::ir::lower_within(&module, limits).0
