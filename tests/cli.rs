@@ -7,6 +7,17 @@ use common::freqstudy;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+/// `freqstudy ARGS` started in the background from the crate's directory, its output dropped.
+fn spawn_quiet(args: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_freqstudy"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("starts")
+}
+
 fn files_under(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     if let Ok(entries) = std::fs::read_dir(dir) {
@@ -549,13 +560,7 @@ fn a_run_killed_mid_way_leaves_the_previous_results_intact() {
     let before = snapshot(&out);
     // The same study, now long enough to be killed while it integrates.
     std::fs::write(&study, text("4000 s step 1 ms")).expect("write");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_freqstudy"))
-        .args(["run", &s, "-o", &o])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .expect("starts");
+    let mut child = spawn_quiet(&["run", &s, "-o", &o]);
     std::thread::sleep(std::time::Duration::from_millis(300));
     assert!(child.try_wait().expect("status").is_none(), "the long run ended before it could be killed");
     child.kill().expect("kill");
@@ -1221,13 +1226,7 @@ fn kill_loop(kills: usize) -> usize {
         seed ^= seed >> 7;
         seed ^= seed << 17;
         let fraction = (seed >> 11) as f64 / (1u64 << 53) as f64;
-        let mut child = Command::new(env!("CARGO_BIN_EXE_freqstudy"))
-            .args(["run", &variants[k % 2], "-o", &out.to_string_lossy()])
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .expect("starts");
+        let mut child = spawn_quiet(&["run", &variants[k % 2], "-o", &out.to_string_lossy()]);
         let spawned = std::time::Instant::now();
         if k % 2 == 0 {
             std::thread::sleep(std::time::Duration::from_secs_f64(fraction * 1.2 * full_run));
@@ -1274,13 +1273,7 @@ fn a_second_run_into_a_directory_being_written_is_refused_and_the_first_finishes
     std::fs::write(&study, ten_case_study("0.1").replace("simulate 60 s", "simulate 600 s")).expect("write");
     let (s, out) = (study.to_string_lossy().into_owned(), tmp.path().join("out"));
     let o = out.to_string_lossy().into_owned();
-    let first = Command::new(env!("CARGO_BIN_EXE_freqstudy"))
-        .args(["run", &s, "-o", &o])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .expect("starts");
+    let first = spawn_quiet(&["run", &s, "-o", &o]);
     // The lock file appears once the first run holds the lock (it takes it before anything else).
     let lock = out.join(".ten.lock");
     let waited = std::time::Instant::now();
