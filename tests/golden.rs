@@ -42,8 +42,25 @@ fn a_changed_number_fails_with_a_readable_report_and_bless_makes_it_pass() {
         .expect("the speed of the optimum case");
     assert!(line.contains("leaves its golden trace at t = 1.") && line.contains("worst error"), "{line}");
     assert!(report.contains("fig13.study: FAILED"), "{report}");
+    // The metric table of `freqstudy diff`: a longer water starting time deepens the nadir.
+    let nadir = report
+        .lines()
+        .find(|l| l.contains("rt085_tr11") && l.contains("speed(CHRF_G1)") && l.contains(" nadir "))
+        .expect("the nadir row of the optimum case");
+    let cells: Vec<&str> = nadir.split_whitespace().collect();
+    let (old, new): (f64, f64) = (cells[4].parse().expect("old"), cells[5].parse().expect("new"));
+    assert!(new < old && old < -0.029 && cells[6].starts_with('-'), "{nadir}");
+    // The new trace and an overlay per diverged channel, beside the golden file.
+    let beside = Path::new(&g).join("fig13/fig13");
+    for f in ["rt085_tr11.new.csv", "rt085_tr11.new.speed_CHRF_G1.svg", "rt085_tr11.new.pm_CHRF_G1.svg"] {
+        assert!(beside.join(f).is_file(), "{f} beside the golden file:\n{report}");
+    }
+    let svg = std::fs::read_to_string(beside.join("rt085_tr11.new.speed_CHRF_G1.svg")).expect("overlay");
+    // The old trace, dashed, is drawn as many short polylines.
+    assert!(svg.contains("old (dashed) and new") && svg.matches("<polyline").count() > 50, "the old trace is dashed");
 
     let bless = freqstudy(&["test", &s, "--golden", &g, "--bless"]);
     assert!(bless.status.success());
     assert!(freqstudy(&["test", &s, "--golden", &g]).status.success(), "blessed again, it passes");
+    assert!(!beside.join("rt085_tr11.new.csv").exists(), "blessing removes the review files");
 }

@@ -15,7 +15,16 @@ jobs:
         run: cargo install --locked --git "${{ vars.FREQSTUDY_GIT }}" freqstudy
       - name: Golden tests
         run: freqstudy test scenarios
+      - name: Keep the metric overlays of failed golden tests
+        # `freqstudy test` writes <case>.new.csv and <case>.new.<channel>.svg beside each
+        # golden file a case left (docs/testing.md).
+        if: failure()
+        uses: actions/upload-artifact@v4
+        with:
+          name: golden-failures
+          path: tests/golden/**/*.new.*
       - name: Layout and engineering diff of the changed studies
+        if: always()
         env:
           BASE: origin/${{ github.base_ref }}
         run: sh ci/review.sh

@@ -5,7 +5,7 @@
 //! CI job's summary (`--markdown`).
 
 use super::text::{Align, Table, eng};
-use crate::results::diff::{ParamChange, StudyDiff, StudyOutputs};
+use crate::results::diff::{Column, ParamChange, StudyDiff, StudyOutputs};
 use std::fmt::Write;
 
 /// At most this many parameter changes are listed; the rest are counted.
@@ -136,6 +136,10 @@ pub fn page(f: &Found, overlays: &[(String, String, String)]) -> String {
 
 fn study(o: &mut Out, d: &StudyDiff) {
     o.heading(3, &format!("study {}", d.study));
+    study_body(o, d);
+}
+
+fn study_body(o: &mut Out, d: &StudyDiff) {
     let renamed: Vec<String> = d.renamed.iter().map(|(a, b)| format!("{a} → {b}")).collect();
     for (what, names) in
         [("cases added", &d.added), ("cases removed", &d.removed), ("cases renamed (same results)", &renamed)]
@@ -201,9 +205,9 @@ fn parameters(o: &mut Out, params: &[ParamChange]) {
 }
 
 /// A trace CSV as columns: the names after `t`, and each one's points.
-fn columns(text: &str) -> Vec<(String, Vec<(f64, f64)>)> {
+fn columns(text: &str) -> Vec<Column> {
     let mut reader = csv::ReaderBuilder::new().flexible(true).from_reader(text.as_bytes());
-    let mut cols: Vec<(String, Vec<(f64, f64)>)> = match reader.headers() {
+    let mut cols: Vec<Column> = match reader.headers() {
         Ok(h) => h.iter().skip(1).map(|n| (n.to_string(), Vec::new())).collect(),
         Err(_) => return Vec::new(),
     };
@@ -224,17 +228,39 @@ pub fn overlays(old: &StudyOutputs, new: &StudyOutputs, d: &StudyDiff) -> Vec<(S
     let mut out = Vec::new();
     for (old_case, new_case) in d.moved_cases() {
         let (Some(a), Some(b)) = (old.traces.get(&old_case), new.traces.get(&new_case)) else { continue };
-        let (a, b) = (columns(a), columns(b));
-        for (name, new_points) in b {
-            let Some((_, old_points)) = a.iter().find(|(n, _)| *n == name) else { continue };
-            let end = |p: &[(f64, f64)]| p.last().map_or(0.0, |x| x.0);
-            let range = (0.0, end(old_points).max(end(&new_points)).max(f64::MIN_POSITIVE));
-            let title = format!("{} {new_case}: {name}, old (dashed) and new", d.study);
-            let file = format!("{new_case}.{}.svg", file_stem(&name));
-            out.push((file, super::plot::overlay(&title, &name, old_points.clone(), new_points, range)));
-        }
+        let plots = case_overlays(&d.study, &new_case, &columns(a), &columns(b), &|_| true);
+        out.extend(plots.into_iter().map(|(stem, svg)| (format!("{new_case}.{stem}.svg"), svg)));
     }
     out
+}
+
+/// The overlays of one case: for each channel both sides hold and `wanted` picks, the old
+/// trace dashed and the new solid, as `(channel as a file stem, SVG)`.
+pub fn case_overlays(
+    study: &str,
+    case: &str,
+    old: &[Column],
+    new: &[Column],
+    wanted: &dyn Fn(&str) -> bool,
+) -> Vec<(String, String)> {
+    let end = |p: &[(f64, f64)]| p.last().map_or(0.0, |x| x.0);
+    new.iter()
+        .filter(|(name, _)| wanted(name))
+        .filter_map(|(name, new_points)| {
+            let (_, old_points) = old.iter().find(|(n, _)| n == name)?;
+            let range = (0.0, end(old_points).max(end(new_points)).max(f64::MIN_POSITIVE));
+            let title = format!("{study} {case}: {name}, old (dashed) and new");
+            Some((file_stem(name), super::plot::overlay(&title, name, old_points.clone(), new_points.clone(), range)))
+        })
+        .collect()
+}
+
+/// One study's metric table and what else moved, as text, without its heading: what
+/// `freqstudy test` prints under a case that left its golden trace.
+pub fn study_text(d: &StudyDiff) -> String {
+    let mut o = Out { format: Format::Text, s: String::new() };
+    study_body(&mut o, d);
+    o.s
 }
 
 /// A channel name as a file name: `speed(CHRF_G1)` → `speed_CHRF_G1`.

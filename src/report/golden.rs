@@ -4,6 +4,7 @@
 //! byte-identical across runs and its diffs stay readable.
 
 use crate::ir::{Study, Tolerance};
+use crate::results::diff::Column;
 use crate::solver::Trace;
 use std::fmt::Write;
 
@@ -101,6 +102,37 @@ pub fn compare(study: &Study, trace: &Trace, golden: &str) -> Comparison {
         })
         .collect();
     if divergences.is_empty() { Comparison::Same } else { Comparison::Diverged(divergences) }
+}
+
+/// The golden file's channels and the run's at the golden file's rows (its row indices, when
+/// they are the run's; else every kept row of the run): the two sides of the metric table and
+/// the overlay plots of a case that failed. A golden channel the study no longer records is
+/// left out; a golden value that is not a number reads NaN.
+pub fn sides(study: &Study, trace: &Trace, golden: &str) -> (Vec<Column>, Vec<Column>) {
+    let mut lines = golden.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let rows: Vec<Vec<f64>> =
+        lines.map(|l| l.split(',').map(|c| c.trim().parse::<f64>().unwrap_or(f64::NAN)).collect()).collect();
+    let m = trace.vars.len();
+    let n = trace.t.len();
+    let in_run = |r: &Vec<f64>| r.first().is_some_and(|i| i.fract() == 0.0 && *i >= 0.0 && (*i as usize) < n);
+    let at: Vec<usize> =
+        if rows.iter().all(in_run) { rows.iter().map(|r| r[0] as usize).collect() } else { kept_rows(n) };
+    let mut old = Vec::new();
+    let mut new = Vec::new();
+    for (j, c) in study.channels.iter().enumerate().filter(|(j, _)| *j < m) {
+        let name = super::csv_out::field(&c.name);
+        new.push((c.name.clone(), at.iter().map(|&i| (trace.t[i], trace.values[i * m + j])).collect()));
+        if let Some(k) = header.iter().position(|h| *h == name).filter(|k| *k >= 2) {
+            let points = rows.iter().map(|r| (cell(r, 1), cell(r, k))).collect();
+            old.push((c.name.clone(), points));
+        }
+    }
+    (old, new)
+}
+
+fn cell(row: &[f64], k: usize) -> f64 {
+    row.get(k).copied().unwrap_or(f64::NAN)
 }
 
 fn diverged(name: &str, golden: &[(f64, f64)], ours: &[f64], tol: Tolerance) -> Option<Divergence> {

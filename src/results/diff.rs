@@ -212,6 +212,49 @@ pub fn compare(old: &StudyOutputs, new: &StudyOutputs) -> StudyDiff {
     }
 }
 
+/// One channel's samples `(t, x)`, by its recorded name.
+pub type Column = (String, Vec<(f64, f64)>);
+
+/// The shape metrics (docs/metrics.md) of two traces of one case, channel by channel, and
+/// the ones that moved, by the rule of [`compare`]: what `freqstudy test` prints for a case
+/// that left its golden trace, whose golden side is a thinned trace and no `summary.csv`.
+/// Both sides should be sampled alike (the golden file's rows), so that a metric moves only
+/// when the trace did. `units` gives each channel's unit; `sides` the step and tolerances.
+pub fn trace_changes(
+    case: &str,
+    old: &[Column],
+    new: &[Column],
+    units: &BTreeMap<String, String>,
+    t_disturbance: f64,
+    sides: &StudyOutputs,
+) -> Vec<Change> {
+    let rows = |cols: &[Column]| -> Vec<SummaryRow> {
+        cols.iter().filter_map(|(name, points)| shape_row(name, units, points, t_disturbance)).collect()
+    };
+    row_changes(case, &rows(old), &rows(new), sides, sides)
+}
+
+/// The `summary.csv` shape columns of one channel.
+fn shape_row(name: &str, units: &BTreeMap<String, String>, points: &[(f64, f64)], t_d: f64) -> Option<SummaryRow> {
+    let (t, x): (Vec<f64>, Vec<f64>) = points.iter().copied().unzip();
+    let s = super::metrics::summarize(&t, &x, t_d)?;
+    let values = [
+        ("initial", s.initial),
+        ("nadir", s.nadir),
+        ("t_nadir", s.t_nadir),
+        ("zenith", s.zenith),
+        ("t_zenith", s.t_zenith),
+        ("final", s.final_value),
+        ("overshoot", s.overshoot),
+        ("settling_time", s.settling_time),
+    ];
+    Some(SummaryRow {
+        channel: name.to_string(),
+        unit: units.get(name).cloned().unwrap_or_default(),
+        values: values.iter().map(|(k, v)| ((*k).to_string(), *v)).collect(),
+    })
+}
+
 fn rows_equal(a: &[SummaryRow], b: &[SummaryRow]) -> bool {
     a.len() == b.len()
         && a.iter().zip(b).all(|(x, y)| {
@@ -418,6 +461,29 @@ mod tests {
 
     fn outputs(rows: &str) -> StudyOutputs {
         StudyOutputs { study: "s".into(), step: 0.01, summary: format!("{HEADER}{rows}"), ..Default::default() }
+    }
+
+    #[test]
+    fn traces_compare_by_their_shape_metrics_with_the_channel_tolerance() {
+        // A dip to −0.03 at t = 2 and one to −0.031 at t = 2, both settling at −0.005.
+        let dip = |depth: f64| -> Vec<Column> {
+            let x = [0.0, 0.0, -depth, -0.006, -0.005, -0.005, -0.005, -0.005, -0.005, -0.005, -0.005];
+            vec![("speed(G)".into(), x.iter().enumerate().map(|(i, v)| (i as f64, *v)).collect())]
+        };
+        let units = BTreeMap::from([("speed(G)".to_string(), "pu".to_string())]);
+        let sides = StudyOutputs { study: "s".into(), step: 0.01, ..Default::default() };
+        let changes = trace_changes("a", &dip(0.03), &dip(0.031), &units, 1.0, &sides);
+        let nadir = changes.iter().find(|c| c.metric == "nadir").expect("the nadir moved");
+        assert_eq!((nadir.old, nadir.new, nadir.unit.as_str(), nadir.beyond), (-0.03, -0.031, "pu", true));
+        assert!(changes.iter().all(|c| c.metric != "final" && c.metric != "t_nadir"), "{changes:?}");
+        assert!(trace_changes("a", &dip(0.03), &dip(0.03), &units, 1.0, &sides).is_empty());
+        // Within a tolerance of 2e-3 pu the same move is reported, not flagged.
+        let loose = StudyOutputs {
+            tolerances: BTreeMap::from([("speed(G)".to_string(), Tolerance { abs: 2e-3, rel: 0.0 })]),
+            ..sides
+        };
+        let within = trace_changes("a", &dip(0.03), &dip(0.031), &units, 1.0, &loose);
+        assert!(within.iter().any(|c| c.metric == "nadir" && !c.beyond), "{within:?}");
     }
 
     #[test]

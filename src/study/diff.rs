@@ -155,7 +155,8 @@ fn outputs_of_run(st: &Study, run: &StudyRun, sources: &SourceMap) -> StudyOutpu
     }
 }
 
-fn tolerances(st: &Study) -> std::collections::BTreeMap<String, crate::ir::Tolerance> {
+/// Each channel's tolerance by its name.
+pub(super) fn tolerances(st: &Study) -> std::collections::BTreeMap<String, crate::ir::Tolerance> {
     st.channels.iter().zip(&st.tolerances).map(|(c, t)| (c.name.clone(), *t)).collect()
 }
 

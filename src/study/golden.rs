@@ -4,8 +4,10 @@
 use super::Selection;
 use crate::diagnostic::render_all;
 use crate::ir::Study;
-use crate::report::{golden, write_atomic};
+use crate::report::{self, golden, write_atomic};
+use crate::results::diff::{self, StudyDiff, StudyOutputs};
 use crate::results::{CaseError, CaseRun, expect};
+use crate::solver::Trace;
 use std::path::{Path, PathBuf};
 
 /// What testing one scenario file found.
@@ -101,6 +103,9 @@ fn case_against_golden(st: &Study, cr: &CaseRun, dir: &Path, bless: bool, o: &mu
         (dir.join(format!("{case}.csv")), dir.join(format!("{case}.failed.csv")))
     };
     o.cases += 1;
+    if let Err(e) = remove_review_files(dir, case) {
+        return Some(format!("cannot remove the review files of {case} in {}: {e}", dir.display()));
+    }
     if bless {
         let written =
             write_atomic(&path, golden::golden_csv(st, trace).as_bytes()).and_then(|()| remove_if_there(&other));
@@ -120,7 +125,69 @@ fn case_against_golden(st: &Study, cr: &CaseRun, dir: &Path, bless: bool, o: &mu
         };
         return Some(format!("study {}, case {case}: {why}", st.name));
     };
-    describe(&st.name, case, &golden::compare(st, trace, &text))
+    let comparison = golden::compare(st, trace, &text);
+    let mut why = describe(&st.name, case, &comparison)?;
+    why.push_str(&review(st, cr, trace, &text, &comparison, dir));
+    Some(why)
+}
+
+/// What a reviewer of a failed case needs besides the divergence: the shape metrics of the
+/// golden and the new trace (sampled at the golden rows) in the table `freqstudy diff` prints,
+/// and, beside the golden file, the new run's golden file `<case>.new.csv` and an overlay
+/// `<case>.new.<channel>.svg` of each channel that left its trace (every channel when the
+/// files cannot be compared row by row). Blessing, or a pass, removes them.
+fn review(st: &Study, cr: &CaseRun, trace: &Trace, text: &str, c: &golden::Comparison, dir: &Path) -> String {
+    let case = &st.cases[cr.case].name;
+    let (old, new) = golden::sides(st, trace, text);
+    let units = st.channels.iter().map(|ch| (ch.name.clone(), ch.kind.unit().to_string())).collect();
+    let frame = StudyOutputs {
+        study: st.name.clone(),
+        step: st.step,
+        tolerances: super::diff::tolerances(st),
+        ..StudyOutputs::default()
+    };
+    let t_d = cr.disturbance.as_ref().and_then(|d| d.t).unwrap_or(0.0);
+    let d = StudyDiff {
+        study: st.name.clone(),
+        changes: diff::trace_changes(case, &old, &new, &units, t_d, &frame),
+        ..StudyDiff::default()
+    };
+    let mut s = format!(
+        "\nthe golden trace (old) and this run (new), sampled at the golden rows:\n{}",
+        report::diff::study_text(&d)
+    );
+    let diverged: Vec<String> = match c {
+        golden::Comparison::Diverged(ds) => ds.iter().map(|d| d.channel.clone()).collect(),
+        _ => st.channels.iter().map(|ch| ch.name.clone()).collect(),
+    };
+    let plots = report::diff::case_overlays(&st.name, case, &old, &new, &|n| diverged.iter().any(|x| x == n));
+    let mut files = vec![(format!("{case}.new.csv"), golden::golden_csv(st, trace))];
+    files.extend(plots.into_iter().map(|(stem, svg)| (format!("{case}.new.{stem}.svg"), svg)));
+    for (name, body) in &files {
+        if let Err(e) = write_atomic(&dir.join(name), body.as_bytes()) {
+            s.push_str(&format!("cannot write {}: {e}\n", dir.join(name).display()));
+            return s;
+        }
+    }
+    let names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
+    s.push_str(&format!("wrote {} beside the golden file: {}", plural_files(files.len()), names.join(", ")));
+    s
+}
+
+fn plural_files(n: usize) -> String {
+    if n == 1 { "1 file".into() } else { format!("{n} files") }
+}
+
+/// Removes the `<case>.new.*` files an earlier failed test left beside the golden file.
+fn remove_review_files(dir: &Path, case: &str) -> std::io::Result<()> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(()) };
+    let prefix = format!("{case}.new.");
+    for e in entries.flatten() {
+        if e.file_name().to_str().is_some_and(|n| n.starts_with(&prefix)) {
+            remove_if_there(&e.path())?;
+        }
+    }
+    Ok(())
 }
 
 fn remove_if_there(path: &Path) -> std::io::Result<()> {
