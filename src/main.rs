@@ -862,7 +862,9 @@ fn tune(file: &Path, only: Option<&str>, dir: &Path, shard: Option<Shard>, limit
 }
 
 fn flow(file: &Path, only: Option<&str>, dir: &Path, limits: &Limits) -> ExitCode {
-    let Some((ir, sources)) = load(file, limits) else {
+    let c = study::lower_within(file, limits);
+    print_diags(&c.diags, &c.sources);
+    let Some((ir, sources)) = c.ir.map(|ir| (ir, c.sources)) else {
         return ExitCode::from(EXIT_INPUT);
     };
     let chosen: Vec<usize> =

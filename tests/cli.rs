@@ -1053,6 +1053,54 @@ fn check_of_a_20000_bus_grid_takes_seconds_not_minutes() {
     assert!(took.as_secs_f64() < 20.0, "check took {took:?}");
 }
 
+/// A square lattice of `n` buses with a light load at each and a voltage-holding unit on one
+/// bus in 25: a network as plain as a network gets, its size the only thing that is large.
+fn plain_lattice(dir: &Path, n: usize) -> PathBuf {
+    use std::fmt::Write;
+    let w = (n as f64).sqrt() as usize;
+    let mut s = String::from("system \"plain lattice\" { frequency 50 Hz  base 100 MVA }\n");
+    let units: Vec<usize> = (12..n).step_by(25).collect();
+    for i in 0..n {
+        let _ = writeln!(s, "bus B{i} 230 kV");
+        let branch = "{ r 0.002 pu  x 0.02 pu  b 0.002 pu }";
+        if (i + 1) % w != 0 && i + 1 < n {
+            let _ = writeln!(s, "line L{i}_{} B{i} -- B{} {branch}", i + 1, i + 1);
+        }
+        if i + w < n {
+            let _ = writeln!(s, "line L{i}_{} B{i} -- B{} {branch}", i + w, i + w);
+        }
+        if i % 25 == 12 {
+            let _ = writeln!(s, "generator G{i} at B{i} {{ rating 100 MVA  qmax 60 Mvar  qmin -30 Mvar }}");
+        } else {
+            let _ = writeln!(s, "load D{i} at B{i} {{ p 0.5 MW  q 0.15 Mvar }}");
+        }
+    }
+    let share = 0.5 * (n - units.len()) as f64 / units.len() as f64;
+    let _ = writeln!(s, "dispatch base {{\n    slack G{}", units[units.len() / 2]);
+    for g in &units {
+        let _ = writeln!(s, "    G{g} {{ p {share:.3} MW  v 1.02 pu }}");
+    }
+    s.push_str("}\n");
+    let path = dir.join("lattice.study");
+    std::fs::write(&path, s).expect("write");
+    path
+}
+
+#[test]
+fn check_and_flow_of_a_50000_bus_network_take_seconds() {
+    // Quadratic name lookups made `check` of 50 000 buses take 40 s; it is linear now.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = plain_lattice(dir.path(), 50_000).to_string_lossy().into_owned();
+    let (r, took) = within(60, &["check", &file]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(took.as_secs_f64() < 15.0, "check took {took:?}");
+    let out = dir.path().join("out").to_string_lossy().into_owned();
+    let (r, took) = within(60, &["flow", &file, "-o", &out]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(String::from_utf8_lossy(&r.stdout).contains("largest mismatch"), "the flow is reported");
+    assert!(took.as_secs_f64() < 20.0, "flow took {took:?}");
+}
+
 #[test]
 #[ignore = "generates a 20 000-bus grid and solves its flow: a minute"]
 fn flow_of_a_20000_bus_grid_is_bounded() {

@@ -186,15 +186,27 @@ struct Problem<'a> {
     y: Vec<Vec<(usize, Complex64)>>,
     loads: Vec<[f64; 6]>,
     motors: Vec<BusMotor>,
+    /// The running motors at each bus (indices into `motors`).
+    motors_at: Vec<Vec<usize>>,
     /// Specified generation at each bus, `(p, q)`; q only meaningful at PQ buses.
     generation: Vec<(f64, f64)>,
     types: Vec<BusType>,
+    /// The voltage a PV bus holds, pu.
+    v_set: Vec<f64>,
+    /// The dispatched generators at each bus (indices into the generators), in setpoint order.
+    gens_at: Vec<Vec<usize>>,
+    /// Whether each generator is dispatched to hold its bus voltage.
+    holds_v: Vec<bool>,
     dispatch: &'a Dispatch,
 }
 
 impl Problem<'_> {
     fn n(&self) -> usize {
         self.types.len()
+    }
+
+    fn holds_voltage(&self, generator: usize) -> bool {
+        self.holds_v[generator]
     }
 
     /// What bus `i` draws at voltage `v`, loads and motors: `(P, Q, dP/dV, dQ/dV)`.
@@ -206,7 +218,7 @@ impl Problem<'_> {
             l[1] + 2.0 * l[2] * v,
             l[4] + 2.0 * l[5] * v,
         );
-        for m in self.motors.iter().filter(|m| m.bus == i) {
+        for m in self.motors_at[i].iter().map(|&k| &self.motors[k]) {
             let (q, dq) = m.q(v);
             d.0 += m.p;
             d.1 += q;
@@ -231,7 +243,11 @@ impl Problem<'_> {
                 f[k] = s[i].re + p - self.generation[i].0;
             }
             if let Some(k) = map.vm[i] {
-                f[k] = s[i].im + q - self.generation[i].1;
+                f[k] = if self.types[i] == BusType::Pv {
+                    vm[i] - self.v_set[i]
+                } else {
+                    s[i].im + q - self.generation[i].1
+                };
             }
         }
         f
@@ -264,6 +280,13 @@ impl Problem<'_> {
                         vi * (g * sn - b * c),
                     )
                 };
+                // A PV bus's second row holds its voltage; its Q entries stay in the pattern
+                // (as zeros) so the pattern is the same when the bus turns PQ at a limit.
+                let (dq_dt, dq_dv) = match (self.types[i], k == i) {
+                    (BusType::Pv, true) => (0.0, 1.0),
+                    (BusType::Pv, false) => (0.0, 0.0),
+                    _ => (dq_dt, dq_dv),
+                };
                 for (row, col, v) in [(rp, ct, dp_dt), (rp, cv, dp_dv), (rq, ct, dq_dt), (rq, cv, dq_dv)] {
                     if let (Some(r), Some(c)) = (row, col) {
                         t.push((r, c, v));
@@ -275,7 +298,10 @@ impl Problem<'_> {
     }
 }
 
-/// Where each bus's unknowns sit in the Newton vector.
+/// Where each bus's unknowns sit in the Newton vector: the angle and the voltage of every
+/// bus that is neither slack nor de-energised, side by side (a PV bus's voltage row holds it
+/// at its set-point). The pattern so stays the same through every PV → PQ switch, and the
+/// pair of a bus forms one small block for the fill-reducing order.
 struct Map {
     theta: Vec<Option<usize>>,
     vm: Vec<Option<usize>>,
@@ -285,13 +311,14 @@ struct Map {
 impl Map {
     fn new(types: &[BusType]) -> Self {
         let mut len = 0;
-        let mut next = || {
-            len += 1;
-            Some(len - 1)
-        };
-        let theta: Vec<Option<usize>> =
-            types.iter().map(|t| if matches!(t, BusType::Slack | BusType::Dead) { None } else { next() }).collect();
-        let vm: Vec<Option<usize>> = types.iter().map(|t| if *t == BusType::Pq { next() } else { None }).collect();
+        let mut theta = vec![None; types.len()];
+        let mut vm = vec![None; types.len()];
+        for (i, t) in types.iter().enumerate() {
+            if !matches!(t, BusType::Slack | BusType::Dead) {
+                (theta[i], vm[i]) = (Some(len), Some(len + 1));
+                len += 2;
+            }
+        }
         Map { theta, vm, len }
     }
 }
@@ -336,27 +363,46 @@ pub fn solve(
         vm[b] = 0.0;
     }
     check_slacks(net, top, &types)?;
+    let motors = bus_motors(net, dispatch, base_mva);
+    let mut motors_at = vec![Vec::new(); n];
+    for (k, m) in motors.iter().enumerate() {
+        motors_at[m.bus].push(k);
+    }
+    let mut gens_at = vec![Vec::new(); n];
+    let mut holds_v = vec![false; gens.len()];
+    for sp in &dispatch.setpoints {
+        if let Some(bus) = gens[sp.generator].bus {
+            gens_at[bus].push(sp.generator);
+        }
+        holds_v[sp.generator] = matches!(sp.control, Control::Voltage(_));
+    }
     let mut problem = Problem {
         y: rows(n, &ybus(net, top)),
         loads,
-        motors: bus_motors(net, dispatch, base_mva),
+        motors,
+        motors_at,
         generation,
+        v_set: vm.clone(),
         types,
+        gens_at,
+        holds_v,
         dispatch,
     };
     let mut va = vec![0.0; n];
     let mut iterations = 0;
-    let mut at_limit: Vec<usize> = Vec::new();
+    let mut at_limit = vec![false; gens.len()];
+    let map = Map::new(&problem.types);
+    let mut lu = jacobian_lu(&problem, &vm, &va, &map)?;
     for _ in 0..=opts.max_switches {
-        iterations += newton(&problem, &mut vm, &mut va, opts)?;
+        iterations += newton(&problem, &map, lu.as_mut(), &mut vm, &mut va, opts)?;
         let switched = enforce_q_limits(&mut problem, gens, &vm, &va, &mut at_limit);
         if !switched {
             break;
         }
     }
-    let map = Map::new(&problem.types);
+    let at_limit: Vec<usize> = (0..gens.len()).filter(|&g| at_limit[g]).collect();
     let mismatch = problem.mismatch(&vm, &va, &map).iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let (gen_p, gen_q) = generator_outputs(&problem, gens, &vm, &va, &at_limit);
+    let (gen_p, gen_q) = generator_outputs(&problem, gens, &vm, &va);
     let motors = motor_flows(&problem.motors, &vm, base_mva)?;
     let v = vm.iter().zip(&va).map(|(m, a)| Complex64::from_polar(*m, *a)).collect();
     Ok(Flow {
@@ -429,24 +475,35 @@ fn check_slacks(net: &Network, top: &Topology, types: &[BusType]) -> Result<(), 
     Ok(())
 }
 
-fn newton(p: &Problem, vm: &mut [f64], va: &mut [f64], opts: &FlowOptions) -> Result<usize, FlowError> {
-    let map = Map::new(&p.types);
+/// The LU of the Jacobian's pattern, analysed once per solve (`None` without unknowns).
+fn jacobian_lu(p: &Problem, vm: &[f64], va: &[f64], map: &Map) -> Result<Option<SparseLu>, FlowError> {
     if map.len == 0 {
-        return Ok(0);
+        return Ok(None);
     }
-    let pattern: Vec<(usize, usize)> = p.jacobian(vm, va, &map).iter().map(|&(r, c, _)| (r, c)).collect();
-    let mut lu = SparseLu::new(map.len, &pattern).map_err(|_| FlowError::Singular)?;
+    let pattern: Vec<(usize, usize)> = p.jacobian(vm, va, map).iter().map(|&(r, c, _)| (r, c)).collect();
+    SparseLu::new(map.len, &pattern).map(Some).map_err(|_| FlowError::Singular)
+}
+
+fn newton(
+    p: &Problem,
+    map: &Map,
+    lu: Option<&mut SparseLu>,
+    vm: &mut [f64],
+    va: &mut [f64],
+    opts: &FlowOptions,
+) -> Result<usize, FlowError> {
+    let Some(lu) = lu else { return Ok(0) };
     for it in 0..opts.max_iter {
-        let f = p.mismatch(vm, va, &map);
+        let f = p.mismatch(vm, va, map);
         let (worst, m) =
             f.iter().enumerate().fold((0, 0.0f64), |(wi, w), (i, x)| if x.abs() > w { (i, x.abs()) } else { (wi, w) });
         if !m.is_finite() {
-            return Err(diverged(p, &map, it, worst, m));
+            return Err(diverged(p, map, it, worst, m));
         }
         if m <= opts.tol {
             return Ok(it);
         }
-        let jac = p.jacobian(vm, va, &map);
+        let jac = p.jacobian(vm, va, map);
         let values: Vec<f64> = jac.iter().map(|t| t.2).collect();
         lu.factor(&values).map_err(|_| FlowError::Singular)?;
         let mut dx = f;
@@ -460,26 +517,20 @@ fn newton(p: &Problem, vm: &mut [f64], va: &mut [f64], opts: &FlowOptions) -> Re
             }
         }
     }
-    let f = p.mismatch(vm, va, &map);
+    let f = p.mismatch(vm, va, map);
     let (worst, m) =
         f.iter().enumerate().fold((0, 0.0f64), |(wi, w), (i, x)| if x.abs() > w { (i, x.abs()) } else { (wi, w) });
-    Err(diverged(p, &map, opts.max_iter, worst, m))
+    Err(diverged(p, map, opts.max_iter, worst, m))
 }
 
 fn diverged(p: &Problem, map: &Map, iterations: usize, row: usize, mismatch: f64) -> FlowError {
     let bus = (0..p.n()).find(|&i| map.theta[i] == Some(row) || map.vm[i] == Some(row)).unwrap_or(0);
-    FlowError::Diverged { iterations, bus, mismatch, reactive: map.vm[bus] == Some(row) }
+    FlowError::Diverged { iterations, bus, mismatch, reactive: map.vm[bus] == Some(row) && p.types[bus] == BusType::Pq }
 }
 
 /// Generators at each bus that hold its voltage (not already at a limit).
-fn regulating(p: &Problem, gens: &[Generator], bus: usize, at_limit: &[usize]) -> Vec<usize> {
-    p.dispatch
-        .setpoints
-        .iter()
-        .filter(|s| gens[s.generator].bus == Some(bus) && matches!(s.control, Control::Voltage(_)))
-        .map(|s| s.generator)
-        .filter(|g| !at_limit.contains(g))
-        .collect()
+fn regulating(p: &Problem, bus: usize, at_limit: &[bool]) -> Vec<usize> {
+    p.gens_at[bus].iter().copied().filter(|&g| p.holds_voltage(g) && !at_limit[g]).collect()
 }
 
 /// The reactive power generators must supply at a bus: injection plus demand.
@@ -489,14 +540,14 @@ fn q_needed(p: &Problem, s: Complex64, bus: usize, vm: f64) -> f64 {
 
 /// Turns PV buses whose generators exceed their reactive limits into PQ buses at the limit.
 /// Returns whether anything changed.
-fn enforce_q_limits(p: &mut Problem, gens: &[Generator], vm: &[f64], va: &[f64], at_limit: &mut Vec<usize>) -> bool {
+fn enforce_q_limits(p: &mut Problem, gens: &[Generator], vm: &[f64], va: &[f64], at_limit: &mut [bool]) -> bool {
     let s = p.injections(vm, va);
     let mut changed = false;
     for bus in 0..p.n() {
         if p.types[bus] != BusType::Pv {
             continue;
         }
-        let reg = regulating(p, gens, bus, at_limit);
+        let reg = regulating(p, bus, at_limit);
         let (qmin, qmax) = reg.iter().fold((0.0, 0.0), |(a, b), &g| (a + gens[g].q_limits.0, b + gens[g].q_limits.1));
         // Reactive power of PQ-controlled and limited generators at this bus is fixed already.
         let fixed = p.generation[bus].1;
@@ -511,7 +562,9 @@ fn enforce_q_limits(p: &mut Problem, gens: &[Generator], vm: &[f64], va: &[f64],
         if let Some(q) = limit {
             p.types[bus] = BusType::Pq;
             p.generation[bus].1 = fixed + q;
-            at_limit.extend(reg);
+            for g in reg {
+                at_limit[g] = true;
+            }
             changed = true;
         }
     }
@@ -521,13 +574,7 @@ fn enforce_q_limits(p: &mut Problem, gens: &[Generator], vm: &[f64], va: &[f64],
 /// P and Q of each generator: dispatched values, with the slack taking the active balance and
 /// voltage-controlling generators sharing a bus's reactive need in proportion to their ranges
 /// (equally when unlimited).
-fn generator_outputs(
-    p: &Problem,
-    gens: &[Generator],
-    vm: &[f64],
-    va: &[f64],
-    at_limit: &[usize],
-) -> (Vec<f64>, Vec<f64>) {
+fn generator_outputs(p: &Problem, gens: &[Generator], vm: &[f64], va: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let s = p.injections(vm, va);
     let mut gp = vec![0.0; gens.len()];
     let mut gq = vec![0.0; gens.len()];
@@ -538,8 +585,7 @@ fn generator_outputs(
         }
     }
     for bus in 0..p.n() {
-        let at_bus: Vec<usize> =
-            p.dispatch.setpoints.iter().map(|s| s.generator).filter(|&g| gens[g].bus == Some(bus)).collect();
+        let at_bus = &p.gens_at[bus];
         if p.types[bus] == BusType::Slack {
             let p_need = s[bus].re + p.demand(bus, vm[bus]).0;
             let others: f64 = at_bus.iter().filter(|g| !p.dispatch.slack.contains(g)).map(|&g| gp[g]).sum();
@@ -549,19 +595,12 @@ fn generator_outputs(
             }
         }
         // Reactive need of voltage-controlling generators (including limited ones at their limit).
-        let controllers: Vec<usize> = at_bus
-            .iter()
-            .copied()
-            .filter(|&g| {
-                p.dispatch.setpoints.iter().any(|s| s.generator == g && matches!(s.control, Control::Voltage(_)))
-            })
-            .collect();
+        let controllers: Vec<usize> = at_bus.iter().copied().filter(|&g| p.holds_voltage(g)).collect();
         if controllers.is_empty() {
             continue;
         }
         let fixed: f64 = at_bus.iter().filter(|g| !controllers.contains(g)).map(|&g| gq[g]).sum();
         let need = q_needed(p, s[bus], bus, vm[bus]) - fixed;
-        let limited: Vec<usize> = controllers.iter().copied().filter(|g| at_limit.contains(g)).collect();
         let shares: Vec<f64> = controllers
             .iter()
             .map(|&g| {
@@ -570,7 +609,6 @@ fn generator_outputs(
             })
             .collect();
         let total: f64 = shares.iter().sum();
-        let _ = limited;
         for (k, &g) in controllers.iter().enumerate() {
             gq[g] = need * shares[k] / total;
         }
@@ -719,8 +757,12 @@ mod tests {
             y: rows(n, &ybus(&net, &top)),
             loads: bus_loads(&net, &[(1.0, 1.0)]),
             motors: bus_motors(&net, &d, 100.0),
+            motors_at: vec![vec![], vec![0]],
             generation: vec![(0.0, 0.0); n],
             types: vec![BusType::Slack, BusType::Pq],
+            v_set: vec![1.0; n],
+            gens_at: vec![vec![0], vec![]],
+            holds_v: vec![true; gens.len()],
             dispatch: &d,
         };
         let _ = gens;

@@ -50,6 +50,29 @@ pub fn check_within(path: &Path, limits: &Limits) -> Checked {
     finish_check(sources, module, limits)
 }
 
+/// What `flow` needs of a file: read and lowered, its studies not compiled (their
+/// initialisation runs the power flow of each case again; `check` and `run` report it).
+pub fn lower_within(path: &Path, limits: &Limits) -> Checked {
+    let mut sources = SourceMap::new();
+    let module = syntax::load_within(path, &mut sources, limits);
+    let Checked { sources, ir, diags } = lowered(sources, module, limits);
+    let ir = if has_errors(&diags) { None } else { ir };
+    Checked { sources, ir, diags }
+}
+
+/// The module lowered; the IR kept even beside errors (so initialisation can report its own).
+fn lowered(sources: SourceMap, module: Result<syntax::Module, Vec<Diag>>, limits: &Limits) -> Checked {
+    let module = match module {
+        Ok(m) => m,
+        Err(diags) => return Checked { sources, ir: None, diags },
+    };
+    if let Some(d) = empty_root(&module) {
+        return Checked { sources, ir: None, diags: vec![d] };
+    }
+    let (ir, diags) = ir::lower_within(&module, limits);
+    Checked { sources, ir, diags }
+}
+
 /// [`check`] for text that is not on disk; includes resolve relative to `dir`.
 pub fn check_str(name: &str, text: &str, dir: &Path) -> Checked {
     let mut sources = SourceMap::new();
@@ -69,14 +92,7 @@ fn empty_root(module: &syntax::Module) -> Option<Diag> {
 }
 
 fn finish_check(sources: SourceMap, module: Result<syntax::Module, Vec<Diag>>, limits: &Limits) -> Checked {
-    let module = match module {
-        Ok(m) => m,
-        Err(diags) => return Checked { sources, ir: None, diags },
-    };
-    if let Some(d) = empty_root(&module) {
-        return Checked { sources, ir: None, diags: vec![d] };
-    }
-    let (ir, mut diags) = ir::lower_within(&module, limits);
+    let Checked { sources, ir, mut diags } = lowered(sources, module, limits);
     if let Some(ir) = &ir {
         // Initialisation errors are input errors too: report them all now.
         for study in &ir.studies {
