@@ -240,9 +240,9 @@ impl DegovCore {
         if p.t5 == 0.0 && p.t4 != 0.0 {
             return Err(DegovInitError::ActuatorLeadWithoutLag { t4: p.t4 });
         }
-        if !(p.tmin..=p.tmax).contains(&pm0) {
+        let Some(pm0) = spec::in_band(pm0, p.tmin, p.tmax) else {
             return Err(DegovInitError::OutsideLimits { value: pm0, lo: p.tmin, hi: p.tmax });
-        }
+        };
         let bypass = [(p.t1, XA), (p.t1 * p.t2, XB), (p.t5, XL), (p.t6, Y2)]
             .iter()
             .fold(0, |m, &(t, k)| if t == 0.0 { m | 1 << k } else { m });

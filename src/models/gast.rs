@@ -128,9 +128,9 @@ impl Gast {
     /// `Pm0 = AT` is admitted (both branches of the gate start equal). Returns the instance and
     /// `[x1, x2, x3, Pm]`.
     pub fn init(p: GastParams, pm0: f64) -> Result<(Gast, Vec<f64>), GastInitError> {
-        if !(p.vmin..=p.vmax).contains(&pm0) {
+        let Some(pm0) = spec::in_band(pm0, p.vmin, p.vmax) else {
             return Err(GastInitError::OutsideValveLimits { value: pm0, lo: p.vmin, hi: p.vmax });
-        }
+        };
         if pm0 > p.at {
             return Err(GastInitError::AboveLoadLimit { value: pm0, at: p.at });
         }

@@ -122,10 +122,10 @@ impl Hygov {
     /// `q0 = Pm0/At + qNL; g0 = q0; c0 = g0; e0 = 0; nref = R·c0`.
     pub fn init(p: HygovParams, pm0: f64) -> Result<(Hygov, HygovInit), HygovInitError> {
         let q0 = pm0 / p.at + p.qnl;
-        let c0 = q0;
-        if !(p.gmin..=p.gmax).contains(&c0) {
-            return Err(HygovInitError::GateOutsideLimits { c0 });
-        }
+        let Some(c0) = spec::in_band(q0, p.gmin, p.gmax) else {
+            return Err(HygovInitError::GateOutsideLimits { c0: q0 });
+        };
+        let q0 = c0;
         let nref = p.r_perm * c0;
         let gov = Hygov { p, nref, mode: GateMode::Free };
         Ok((gov, HygovInit { states: [0.0, c0, c0, q0], nref }))

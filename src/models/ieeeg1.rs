@@ -201,10 +201,9 @@ impl Ieeeg1 {
         if sum == 0.0 {
             return Err(Ieeeg1InitError::NoPowerFraction);
         }
-        let gv0 = pm0 / sum;
-        if !(p.pmin..=p.pmax).contains(&gv0) {
-            return Err(Ieeeg1InitError::OutsideValveLimits { value: gv0, lo: p.pmin, hi: p.pmax });
-        }
+        let Some(gv0) = spec::in_band(pm0 / sum, p.pmin, p.pmax) else {
+            return Err(Ieeeg1InitError::OutsideValveLimits { value: pm0 / sum, lo: p.pmin, hi: p.pmax });
+        };
         let bypass = p
             .time_constants()
             .iter()

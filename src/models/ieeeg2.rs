@@ -91,12 +91,12 @@ impl Ieeeg2 {
     /// `xw = 3·Pm0`; refuses `Pm0 ∉ [PMIN, PMAX]`. Returns the instance and
     /// `[x1, x2, xw, Pm, g]`.
     pub fn init(p: Ieeeg2Params, pm0: f64) -> Result<(Ieeeg2, Vec<f64>), InitError> {
-        if !(p.pmin..=p.pmax).contains(&pm0) {
+        let Some(pm0) = spec::in_band(pm0, p.pmin, p.pmax) else {
             return Err(InitError::OutsideLimits {
                 param: if pm0 > p.pmax { "PMAX" } else { "PMIN" },
                 reason: format!("IEEEG2 gate g = Pm0 = {pm0} outside [PMIN, PMAX] = [{}, {}]", p.pmin, p.pmax),
             });
-        }
+        };
         let gov = Ieeeg2 { p, p0: pm0, mode: GateMode::Free };
         Ok((gov, vec![0.0, 0.0, 3.0 * pm0, pm0, pm0]))
     }

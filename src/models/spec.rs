@@ -337,6 +337,27 @@ impl ModelSpec {
     }
 }
 
+/// The round-off a power flow leaves in an initial value, pu (relative to the larger of 1 and
+/// the limit): a unit dispatched at 0 MW computes its power as −4e-22, one dispatched at its
+/// minimum of 0.3 as 0.29999999999999993. Far below the power flow's own tolerance (1e-8).
+pub const LIMIT_ROUND_OFF: f64 = 1e-9;
+
+/// `x` when it lies in `[lo, hi]`; the limit it passes when it is outside by round-off alone
+/// ([`LIMIT_ROUND_OFF`]), so that such a unit starts at its limit, as it does in PSS/E;
+/// `None` when it is really outside.
+pub fn in_band(x: f64, lo: f64, hi: f64) -> Option<f64> {
+    let slack = |limit: f64| LIMIT_ROUND_OFF * limit.abs().max(1.0);
+    if (lo..=hi).contains(&x) {
+        Some(x)
+    } else if x < lo && lo - x <= slack(lo) && lo <= hi {
+        Some(lo)
+    } else if x > hi && x - hi <= slack(hi) && lo <= hi {
+        Some(hi)
+    } else {
+        None
+    }
+}
+
 /// A model's own error for an initial point outside one of its limits.
 pub trait LimitError: std::fmt::Display {
     /// The limit violated (a parameter of the model).

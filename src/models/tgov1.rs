@@ -114,9 +114,9 @@ impl Tgov1 {
     /// `x1 = x2 = Pm0`, `P_ref = R·Pm0`; refuses `Pm0 ∉ [VMIN, VMAX]`. Returns the instance and
     /// `[x1, x2, Pm]`.
     pub fn init(p: Tgov1Params, pm0: f64) -> Result<(Tgov1, Vec<f64>), Tgov1InitError> {
-        if !(p.vmin..=p.vmax).contains(&pm0) {
+        let Some(pm0) = spec::in_band(pm0, p.vmin, p.vmax) else {
             return Err(Tgov1InitError::OutsideValveLimits { value: pm0, lo: p.vmin, hi: p.vmax });
-        }
+        };
         let gov = Tgov1 { p, pref: p.r * pm0, mode: ValveMode::Free };
         Ok((gov, vec![pm0, pm0, pm0]))
     }
@@ -211,6 +211,19 @@ mod tests {
     /// The typical data of models.md §3.3: R 0.05, T1 0.5, VMAX 1, VMIN 0, T2 3, T3 10, Dt 0.
     fn typical() -> Tgov1Params {
         Tgov1Params::from_slice(&[0.05, 0.5, 1.0, 0.0, 3.0, 10.0, 0.0]).expect("7 values")
+    }
+
+    #[test]
+    fn a_power_outside_the_valve_limits_by_round_off_starts_at_the_limit() {
+        // A unit dispatched at 0 MW (VMIN 0) computes −4.3e-22; one at VMIN 0.3 computes
+        // 0.29999999999999993. Both start at the limit; 1e-6 outside is refused.
+        let (_, x) = Tgov1::init(typical(), -4.3e-22).expect("round-off below VMIN = 0");
+        assert_eq!(x[0], 0.0);
+        let at_03 = Tgov1Params { vmin: 0.3, ..typical() };
+        let (_, x) = Tgov1::init(at_03, 0.3f64.next_down()).expect("round-off below VMIN = 0.3");
+        assert_eq!(x[0], 0.3);
+        assert!(Tgov1::init(typical(), -1e-6).is_err());
+        assert!(Tgov1::init(typical(), 1.0 + 1e-6).is_err());
     }
 
     /// The typical data with turbine damping, so that the `Dt` term is exercised.
