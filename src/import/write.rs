@@ -1314,14 +1314,14 @@ fn zsorce_warning(zsorce: &[Zsorce], diags: &mut Vec<Diag>) {
         Diag::warning(
             "freqstudy::import_zsorce_adjusted",
             format!(
-                "{} generator(s) have a source reactance ZX other than X''d of their GENROU/GENSAL; xs is written as X''d",
+                "{} generator(s) have a source reactance ZX other than the X''d of their machine; xs is written as X''d",
                 zsorce.len()
             ),
         )
         .label(first.gen_span, format!("{}: ZX = {}", first.name, num(first.zx)))
         .label(first.xdpp_span, format!("X''d = {}", num(first.xdpp)))
         .help(format!(
-            "PSS/E requires ZSORCE = R_a + jX''d for GENROU and GENSAL, and so does the study: {}{more}",
+            "PSS/E requires ZSORCE = R_a + jX''d for a machine with a subtransient reactance, and so does the study: {}{more}",
             list.join(", ")
         )),
     );

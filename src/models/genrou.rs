@@ -5,9 +5,11 @@
 //! so the only algebraic variables are the reported ones; the current is injected into the
 //! bus on the system base.
 
-use super::machine::{NO_SATURATION_CURVE, Saturation, SwingForm, Terminal, get_param, set_param, stator_currents, swing, to_dq};
+use super::machine::{
+    NO_SATURATION_CURVE, ROUND_ROTOR_EQUATIONS, RoundRotor, Saturation, SwingForm, get_param, round_rotor_data, set_param,
+};
 use super::spec::{self, Build, InitError, Kind, MachineStart, ModelSpec, Started, StartedMachine, Values};
-use super::{Device, Model, Scalar, c};
+use super::{Device, Model, Scalar};
 use num_complex::Complex64;
 
 crate::params! {
@@ -82,17 +84,6 @@ pub struct Genrou {
 /// Index of `connected` for [`Model::set`].
 pub const CONNECTED: usize = 14;
 
-/// Derived constants of models.md §4.4.
-struct Derived {
-    k3d: f64,
-    k4d: f64,
-    gd2: f64,
-    k3q: f64,
-    k4q: f64,
-    gq2: f64,
-    gqd: f64,
-}
-
 impl Genrou {
     /// A machine from its DYR parameters; `None` when S10/S12 do not give a saturation curve.
     pub fn new(p: GenrouParams, ra: f64, base_ratio: f64, wb: f64) -> Option<Genrou> {
@@ -107,16 +98,16 @@ impl Genrou {
         })
     }
 
-    fn derived(&self) -> Derived {
-        let GenrouParams { xd, xq, xd1, xq1, x2, xl, .. } = self.p;
-        Derived {
-            k3d: (x2 - xl) / (xd1 - xl),
-            k4d: (xd1 - x2) / (xd1 - xl),
-            gd2: (xd1 - x2) / (xd1 - xl).powi(2),
-            k3q: (x2 - xl) / (xq1 - xl),
-            k4q: (xq1 - x2) / (xq1 - xl),
-            gq2: (xq1 - x2) / (xq1 - xl).powi(2),
-            gqd: (xq - xl) / (xd - xl),
+    /// The round-rotor equations of this machine (models/machine.rs).
+    fn rotor(&self) -> RoundRotor {
+        RoundRotor {
+            p: round_rotor_data(&self.p.to_array()),
+            ra: self.ra,
+            sat: self.sat,
+            base_ratio: self.base_ratio,
+            wb: self.wb,
+            connected: self.connected,
+            swing: self.swing,
         }
     }
 }
@@ -124,35 +115,7 @@ impl Genrou {
 /// Initial own values `[δ, Δω, E'q, E'd, ψkd, ψkq, Pe, Qe, vt, angle, XadIfd]`, `Pm0` and
 /// `Efd0` from the terminal voltage and the power delivered (machine base), models.md §4.4.
 pub fn init(m: &Genrou, v0: Complex64, s0: Complex64) -> ([f64; 11], f64, f64) {
-    let GenrouParams { xd, xq, xd1, xq1, x2, xl, .. } = m.p;
-    let d = m.derived();
-    let i0 = (s0 / v0).conj();
-    let se = m.sat.of((v0 + Complex64::new(m.ra, x2) * i0).norm());
-    let xqs = (xq + se * d.gqd * x2) / (1.0 + se * d.gqd);
-    let delta = (v0 + Complex64::new(m.ra, xqs) * i0).arg();
-    let (s, co) = delta.sin_cos();
-    let (vd, vq) = to_dq(s, co, v0.re, v0.im);
-    let (id, iq) = to_dq(s, co, i0.re, i0.im);
-    let eq2 = vq + m.ra * iq + x2 * id;
-    let ed2 = vd + m.ra * id - x2 * iq;
-    let eq1 = eq2 + (xd1 - x2) * id;
-    let ed1 = ed2 - (xq1 - x2) * iq;
-    let efd0 = eq1 + (xd - xd1) * id + se * eq2;
-    let pm0 = ed2 * id + eq2 * iq;
-    let own = [
-        delta,
-        0.0,
-        eq1,
-        ed1,
-        eq1 - (xd1 - xl) * id,
-        ed1 + (xq1 - xl) * iq,
-        s0.re,
-        s0.im,
-        v0.norm(),
-        delta.to_degrees(),
-        efd0,
-    ];
-    (own, pm0, efd0)
+    m.rotor().init(v0, s0)
 }
 
 impl Model for Genrou {
@@ -177,46 +140,11 @@ impl Model for Genrou {
     }
 
     fn equations(&self) -> &'static [&'static str] {
-        &[
-            "dδ/dt = ω_b·Δω (models.md §4.1)",
-            "2H·dΔω/dt = (Pm − D·Δω)/(1 + Δω) − Te (swing, §4.1; ANDES convention: Pm − D·Δω − Te)",
-            "T'do·dE'q/dt = Efd − XadIfd (§4.4)",
-            "T'qo·dE'd/dt = −XaqIlq (§4.4)",
-            "T''do·dψkd/dt = E'q − ψkd − (X'd − Xl)·Id (§4.4)",
-            "T''qo·dψkq/dt = E'd − ψkq + (X'q − Xl)·Iq (§4.4)",
-            "0 = Pe − Re(V·I*) (terminal active power)",
-            "0 = Qe − Im(V·I*) (terminal reactive power)",
-            "0 = vt − |V| (terminal voltage)",
-            "0 = angle − δ·180/π (rotor angle in degrees)",
-            "0 = XadIfd − field current expression (§4.4)",
-        ]
+        ROUND_ROTOR_EQUATIONS
     }
 
     fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
-        let GenrouParams { tdo1: td1, tdo2: td2, tqo1: tq1, tqo2: tq2, h, d: damping, xd, xq, xd1, xq1, x2, xl, .. } =
-            self.p;
-        let d = self.derived();
-        let (delta, dw, eq1, ed1, psikd, psikq) = (v[0], v[1], v[2], v[3], v[4], v[5]);
-        let (pe, qe, vt, angle, xadifd) = (v[6], v[7], v[8], v[9], v[10]);
-        let (vr, vi, pm, efd) = (v[11], v[12], v[13], v[14]);
-        let (s, co) = delta.sin_cos();
-        let (vd, vq) = to_dq(s, co, vr, vi);
-        let eq2 = eq1 * d.k3d + psikd * d.k4d;
-        let ed2 = ed1 * d.k3q + psikq * d.k4q;
-        let (id, iq) = stator_currents(self.connected, self.ra, x2, (ed2, eq2), (vd, vq));
-        let se = self.sat.of((ed2 * ed2 + eq2 * eq2).sqrt());
-        let field = eq1 + (id + (eq1 - psikd - id * (xd1 - xl)) * d.gd2) * (xd - xd1) + se * eq2;
-        let xaqilq = ed1 - (iq - (ed1 - psikq + iq * (xq1 - xl)) * d.gq2) * (xq - xq1) + se * ed2 * d.gqd;
-        let te = ed2 * id + eq2 * iq;
-        let moving = self.connected;
-        out[0] = if moving { dw * self.wb } else { c(0.0) };
-        out[1] = if moving { swing(self.swing, h, damping, pm, dw, te) } else { c(0.0) };
-        out[2] = if moving { (efd - field) / td1 } else { c(0.0) };
-        out[3] = if moving { -xaqilq / tq1 } else { c(0.0) };
-        out[4] = if moving { (eq1 - psikd - id * (xd1 - xl)) / td2 } else { c(0.0) };
-        out[5] = if moving { (ed1 - psikq + iq * (xq1 - xl)) / tq2 } else { c(0.0) };
-        let terminal = Terminal { delta: (delta, s, co), v: (vr, vi), v_dq: (vd, vq), i_dq: (id, iq) };
-        terminal.rows(&mut out[6..], [pe, qe, vt, angle, xadifd], field, self.base_ratio);
+        self.rotor().residual(v, out);
     }
 
     fn set(&mut self, p: usize, value: f64) -> bool {
@@ -236,6 +164,7 @@ impl Model for Genrou {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::models::machine::to_dq;
     use crate::models::testing::model_jacobian_mismatch;
 
     /// The GENROU of the reference trace `psse/GENROU` (ThreeBus_GENROU.dyr).

@@ -1,7 +1,9 @@
 //! Pieces shared by the synchronous machines (reference models.md §0.2, §4.1, §4.3): the
-//! rotor-frame transform, PSS/E's swing equation and quadratic saturation.
+//! rotor-frame transform, PSS/E's swing equation, the saturation curves (quadratic and
+//! exponential) and the round-rotor equations, written once for every saturation curve.
 
 use super::{Scalar, c, magnitude};
+use num_complex::Complex64;
 
 /// Network phasor `(re, im)` into the rotor frame `(d, q)` at angle `δ` (q axis leads d by
 /// 90°, models.md §0.2): `X_d = X_r sin δ − X_i cos δ`, `X_q = X_r cos δ + X_i sin δ`.
@@ -70,11 +72,20 @@ pub enum SwingForm {
     Andes,
 }
 
-/// S12 ≤ S10 gives no quadratic curve (models.md §4.3): GENROU's and GENSAL's error.
+/// S12 ≤ S10 gives no quadratic curve (models.md §4.3): the error of the machines with a
+/// quadratic curve.
 pub const NO_SATURATION_CURVE: super::spec::InitError = super::spec::InitError::Parameters {
     param: "S12",
     message: "S12 must exceed S10 (or both be 0)",
     help: "the quadratic saturation passes through S(1.0) = S10 and S(1.2) = S12 with S12 > S10 ≥ 0 (models.md §4.3)",
+};
+
+/// S12 ≤ S10 gives no exponential curve (docs/models.md, "Exponential saturation"): the error
+/// of the machines with an exponential curve.
+pub const NO_EXPONENTIAL_CURVE: super::spec::InitError = super::spec::InitError::Parameters {
+    param: "S12",
+    message: "S12 must exceed S10 (or S10 be 0)",
+    help: "the exponential saturation Se(x) = S10·x^A passes through S(1.0) = S10 and S(1.2) = S12 with S12 > S10 > 0, A = ln(S12/S10)/ln 1.2; S10 = 0 means none (docs/models.md, \"Exponential saturation\")",
 };
 
 impl SwingForm {
@@ -97,9 +108,9 @@ pub fn swing<T: Scalar>(form: SwingForm, h: f64, damping: f64, pm: T, dw: T, te:
     (shaft - te) / (2.0 * h)
 }
 
-/// [`super::Model::set`] of GENROU/GENSAL: a DYR parameter by index (the last two are S10, S12:
-/// the curve is refitted, and refused when it would not exist), or the in-service flag at
-/// `connected_at`.
+/// [`super::Model::set`] of the machines with a field winding: a DYR parameter by index (the
+/// last two are S10, S12: the curve, of the same form, is refitted, and refused when it would
+/// not exist), or the in-service flag at `connected_at`.
 pub fn set_param<const P: usize>(
     p: &mut [f64; P],
     sat: &mut Saturation,
@@ -112,7 +123,7 @@ pub fn set_param<const P: usize>(
         i if i < P => {
             let mut q = *p;
             q[i] = value;
-            let Some(fitted) = Saturation::quadratic(q[P - 2], q[P - 1]) else { return false };
+            let Some(fitted) = Saturation::fitted(sat.curve, q[P - 2], q[P - 1]) else { return false };
             (*p, *sat) = (q, fitted);
         }
         i if i == connected_at => *connected = value != 0.0,
@@ -121,7 +132,7 @@ pub fn set_param<const P: usize>(
     true
 }
 
-/// [`super::Model::get`] of GENROU/GENSAL (see [`set_param`]).
+/// [`super::Model::get`] of the machines with a field winding (see [`set_param`]).
 pub fn get_param<const P: usize>(p: &[f64; P], connected: bool, connected_at: usize, param: usize) -> Option<f64> {
     match param {
         i if i < P => Some(p[i]),
@@ -130,54 +141,251 @@ pub fn get_param<const P: usize>(p: &[f64; P], connected: bool, connected_at: us
     }
 }
 
-/// PSS/E quadratic saturation `Se(x) = B(x − A)²/x` for `x > A` (models.md §4.3), fitted
-/// through `Se(1.0) = S10` and `Se(1.2) = S12`.
+/// The form of a [`Saturation`] curve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Curve {
+    /// `Se(x) = B(x − A)²/x` above the knee `A` (models.md §4.3).
+    Quadratic,
+    /// `Se(x) = B·x^A` for `x > 0` (docs/models.md, "Exponential saturation", (X1)).
+    Exponential,
+}
+
+/// A PSS/E saturation curve fitted through `Se(1.0) = S10` and `Se(1.2) = S12`: quadratic,
+/// `Se(x) = B(x − A)²/x` for `x > A` (models.md §4.3), or exponential, `Se(x) = B·x^A`
+/// (docs/models.md, "Exponential saturation").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Saturation {
-    /// Knee `A`.
+    /// Quadratic: the knee `A`; exponential: the exponent `A`.
     pub a: f64,
     /// Gain `B` (0: no saturation).
     pub b: f64,
+    /// The form.
+    pub curve: Curve,
 }
 
 impl Saturation {
+    /// The curve of form `curve` through `(1.0, s10)` and `(1.2, s12)`, if it exists.
+    pub fn fitted(curve: Curve, s10: f64, s12: f64) -> Option<Saturation> {
+        match curve {
+            Curve::Quadratic => Saturation::quadratic(s10, s12),
+            Curve::Exponential => Saturation::exponential(s10, s12),
+        }
+    }
+
+    /// The exponential curve `Se(x) = B·x^A` through `(1.0, s10)` and `(1.2, s12)`:
+    /// `B = S10`, `A = ln(S12/S10)/ln 1.2` (docs/models.md, "Exponential saturation", (X2));
+    /// `None` unless `s12 > s10 > 0`. `S10 = 0` means no saturation whatever `S12` is, as for
+    /// the quadratic curve.
+    pub fn exponential(s10: f64, s12: f64) -> Option<Saturation> {
+        if s10 == 0.0 && s12 >= 0.0 {
+            return Some(Saturation { a: 0.0, b: 0.0, curve: Curve::Exponential });
+        }
+        if !(s10 > 0.0 && s12 > s10 && s12.is_finite()) {
+            return None;
+        }
+        Some(Saturation { a: (s12 / s10).ln() / 1.2f64.ln(), b: s10, curve: Curve::Exponential })
+    }
+
     /// The curve through `(1.0, s10)` and `(1.2, s12)`; `None` unless `s12 > s10 ≥ 0`.
     /// `S10 = 0` means no saturation whatever `S12` is (PSS/E; the reference trace
     /// `TEST_GENROU_NO_SAT` has S10 = 0, S12 = 1).
     pub fn quadratic(s10: f64, s12: f64) -> Option<Saturation> {
         if s10 == 0.0 && s12 >= 0.0 {
-            return Some(Saturation { a: 0.0, b: 0.0 });
+            return Some(Saturation::knee(0.0, 0.0));
         }
         if !(s10 > 0.0 && s12 > s10) {
             return None;
         }
         let ratio = (s10 / (1.2 * s12)).sqrt();
         let a = 1.2 - 0.2 / (1.0 - ratio);
-        Some(Saturation { a, b: 1.2 * s12 * (ratio - 1.0).powi(2) / 0.04 })
+        Some(Saturation::knee(a, 1.2 * s12 * (ratio - 1.0).powi(2) / 0.04))
     }
 
-    /// `Se(x)·x = B(x − A)²` above the knee: the exciters' form, which never divides by `x`
-    /// (a knee `A < 0` is possible, and `x` may pass through zero).
+    /// The quadratic curve of knee `a` and gain `b`.
+    pub const fn knee(a: f64, b: f64) -> Saturation {
+        Saturation { a, b, curve: Curve::Quadratic }
+    }
+
+    /// `Se(x)·x`: `B(x − A)²` above the knee, the exciters' form, which never divides by `x`
+    /// (a knee `A < 0` is possible, and `x` may pass through zero); `B·x^(A+1)` for `x > 0`
+    /// (exponential).
     #[inline]
     pub fn times<T: Scalar>(&self, x: T) -> T {
-        if self.b == 0.0 || x.re() <= self.a {
-            c(0.0)
-        } else {
-            let e = x - self.a;
-            e * e * self.b
+        match self.curve {
+            Curve::Quadratic => {
+                if self.b == 0.0 || x.re() <= self.a {
+                    c(0.0)
+                } else {
+                    let e = x - self.a;
+                    e * e * self.b
+                }
+            }
+            Curve::Exponential => {
+                if self.b == 0.0 || x.re() <= 0.0 {
+                    c(0.0)
+                } else {
+                    x.powf(self.a + 1.0) * self.b
+                }
+            }
         }
     }
 
-    /// `Se(x)`, continuous with a continuous first derivative at the knee.
+    /// `Se(x)`; the quadratic curve is continuous with a continuous first derivative at the
+    /// knee, the exponential one is 0 for `x ≤ 0`.
     #[inline]
     pub fn of<T: Scalar>(&self, x: T) -> T {
-        if self.b == 0.0 || x.re() <= self.a {
-            c(0.0)
-        } else {
-            let e = x - self.a;
-            e * e * self.b / x
+        match self.curve {
+            Curve::Quadratic => {
+                if self.b == 0.0 || x.re() <= self.a {
+                    c(0.0)
+                } else {
+                    let e = x - self.a;
+                    e * e * self.b / x
+                }
+            }
+            Curve::Exponential => {
+                if self.b == 0.0 || x.re() <= 0.0 {
+                    c(0.0)
+                } else {
+                    x.powf(self.a) * self.b
+                }
+            }
         }
     }
+}
+
+/// The round-rotor machine of models.md §4.4 with any saturation curve: the DYR data before
+/// S10/S12 and the instance's settings. The models of this form build one per call
+/// (a copy of a few numbers) and share its initialisation and residual.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RoundRotor {
+    /// `[T'do, T''do, T'qo, T''qo, H, D, Xd, Xq, X'd, X'q, X''d, Xl]`, machine base.
+    pub p: [f64; 12],
+    /// Stator resistance (ZSORCE).
+    pub ra: f64,
+    /// Saturation of the subtransient flux magnitude.
+    pub sat: Saturation,
+    /// Machine base / system base.
+    pub base_ratio: f64,
+    /// ω_b, rad/s.
+    pub wb: f64,
+    /// In service.
+    pub connected: bool,
+    /// Swing equation form (models.md §4.1).
+    pub swing: SwingForm,
+}
+
+/// Derived constants of models.md §4.4.
+struct RoundRotorConstants {
+    k3d: f64,
+    k4d: f64,
+    gd2: f64,
+    k3q: f64,
+    k4q: f64,
+    gq2: f64,
+    gqd: f64,
+}
+
+/// The equations of [`RoundRotor`], for [`super::Model::equations`] (a model's own section
+/// of docs/models.md names the same rows).
+pub const ROUND_ROTOR_EQUATIONS: &[&str] = &[
+    "dδ/dt = ω_b·Δω (models.md §4.1)",
+    "2H·dΔω/dt = (Pm − D·Δω)/(1 + Δω) − Te (swing, §4.1; ANDES convention: Pm − D·Δω − Te)",
+    "T'do·dE'q/dt = Efd − XadIfd (§4.4)",
+    "T'qo·dE'd/dt = −XaqIlq (§4.4)",
+    "T''do·dψkd/dt = E'q − ψkd − (X'd − Xl)·Id (§4.4)",
+    "T''qo·dψkq/dt = E'd − ψkq + (X'q − Xl)·Iq (§4.4)",
+    "0 = Pe − Re(V·I*) (terminal active power)",
+    "0 = Qe − Im(V·I*) (terminal reactive power)",
+    "0 = vt − |V| (terminal voltage)",
+    "0 = angle − δ·180/π (rotor angle in degrees)",
+    "0 = XadIfd − field current expression (§4.4)",
+];
+
+impl RoundRotor {
+    fn constants(&self) -> RoundRotorConstants {
+        let [.., xd, xq, xd1, xq1, x2, xl] = self.p;
+        RoundRotorConstants {
+            k3d: (x2 - xl) / (xd1 - xl),
+            k4d: (xd1 - x2) / (xd1 - xl),
+            gd2: (xd1 - x2) / (xd1 - xl).powi(2),
+            k3q: (x2 - xl) / (xq1 - xl),
+            k4q: (xq1 - x2) / (xq1 - xl),
+            gq2: (xq1 - x2) / (xq1 - xl).powi(2),
+            gqd: (xq - xl) / (xd - xl),
+        }
+    }
+
+    /// Initial own values `[δ, Δω, E'q, E'd, ψkd, ψkq, Pe, Qe, vt, angle, XadIfd]`, `Pm0` and
+    /// `Efd0` from the terminal voltage and the power delivered (machine base), models.md
+    /// §4.4: exact for any saturation curve, since `|ψ''|` does not depend on δ.
+    pub fn init(&self, v0: Complex64, s0: Complex64) -> ([f64; 11], f64, f64) {
+        let [.., xd, xq, xd1, xq1, x2, xl] = self.p;
+        let d = self.constants();
+        let i0 = (s0 / v0).conj();
+        let se = self.sat.of((v0 + Complex64::new(self.ra, x2) * i0).norm());
+        let xqs = (xq + se * d.gqd * x2) / (1.0 + se * d.gqd);
+        let delta = (v0 + Complex64::new(self.ra, xqs) * i0).arg();
+        let (s, co) = delta.sin_cos();
+        let (vd, vq) = to_dq(s, co, v0.re, v0.im);
+        let (id, iq) = to_dq(s, co, i0.re, i0.im);
+        let eq2 = vq + self.ra * iq + x2 * id;
+        let ed2 = vd + self.ra * id - x2 * iq;
+        let eq1 = eq2 + (xd1 - x2) * id;
+        let ed1 = ed2 - (xq1 - x2) * iq;
+        let efd0 = eq1 + (xd - xd1) * id + se * eq2;
+        let pm0 = ed2 * id + eq2 * iq;
+        let own = [
+            delta,
+            0.0,
+            eq1,
+            ed1,
+            eq1 - (xd1 - xl) * id,
+            ed1 + (xq1 - xl) * iq,
+            s0.re,
+            s0.im,
+            v0.norm(),
+            delta.to_degrees(),
+            efd0,
+        ];
+        (own, pm0, efd0)
+    }
+
+    /// The residual of [`ROUND_ROTOR_EQUATIONS`]: `v` = the 11 own values, then the inputs
+    /// `Vr, Vi, Pm, Efd`; `out` = 11 rows and the two injections.
+    #[inline]
+    pub fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        let [td1, td2, tq1, tq2, h, damping, xd, xq, xd1, xq1, x2, xl] = self.p;
+        let d = self.constants();
+        let (delta, dw, eq1, ed1, psikd, psikq) = (v[0], v[1], v[2], v[3], v[4], v[5]);
+        let (pe, qe, vt, angle, xadifd) = (v[6], v[7], v[8], v[9], v[10]);
+        let (vr, vi, pm, efd) = (v[11], v[12], v[13], v[14]);
+        let (s, co) = delta.sin_cos();
+        let (vd, vq) = to_dq(s, co, vr, vi);
+        let eq2 = eq1 * d.k3d + psikd * d.k4d;
+        let ed2 = ed1 * d.k3q + psikq * d.k4q;
+        let (id, iq) = stator_currents(self.connected, self.ra, x2, (ed2, eq2), (vd, vq));
+        let se = self.sat.of((ed2 * ed2 + eq2 * eq2).sqrt());
+        let field = eq1 + (id + (eq1 - psikd - id * (xd1 - xl)) * d.gd2) * (xd - xd1) + se * eq2;
+        let xaqilq = ed1 - (iq - (ed1 - psikq + iq * (xq1 - xl)) * d.gq2) * (xq - xq1) + se * ed2 * d.gqd;
+        let te = ed2 * id + eq2 * iq;
+        let moving = self.connected;
+        out[0] = if moving { dw * self.wb } else { c(0.0) };
+        out[1] = if moving { swing(self.swing, h, damping, pm, dw, te) } else { c(0.0) };
+        out[2] = if moving { (efd - field) / td1 } else { c(0.0) };
+        out[3] = if moving { -xaqilq / tq1 } else { c(0.0) };
+        out[4] = if moving { (eq1 - psikd - id * (xd1 - xl)) / td2 } else { c(0.0) };
+        out[5] = if moving { (ed1 - psikq + iq * (xq1 - xl)) / tq2 } else { c(0.0) };
+        let terminal = Terminal { delta: (delta, s, co), v: (vr, vi), v_dq: (vd, vq), i_dq: (id, iq) };
+        terminal.rows(&mut out[6..], [pe, qe, vt, angle, xadifd], field, self.base_ratio);
+    }
+}
+
+/// The first 12 of a round-rotor machine's 14 DYR values (without S10, S12).
+pub fn round_rotor_data(p: &[f64; 14]) -> [f64; 12] {
+    let mut out = [0.0; 12];
+    out.copy_from_slice(&p[..12]);
+    out
 }
 
 #[cfg(test)]

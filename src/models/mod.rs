@@ -84,8 +84,12 @@ registry! { $
     Gencls(gencls::Gencls): SPEC,
     /// GENROU round-rotor machine.
     Genrou(genrou::Genrou): SPEC,
+    /// GENROE round-rotor machine, exponential saturation.
+    Genroe(genroe::Genroe): SPEC,
     /// GENSAL salient-pole machine.
     Gensal(gensal::Gensal): SPEC,
+    /// GENSAE salient-pole machine, exponential saturation.
+    Gensae(gensae::Gensae): SPEC,
     /// A converter-interfaced source at constant power (a wind park).
     ConstantPower(constant_power::ConstantPower): SPEC,
     /// PSS/E SEXS simplified excitation system.

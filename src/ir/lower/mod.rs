@@ -575,8 +575,9 @@ impl Lowerer {
         self.diags.iter().any(|d| d.labels.first().is_some_and(|l| l.span == span))
     }
 
-    /// GENROU and GENSAL inject through `X''d`; PSS/E requires ZSORCE's reactance to equal it
-    /// (the importer adjusts it with a warning).
+    /// The machines with a subtransient reactance (GENROU, GENSAL and the others whose
+    /// declaration names a `source_reactance`) inject through `X''d`; PSS/E requires ZSORCE's
+    /// reactance to equal it (the importer adjusts it with a warning).
     fn check_source_reactance(&mut self, m: &ModelBlock, xs: Value, at: &str) {
         let Some(x2) = source_x2(m) else { return };
         if !source_reactance_ok(m, xs.v) {
@@ -587,7 +588,10 @@ impl Lowerer {
                 )
                 .label(xs.span, format!("xs = {}", xs.v))
                 .label(x2.span, format!("Xd'' = {}", x2.v))
-                .help(format!("write `xs {} pu` (PSS/E's ZSORCE equals X''d for GENROU and GENSAL)", x2.v)),
+                .help(format!(
+                    "write `xs {} pu` (PSS/E's ZSORCE equals X''d for a machine with a subtransient reactance)",
+                    x2.v
+                )),
             );
         }
     }

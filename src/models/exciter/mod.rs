@@ -56,7 +56,7 @@ impl From<ExciterInitError> for super::spec::InitError {
 /// are the names of the two factors for the error.
 pub fn saturation_through(e1: f64, s1: f64, e2: f64, s2: f64) -> Result<Saturation, ExciterInitError> {
     if e1 * s1 == 0.0 || e2 * s2 == 0.0 {
-        return Ok(Saturation { a: 0.0, b: 0.0 });
+        return Ok(Saturation::knee(0.0, 0.0));
     }
     let bad = |why: &str| ExciterInitError {
         what: format!("saturation points (E1, SE1) = ({e1}, {s1}) and (E2, SE2) = ({e2}, {s2}) {why}"),
@@ -73,7 +73,7 @@ pub fn saturation_through(e1: f64, s1: f64, e2: f64, s2: f64) -> Result<Saturati
     if knee >= e1.min(e2) {
         return Err(bad("put the knee above a point (SE must grow with E)"));
     }
-    Ok(Saturation { a: knee, b: e2 * s2 * (a - 1.0).powi(2) / (e1 - e2).powi(2) })
+    Ok(Saturation::knee(knee, e2 * s2 * (a - 1.0).powi(2) / (e1 - e2).powi(2)))
 }
 
 /// Output of the lead–lag `(1 + sTC)/(1 + sTB)` (models.md §0.3) from its input `u` and its
