@@ -117,6 +117,69 @@ fn gensal() {
     assert_within("psse_gensal.study", "base", "GENSAL/TEST_GENSAL.csv", &[col(1, "angle(G102_1)", ANGLE_MACHINE)]);
 }
 
+/// The rotor angle of every output time of case `case` of a checked study.
+fn angle_trace(ir: &freqstudy::ir::Ir, case: &str) -> (Vec<f64>, Vec<f64>) {
+    let st = &ir.studies[0];
+    let k = st.cases.iter().position(|c| c.name == case).expect("case");
+    let compiled = compile::compile(st, &st.cases[k]).expect("compiles");
+    let mut dae = compiled.dae;
+    let out = solver::simulate(&mut dae, &compiled.z0, &compiled.schedule, &compiled.channels, compiled.options)
+        .unwrap_or_else(|f| panic!("{case}: {:?} at t = {}", f.kind, f.t));
+    let j = st.channels.iter().position(|ch| ch.name == "angle(G102_1)").expect("channel recorded");
+    (out.trace.t.clone(), out.trace.column(j))
+}
+
+/// `study_file` with its imported module `module` written inline, its machine `model` replaced
+/// by `twin` (the same data, another machine model), checked.
+fn twin_of(study_file: &str, module: &str, model: &str, twin: &str) -> freqstudy::ir::Ir {
+    let dir = Path::new("scenarios/validation");
+    let inline = std::fs::read_to_string(dir.join(module)).expect("module");
+    let inline = inline.replace(&format!("machine {model} {{"), &format!("machine {twin} {{"));
+    let text = std::fs::read_to_string(dir.join(study_file)).expect("study");
+    let text = text.replace(&format!("use \"{module}\""), &inline);
+    assert!(text.contains(&format!("machine {twin} {{")), "{study_file}: no {model} block");
+    let c = study::check_str(study_file, &text, dir);
+    c.ir.unwrap_or_else(|| panic!("{}", render_all(&c.diags, &c.sources)))
+}
+
+/// The machine with the exponential curve against its quadratic twin (`twin`, the same data):
+/// without saturation (case `no_sat`) the two traces are the same to the last bit; with it
+/// (`cases`, against their traces) the twin misses PSS/E's trace by far more than the model,
+/// so the curve and where it acts are what the comparison tests.
+fn against_its_quadratic_twin(study_file: &str, module: &str, (model, twin): (&str, &str), cases: &[(&str, &str)]) {
+    let c = study::check(Path::new("scenarios/validation").join(study_file).as_path());
+    let ir = c.ir.unwrap_or_else(|| panic!("{}", render_all(&c.diags, &c.sources)));
+    let twin_ir = twin_of(study_file, module, model, twin);
+    let (t, ours) = angle_trace(&ir, "no_sat");
+    let (t_twin, theirs) = angle_trace(&twin_ir, "no_sat");
+    assert_eq!(t, t_twin);
+    assert!(ours.len() > 1000 && ours == theirs, "{study_file}: without saturation not {twin}'s trace");
+    let angle = [col(1, "angle(G102_1)", ANGLE_MACHINE)];
+    for (case, trace) in cases {
+        let own = worst_errors_of(&ir, study_file, case, trace, &angle)[0];
+        let other = worst_errors_of(&twin_ir, study_file, case, trace, &angle)[0];
+        eprintln!("{study_file} {case}: angle error {own:.3e}°, as {twin} {other:.3e}°");
+        assert!(other > 100.0 * own && other > 0.5, "{case}: {own:.3e}° / as {twin} {other:.3e}°");
+    }
+}
+
+#[test]
+fn genroe_at_two_saturation_levels() {
+    let cases = [("sat", "GENROE/TEST_GENROE.csv"), ("high_sat", "GENROE/TEST_GENROE_HIGH_SAT.csv")];
+    for (case, trace) in cases {
+        assert_within("psse_genroe.study", case, trace, &[col(1, "angle(G102_1)", ANGLE_MACHINE)]);
+    }
+    against_its_quadratic_twin("psse_genroe.study", "psse/genroe.study", ("genroe", "genrou"), &cases);
+}
+
+#[test]
+fn gensae() {
+    let cases = [("base", "GENSAE/TEST_GENSAE.csv")];
+    assert_within("psse_gensae.study", "base", cases[0].1, &[col(1, "angle(G102_1)", ANGLE_MACHINE)]);
+    // GENSAL saturates E'q only: as GENSAL, the data miss the trace by 2°.
+    against_its_quadratic_twin("psse_gensae.study", "psse/gensae.study", ("gensae", "gensal"), &cases);
+}
+
 #[test]
 fn loads_constant_power_and_constant_current() {
     for (file, trace) in

@@ -13,7 +13,7 @@ mkdir -p "$out"
 cargo build --release --quiet
 fs=./target/release/freqstudy
 $fs import psse "$ref/Test01/OMIB.raw" "$ref/Test01/OMIB.dyr" -o "$out/test01.study"
-for case in GENROU GENSAL SEXS HYGOV TGOV1 GAST; do
+for case in GENROU GENROE GENSAL GENSAE SEXS HYGOV TGOV1 GAST; do
     lower=$(echo "$case" | tr 'A-Z' 'a-z')
     $fs import psse "$ref/$case/ThreeBusMulti.raw" "$ref/$case/ThreeBus_$case.dyr" -o "$out/$lower.study"
 done
