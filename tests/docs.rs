@@ -268,7 +268,8 @@ fn not_implemented_claims() -> Vec<(&'static str, Vec<(String, &'static str)>)> 
     let with = |extra: &str| format!("{PROBE_BASE}{extra}\n");
     let network_channel =
         with("study s { isolated unit U { H 3 s  KD 1  load 0.5 pu }  simulate 5 s step 10 ms  record frequency(B2) }");
-    let set_exciter = with("study s { simulate 5 s step 10 ms  at 1 s set G1.exciter.K = 50  record frequency(B2) }");
+    let set_stabiliser =
+        with("study s { simulate 5 s step 10 ms  at 1 s set G1.stabiliser.KS = 5  record frequency(B2) }");
     let set_machine = with("study s { simulate 5 s step 10 ms  at 1 s set G1.machine.H = 5 s  record frequency(B2) }");
     let network_tune =
         with("tune t { study net  vary G1.governor.R from 0.03 to 0.08  minimize nadir(frequency(B2)) }");
@@ -285,7 +286,7 @@ fn not_implemented_claims() -> Vec<(&'static str, Vec<(String, &'static str)>)> 
             [
                 vec![
                     (network_channel, "freqstudy::not_implemented"),
-                    (set_exciter.clone(), "freqstudy::not_implemented"),
+                    (set_stabiliser.clone(), "freqstudy::not_implemented"),
                     (set_machine.clone(), "freqstudy::not_implemented"),
                     (network_tune.clone(), "freqstudy::not_implemented"),
                 ],
@@ -294,8 +295,8 @@ fn not_implemented_claims() -> Vec<(&'static str, Vec<(String, &'static str)>)> 
             .concat(),
         ),
         (
-            "A generator's exciter and machine parameters cannot be set",
-            vec![(set_exciter, "freqstudy::not_implemented"), (set_machine, "freqstudy::not_implemented")],
+            "A generator's machine and stabiliser parameters cannot be set",
+            vec![(set_stabiliser, "freqstudy::not_implemented"), (set_machine, "freqstudy::not_implemented")],
         ),
         ("CIM5's second cage (`R2`, `X2`) and saturation", cim5()),
         ("CIM5's second cage (`R2`, `X2`, reference", cim5()),

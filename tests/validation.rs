@@ -297,3 +297,33 @@ fn degov1_case_returns_to_its_operating_point_after_the_trip() {
     let apart = pms[0].iter().zip(&pms[1]).fold(0.0f64, |w, (a, b)| w.max((a - b).abs()));
     assert!(apart > 1e-4, "the feedbacks give different responses ({apart:e})");
 }
+
+#[test]
+fn ieeest_on_a_genrou_with_sexs_without_and_with_its_filter() {
+    // The reference's own tolerance for these traces is 1e-2 on EFD and V102.
+    for (case, trace) in
+        [("nofilt", "IEEEST/IEEEST_SEXS_RESULTS_NOFILT.csv"), ("filt", "IEEEST/IEEEST_SEXS_RESULTS_FILT.csv")]
+    {
+        let columns = [col(1, "efd(G102_1)", EFD), col(2, "voltage(B102)", EFD)];
+        assert_within("psse_ieeest.study", case, trace, &columns);
+    }
+    // The stabiliser is what matches: the same case with its gain near zero misses by more.
+    let columns = [col(1, "efd(G102_1)", EFD)];
+    let with = worst_errors("psse_ieeest.study", "nofilt", "IEEEST/IEEEST_SEXS_RESULTS_NOFILT.csv", &columns)[0];
+    let text = std::fs::read_to_string("scenarios/validation/psse_ieeest.study").expect("study");
+    let text = text
+        .replace("    case nofilt \"IEEEST without filter\"", "    case nofilt { stabiliser G102_1 { KS 0.000001 } }");
+    let c = study::check_str("psse_ieeest.study", &text, Path::new("scenarios/validation"));
+    let ir = c.ir.unwrap_or_else(|| panic!("{}", render_all(&c.diags, &c.sources)));
+    let without = worst_errors_of(&ir, "no stabiliser", "nofilt", "IEEEST/IEEEST_SEXS_RESULTS_NOFILT.csv", &columns)[0];
+    eprintln!("IEEEST EFD error {with:.3e}, with KS ≈ 0 {without:.3e}");
+    assert!(without > 10.0 * with, "{with:.3e} / {without:.3e}");
+}
+
+#[test]
+fn stab1_on_a_genrou_with_sexs_after_a_voltage_reference_step() {
+    // 1e-3 pu on V1 and Δω, the reference's tolerance. The module runs at 60 Hz, PSS/E's base
+    // frequency for this trace (the RAW file's 50 Hz misses V1 by 1e-2; docs/validation.md).
+    let columns = [col(1, "voltage(B1)", PU), col(2, "speed(G1_1)", PU)];
+    assert_within("psse_stab1.study", "base", "STAB1/results_PSSe.csv", &columns);
+}

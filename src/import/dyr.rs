@@ -11,10 +11,10 @@ use crate::models::registry;
 use crate::models::spec::{Dim, Kind, ModelSpec, ParamSpec};
 use crate::source::{FileId, Span};
 
-/// The DYR models the importer converts, machines first, then exciters, then governors
-/// (registry order within each kind).
+/// The DYR models the importer converts, machines first, then exciters, governors and
+/// stabilisers (registry order within each kind).
 pub(crate) fn supported() -> impl Iterator<Item = &'static ModelSpec> {
-    [Kind::Machine, Kind::Exciter, Kind::Governor]
+    [Kind::Machine, Kind::Exciter, Kind::Governor, Kind::Stabiliser]
         .into_iter()
         .flat_map(|k| registry::MODELS.iter().copied().filter(move |m| m.kind == k && !m.dyr.is_empty()))
 }
@@ -444,7 +444,7 @@ fn duplicate_block(head: &Head<'_>, dyr_name: &str, kind: Kind, other: &Block) -
     )
     .label(head.model_field.span, format!("a second {}", kind.keyword()))
     .label(other.span, "the first")
-    .help("a generator has at most one machine, one exciter and one governor; remove one record")
+    .help("a generator has at most one machine, one exciter, one governor and one stabiliser; remove one record")
 }
 
 /// A governor whose JBUS is not 0 (IEEEG1's) drives a second, low-pressure machine, left

@@ -89,10 +89,11 @@ fn v33_case_with_every_converted_section() {
     let opts = ImportOptions { skip_unsupported: true, ..Default::default() };
     let imported = golden("v33_case", true, opts);
     let w = codes(&imported.warnings);
-    // Areas, zones, owners are skipped with a warning each; IEEEST and CIM5BL become comments.
+    // Areas, zones, owners are skipped with a warning each; CIM5BL becomes a comment, IEEEST
+    // the generator's stabiliser.
     assert_eq!(w.iter().filter(|c| **c == "freqstudy::import_skipped_section").count(), 3);
-    assert_eq!(w.iter().filter(|c| **c == "freqstudy::import_dyr_unsupported_model").count(), 2);
-    assert!(imported.study.contains("# IEEEST (DYR line 10), not converted:"));
+    assert_eq!(w.iter().filter(|c| **c == "freqstudy::import_dyr_unsupported_model").count(), 1);
+    assert!(imported.study.contains("    stabiliser ieeest {"));
     assert!(imported.study.contains("#     201 'CIM5BL' 1"));
     // Out of service and isolated elements are comments.
     assert!(imported.study.contains("# line  L201_202_2  B201  --  B202"));
@@ -106,7 +107,7 @@ fn v33_case_with_every_converted_section() {
     assert!(
         imported.summary.starts_with(
             "7 buses, 1 line, 5 transformers (2 two-winding, 1 three-winding as 3 windings), 4 shunts, 2 loads, \
-             2 generators, 6 dynamic blocks; the buses include 1 star bus"
+             2 generators, 7 dynamic blocks; the buses include 1 star bus"
         ),
         "{}",
         imported.summary
@@ -116,12 +117,11 @@ fn v33_case_with_every_converted_section() {
 #[test]
 fn v33_unsupported_model_is_an_error_without_the_option() {
     let (sources, result) = run_case("v33_case", true, ImportOptions::default());
-    let diags = result.expect_err("IEEEST and CIM5BL are not supported");
+    let diags = result.expect_err("CIM5BL is not supported (IEEEST is)");
     let errors: Vec<&Diag> = diags.iter().filter(|d| d.is_error()).collect();
-    assert_eq!(errors.len(), 2, "{}", render_all(&diags, &sources));
+    assert_eq!(errors.len(), 1, "{}", render_all(&diags, &sources));
     assert!(errors.iter().all(|d| d.code == "freqstudy::import_dyr_unsupported_model"));
-    assert!(errors[0].message.contains("IEEEST") && errors[0].message.contains("line 10"), "{}", errors[0].message);
-    assert!(errors[1].message.contains("CIM5BL") && errors[1].message.contains("line 11"), "{}", errors[1].message);
+    assert!(errors[0].message.contains("CIM5BL") && errors[0].message.contains("line 11"), "{}", errors[0].message);
 }
 
 #[test]

@@ -102,6 +102,7 @@ fn kind_of(k: ComponentKind) -> Kind {
     match k {
         ComponentKind::Machine => Kind::Machine,
         ComponentKind::Exciter => Kind::Exciter,
+        ComponentKind::Stabiliser => Kind::Stabiliser,
         ComponentKind::Governor => Kind::Governor,
     }
 }

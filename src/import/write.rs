@@ -810,6 +810,7 @@ impl<'a> Writer<'a> {
             Kind::Machine => 0,
             Kind::Exciter => 1,
             Kind::Governor => 2,
+            Kind::Stabiliser => 3,
         });
         for b in blocks {
             if off.is_none() {

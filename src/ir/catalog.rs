@@ -13,6 +13,7 @@ pub fn kind(k: ComponentKind) -> Kind {
         ComponentKind::Governor => Kind::Governor,
         ComponentKind::Machine => Kind::Machine,
         ComponentKind::Exciter => Kind::Exciter,
+        ComponentKind::Stabiliser => Kind::Stabiliser,
     }
 }
 

@@ -127,6 +127,8 @@ pub struct Generator {
     pub exciter: Option<ModelBlock>,
     /// Governor, if any (constant mechanical power without one).
     pub governor: Option<ModelBlock>,
+    /// Power system stabiliser, if any (its output feeds the exciter's VOTHSG input).
+    pub stabiliser: Option<ModelBlock>,
     /// The declaration.
     pub span: Span,
 }
@@ -234,6 +236,16 @@ pub enum SetTarget {
         /// Catalogue index of the parameter; `None` for `nref`.
         param: Option<usize>,
         /// The parameter's name as in the catalogue (or `nref`).
+        name: String,
+    },
+    /// An exciter parameter of a network generator, by catalogue index, or the voltage
+    /// reference `Vref`.
+    Exciter {
+        /// Generator name.
+        unit: String,
+        /// Catalogue index of the parameter; `None` for `Vref`.
+        param: Option<usize>,
+        /// The parameter's name as in the catalogue (or `Vref`).
         name: String,
     },
     /// A setting of a load-shedding relay of the network.
@@ -712,6 +724,8 @@ pub enum ModelSlot {
     Exciter,
     /// `governor MODEL { … }`
     Governor,
+    /// `stabiliser MODEL { … }`
+    Stabiliser,
 }
 
 impl ModelSlot {
@@ -720,6 +734,7 @@ impl ModelSlot {
         match self {
             ModelSlot::Machine => "machine",
             ModelSlot::Exciter => "exciter",
+            ModelSlot::Stabiliser => "stabiliser",
             ModelSlot::Governor => "governor",
         }
     }

@@ -10,6 +10,7 @@ impl Generator {
         match slot {
             ModelSlot::Machine => self.machine.as_ref(),
             ModelSlot::Exciter => self.exciter.as_ref(),
+            ModelSlot::Stabiliser => self.stabiliser.as_ref(),
             ModelSlot::Governor => self.governor.as_ref(),
         }
     }
@@ -19,6 +20,7 @@ impl Generator {
         match slot {
             ModelSlot::Machine => self.machine.as_mut(),
             ModelSlot::Exciter => self.exciter.as_mut(),
+            ModelSlot::Stabiliser => self.stabiliser.as_mut(),
             ModelSlot::Governor => self.governor.as_mut(),
         }
     }

@@ -2,12 +2,13 @@
 //!
 //! Canonical variables `Vm` (transducer), `xLL` (lag of the lead–lag), `VA` (regulator), `VE`
 //! (alternator voltage), `xF` (rate feedback); algebraics `VFE` (exciter field current) and
-//! `Efd`; inputs `vt` (terminal voltage magnitude) and `ifd` (the machine's `XadIfd`).
+//! `Efd`; inputs `vt` (terminal voltage magnitude) and `ifd` (the machine's `XadIfd`), and
+//! `vs` (the stabiliser's VOTHSG) when the generator has a stabiliser.
 //!
 //! ```text
 //! TR dVm/dt  = vt − Vm                                   (eq. 1; TR = 0: 0 = Vm − vt)
 //! V_F        = (KF/TF)(VFE − xF),  TF dxF/dt = VFE − xF  (eq. 2: rate feedback of VFE)
-//! u          = V_ref − Vm − V_F                          (eq. 3)
+//! u          = V_ref − Vm + V_S − V_F                    (eq. 3; V_S = 0 without a stabiliser)
 //! TB dxLL/dt = u − xLL,  y = xLL + (TC/TB)(u − xLL)      (eq. 4; TB = 0: 0 = xLL − u, y = xLL)
 //! TA dVA/dt  = KA·y − VA, non-windup VA ∈ [VAMIN, VAMAX] (eq. 5; TA = 0: 0 = VA − clamp(KA·y))
 //! VR         = clamp(VA, VRMIN, VRMAX)                   (eq. 6: windup clamp, gates pass VA)
@@ -33,7 +34,7 @@
 //! [`Model::set`] refuses to move `TR`, `TB`, `TA` across zero.
 
 use super::bypass::{self, lag};
-use super::exciter::{ExciterInitError, lead_lag, saturation_through};
+use super::exciter::{ExciterInitError, Vothsg, lead_lag, saturation_through};
 use super::machine::Saturation;
 use super::nonwindup::Limit;
 use super::spec::{self, Build, ExciterStart, InitError, Kind, Limits, ModelSpec, Started, Values};
@@ -118,7 +119,8 @@ const _: () = spec::check(&SPEC);
 
 fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
     let p = spec::params(values, SPEC.name, Esac1aParams::from_slice)?;
-    let (m, own) = Esac1a::init(p, at.efd0, at.vt0, at.ifd0)?;
+    let (mut m, own) = Esac1a::init(p, at.efd0, at.vt0, at.ifd0)?;
+    m.vs = Vothsg::new(at.stabiliser, L + 2);
     let device = Device::Esac1a(m);
     Ok(Started::new(device, own))
 }
@@ -348,6 +350,8 @@ pub struct Esac1a {
     sat: Saturation,
     /// Which canonical variables are bypassed (bit `k`), fixed at init.
     bypass: usize,
+    /// The stabiliser input, after `vt` and `ifd` (eq. 3).
+    pub vs: Vothsg,
 }
 
 impl Esac1a {
@@ -369,7 +373,7 @@ impl Esac1a {
         ExciterInitError::check("VR0", vfe0, ("VRMIN", p.vrmin), ("VRMAX", p.vrmax))?;
         let bypass = p.bypassable().iter().fold(0, |m, &(k, t)| if t == 0.0 { m | (1 << k) } else { m });
         let y0 = vfe0 / p.ka;
-        let exc = Esac1a { p, vref: vt0 + y0, mode: Modes::free(fex), sat, bypass };
+        let exc = Esac1a { p, vref: vt0 + y0, mode: Modes::free(fex), sat, bypass, vs: Vothsg::default() };
         let l = exc.layout();
         let mut own = vec![0.0; L];
         for (k, value) in [vt0, y0, vfe0, ve0, vfe0].into_iter().enumerate() {
@@ -401,12 +405,12 @@ impl Esac1a {
         v[self.layout().n_states]
     }
 
-    /// Regulator input `u = V_ref − Vm − V_F` (eqs. 2–3; no stabiliser input).
+    /// Regulator input `u = V_ref − Vm + V_S − V_F` (eqs. 2–3; `V_S` the stabiliser's).
     #[inline]
     fn error<T: Scalar>(&self, v: &[T]) -> T {
         let p = &self.p;
         let feedback = (self.vfe(v) - self.x(v, XF)) * (p.kf / p.tf);
-        c::<T>(self.vref) - self.x(v, VM) - feedback
+        self.vs.add(c::<T>(self.vref) - self.x(v, VM), v) - feedback
     }
 
     /// Regulator demand `KA·y`, `y` the lead–lag output (eq. 4).
@@ -472,7 +476,7 @@ impl Model for Esac1a {
     }
 
     fn inputs(&self) -> &'static [&'static str] {
-        &["vt", "ifd"]
+        self.vs.inputs(&["vt", "ifd"], &["vt", "ifd", "vs"])
     }
 
     fn equations(&self) -> &'static [&'static str] {

@@ -6,7 +6,7 @@
 //! ```text
 //! TR dVm/dt   = VT − Vm                                          (TR = 0: Vm = VT)
 //! TF1 dxF/dt  = Efd − xF,  V_F = (KF/TF1)(Efd − xF)
-//! TB dxLL/dt  = u − xLL,  y = xLL + (TC/TB)(u − xLL),  u = V_ref − Vm − V_F   (TB = 0: y = u)
+//! TB dxLL/dt  = u − xLL,  y = xLL + (TC/TB)(u − xLL),  u = V_ref − Vm + V_S − V_F   (TB = 0: y = u)
 //! TA dVR/dt   = KA·y − VR,  non-windup VR ∈ [VRMIN·VT, VRMAX·VT]
 //! TE dEfd/dt  = VR − (KE + S_E(Efd))·Efd
 //! ```
@@ -53,7 +53,8 @@ const _: () = spec::check(&SPEC);
 fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
     let p = spec::params(values, SPEC.name, Exdc2Params::from_slice)?;
     let variant = if at.conventions == Conventions::Andes { ANDES } else { STANDARD };
-    let (m, own) = Exdc2::init(p, variant, at.efd0, at.vt0)?;
+    let (mut m, own) = Exdc2::init(p, variant, at.efd0, at.vt0)?;
+    m.core.set_stabiliser(at.stabiliser);
     let device = Device::Exdc2(m);
     Ok(Started::new(device, own))
 }

@@ -1,12 +1,13 @@
 //! PSS/E IEEET1: IEEE type 1 DC exciter (reference models.md §5.2).
 //!
 //! Own variables `Vm` (transducer), `VR` (regulator), `Efd` (exciter output, a state since
-//! `TE > 0`), `xf` (rate feedback); input `vt` (terminal voltage magnitude, pu).
+//! `TE > 0`), `xf` (rate feedback); input `vt` (terminal voltage magnitude, pu), and `vs` (the
+//! stabiliser's VOTHSG, `V_S`) when the generator has a stabiliser.
 //!
 //! ```text
 //! TR dVm/dt = VT − Vm                                      (eq. 1; TR = 0: Vm = VT)
 //! TF dxf/dt = Efd − xf,  V_F = (KF/TF)(Efd − xf)           (eq. 2: rate feedback)
-//! TA dVR/dt = KA(V_ref − Vm − V_F) − VR,  non-windup VR ∈ [VRMIN, VRMAX]   (eq. 3)
+//! TA dVR/dt = KA(V_ref − Vm + V_S − V_F) − VR,  non-windup VR ∈ [VRMIN, VRMAX]   (eq. 3)
 //! TE dEfd/dt = VR − (KE + S_E(Efd))·Efd                    (eq. 4: S_E through (E1, SE1), (E2, SE2))
 //! ```
 //!
@@ -107,7 +108,8 @@ const _: () = spec::check(&SPEC);
 
 fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
     let p = spec::params(values, SPEC.name, Ieeet1Params::from_slice)?;
-    let (m, own) = Ieeet1::init(p, at.efd0, at.vt0)?;
+    let (mut m, own) = Ieeet1::init(p, at.efd0, at.vt0)?;
+    m.core.set_stabiliser(at.stabiliser);
     let device = Device::Ieeet1(m);
     Ok(Started::new(device, own))
 }
@@ -158,7 +160,7 @@ impl Model for Ieeet1 {
     }
 
     fn inputs(&self) -> &'static [&'static str] {
-        &["vt"]
+        self.core.inputs()
     }
 
     fn equations(&self) -> &'static [&'static str] {

@@ -45,7 +45,8 @@ const _: () = spec::check(&SPEC);
 fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
     let p = spec::params(values, SPEC.name, Ieeex1Params::from_slice)?;
     let variant = if at.conventions == Conventions::Andes { ANDES } else { STANDARD };
-    let (m, own) = Ieeex1::init(p, variant, at.efd0, at.vt0)?;
+    let (mut m, own) = Ieeex1::init(p, variant, at.efd0, at.vt0)?;
+    m.core.set_stabiliser(at.stabiliser);
     let device = Device::Ieeex1(m);
     Ok(Started::new(device, own))
 }

@@ -1,9 +1,10 @@
 //! PSS/E SEXS: simplified excitation system (reference models.md §5.1).
 //!
-//! Own variables `x` (lag of the lead–lag) and `Efd`; input `vt` (terminal voltage magnitude).
+//! Own variables `x` (lag of the lead–lag) and `Efd`; input `vt` (terminal voltage magnitude),
+//! and `vs` (the stabiliser's VOTHSG) when the generator has a stabiliser.
 //!
 //! ```text
-//! u          = V_ref − vt                                   (eq. 1; no stabiliser, V_S = 0)
+//! u          = V_ref − vt + V_S                             (eq. 1; V_S = 0 without a stabiliser)
 //! TB dx/dt   = u − x ,  y = x + (TA/TB)(u − x)              (eq. 2: lead–lag (1 + sTA)/(1 + sTB))
 //! TE dEfd/dt = K·y − Efd ,  non-windup Efd ∈ [EMIN, EMAX]    (eq. 3)
 //! TE = 0:  Efd = clamp(K·y, EMIN, EMAX)                     (eq. 3')
@@ -16,7 +17,7 @@
 //! the order `x, Efd` minus the bypassed ones, then the bypassed ones (as IEEEG1's).
 
 use super::bypass::{self, lag};
-use super::exciter::{ExciterInitError, lead_lag};
+use super::exciter::{ExciterInitError, Vothsg, lead_lag};
 use super::nonwindup::Limit;
 use super::spec::{self, Build, ExciterStart, InitError, Kind, Limits, ModelSpec, Started, Values};
 use super::{Device, Model, Scalar, c};
@@ -55,7 +56,8 @@ const _: () = spec::check(&SPEC);
 
 fn build(values: Values<'_>, at: ExciterStart) -> Result<Started, InitError> {
     let p = spec::params(values, SPEC.name, SexsParams::from_slice)?;
-    let (m, own) = Sexs::init(p, at.efd0, at.vt0)?;
+    let (mut m, own) = Sexs::init(p, at.efd0, at.vt0)?;
+    m.vs = Vothsg::new(at.stabiliser, N + 1);
     let device = Device::Sexs(m);
     Ok(Started::new(device, own))
 }
@@ -93,6 +95,8 @@ pub struct Sexs {
     /// Where `Efd` is: on a non-windup bound (`TE > 0`) or a clamp side (`TE = 0`).
     pub mode: Limit,
     bypass: usize,
+    /// The stabiliser input, after `vt` (eq. 1).
+    pub vs: Vothsg,
 }
 
 impl Sexs {
@@ -103,7 +107,7 @@ impl Sexs {
         ExciterInitError::check("Efd0", efd0, ("EMIN", p.emin), ("EMAX", p.emax))?;
         let bypass = usize::from(p.tb == 0.0) << X | usize::from(p.te == 0.0) << EFD;
         let y0 = efd0 / p.k;
-        let sexs = Sexs { p, vref: vt0 + y0, mode: Limit::Free, bypass };
+        let sexs = Sexs { p, vref: vt0 + y0, mode: Limit::Free, bypass, vs: Vothsg::default() };
         let at = sexs.layout().at;
         let mut own = vec![0.0; N];
         (own[at[X]], own[at[EFD]]) = (y0, efd0);
@@ -118,12 +122,18 @@ impl Sexs {
         self.bypass & (1 << k) != 0
     }
 
+    /// The voltage error `u = V_ref − vt + V_S` (eq. 1).
+    #[inline]
+    fn error<T: Scalar>(&self, v: &[T]) -> T {
+        self.vs.add(c::<T>(self.vref) - v[N], v)
+    }
+
     /// `K·y`, the unlimited field voltage demand (eqs. 1–2).
     #[inline]
     fn demand<T: Scalar>(&self, v: &[T]) -> T {
         let p = &self.p;
         let at = self.layout().at;
-        let u = c::<T>(self.vref) - v[N];
+        let u = self.error(v);
         lead_lag(self.is_bypassed(X), p.ta_tb * p.tb, p.tb, u, v[at[X]]) * p.k
     }
 
@@ -152,7 +162,7 @@ impl Model for Sexs {
     }
 
     fn inputs(&self) -> &'static [&'static str] {
-        &["vt"]
+        self.vs.inputs(&["vt"], &["vt", "vs"])
     }
 
     fn equations(&self) -> &'static [&'static str] {
@@ -162,7 +172,7 @@ impl Model for Sexs {
     fn residual<T: Scalar>(&self, v: &[T], out: &mut [T]) {
         let p = &self.p;
         let at = self.layout().at;
-        let u = c::<T>(self.vref) - v[N];
+        let u = self.error(v);
         out[at[X]] = lag(self.is_bypassed(X), p.tb, u, v[at[X]]);
         let (efd, demand) = (v[at[EFD]], self.demand(v));
         out[at[EFD]] = if self.is_bypassed(EFD) {

@@ -115,6 +115,9 @@ pub enum Kind {
     Exciter,
     /// A turbine–governor (`governor MODEL { … }`).
     Governor,
+    /// A power system stabiliser (`stabiliser MODEL { … }`): its output `Vs` is the exciter's
+    /// VOTHSG input.
+    Stabiliser,
 }
 
 impl Kind {
@@ -124,6 +127,7 @@ impl Kind {
             Kind::Machine => "machine",
             Kind::Exciter => "exciter",
             Kind::Governor => "governor",
+            Kind::Stabiliser => "stabiliser",
         }
     }
 }
@@ -217,6 +221,21 @@ pub struct ExciterStart {
     pub ifd0: f64,
     /// The study's conventions.
     pub conventions: Conventions,
+    /// True when the generator has a stabiliser: the exciter then reads its output `Vs` as
+    /// the last input, `vs` (VOTHSG, models.md §5); without one `V_S = 0` and there is no
+    /// such input.
+    pub stabiliser: bool,
+}
+
+/// The operating point a stabiliser starts from (the machine's initial values).
+#[derive(Debug, Clone, Copy)]
+pub struct StabiliserStart {
+    /// Terminal voltage magnitude.
+    pub vt0: f64,
+    /// Electrical power, pu on the machine's rating.
+    pub pe0: f64,
+    /// Rating over the system base (PSS/E's electrical power signals are on the system base).
+    pub base_ratio: f64,
 }
 
 /// The operating point a machine starts from (the power flow at its bus).
@@ -275,12 +294,14 @@ pub enum Build {
     Exciter(fn(Values<'_>, ExciterStart) -> Result<Started, InitError>),
     /// A machine, from the power flow.
     Machine(fn(Values<'_>, MachineStart) -> Result<StartedMachine, InitError>),
+    /// A stabiliser, from the machine's initial values.
+    Stabiliser(fn(Values<'_>, StabiliserStart) -> Result<Started, InitError>),
 }
 
 /// A model as the rest of the program sees it.
 #[derive(Debug, Clone, Copy)]
 pub struct ModelSpec {
-    /// Name as written after `governor`/`machine`/`exciter` (`hygov`).
+    /// Name as written after `governor`/`machine`/`exciter`/`stabiliser` (`hygov`).
     pub name: &'static str,
     /// Record names in a PSS/E DYR file (none for a model PSS/E does not have).
     pub dyr: &'static [&'static str],
@@ -463,6 +484,7 @@ pub const fn check(spec: &ModelSpec) {
         Kind::Governor => assert!(has_var(spec.variables, "Pm"), "a governor owns Pm"),
         Kind::Exciter => assert!(has_var(spec.variables, "Efd"), "an exciter owns Efd"),
         Kind::Machine => assert!(has_var(spec.variables, "dw"), "a machine owns dw"),
+        Kind::Stabiliser => assert!(has_var(spec.variables, "Vs"), "a stabiliser owns Vs"),
     }
     assert!(!spec.grid_following || matches!(spec.kind, Kind::Machine), "only a machine follows the grid");
 }

@@ -636,6 +636,7 @@ mod tests {
             machine: None,
             exciter: None,
             governor: None,
+            stabiliser: None,
             span: span(),
         }
     }

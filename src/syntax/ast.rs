@@ -264,6 +264,8 @@ pub enum ComponentKind {
     Machine,
     /// `exciter MODEL { … }`
     Exciter,
+    /// `stabiliser MODEL { … }`
+    Stabiliser,
 }
 
 impl ComponentKind {
@@ -273,6 +275,7 @@ impl ComponentKind {
             ComponentKind::Governor => "governor",
             ComponentKind::Machine => "machine",
             ComponentKind::Exciter => "exciter",
+            ComponentKind::Stabiliser => "stabiliser",
         }
     }
 }
@@ -280,7 +283,7 @@ impl ComponentKind {
 /// `governor hygov { R 0.05  … }`
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Component {
-    /// Governor, machine or exciter.
+    /// Governor, machine, exciter or stabiliser.
     pub kind: Spanned<ComponentKind>,
     /// Model name (`hygov`).
     pub model: Ident,

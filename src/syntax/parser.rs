@@ -317,6 +317,7 @@ impl Cx {
                     let k = match q.as_str() {
                         "machine" => ComponentKind::Machine,
                         "exciter" => ComponentKind::Exciter,
+                        "stabiliser" => ComponentKind::Stabiliser,
                         _ => ComponentKind::Governor,
                     };
                     kind = Spanned::new(k, self.span(&q));
@@ -1018,8 +1019,8 @@ fn rule_phrase(r: Rule) -> &'static str {
         Rule::kw_minimize => "`minimize`",
         Rule::kw_subject_to => "`subject_to`",
         Rule::kw_in => "`in`",
-        Rule::generator_entry | Rule::component => "a parameter or a `governor`/`machine`/`exciter` block",
-        Rule::component_kind => "`governor`, `machine` or `exciter`",
+        Rule::generator_entry | Rule::component => "a parameter or a `governor`/`machine`/`exciter`/`stabiliser` block",
+        Rule::component_kind => "`governor`, `machine`, `exciter` or `stabiliser`",
         Rule::model_name => "a model name (docs/models.md lists them)",
         Rule::study_stmt | Rule::isolated | Rule::simulate | Rule::event | Rule::record | Rule::case | Rule::plot => {
             "a study statement (`isolated unit`, `simulate`, `at`, `record`, `case`, `plot`)"
@@ -1051,6 +1052,7 @@ fn rule_phrase(r: Rule) -> &'static str {
         Rule::kw_governor => "`governor`",
         Rule::kw_machine => "`machine`",
         Rule::kw_exciter => "`exciter`",
+        Rule::kw_stabiliser => "`stabiliser`",
         Rule::kw_study => "`study`",
         Rule::kw_isolated => "`isolated`",
         Rule::kw_unit => "`unit`",

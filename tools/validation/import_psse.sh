@@ -22,5 +22,11 @@ $fs import psse "$ref/DEGOV/ThreeBusMulti.raw" "$ref/DEGOV/ThreeBus_DEGOV_delay.
 # DEGOV1's two files differ only in M; the study takes the other as a case.
 $fs import psse "$ref/DEGOV1/ThreeBusMulti.raw" "$ref/DEGOV1/ThreeBus_DEGOV1_nodelay_flag0.dyr" -o "$out/degov1.study"
 $fs import psse "$ref/LOAD/ThreeBusMulti.raw" "$ref/LOAD/ThreeBus_GENROU.dyr" -o "$out/load.study"
+# IEEEST's two files differ only in the IEEEST record; the study takes the filter as a case.
+$fs import psse "$ref/IEEEST/ThreeBusMulti.raw" "$ref/IEEEST/ThreeBus_IEEEST.dyr" -o "$out/ieeest.study"
+# STAB1: the RAW file says 50 Hz, but the PSS/E trace was run at PSS/E's base frequency of
+# 60 Hz (docs/validation.md, STAB1): the module runs at 60 Hz as PSS/E did.
+$fs import psse "$ref/STAB1/OMIB_SSS.raw" "$ref/STAB1/OMIB_SSS.dyr" -o "$out/stab1.study"
+sed -i 's/^system "OMIB_SSS.raw" { frequency 50 Hz /system "OMIB_SSS.raw" { frequency 60 Hz /' "$out/stab1.study"
 # The canonical layout, as every shipped scenario (tests/fmt.rs checks it).
 $fs fmt "$out"/*.study

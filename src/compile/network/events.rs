@@ -158,6 +158,14 @@ impl Replay<'_> {
                 };
                 (device, p, format!("set {unit}.governor.{name} = {value}"))
             }
+            SetTarget::Exciter { unit, param, name } => {
+                let (device, reference) = self.exciter(unit, e)?;
+                let p = match param {
+                    Some(p) => *p,
+                    None => reference.ok_or_else(|| internal("an exciter without a reference"))?,
+                };
+                (device, p, format!("set {unit}.exciter.{name} = {value}"))
+            }
             SetTarget::Relay { relay, setting } => {
                 let name = &self.grid.network.relays[*relay].name;
                 let device = self.layout.relays[*relay].ok_or_else(|| relay_off(name, e))?;
@@ -192,6 +200,23 @@ impl Replay<'_> {
                 .help(format!("`governor {name} off` holds the mechanical power: there is no governor to set; remove the event or the switch")));
         }
         Ok((unit.governor.0, unit.reference))
+    }
+
+    /// The exciter device of generator `name` and its reference's parameter (`V_ref`, right
+    /// after the catalogue's), if the generator is in service at the event with an exciter.
+    fn exciter(&self, name: &str, e: &ir::Event) -> Result<(usize, Option<usize>), Diag> {
+        let g =
+            self.gens.iter().position(|g| g.name == name).ok_or_else(|| internal("a set on an unknown generator"))?;
+        let unit = self.layout.units[g].as_ref().filter(|_| self.in_service.get(g) == Some(&true)).ok_or_else(|| {
+            Diag::error("freqstudy::not_available", format!("generator {name} is not in service at {} s", e.t))
+                .label(e.span, "this event")
+                .help(format!("the case's dispatch does not run {name}, or an earlier event tripped it; set a generator in service"))
+        })?;
+        let block = self.gens[g].exciter.as_ref().ok_or_else(|| internal("an exciter event without an exciter"))?;
+        let field = unit.field.ok_or_else(|| internal("an exciter without a field device"))?;
+        let spec = crate::models::registry::by_name(block.params.model);
+        let reference = spec.and_then(|s| s.reference.map(|_| s.params.len()));
+        Ok((field.0, reference))
     }
 
     fn network_change(&mut self) -> Vec<Action> {

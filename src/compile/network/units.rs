@@ -10,7 +10,8 @@ use crate::dae::DeviceId;
 use crate::diagnostic::Diag;
 use crate::ir::{self, catalog};
 use crate::models::Device;
-use crate::models::spec::{self, ExciterStart, GovernorStart, InitError, MachineStart};
+use crate::models::exciter::VS;
+use crate::models::spec::{self, ExciterStart, GovernorStart, InitError, MachineStart, StabiliserStart};
 use crate::network::powerflow::Flow;
 use num_complex::Complex64;
 
@@ -90,8 +91,18 @@ impl Build<'_> {
         let governor = self.governor(generator, machine, (start, held), case, &mut note)?;
         let pm = self.b.var(governor, "Pm").map_err(|e| wiring(&e))?;
         self.b.connect(machine, 2, pm).map_err(|e| wiring(&e))?;
+        if generator.stabiliser.is_some() && generator.exciter.is_none() {
+            return Err(stabiliser_without_exciter(generator));
+        }
+        let stabiliser = match m.efd0 {
+            Some(_) => {
+                let at = StabiliserStart { vt0, pe0, base_ratio: ratio };
+                self.stabiliser(generator, machine, at, &mut note)?
+            }
+            None => None,
+        };
         let field = match m.efd0 {
-            Some(efd0) => Some(self.field(generator, machine, [efd0, vt0, ifd0], &mut note)?),
+            Some(efd0) => Some(self.field(generator, machine, ([efd0, vt0, ifd0], stabiliser), &mut note)?),
             None if generator.exciter.is_some() => return Err(exciter_without_field(generator, block)),
             None => None,
         };
@@ -195,13 +206,58 @@ impl Build<'_> {
         id
     }
 
+    /// The stabiliser, if the generator has one, reading the machine's variables it names as
+    /// inputs (`dw`, `Pe`, `vt`); its output `Vs` is the exciter's input `vs`.
+    fn stabiliser(
+        &mut self,
+        generator: &ir::Generator,
+        machine: DeviceId,
+        at: StabiliserStart,
+        note: &mut String,
+    ) -> Result<Option<DeviceId>, Diag> {
+        let Some(block) = &generator.stabiliser else { return Ok(None) };
+        let model = declaration(block)?;
+        let spec::Build::Stabiliser(build) = model.build else {
+            return Err(internal(&format!("{} is not a stabiliser", model.name)));
+        };
+        let started = with_values(block, |values| build(values, at)).map_err(|e| match e {
+            InitError::OutsideLimits { param, reason } => {
+                let model = block.params.model.to_uppercase();
+                let mut d = Diag::error(
+                    "freqstudy::init_outside_limits",
+                    format!("the initial operating point is outside the {model} limits"),
+                )
+                .label(block.span, reason);
+                if let Some(v) = block.params.get(param) {
+                    d = d.label(v.span, format!("{param} here"));
+                }
+                d.help("a stabiliser starts with zero output: its limits must contain 0")
+            }
+            other => parameter_error(other, block),
+        })?;
+        let (device, own) = own_values(started.device, started.own, model.name)?;
+        let inputs = device.inputs();
+        let id = self.b.add(&generator.name, block.span, device);
+        self.init.push((id, own));
+        for (k, input) in inputs.iter().enumerate() {
+            let var = self.b.var(machine, input).map_err(|e| wiring(&e))?;
+            self.b.connect(id, k, var).map_err(|e| wiring(&e))?;
+        }
+        note.push_str(&format!(", {}", block.params.model));
+        if !started.note.is_empty() {
+            note.push_str(&format!(" ({})", started.note));
+        }
+        Ok(Some(id))
+    }
+
     /// The exciter (or a constant field voltage) feeding the machine's `Efd`, reading the
-    /// machine's variables it names as inputs. `start` is the machine's `[Efd0, vt0, XadIfd0]`.
+    /// machine's variables it names as inputs, and the stabiliser's `Vs` as `vs`. `start` is
+    /// the machine's `[Efd0, vt0, XadIfd0]` and the stabiliser, if any.
     fn field(
         &mut self,
         generator: &ir::Generator,
         machine: DeviceId,
-        start: [f64; 3],
+        (start, stabiliser): ([f64; 3], Option<DeviceId>),
         note: &mut String,
     ) -> Result<DeviceId, Diag> {
         let Some(block) = &generator.exciter else {
@@ -211,16 +267,17 @@ impl Build<'_> {
             self.init.push((id, vec![start[0]]));
             return self.feed_field(machine, id);
         };
-        let (device, own) = exciter(block, start, self.conventions)?;
+        let (device, own) = exciter(block, start, stabiliser.is_some(), self.conventions)?;
         let inputs = device.inputs();
         let id = self.b.add(&generator.name, block.span, device);
         self.init.push((id, own));
         for (k, input) in inputs.iter().enumerate() {
-            let from = match *input {
-                "ifd" => "XadIfd",
-                other => other,
-            };
-            let var = self.b.var(machine, from).map_err(|e| wiring(&e))?;
+            let var = match (*input, stabiliser) {
+                (VS, Some(pss)) => self.b.var(pss, "Vs"),
+                ("ifd", _) => self.b.var(machine, "XadIfd"),
+                (other, _) => self.b.var(machine, other),
+            }
+            .map_err(|e| wiring(&e))?;
             self.b.connect(id, k, var).map_err(|e| wiring(&e))?;
         }
         note.push_str(&format!(", {}", block.params.model));
@@ -235,17 +292,19 @@ impl Build<'_> {
 }
 
 /// Builds and initialises an exciter for the machine's `[Efd0, vt0, XadIfd0]` (models.md §5,
-/// §0.4 step 3): the device and its own initial values.
+/// §0.4 step 3), reading a stabiliser's output if `stabiliser`: the device and its own
+/// initial values.
 fn exciter(
     block: &ir::ModelBlock,
     [efd0, vt0, ifd0]: [f64; 3],
+    stabiliser: bool,
     conventions: ir::Conventions,
 ) -> Result<(Device, Vec<f64>), Diag> {
     let model = declaration(block)?;
     let spec::Build::Exciter(build) = model.build else {
         return Err(internal(&format!("{} is not an exciter", model.name)));
     };
-    let at = ExciterStart { efd0, vt0, ifd0, conventions: crate::compile::conventions(conventions) };
+    let at = ExciterStart { efd0, vt0, ifd0, conventions: crate::compile::conventions(conventions), stabiliser };
     let started = with_values(block, |values| build(values, at)).map_err(|e| match e {
         InitError::OutsideLimits { param, reason } => exciter_init_error(&reason, param, efd0, block),
         other => parameter_error(other, block),
@@ -287,6 +346,16 @@ fn no_machine(generator: &ir::Generator) -> Diag {
     Diag::error("freqstudy::missing_parameter", format!("generator `{}` has no machine model", generator.name))
         .label(generator.span, "a generator of the network needs a machine")
         .help(machine_help())
+}
+
+fn stabiliser_without_exciter(generator: &ir::Generator) -> Diag {
+    let span = generator.stabiliser.as_ref().map_or(generator.span, |s| s.span);
+    Diag::error(
+        "freqstudy::conflicting_parameters",
+        format!("generator `{}` has a stabiliser but no exciter", generator.name),
+    )
+    .label(span, "a stabiliser's output is the exciter's VOTHSG input")
+    .help("add an exciter to the generator, or remove the stabiliser")
 }
 
 fn exciter_without_field(generator: &ir::Generator, machine: &ir::ModelBlock) -> Diag {

@@ -233,12 +233,13 @@ impl Lowerer {
             Some(b) => Some(self.find_bus(b, buses)?),
             None => None,
         };
-        let mut blocks: [Option<ModelBlock>; 3] = [None, None, None];
+        let mut blocks: [Option<ModelBlock>; 4] = [None, None, None, None];
         for c in &g.components {
             let slot = match c.kind.node {
                 ComponentKind::Machine => 0,
                 ComponentKind::Exciter => 1,
                 ComponentKind::Governor => 2,
+                ComponentKind::Stabiliser => 3,
             };
             if blocks[slot].is_some() {
                 self.err(
@@ -255,8 +256,8 @@ impl Lowerer {
                 blocks[slot] = Some(ModelBlock { params, formulas, span: c.span });
             }
         }
-        let [machine, exciter, governor] = blocks;
-        for block in [&machine, &exciter, &governor].into_iter().flatten() {
+        let [machine, exciter, governor, stabiliser] = blocks;
+        for block in [&machine, &exciter, &governor, &stabiliser].into_iter().flatten() {
             self.check_block(block, "");
         }
         if let (Some(m), Some(xs)) = (&machine, vals[2]) {
@@ -272,6 +273,7 @@ impl Lowerer {
             machine,
             exciter,
             governor,
+            stabiliser,
             span: g.span,
         })
     }
@@ -1051,6 +1053,60 @@ impl Lowerer {
         };
         let v = self.value(value, &specs[i], Some(unit.rating_mva), "the governor")?;
         self.set_keeps_limits(gov, specs[i].name, v.v, value.span)?;
+        Some(EventAction::Set { target: target(Some(i), specs[i].name), value: v.v })
+    }
+
+    /// `set G.exciter.PARAM = V` or `set G.exciter.Vref = V` (a network generator's exciter).
+    pub(super) fn set_exciter(
+        &mut self,
+        param: &ast::Ident,
+        value: &ast::Quantity,
+        unit: &Generator,
+    ) -> Option<EventAction> {
+        let Some(exc) = &unit.exciter else {
+            if self.broken.contains(&unit.name) {
+                return None;
+            }
+            self.err(
+                Diag::error("freqstudy::unknown_name", format!("`{}` has no exciter", unit.name))
+                    .label(param.span, "nothing to set")
+                    .help("add an `exciter` block to the generator"),
+            );
+            return None;
+        };
+        let target = |param: Option<usize>, name: &str| SetTarget::Exciter {
+            unit: unit.name.clone(),
+            param,
+            name: name.to_string(),
+        };
+        if param.node == "Vref" {
+            let spec = ParamSpec {
+                name: "Vref",
+                aliases: &[],
+                dim: Dim::PerUnit,
+                bound: Bound::Any,
+                meaning: "voltage reference",
+            };
+            let v = self.value(value, &spec, None, "the exciter")?;
+            return Some(EventAction::Set { target: target(None, "Vref"), value: v.v });
+        }
+        let specs = catalog::model_params(exc.params.model).unwrap_or(&[]);
+        let Some(i) = specs.iter().position(|s| s.is_called(&param.node)) else {
+            let names = specs.iter().map(|s| s.name).chain(["Vref"]);
+            let list = names.clone().collect::<Vec<_>>().join(", ");
+            let help = unknown_help(&param.node, names, format!("an exciter event sets one of {list}"));
+            self.err(
+                Diag::error(
+                    "freqstudy::unknown_parameter",
+                    format!("exciter {} has no parameter `{}`", exc.params.model, param.node),
+                )
+                .label(param.span, "unknown parameter")
+                .help(help),
+            );
+            return None;
+        };
+        let v = self.value(value, &specs[i], Some(unit.rating_mva), "the exciter")?;
+        self.set_keeps_limits(exc, specs[i].name, v.v, value.span)?;
         Some(EventAction::Set { target: target(Some(i), specs[i].name), value: v.v })
     }
 

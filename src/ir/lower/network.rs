@@ -679,7 +679,8 @@ impl Lowerer {
         let generator = gens.clone().nth(i - n - m)?;
         match rest {
             [part, param] if part.node == "governor" => self.set_governor(param, value, generator),
-            [part, _] if part.node == "exciter" || part.node == "machine" => {
+            [part, param] if part.node == "exciter" => self.set_exciter(param, value, generator),
+            [part, _] if matches!(part.node.as_str(), "machine" | "stabiliser") => {
                 self.err(
                     Diag::error(
                         "freqstudy::not_implemented",
@@ -687,7 +688,7 @@ impl Lowerer {
                     )
                     .label(part.span, "not settable in this version")
                     .help(format!(
-                        "a network study sets `{}.governor.PARAM`, a relay's or a motor's trip settings",
+                        "a network study sets `{0}.governor.PARAM`, `{0}.exciter.PARAM` (or `Vref`), a relay's or a motor's trip settings",
                         generator.name
                     )),
                 );
@@ -998,6 +999,7 @@ impl Lowerer {
             let block = match component.node.as_str() {
                 "machine" => &mut g.machine,
                 "exciter" => &mut g.exciter,
+                "stabiliser" => &mut g.stabiliser,
                 _ => &mut g.governor,
             };
             let Some(block) = block else { continue };
@@ -1018,7 +1020,8 @@ impl Lowerer {
         let at = format!(" in case `{case}`");
         for (g, b) in config.generators.iter().zip(&base.generators) {
             self.recheck_source_reactance(g, b, &at);
-            for (block, was) in [(&g.machine, &b.machine), (&g.exciter, &b.exciter), (&g.governor, &b.governor)] {
+            let pairs = [(&g.machine, &b.machine), (&g.exciter, &b.exciter), (&g.governor, &b.governor)];
+            for (block, was) in pairs.into_iter().chain([(&g.stabiliser, &b.stabiliser)]) {
                 if let (Some(x), true) = (block, block != was) {
                     self.check_block(x, &at);
                 }

@@ -7,7 +7,7 @@
 //! ```text
 //! TR dVm/dt  = VT − Vm                                    (eq. 1: transducer; TR = 0: Vm = VT)
 //! V_F        = (KF/TF1)(EX − xF),  TF1 dxF/dt = EX − xF   (eq. 2: rate feedback)
-//! u          = V_ref − Vm − V_F                           (eq. 3: V_S, V_UEL, V_OEL absent)
+//! u          = V_ref − Vm + V_S − V_F                     (eq. 3: V_S the stabiliser's, 0 without; no V_UEL, V_OEL)
 //! TB dxLL/dt = u − xLL,  y = xLL + (TC/TB)(u − xLL)       (eq. 4: lead–lag; TB = 0: y = u)
 //! TA dVR/dt  = KA·y − VR,  non-windup VR ∈ [lo, hi]       (eq. 5: amplifier)
 //! TE dEX/dt  = VR − (KE + S_E(EX))·EX                     (eq. 6: exciter)
@@ -39,7 +39,7 @@
 //! `KE = VRMAX/(10·Efd0) − S_E(Efd0)` with that `VRMAX` (so that `VR0 = VRMAX/10`). The order
 //! only matters when both are zero. The resolved values are stored in the instance.
 
-use super::{ExciterInitError, lead_lag, saturation_through};
+use super::{ExciterInitError, Vothsg, lead_lag, saturation_through};
 use crate::models::bypass;
 use crate::models::machine::Saturation;
 use crate::models::nonwindup::Limit;
@@ -126,7 +126,7 @@ const TA_BIT: usize = 1 << VR;
 
 const VM_EQ: &str = "TR dVm/dt = VT − Vm (voltage transducer, models.md §5.2/§5.4)";
 const VM_BYPASS: &str = "0 = Vm − VT (TR = 0: transducer bypassed, §0.3)";
-const XLL_EQ: &str = "TB dxLL/dt = u − xLL, u = V_ref − Vm − V_F (lag of the lead–lag (1 + sTC)/(1 + sTB), §5.4)";
+const XLL_EQ: &str = "TB dxLL/dt = u − xLL, u = V_ref − Vm + V_S − V_F (lag of the lead–lag (1 + sTC)/(1 + sTB), §5.4)";
 const XLL_BYPASS: &str = "0 = xLL − u (TB = 0: lead–lag bypassed, y = u, §0.3)";
 const VR_EQ: &str = "TA dVR/dt = KA·y − VR, non-windup VR ∈ [VRMIN, VRMAX] (×VT when VT-scaled; amplifier, §5.4/§5.5)";
 const VR_BYPASS: &str = "0 = VR − clamp(KA·y, VRMIN, VRMAX) (TA = 0: amplifier bypassed, windup clamp, §0.3)";
@@ -153,13 +153,13 @@ const T1_SPEC: bypass::Spec<4> = bypass::Spec {
     names: ["Vm", "VR", "Efd", "xf"],
     state_eq: [
         VM_EQ,
-        "TA dVR/dt = KA(V_ref − Vm − V_F) − VR, non-windup VR ∈ [VRMIN, VRMAX] (amplifier, §5.2)",
+        "TA dVR/dt = KA(V_ref − Vm + V_S − V_F) − VR, non-windup VR ∈ [VRMIN, VRMAX] (amplifier, §5.2)",
         "TE dEfd/dt = VR − (KE + S_E(Efd))·Efd (DC exciter, §5.2)",
         "TF dxf/dt = Efd − xf, V_F = (KF/TF)(Efd − xf) (rate feedback, §5.2)",
     ],
     bypass_eq: [
         VM_BYPASS,
-        "0 = VR − clamp(KA(V_ref − Vm − V_F), VRMIN, VRMAX) (TA = 0: amplifier bypassed, windup clamp, §0.3)",
+        "0 = VR − clamp(KA(V_ref − Vm + V_S − V_F), VRMIN, VRMAX) (TA = 0: amplifier bypassed, windup clamp, §0.3)",
         "",
         "",
     ],
@@ -215,6 +215,8 @@ pub struct DcExciter {
     bypass: usize,
     /// False for IEEET1, which has no lead–lag (and calls TF1 `TF`).
     lead_lag: bool,
+    /// True when a stabiliser feeds the summing junction (input `vs`, after the others).
+    stabilised: bool,
 }
 
 impl DcExciter {
@@ -241,7 +243,7 @@ impl DcExciter {
         let bypass = [(p.tr, TR_BIT), (p.tb, TB_BIT), (p.ta, TA_BIT)]
             .iter()
             .fold(0, |m, &(t, bit)| if t == 0.0 { m | bit } else { m });
-        let ex = DcExciter { p, vref: 0.0, variant, mode: Limit::Free, sat, bypass, lead_lag };
+        let ex = DcExciter { p, vref: 0.0, variant, mode: Limit::Free, sat, bypass, lead_lag, stabilised: false };
         let vr0 = p.ke * efd0 + ex.saturation(efd0);
         let (lo, hi) = ex.bounds(vt0);
         ExciterInitError::check("VR0", vr0, ("VRMIN", lo), ("VRMAX", hi)).map_err(|mut e| {
@@ -269,6 +271,25 @@ impl DcExciter {
             own[xll] = u0;
         }
         own
+    }
+
+    /// Reads a stabiliser's output at the summing junction (eq. 3), or not.
+    pub fn set_stabiliser(&mut self, on: bool) {
+        self.stabilised = on;
+    }
+
+    /// The inputs: `vt`, then `dw` with a lead–lag (EXDC2, IEEEX1), then `vs` with a stabiliser.
+    pub fn inputs(&self) -> &'static [&'static str] {
+        if self.lead_lag {
+            self.vothsg(&self.frame().s).inputs(&["vt", "dw"], &["vt", "dw", "vs"])
+        } else {
+            self.vothsg(&self.frame().s).inputs(&["vt"], &["vt", "vs"])
+        }
+    }
+
+    /// Where the stabiliser input is: after the last of [`Self::inputs`] without it.
+    fn vothsg(&self, s: &Slots) -> Vothsg {
+        Vothsg::new(self.stabilised, if self.lead_lag { s.dw + 1 } else { s.vt + 1 })
     }
 
     /// The convention this instance follows.
@@ -344,7 +365,7 @@ impl DcExciter {
     fn error_and_demand<T: Scalar>(&self, s: &Slots, v: &[T]) -> (T, T) {
         let p = &self.p;
         let feedback = (v[s.ex] - v[s.xf]) * (p.kf / p.tf1);
-        let u = c::<T>(self.vref) - v[s.vm] - feedback;
+        let u = self.vothsg(s).add(c::<T>(self.vref) - v[s.vm], v) - feedback;
         let y = match s.xll {
             Some(i) => lead_lag(self.is_bypassed(TB_BIT), p.tc, p.tb, u, v[i]),
             None => u,
@@ -495,7 +516,8 @@ fn special_values(p: &mut DcParams, sat: &Saturation, efd0: f64) -> Result<(), E
     Ok(())
 }
 
-/// Implements [`crate::models::Model`] for a wrapper `{ core: DcExciter }` with inputs `vt`, `dw`.
+/// Implements [`crate::models::Model`] for a wrapper `{ core: DcExciter }` with inputs `vt`, `dw`
+/// (and `vs` with a stabiliser).
 macro_rules! dc_model {
     ($ty:ty, $kind:literal) => {
         impl $crate::models::Model for $ty {
@@ -509,7 +531,7 @@ macro_rules! dc_model {
                 self.core.algebraics()
             }
             fn inputs(&self) -> &'static [&'static str] {
-                &["vt", "dw"]
+                self.core.inputs()
             }
             fn equations(&self) -> &'static [&'static str] {
                 self.core.equations()

@@ -8,6 +8,11 @@
 //! reads the machine's terminal voltage magnitude `vt`; ESAC1A also reads the field current
 //! `ifd` (`XadIfd`) and the DC types may read the speed deviation `dw`. Its reference `V_ref`
 //! is set at initialisation and sits at parameter index "catalogue length" for [`super::Model::set`].
+//!
+//! **Stabiliser input.** An exciter of a generator with a stabiliser reads its output as one
+//! more input, the last one, `vs` (PSS/E's VOTHSG), and adds it at its voltage summing junction
+//! ([`Vothsg`]); an exciter without one has no such input and `V_S = 0` exactly (the input
+//! list, and so the DAE, is that of an exciter that never had one).
 
 pub mod dc;
 
@@ -83,9 +88,52 @@ pub fn lead_lag<T: Scalar>(bypassed: bool, tc: f64, tb: f64, u: T, x: T) -> T {
     if bypassed { x } else { x + (u - x) * (tc / tb) }
 }
 
+/// Where an exciter reads the stabiliser output VOTHSG, if it has a stabiliser (module docs).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Vothsg(Option<usize>);
+
+/// The name of the stabiliser input.
+pub const VS: &str = "vs";
+
+impl Vothsg {
+    /// The input at local index `at` when `present`, else none.
+    pub fn new(present: bool, at: usize) -> Self {
+        Vothsg(present.then_some(at))
+    }
+
+    /// True when the exciter reads a stabiliser.
+    pub fn present(self) -> bool {
+        self.0.is_some()
+    }
+
+    /// `u + V_S` at the summing junction; `u` itself (not `u + 0`) without a stabiliser.
+    #[inline]
+    pub fn add<T: Scalar>(self, u: T, v: &[T]) -> T {
+        match self.0 {
+            Some(k) => u + v[k],
+            None => u,
+        }
+    }
+
+    /// `inputs` (the exciter's without a stabiliser) or `with` (the same, then `vs`).
+    pub fn inputs(self, without: &'static [&'static str], with: &'static [&'static str]) -> &'static [&'static str] {
+        debug_assert!(with.len() == without.len() + 1 && with.last() == Some(&VS));
+        if self.present() { with } else { without }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn vothsg_is_read_only_when_present() {
+        let v = [1.0, 2.0, 0.25];
+        assert_eq!(Vothsg::new(true, 2).add(1.0, &v), 1.25);
+        assert_eq!(Vothsg::new(false, 2).add(1.0, &v), 1.0);
+        assert_eq!(Vothsg::default().inputs(&["vt"], &["vt", "vs"]), &["vt"]);
+        assert_eq!(Vothsg::new(true, 1).inputs(&["vt"], &["vt", "vs"]), &["vt", "vs"]);
+    }
 
     #[test]
     fn saturation_passes_through_both_points() {
