@@ -7,6 +7,7 @@
 use super::switch::{
     BUS_ENERGISED, LOAD_SCALE, METER_ENERGISED, MOTOR_CONNECTED, RELAY_BLOCKED, admittance, motor_trip, relay_setting,
 };
+use super::units::Unit;
 use super::{Layout, admittance_rows};
 use crate::compile::{Disturbance, Hazard, internal, rounded};
 use crate::diagnostic::Diag;
@@ -183,9 +184,8 @@ impl Replay<'_> {
         Ok((vec![Action::Set { device, param, value }], label))
     }
 
-    /// The governor device of generator `name` and its reference's parameter, if the
-    /// generator is in service at the event and its governor runs.
-    fn governor(&self, name: &str, e: &ir::Event) -> Result<(usize, Option<usize>), Diag> {
+    /// Generator `name`'s index and unit, if it is in service at the event.
+    fn running_unit(&self, name: &str, e: &ir::Event) -> Result<(usize, &Unit), Diag> {
         let g =
             self.gens.iter().position(|g| g.name == name).ok_or_else(|| internal("a set on an unknown generator"))?;
         let unit = self.layout.units[g].as_ref().filter(|_| self.in_service.get(g) == Some(&true)).ok_or_else(|| {
@@ -193,6 +193,13 @@ impl Replay<'_> {
                 .label(e.span, "this event")
                 .help(format!("the case's dispatch does not run {name}, or an earlier event tripped it; set a generator in service"))
         })?;
+        Ok((g, unit))
+    }
+
+    /// The governor device of generator `name` and its reference's parameter, if the
+    /// generator is in service at the event and its governor runs.
+    fn governor(&self, name: &str, e: &ir::Event) -> Result<(usize, Option<usize>), Diag> {
+        let (_, unit) = self.running_unit(name, e)?;
         if !unit.governed {
             return Err(
             Diag::error("freqstudy::not_available", format!("the governor of {name} is off in this case"))
@@ -205,13 +212,7 @@ impl Replay<'_> {
     /// The exciter device of generator `name` and its reference's parameter (`V_ref`, right
     /// after the catalogue's), if the generator is in service at the event with an exciter.
     fn exciter(&self, name: &str, e: &ir::Event) -> Result<(usize, Option<usize>), Diag> {
-        let g =
-            self.gens.iter().position(|g| g.name == name).ok_or_else(|| internal("a set on an unknown generator"))?;
-        let unit = self.layout.units[g].as_ref().filter(|_| self.in_service.get(g) == Some(&true)).ok_or_else(|| {
-            Diag::error("freqstudy::not_available", format!("generator {name} is not in service at {} s", e.t))
-                .label(e.span, "this event")
-                .help(format!("the case's dispatch does not run {name}, or an earlier event tripped it; set a generator in service"))
-        })?;
+        let (g, unit) = self.running_unit(name, e)?;
         let block = self.gens[g].exciter.as_ref().ok_or_else(|| internal("an exciter event without an exciter"))?;
         let field = unit.field.ok_or_else(|| internal("an exciter without a field device"))?;
         let spec = crate::models::registry::by_name(block.params.model);
