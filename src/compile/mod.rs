@@ -270,7 +270,7 @@ pub(super) fn check_settable(dae: &Dae, events: &[ir::Event], schedule: &[Schedu
                     format!("`{}`: the parameter cannot change during a run", entry.label),
                 )
                 .label(e.span, "this event")
-                .help("the parameter fixes the model's layout (a time constant to or from 0, a dead time, DEGOV1's M); set it in a case instead"));
+                .help("the parameter fixes the model's layout (a time constant to or from 0, a dead time, a switch between the model's forms); set it in a case instead"));
             }
         }
     }

@@ -142,8 +142,8 @@ pub struct Degov {
 }
 
 /// DEGOV's blocks (eqs. 1–6 but the speed error): the control box, the actuator with its
-/// limits, the engine's dead time and the speed factor, with the limit modes. Shared with
-/// DEGOV1 (`degov1.rs`), which forms the control box's input `u` itself; the local indices
+/// limits, the engine's dead time and the speed factor, with the limit modes. Shared with a
+/// droop governor that forms the control box's input `u` itself; the local indices
 /// of the variables come from the model's layout ([`Slots`]).
 #[derive(Debug, Clone)]
 pub struct DegovCore {
@@ -466,7 +466,7 @@ fn limit_name(m: Limit) -> &'static str {
 
 #[cfg(test)]
 pub(crate) mod testing {
-    //! Data sets shared with DEGOV1's tests.
+    //! Data sets shared with the tests of the governors built on [`DegovCore`].
     use super::DegovParams;
 
     /// The public test case of models.md §3.1 without its dead time.
@@ -658,7 +658,7 @@ mod tests {
 
     #[test]
     fn a_bypassed_output_lag_is_a_clamp_of_the_lead_lag() {
-        // T6 = 0 (DEGOV1's public data has it): y2 follows y_ll, and sits on TMAX above it.
+        // T6 = 0 (public droop-governor data has it): y2 follows y_ll, and sits on TMAX above it.
         let (mut gov, _) = Degov::init(DegovParams { t6: 0.0, ..full() }, 1.9).expect("inside limits");
         let l = gov.layout();
         assert_eq!(gov.algebraics(), ["Pm", "y2"]);
