@@ -4,10 +4,19 @@
 //! The pattern is analysed once (fill-reducing column order and elimination structure); every
 //! refactorisation is numeric only, with fresh partial pivoting, into buffers sized once.
 //!
+//! When faer's analysis picks its simplicial LU (the DAEs of up to a few thousand unknowns),
+//! the factors are copied after each factorisation into flat arrays with 32-bit indices, and
+//! the triangular solves run over those: a Newton step solves many times per factorisation,
+//! and faer's general solve (permutations through a workspace, bounds-checked scatter) cost
+//! several times the multiply-adds themselves (docs/performance.md, "Per-step work").
+//!
 //! Shared by the power flow (`network::powerflow`) and the integrator (`solver`), so neither
 //! imports the other; it uses nothing else of the crate.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::lu::simplicial::{
+    SimplicialLu, factorize_simplicial_numeric_lu, factorize_simplicial_numeric_lu_scratch,
+};
 use faer::sparse::linalg::lu::{LuRef, LuSymbolicParams, NumericLu, SymbolicLu, factorize_symbolic_lu};
 use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par, Spec};
@@ -30,7 +39,7 @@ pub struct SparseLu {
     /// CSC slot of each triplet.
     slots: Vec<usize>,
     symbolic: SymbolicLu<usize>,
-    numeric: NumericLu<usize, f64>,
+    numeric: Numeric,
     factor_buf: MemBuffer,
     solve_buf: MemBuffer,
     factored: bool,
@@ -52,13 +61,22 @@ impl SparseLu {
         let symbolic = factorize_symbolic_lu(sym.as_ref(), LuSymbolicParams::default())
             .map_err(|e| LinalgError::Pattern(format!("{e:?}")))?;
         let par = Par::Seq;
-        let factor_buf = MemBuffer::new(symbolic.factorize_numeric_lu_scratch::<f64>(par, Spec::default()));
+        let scratch = symbolic.factorize_numeric_lu_scratch::<f64>(par, Spec::default());
+        // faer does not say which variant its analysis chose; the simplicial one asks for
+        // exactly its own workspace (the supernodal one also for a copy of the matrix).
+        let simplicial = scratch == factorize_simplicial_numeric_lu_scratch::<usize, f64>(n, n);
+        let factor_buf = MemBuffer::new(scratch);
         let solve_buf = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
         let zeros = vec![0.0; pattern.len()];
         let matrix =
             SparseColMat::new_from_argsort(sym, &order, &zeros).map_err(|e| LinalgError::Pattern(format!("{e:?}")))?;
         let slots = csc_slots(n, pattern, &matrix)?;
-        Ok(SparseLu { n, matrix, slots, symbolic, numeric: NumericLu::new(), factor_buf, solve_buf, factored: false })
+        let numeric = if simplicial {
+            Numeric::Simplicial(Box::new(Simplicial::new(n, &symbolic)?))
+        } else {
+            Numeric::General(NumericLu::new())
+        };
+        Ok(SparseLu { n, matrix, slots, symbolic, numeric, factor_buf, solve_buf, factored: false })
     }
 
     /// Dimension.
@@ -74,15 +92,15 @@ impl SparseLu {
         for (&slot, &v) in self.slots.iter().zip(values) {
             val[slot] += v;
         }
-        self.symbolic
-            .factorize_numeric_lu(
-                &mut self.numeric,
-                self.matrix.as_ref(),
-                Par::Seq,
-                MemStack::new(&mut self.factor_buf),
-                Spec::default(),
-            )
-            .map_err(|_| LinalgError::Singular)?;
+        let stack = MemStack::new(&mut self.factor_buf);
+        match &mut self.numeric {
+            Numeric::General(numeric) => {
+                self.symbolic
+                    .factorize_numeric_lu(numeric, self.matrix.as_ref(), Par::Seq, stack, Spec::default())
+                    .map_err(|_| LinalgError::Singular)?;
+            }
+            Numeric::Simplicial(s) => s.factor(&self.matrix, self.symbolic.col_perm(), stack)?,
+        }
         self.factored = true;
         Ok(())
     }
@@ -93,10 +111,150 @@ impl SparseLu {
         if !self.factored {
             return Err(LinalgError::Singular);
         }
-        let lu = LuRef::new_unchecked(&self.symbolic, &self.numeric);
-        let rhs = MatMut::from_column_major_slice_mut(b, self.n, 1);
-        lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.solve_buf));
+        match &mut self.numeric {
+            Numeric::General(numeric) => {
+                let lu = LuRef::new_unchecked(&self.symbolic, numeric);
+                let rhs = MatMut::from_column_major_slice_mut(b, self.n, 1);
+                lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.solve_buf));
+            }
+            Numeric::Simplicial(s) => s.flat.solve(b),
+        }
         if b.iter().all(|v| v.is_finite()) { Ok(()) } else { Err(LinalgError::Singular) }
+    }
+}
+
+/// The numeric factors, in the variant faer's analysis chose.
+enum Numeric {
+    Simplicial(Box<Simplicial>),
+    General(NumericLu<usize, f64>),
+}
+
+/// faer's simplicial LU with its row pivoting, and the flat copy the solves use.
+struct Simplicial {
+    lu: SimplicialLu<usize, f64>,
+    row_fwd: Vec<usize>,
+    row_inv: Vec<usize>,
+    flat: Flat,
+}
+
+impl Simplicial {
+    fn new(n: usize, symbolic: &SymbolicLu<usize>) -> Result<Self, LinalgError> {
+        let too_big = || LinalgError::Pattern(format!("{n} unknowns do not fit 32-bit indices"));
+        let col_inv = symbolic.col_perm().arrays().1.iter().map(|&k| u32::try_from(k)).collect::<Result<_, _>>();
+        let flat = Flat { col_inv: col_inv.map_err(|_| too_big())?, work: vec![0.0; n], ..Flat::default() };
+        Ok(Simplicial { lu: SimplicialLu::new(), row_fwd: vec![0; n], row_inv: vec![0; n], flat })
+    }
+
+    fn factor(
+        &mut self,
+        matrix: &SparseColMat<usize, f64>,
+        col_perm: faer::perm::PermRef<'_, usize>,
+        stack: &mut MemStack,
+    ) -> Result<(), LinalgError> {
+        factorize_simplicial_numeric_lu(
+            &mut self.row_fwd,
+            &mut self.row_inv,
+            &mut self.lu,
+            matrix.as_ref(),
+            col_perm,
+            stack,
+        )
+        .map_err(|_| LinalgError::Singular)?;
+        self.flat.copy(&self.lu, &self.row_fwd)
+    }
+}
+
+/// `P_r·A·P_c = L·U` in flat arrays: `L` unit lower triangular and `U` upper triangular, both
+/// by columns without their diagonals, `U`'s diagonal kept inverted.
+#[derive(Default)]
+struct Flat {
+    /// `x[i] = b[row_perm[i]]` before the solves.
+    row_perm: Vec<u32>,
+    /// `b[i] = x[col_inv[i]]` after them.
+    col_inv: Vec<u32>,
+    l_ptr: Vec<u32>,
+    l_row: Vec<u32>,
+    l_val: Vec<f64>,
+    u_ptr: Vec<u32>,
+    u_row: Vec<u32>,
+    u_val: Vec<f64>,
+    u_inv_diag: Vec<f64>,
+    work: Vec<f64>,
+}
+
+impl Flat {
+    /// Copies faer's factors: in each column `L`'s diagonal is its first entry and `U`'s its last.
+    fn copy(&mut self, lu: &SimplicialLu<usize, f64>, row_fwd: &[usize]) -> Result<(), LinalgError> {
+        let n = self.work.len();
+        let index =
+            |k: usize| u32::try_from(k).map_err(|_| LinalgError::Pattern("factor too large for 32-bit indices".into()));
+        let row = |i: usize| if i < n { index(i) } else { Err(LinalgError::Pattern(format!("factor row {i} of {n}"))) };
+        self.row_perm.clear();
+        for &k in row_fwd {
+            self.row_perm.push(row(k)?);
+        }
+        let (l, u) = (lu.l_factor_unsorted(), lu.u_factor_unsorted());
+        for v in [&mut self.l_ptr, &mut self.l_row, &mut self.u_ptr, &mut self.u_row] {
+            v.clear();
+        }
+        self.l_val.clear();
+        self.u_val.clear();
+        self.u_inv_diag.clear();
+        self.l_ptr.push(0);
+        self.u_ptr.push(0);
+        for j in 0..n {
+            let (rows, vals) = (l.row_idx_of_col_raw(j), l.val_of_col(j));
+            for (&i, &v) in rows.iter().zip(vals).skip(1) {
+                self.l_row.push(row(i)?);
+                self.l_val.push(v);
+            }
+            self.l_ptr.push(index(self.l_row.len())?);
+            let (rows, vals) = (u.row_idx_of_col_raw(j), u.val_of_col(j));
+            let Some((&diag, off)) = vals.split_last() else { return Err(LinalgError::Singular) };
+            for (&i, &v) in rows.iter().zip(off) {
+                self.u_row.push(row(i)?);
+                self.u_val.push(v);
+            }
+            self.u_ptr.push(index(self.u_row.len())?);
+            self.u_inv_diag.push(1.0 / diag);
+        }
+        Ok(())
+    }
+
+    /// `b ← A⁻¹·b`.
+    fn solve(&mut self, b: &mut [f64]) {
+        let n = self.work.len();
+        assert!(b.len() == n && self.row_perm.len() == n && self.col_inv.len() == n, "solve of a different size");
+        let x = &mut self.work;
+        for (xi, &k) in x.iter_mut().zip(&self.row_perm) {
+            *xi = b[k as usize];
+        }
+        for j in 0..n {
+            let xj = x[j];
+            if xj == 0.0 {
+                continue;
+            }
+            let (start, end) = (self.l_ptr[j] as usize, self.l_ptr[j + 1] as usize);
+            for (&i, &v) in self.l_row[start..end].iter().zip(&self.l_val[start..end]) {
+                // SAFETY: `copy` stored only row indices below n = x.len().
+                unsafe { *x.get_unchecked_mut(i as usize) -= v * xj };
+            }
+        }
+        for j in (0..n).rev() {
+            let xj = x[j] * self.u_inv_diag[j];
+            x[j] = xj;
+            if xj == 0.0 {
+                continue;
+            }
+            let (start, end) = (self.u_ptr[j] as usize, self.u_ptr[j + 1] as usize);
+            for (&i, &v) in self.u_row[start..end].iter().zip(&self.u_val[start..end]) {
+                // SAFETY: as above.
+                unsafe { *x.get_unchecked_mut(i as usize) -= v * xj };
+            }
+        }
+        for (bi, &k) in b.iter_mut().zip(&self.col_inv) {
+            *bi = x[k as usize];
+        }
     }
 }
 

@@ -631,10 +631,11 @@ fn run_stats_prints_the_solver_work_of_every_case_and_changes_no_file() {
     let rows: Vec<Vec<&str>> = text.lines().skip(header + 1).take(4).map(|l| l.split_whitespace().collect()).collect();
     assert_eq!(rows.iter().map(|r| r[0]).collect::<Vec<_>>(), ["A", "B", "C", "D"], "{text}");
     for r in &rows {
-        // 50 s at 5 ms: at least 10 000 steps, and at least one Newton iteration a step.
+        // 50 s at 5 ms: at least 10 000 steps. A step whose prediction already meets the
+        // tolerance takes no Newton iteration, so in the settled tail fewer than one a step.
         let steps: usize = r[1].parse().expect("steps");
         let iterations: f64 = r[2].parse().expect("iterations a step");
-        assert!(steps >= 10_000 && (1.0..3.0).contains(&iterations), "{r:?}");
+        assert!(steps >= 10_000 && (0.5..3.0).contains(&iterations), "{r:?}");
     }
     for f in ["A.csv", "summary.csv", "log.csv"] {
         let read = |d: &tempfile::TempDir| std::fs::read(d.path().join("diesel_trip").join(f)).expect("written");

@@ -262,6 +262,7 @@ pub(crate) fn parse(
     for rec in records(text, file, diags) {
         reader.record(&rec, &mut dynamics, diags);
     }
+    reader.drop_orphan_stabilisers(&mut dynamics, diags);
     dynamics
 }
 
@@ -359,6 +360,41 @@ impl Reader<'_> {
             "the importer converts {}; with `--skip-unsupported` the record becomes a comment and the generator runs without it",
             supported_names()
         ))
+    }
+
+    /// A stabiliser acts through its exciter's VOTHSG input: on a generator left without an
+    /// exciter (its record not converted, or none given) it would act on nothing, and the
+    /// study would refuse it. It is written as a comment too, with a warning that says why.
+    fn drop_orphan_stabilisers(&self, dynamics: &mut Dynamics, diags: &mut Vec<Diag>) {
+        let excited: Vec<usize> =
+            dynamics.blocks.iter().filter(|b| b.kind == Kind::Exciter).map(|b| b.generator).collect();
+        let (orphans, kept): (Vec<Block>, Vec<Block>) = std::mem::take(&mut dynamics.blocks)
+            .into_iter()
+            .partition(|b| b.kind == Kind::Stabiliser && !excited.contains(&b.generator));
+        dynamics.blocks = kept;
+        for b in orphans {
+            let skipped = dynamics.unconverted.iter().find(|u| u.generator == Some(b.generator));
+            let why = match skipped {
+                Some(u) => format!("its generator's exciter ({} at line {}) is not converted", u.model, u.line),
+                None => "its generator has no exciter record".to_string(),
+            };
+            let model = b.model.to_uppercase();
+            diags.push(
+                Diag::warning(
+                    "freqstudy::import_dyr_orphan_stabiliser",
+                    format!("DYR model {model} (line {}) is written as a comment: {why}", b.line),
+                )
+                .label(b.span, "a stabiliser's output is its exciter's VOTHSG input")
+                .help("give the generator a converted exciter record to keep the stabiliser"),
+            );
+            let src = &self.text[b.span.start as usize..b.span.end as usize];
+            dynamics.unconverted.push(Unconverted {
+                generator: Some(b.generator),
+                model,
+                text: src.lines().map(|l| l.trim().to_string()).filter(|l| !l.is_empty()).collect(),
+                line: b.line,
+            });
+        }
     }
 
     /// The record as written, one trimmed line each, for its comment.

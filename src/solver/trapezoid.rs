@@ -270,6 +270,11 @@ pub fn simulate(
 struct Factors {
     lu: SparseLu,
     h: Option<f64>,
+    /// [`Run::clock`] when last used.
+    used: u64,
+    /// The phasor pairs' values where the factors were built (`re, im` for each pair of
+    /// [`Run::phasors`]): how far the grid has turned since ([`Run::solve`]).
+    anchor: Vec<f64>,
 }
 
 /// What caused a discontinuity.
@@ -295,11 +300,17 @@ struct Run<'a> {
     opts: Options,
     n: usize,
     nx: usize,
-    /// LU factors of the Newton matrix, three sets: for the output step, for other step
-    /// lengths (a step cut at an event or a crossing, a trial), and for the re-solve (`h = 0`).
-    /// Kept apart, a step cut short or a re-solve after a mode switch leaves the output
-    /// step's factors usable.
-    factors: [Factors; 3],
+    /// LU factors of the Newton matrix: one set for the output step, one for the re-solve
+    /// (`h = 0`), and [`OTHER_SETS`] for other step lengths (the trials that locate a
+    /// crossing, the rest of a step cut at one), the least recently used replaced. Kept
+    /// apart, a step cut short or a re-solve after a mode switch leaves the output step's
+    /// factors usable, and in a cascade of crossings (the stages of many relays picking up
+    /// within a millisecond) the rests of the cut steps, of nearly equal lengths, share one.
+    factors: Vec<Factors>,
+    /// The set serving the Newton iteration under way.
+    active: usize,
+    /// Factorisations and solves so far, to find the least recently used set.
+    clock: u64,
     /// Pattern of the Newton matrix: the DAE's, then the diagonal.
     pattern: Vec<(usize, usize)>,
     /// Jacobian values of the DAE, in its pattern order.
@@ -339,6 +350,9 @@ struct Run<'a> {
     stats: Stats,
     /// Dead times: the histories of the delayed signals.
     delays: Vec<DelayLine>,
+    /// Whether the re-solve (`h = 0`) under way follows an event: a full Newton then, a
+    /// chord Newton after a mode switch ([`Run::discontinuity`]).
+    full_resolve: bool,
     /// Per variable: equal steps in a row it alternated up and down, and its swing when the
     /// alternation began ([`Run::watch_ringing`]).
     alternations: Vec<usize>,
@@ -362,21 +376,23 @@ impl<'a> Run<'a> {
                 log: Vec::new(),
             })
         };
+        let phasors = dae.phasors();
         let analysed = || match SparseLu::new(n, &pattern) {
-            Ok(lu) => Ok(Factors { lu, h: None }),
+            Ok(lu) => Ok(Factors { lu, h: None, used: 0, anchor: vec![0.0; 2 * phasors.len()] }),
             Err(_) => Err(fail(FailureKind::Singular)),
         };
-        let factors = [analysed()?, analysed()?, analysed()?];
+        let factors = (0..2 + OTHER_SETS).map(|_| analysed()).collect::<Result<Vec<_>, _>>()?;
         let ng = dae.n_guards;
         let np = dae.pattern.len();
         let delays = DelayLine::all(dae, z0);
-        let phasors = dae.phasors();
         let mut run = Run {
             dae,
             opts,
             n,
             nx,
             factors,
+            active: GRID,
+            clock: 0,
             pattern,
             jac: vec![0.0; np],
             mat: vec![0.0; np + n],
@@ -403,6 +419,7 @@ impl<'a> Run<'a> {
             log: Vec::new(),
             stats: Stats::default(),
             delays,
+            full_resolve: true,
             alternations: vec![0; n],
             first_swing: vec![0.0; n],
         };
@@ -527,6 +544,7 @@ impl<'a> Run<'a> {
         if after == After::Event {
             self.drop_factors();
         }
+        self.full_resolve = after == After::Event;
         self.z.copy_from_slice(&self.zn);
         self.newton(0.0)?;
         self.zn.copy_from_slice(&self.z);
@@ -776,7 +794,9 @@ impl<'a> Run<'a> {
         }
         // Factors are built when the first update needs them, not before: a re-solve after a
         // switch that moved no algebraic variable (a relay timer starting) converges at once.
-        let mut missing = self.factors[self.slot(h)].h.is_none_or(|fh| !close_step(fh, h));
+        let found = self.usable_factors(h);
+        let mut missing = found.is_none();
+        self.active = found.unwrap_or(GRID);
         let mut fresh = false;
         let mut prev = f64::INFINITY;
         let mut last_residual = f64::NAN;
@@ -800,7 +820,7 @@ impl<'a> Run<'a> {
             if missing {
                 self.factor(h)?;
                 (missing, fresh) = (false, true);
-            } else if (norm > 0.1 * prev || h == 0.0) && !fresh {
+            } else if (norm > 0.1 * prev || h == 0.0 && self.full_resolve) && !fresh {
                 // Slow contraction: the Jacobian is stale. The re-solve after an event (h = 0)
                 // may start far from its solution (a fault moves every voltage): it is a full
                 // Newton, the Jacobian refreshed at every iterate (docs/solver.md).
@@ -820,15 +840,13 @@ impl<'a> Run<'a> {
             if h == 0.0 {
                 last_residual = argmax_abs(&self.res).1;
             }
-            self.dz.copy_from_slice(&self.res);
-            let slot = self.slot(h);
-            self.factors[slot].lu.solve(&mut self.dz).map_err(|_| self.fault(h, FailureKind::Singular, None))?;
+            self.solve(h)?;
             for (z, d) in self.z.iter_mut().zip(&self.dz) {
                 *z -= d;
             }
             self.stats.iterations += 1;
             if h == 0.0 {
-                fresh = false;
+                fresh &= !self.full_resolve;
                 // States are held exactly: the factors' round-off must not move them (near a
                 // faulted bus the algebraic block is badly scaled and would, by 1e-13).
                 self.z[..self.nx].copy_from_slice(&self.zn[..self.nx]);
@@ -869,15 +887,56 @@ impl<'a> Run<'a> {
         if nan { f64::NAN } else { norm }
     }
 
-    /// Which of [`Run::factors`] serves a solve of step `h`.
-    fn slot(&self, h: f64) -> usize {
-        const GRID: usize = 0;
-        const OTHER: usize = 1;
-        const RESOLVE: usize = 2;
+    /// The Newton update `dz = M⁻¹·res` with the factors of step `h`, built at an earlier
+    /// iterate `z0`. Off nominal frequency every network phasor turns, and the Newton matrix
+    /// turns with it: the DAE is unchanged when every phasor pair is turned by φ and every
+    /// angle shifted by φ, so `M(z) ≈ R_φ·M(z0)·R_φ⁻¹`, with `R_φ` the rotation of the phasor
+    /// pairs (rows and columns alike: row `i` is variable `i`'s equation) and φ the angle
+    /// the grid has turned since `z0`. The solve is turned back and forth by φ so that factors
+    /// a few steps old still fit a grid that runs 1 Hz low (docs/solver.md, "Chord Newton
+    /// in a turning grid").
+    fn solve(&mut self, h: f64) -> Result<(), Fault> {
+        let slot = self.active;
+        self.clock += 1;
+        self.factors[slot].used = self.clock;
+        let anchor = &self.factors[slot].anchor;
+        // e^{jφ} = Σ V·conj(V0) / |Σ V·conj(V0)|: the turn of the phasors, weighted by size.
+        let (mut re, mut im) = (0.0, 0.0);
+        for (k, &(r, i)) in self.phasors.iter().enumerate() {
+            let (r0, i0) = (anchor[2 * k], anchor[2 * k + 1]);
+            re += self.z[r] * r0 + self.z[i] * i0;
+            im += self.z[i] * r0 - self.z[r] * i0;
+        }
+        let size = re.hypot(im);
+        let turn = (size > 0.0 && size.is_finite()).then(|| (re / size, im / size));
+        self.dz.copy_from_slice(&self.res);
+        if let Some((cos, sin)) = turn {
+            rotate(&mut self.dz, &self.phasors, cos, -sin);
+        }
+        self.factors[slot].lu.solve(&mut self.dz).map_err(|_| self.fault(h, FailureKind::Singular, None))?;
+        if let Some((cos, sin)) = turn {
+            rotate(&mut self.dz, &self.phasors, cos, sin);
+        }
+        Ok(())
+    }
+
+    /// The set of factors that may serve a step `h`: the one built for the nearest step
+    /// length among those that [`serves`] allows.
+    fn usable_factors(&self, h: f64) -> Option<usize> {
+        let step = self.opts.step;
+        (0..self.factors.len())
+            .filter_map(|k| Some((k, self.factors[k].h?)))
+            .filter(|&(_, fh)| serves(fh, h, step))
+            .min_by(|a, b| (a.1 - h).abs().total_cmp(&(b.1 - h).abs()))
+            .map(|(k, _)| k)
+    }
+
+    /// The set a factorisation for step `h` goes into.
+    fn slot_for(&self, h: f64) -> usize {
         match h {
             0.0 => RESOLVE,
             _ if close_step(self.opts.step, h) => GRID,
-            _ => OTHER,
+            _ => (2..self.factors.len()).min_by_key(|&k| self.factors[k].used).unwrap_or(GRID),
         }
     }
 
@@ -905,11 +964,18 @@ impl<'a> Run<'a> {
             self.mat[np + i] = if i < self.nx { 1.0 } else { 0.0 };
         }
         self.stats.factorisations += 1;
-        let slot = self.slot(h);
+        let slot = self.slot_for(h);
+        self.active = slot;
+        self.clock += 1;
+        self.factors[slot].used = self.clock;
         match self.factors[slot].lu.factor(&self.mat) {
             Ok(()) => {
                 // The re-solve's are refreshed at every iterate (full Newton): never reused.
-                self.factors[slot].h = (h > 0.0).then_some(h);
+                self.factors[slot].h = (h > 0.0 || !self.full_resolve).then_some(h);
+                let anchor = &mut self.factors[slot].anchor;
+                for (k, &(r, i)) in self.phasors.iter().enumerate() {
+                    (anchor[2 * k], anchor[2 * k + 1]) = (self.z[r], self.z[i]);
+                }
                 Ok(())
             }
             Err(LinalgError::Singular | LinalgError::Pattern(_)) => {
@@ -920,10 +986,37 @@ impl<'a> Run<'a> {
     }
 }
 
-/// Whether factors built for step `fh` may serve a step `h` (chord Newton). Within 2 % the
-/// iteration still contracts by about `|h − fh|/fh` on the stiffest rows, as fast as with a
-/// Jacobian a few steps old; the trials that locate a crossing converge onto one step length
-/// and share one factorisation this way. The re-solve (`h = 0`) needs its own.
+/// Turns each phasor pair `(re, im)` of `v` by the angle whose cosine and sine are given.
+fn rotate(v: &mut [f64], pairs: &[(usize, usize)], cos: f64, sin: f64) {
+    for &(r, i) in pairs {
+        let (a, b) = (v[r], v[i]);
+        v[r] = a * cos - b * sin;
+        v[i] = a * sin + b * cos;
+    }
+}
+
+/// The set of factors of the output step, and of the re-solve (`h = 0`).
+const GRID: usize = 0;
+const RESOLVE: usize = 1;
+/// Sets of factors kept for other step lengths.
+const OTHER_SETS: usize = 3;
+
+/// Whether factors built for step `fh` may serve a step `h`, for an output step `step`: step
+/// lengths within a factor of two, or both shorter than a tenth of the output step (the
+/// re-solve, `h = 0`, among them: its matrix is a short step's but for `h/2·f_z`, small then
+/// against the identity of the state rows). On the stiffest rows the chord iteration then
+/// contracts by about `|h − fh|/max(h, fh)`, at worst ½; when it contracts by less than
+/// tenfold the factors are rebuilt ([`Run::newton`]), so a mismatch costs at most one
+/// iteration — about a tenth of a factorisation on the grids measured (docs/solver.md,
+/// "Which factors serve a step"). A crossing's trials, the rest of its step and the
+/// re-solve between them then share factors instead of building one set each.
+fn serves(fh: f64, h: f64, step: f64) -> bool {
+    let longer = fh.max(h);
+    (fh - h).abs() <= 0.5 * longer || longer <= 0.1 * step
+}
+
+/// Whether two step lengths count as the same: within 2 % (the output step's set of factors,
+/// and the ringing watch's run of equal steps).
 fn close_step(fh: f64, h: f64) -> bool {
     if h == 0.0 || fh == 0.0 {
         return h == fh;

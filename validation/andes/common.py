@@ -116,6 +116,7 @@ def pssse_only(dyr: Path, out: Path) -> Path:
 
 
 REFUSED = re.compile(r"DYR model (\S+) \(line (\d+)\)")
+NOT_CONVERTED = re.compile(r"DYR records? not converted \(([^)]*)\)")
 
 
 def import_psse(exe, raw, dyr, module: Path, skip=True) -> tuple[subprocess.CompletedProcess, list[Record]]:
@@ -123,8 +124,14 @@ def import_psse(exe, raw, dyr, module: Path, skip=True) -> tuple[subprocess.Comp
     process and the DYR records freqstudy refused (the same with or without the flag)."""
     cmd = [exe, "import", "psse", raw, dyr, "-o", module] + (["--skip-unsupported"] if skip else [])
     done = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "NO_COLOR": "1"})
-    refused = [Record(int(n), m) for m, n in REFUSED.findall(done.stderr)]
-    return done, refused
+    refused = {Record(int(n), m) for m, n in REFUSED.findall(done.stderr)}
+    # Past the first 50 diagnostics the warnings are only counted; the summary line names
+    # every model left out, so the records are found from it.
+    listed = NOT_CONVERTED.search(done.stdout + done.stderr)
+    if listed:
+        models = {m.strip() for m in listed.group(1).split(",")}
+        refused |= {rec for rec, _ in dyr_records(Path(dyr).read_text()) if rec.model in models}
+    return done, sorted(refused, key=lambda r: r.line)
 
 
 def write_study(work: Path, module: Path, trip: str) -> tuple[Path, list[str]]:
