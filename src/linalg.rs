@@ -74,7 +74,7 @@ impl SparseLu {
         let numeric = if simplicial {
             Numeric::Simplicial(Box::new(Simplicial::new(n, &symbolic)?))
         } else {
-            Numeric::General(NumericLu::new())
+            Numeric::General(Box::new(NumericLu::new()))
         };
         Ok(SparseLu { n, matrix, slots, symbolic, numeric, factor_buf, solve_buf, factored: false })
     }
@@ -126,7 +126,7 @@ impl SparseLu {
 /// The numeric factors, in the variant faer's analysis chose.
 enum Numeric {
     Simplicial(Box<Simplicial>),
-    General(NumericLu<usize, f64>),
+    General(Box<NumericLu<usize, f64>>),
 }
 
 /// faer's simplicial LU with its row pivoting, and the flat copy the solves use.
