@@ -11,10 +11,10 @@ use crate::models::registry;
 use crate::models::spec::{Dim, Kind, ModelSpec, ParamSpec};
 use crate::source::{FileId, Span};
 
-/// The DYR models the importer converts, machines first, then exciters, governors and
-/// stabilisers (registry order within each kind).
+/// The DYR models the importer converts, machines first, then exciters, governors,
+/// stabilisers, electrical controls and plant controllers (registry order within each kind).
 pub(crate) fn supported() -> impl Iterator<Item = &'static ModelSpec> {
-    [Kind::Machine, Kind::Exciter, Kind::Governor, Kind::Stabiliser]
+    [Kind::Machine, Kind::Exciter, Kind::Governor, Kind::Stabiliser, Kind::Electrical, Kind::Plant]
         .into_iter()
         .flat_map(|k| registry::MODELS.iter().copied().filter(move |m| m.kind == k && !m.dyr.is_empty()))
 }
@@ -191,8 +191,12 @@ fn count_error(rec: &Record<'_>, dyr_name: &str, line: usize, icons: &[&str], pa
     .help(format!("{dyr_name} takes {expected} values in this order: {names}"))
 }
 
+/// Switches that are a branch's circuit id, which PSS/E writes quoted (`'1 '`, a plant
+/// controller's monitored branch): read as the integer between the quotes.
+const CIRCUIT_IDS: &[&str] = &["CKT"];
+
 /// The values as numbers; the leading ICONs (IEEEG1's JBUS and M) and a switch the model reads
-/// ([`Dim::Switch`]) must be integers.
+/// ([`Dim::Switch`]) must be integers; a circuit id ([`CIRCUIT_IDS`]) may be quoted.
 fn numbers(values: &[Field<'_>], icons: &[&str], params: &[ParamSpec], dyr_name: &str) -> Result<Vec<f64>, Diag> {
     let mut out = Vec::with_capacity(values.len());
     for (k, f) in values.iter().enumerate() {
@@ -201,8 +205,10 @@ fn numbers(values: &[Field<'_>], icons: &[&str], params: &[ParamSpec], dyr_name:
             Some(i) => (params[i].name, params[i].dim == Dim::Switch),
         };
         let what = if integer { "an integer" } else { "a number" };
-        match parse_f64(f.text) {
-            Some(v) if !f.quoted && (!integer || v.fract() == 0.0) => out.push(v),
+        let circuit = f.quoted && CIRCUIT_IDS.contains(&pname);
+        let text = if circuit { f.text.trim() } else { f.text };
+        match parse_f64(text) {
+            Some(v) if (!f.quoted || circuit) && (!integer || v.fract() == 0.0) => out.push(v),
             _ => {
                 let (label, quotes) = if f.quoted {
                     (format!("the value is quoted: `'{}'` is a string", f.text), ", written without quotes")
@@ -444,7 +450,7 @@ fn duplicate_block(head: &Head<'_>, dyr_name: &str, kind: Kind, other: &Block) -
     )
     .label(head.model_field.span, format!("a second {}", kind.keyword()))
     .label(other.span, "the first")
-    .help("a generator has at most one machine, one exciter, one governor and one stabiliser; remove one record")
+    .help("a generator has at most one block of each kind (machine, exciter, governor, stabiliser, electrical, plant); remove one record")
 }
 
 /// A governor whose JBUS is not 0 (IEEEG1's) drives a second, low-pressure machine, left

@@ -103,6 +103,8 @@ fn kind_of(k: ComponentKind) -> Kind {
         ComponentKind::Machine => Kind::Machine,
         ComponentKind::Exciter => Kind::Exciter,
         ComponentKind::Stabiliser => Kind::Stabiliser,
+        ComponentKind::Electrical => Kind::Electrical,
+        ComponentKind::Plant => Kind::Plant,
         ComponentKind::Governor => Kind::Governor,
     }
 }

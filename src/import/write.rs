@@ -811,6 +811,8 @@ impl<'a> Writer<'a> {
             Kind::Exciter => 1,
             Kind::Governor => 2,
             Kind::Stabiliser => 3,
+            Kind::Electrical => 4,
+            Kind::Plant => 5,
         });
         for b in blocks {
             if off.is_none() {

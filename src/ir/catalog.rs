@@ -14,6 +14,8 @@ pub fn kind(k: ComponentKind) -> Kind {
         ComponentKind::Machine => Kind::Machine,
         ComponentKind::Exciter => Kind::Exciter,
         ComponentKind::Stabiliser => Kind::Stabiliser,
+        ComponentKind::Electrical => Kind::Electrical,
+        ComponentKind::Plant => Kind::Plant,
     }
 }
 

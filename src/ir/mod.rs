@@ -129,6 +129,11 @@ pub struct Generator {
     pub governor: Option<ModelBlock>,
     /// Power system stabiliser, if any (its output feeds the exciter's VOTHSG input).
     pub stabiliser: Option<ModelBlock>,
+    /// A converter's electrical control, if any (its outputs are the converter's current
+    /// commands).
+    pub electrical: Option<ModelBlock>,
+    /// A plant controller, if any (its outputs are the electrical control's references).
+    pub plant: Option<ModelBlock>,
     /// The declaration.
     pub span: Span,
 }
@@ -313,6 +318,9 @@ pub enum ChannelKind {
     Angle,
     /// Electrical power at the terminals, pu of the rating.
     Pe,
+    /// Reactive power at the terminals, pu of the rating (a machine that has a `Qe` variable:
+    /// a converter).
+    Qe,
     /// Field voltage, pu.
     Efd,
     /// Bus voltage magnitude, pu.
@@ -365,6 +373,7 @@ impl ChannelKind {
             ChannelKind::Flow => "flow",
             ChannelKind::Angle | ChannelKind::BusAngle => "angle",
             ChannelKind::Pe => "pe",
+            ChannelKind::Qe => "qe",
             ChannelKind::Efd => "efd",
             ChannelKind::Voltage => "voltage",
             ChannelKind::Frequency | ChannelKind::CoiFrequency => "frequency",
@@ -390,11 +399,12 @@ impl ChannelKind {
     pub const ISOLATED: [ChannelKind; 4] = [ChannelKind::Speed, ChannelKind::Pm, ChannelKind::Gate, ChannelKind::Flow];
 
     /// Channels of a network study, with what they measure.
-    pub const NETWORK: [(ChannelKind, ChannelOf); 12] = [
+    pub const NETWORK: [(ChannelKind, ChannelOf); 13] = [
         (ChannelKind::Speed, ChannelOf::Generator),
         (ChannelKind::Angle, ChannelOf::Generator),
         (ChannelKind::Pm, ChannelOf::Generator),
         (ChannelKind::Pe, ChannelOf::Generator),
+        (ChannelKind::Qe, ChannelOf::Generator),
         (ChannelKind::Efd, ChannelOf::Generator),
         (ChannelKind::Gate, ChannelOf::Generator),
         (ChannelKind::Voltage, ChannelOf::Bus),
@@ -726,6 +736,10 @@ pub enum ModelSlot {
     Governor,
     /// `stabiliser MODEL { … }`
     Stabiliser,
+    /// `electrical MODEL { … }`
+    Electrical,
+    /// `plant MODEL { … }`
+    Plant,
 }
 
 impl ModelSlot {
@@ -735,6 +749,8 @@ impl ModelSlot {
             ModelSlot::Machine => "machine",
             ModelSlot::Exciter => "exciter",
             ModelSlot::Stabiliser => "stabiliser",
+            ModelSlot::Electrical => "electrical",
+            ModelSlot::Plant => "plant",
             ModelSlot::Governor => "governor",
         }
     }

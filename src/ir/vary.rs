@@ -11,6 +11,8 @@ impl Generator {
             ModelSlot::Machine => self.machine.as_ref(),
             ModelSlot::Exciter => self.exciter.as_ref(),
             ModelSlot::Stabiliser => self.stabiliser.as_ref(),
+            ModelSlot::Electrical => self.electrical.as_ref(),
+            ModelSlot::Plant => self.plant.as_ref(),
             ModelSlot::Governor => self.governor.as_ref(),
         }
     }
@@ -21,6 +23,8 @@ impl Generator {
             ModelSlot::Machine => self.machine.as_mut(),
             ModelSlot::Exciter => self.exciter.as_mut(),
             ModelSlot::Stabiliser => self.stabiliser.as_mut(),
+            ModelSlot::Electrical => self.electrical.as_mut(),
+            ModelSlot::Plant => self.plant.as_mut(),
             ModelSlot::Governor => self.governor.as_mut(),
         }
     }

@@ -409,6 +409,7 @@ mod tests {
             base_ratio: 0.09,
             wb: std::f64::consts::TAU * 50.0,
             conventions: Conventions::Psse,
+            controlled: false,
         }
     }
 

@@ -11,6 +11,7 @@
 //! The residual writes one equation per own variable: `dx/dt` for a state, `0 = g` for an
 //! algebraic.
 
+pub mod band;
 pub mod bypass;
 pub mod exciter;
 pub mod machine;
@@ -106,6 +107,12 @@ registry! { $
     Ieeest(ieeest::Ieeest): SPEC,
     /// PSS/E STAB1 speed-input power system stabiliser.
     Stab1(stab1::Stab1): SPEC,
+    /// PSS/E REGCA1 renewable generator/converter interface (WECC REGC_A).
+    Regca1(regca1::Regca1): SPEC,
+    /// PSS/E REECB1 renewable electrical control (WECC REEC_B).
+    Reecb1(reecb1::Reecb1): SPEC,
+    /// PSS/E REPCA1 renewable plant controller (WECC REPC_A).
+    Repca1(repca1::Repca1): SPEC,
 }
 
 /// A dynamic model.

@@ -118,6 +118,12 @@ pub enum Kind {
     /// A power system stabiliser (`stabiliser MODEL { … }`): its output `Vs` is the exciter's
     /// VOTHSG input.
     Stabiliser,
+    /// The electrical control of a converter (`electrical MODEL { … }`): its outputs `Ipcmd`,
+    /// `Iqcmd` are the current commands of the converter in the machine slot.
+    Electrical,
+    /// A plant controller (`plant MODEL { … }`): its outputs `Pref`, `Qext` are the references
+    /// of the electrical control.
+    Plant,
 }
 
 impl Kind {
@@ -128,6 +134,8 @@ impl Kind {
             Kind::Exciter => "exciter",
             Kind::Governor => "governor",
             Kind::Stabiliser => "stabiliser",
+            Kind::Electrical => "electrical",
+            Kind::Plant => "plant",
         }
     }
 }
@@ -253,6 +261,53 @@ pub struct MachineStart {
     pub wb: f64,
     /// The study's conventions.
     pub conventions: Conventions,
+    /// True when the generator has an electrical control: a converter then reads its current
+    /// commands `Ipcmd`, `Iqcmd` as inputs (a machine that has no such inputs refuses one).
+    pub controlled: bool,
+}
+
+/// The operating point an electrical control starts from (its converter's initial values).
+#[derive(Debug, Clone, Copy)]
+pub struct ElectricalStart {
+    /// Terminal voltage magnitude.
+    pub vt0: f64,
+    /// Active and reactive power, pu on the rating.
+    pub pe0: f64,
+    /// Reactive power, pu on the rating.
+    pub qe0: f64,
+    /// The converter's active and reactive current commands at rest.
+    pub ip0: f64,
+    /// See `ip0`.
+    pub iq0: f64,
+    /// True when a plant controller drives its references (`Pref`, `Qext` inputs); without one
+    /// they hold their initial values.
+    pub plant: bool,
+}
+
+/// The operating point a plant controller starts from.
+#[derive(Debug, Clone, Copy)]
+pub struct PlantStart {
+    /// Terminal voltage magnitude.
+    pub vt0: f64,
+    /// Active power, pu on the rating.
+    pub pe0: f64,
+    /// Reactive power, pu on the rating.
+    pub qe0: f64,
+    /// The references its electrical control needs at rest.
+    pub pref0: f64,
+    /// See `pref0`.
+    pub qext0: f64,
+}
+
+/// An electrical control built and initialised, with the references it needs at rest.
+#[derive(Debug, Clone)]
+pub struct StartedElectrical {
+    /// The device and its initial values.
+    pub started: Started,
+    /// `Pref` at rest.
+    pub pref0: f64,
+    /// `Qext` at rest.
+    pub qext0: f64,
 }
 
 /// A device built and initialised: its own initial values, in layout order.
@@ -296,6 +351,10 @@ pub enum Build {
     Machine(fn(Values<'_>, MachineStart) -> Result<StartedMachine, InitError>),
     /// A stabiliser, from the machine's initial values.
     Stabiliser(fn(Values<'_>, StabiliserStart) -> Result<Started, InitError>),
+    /// An electrical control, from its converter's initial values.
+    Electrical(fn(Values<'_>, ElectricalStart) -> Result<StartedElectrical, InitError>),
+    /// A plant controller, from the references its electrical control needs.
+    Plant(fn(Values<'_>, PlantStart) -> Result<Started, InitError>),
 }
 
 /// A model as the rest of the program sees it.
@@ -506,6 +565,15 @@ pub const fn check(spec: &ModelSpec) {
         Kind::Exciter => assert!(has_var(spec.variables, "Efd"), "an exciter owns Efd"),
         Kind::Machine => assert!(has_var(spec.variables, "dw"), "a machine owns dw"),
         Kind::Stabiliser => assert!(has_var(spec.variables, "Vs"), "a stabiliser owns Vs"),
+        Kind::Electrical => {
+            assert!(
+                has_var(spec.variables, "Ipcmd") && has_var(spec.variables, "Iqcmd"),
+                "an electrical control owns Ipcmd, Iqcmd"
+            );
+        }
+        Kind::Plant => {
+            assert!(has_var(spec.variables, "Pref") && has_var(spec.variables, "Qext"), "a plant owns Pref, Qext")
+        }
     }
     assert!(!spec.grid_following || matches!(spec.kind, Kind::Machine), "only a machine follows the grid");
 }

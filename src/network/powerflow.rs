@@ -637,6 +637,8 @@ mod tests {
             exciter: None,
             governor: None,
             stabiliser: None,
+            electrical: None,
+            plant: None,
             span: span(),
         }
     }

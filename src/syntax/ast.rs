@@ -266,6 +266,10 @@ pub enum ComponentKind {
     Exciter,
     /// `stabiliser MODEL { … }`
     Stabiliser,
+    /// `electrical MODEL { … }` (a converter's electrical control)
+    Electrical,
+    /// `plant MODEL { … }` (a plant controller)
+    Plant,
 }
 
 impl ComponentKind {
@@ -276,6 +280,8 @@ impl ComponentKind {
             ComponentKind::Machine => "machine",
             ComponentKind::Exciter => "exciter",
             ComponentKind::Stabiliser => "stabiliser",
+            ComponentKind::Electrical => "electrical",
+            ComponentKind::Plant => "plant",
         }
     }
 }
@@ -283,7 +289,7 @@ impl ComponentKind {
 /// `governor hygov { R 0.05  … }`
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Component {
-    /// Governor, machine, exciter or stabiliser.
+    /// Governor, machine, exciter, stabiliser, electrical control or plant controller.
     pub kind: Spanned<ComponentKind>,
     /// Model name (`hygov`).
     pub model: Ident,

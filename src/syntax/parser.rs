@@ -318,6 +318,8 @@ impl Cx {
                         "machine" => ComponentKind::Machine,
                         "exciter" => ComponentKind::Exciter,
                         "stabiliser" => ComponentKind::Stabiliser,
+                        "electrical" => ComponentKind::Electrical,
+                        "plant" => ComponentKind::Plant,
                         _ => ComponentKind::Governor,
                     };
                     kind = Spanned::new(k, self.span(&q));
@@ -1019,8 +1021,10 @@ fn rule_phrase(r: Rule) -> &'static str {
         Rule::kw_minimize => "`minimize`",
         Rule::kw_subject_to => "`subject_to`",
         Rule::kw_in => "`in`",
-        Rule::generator_entry | Rule::component => "a parameter or a `governor`/`machine`/`exciter`/`stabiliser` block",
-        Rule::component_kind => "`governor`, `machine`, `exciter` or `stabiliser`",
+        Rule::generator_entry | Rule::component => {
+            "a parameter or a `governor`/`machine`/`exciter`/`stabiliser`/`electrical`/`plant` block"
+        }
+        Rule::component_kind => "`governor`, `machine`, `exciter`, `stabiliser`, `electrical` or `plant`",
         Rule::model_name => "a model name (docs/models.md lists them)",
         Rule::study_stmt | Rule::isolated | Rule::simulate | Rule::event | Rule::record | Rule::case | Rule::plot => {
             "a study statement (`isolated unit`, `simulate`, `at`, `record`, `case`, `plot`)"
@@ -1053,6 +1057,8 @@ fn rule_phrase(r: Rule) -> &'static str {
         Rule::kw_machine => "`machine`",
         Rule::kw_exciter => "`exciter`",
         Rule::kw_stabiliser => "`stabiliser`",
+        Rule::kw_electrical => "`electrical`",
+        Rule::kw_plant => "`plant`",
         Rule::kw_study => "`study`",
         Rule::kw_isolated => "`isolated`",
         Rule::kw_unit => "`unit`",

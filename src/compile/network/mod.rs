@@ -471,6 +471,7 @@ impl Layout {
             ChannelKind::Speed => (unit().map(|u| u.machine), "dw"),
             ChannelKind::Angle => (unit().map(|u| u.machine), "angle"),
             ChannelKind::Pe => (unit().map(|u| u.machine), "Pe"),
+            ChannelKind::Qe => (unit().map(|u| u.machine), "Qe"),
             ChannelKind::Pm => (unit().map(|u| u.governor), "Pm"),
             ChannelKind::Gate => (unit().map(|u| u.governor), "g"),
             ChannelKind::Flow => (unit().map(|u| u.governor), "q"),

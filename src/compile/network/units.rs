@@ -11,7 +11,9 @@ use crate::diagnostic::Diag;
 use crate::ir::{self, catalog};
 use crate::models::Device;
 use crate::models::exciter::VS;
-use crate::models::spec::{self, ExciterStart, GovernorStart, InitError, MachineStart, StabiliserStart};
+use crate::models::spec::{
+    self, ElectricalStart, ExciterStart, GovernorStart, InitError, MachineStart, PlantStart, StabiliserStart,
+};
 use crate::network::powerflow::Flow;
 use num_complex::Complex64;
 
@@ -47,7 +49,18 @@ struct Machine {
     note: String,
 }
 
+/// The converter's current commands, the inputs an electrical control drives.
+const COMMANDS: [&str; 2] = ["Ipcmd", "Iqcmd"];
+
 impl Machine {
+    /// The initial value of one of the machine's own variables, state or algebraic; NaN if it
+    /// has none.
+    fn own_value(&self, name: &str) -> f64 {
+        let d = &self.device;
+        let at = d.states().iter().chain(d.algebraics()).position(|a| *a == name);
+        at.and_then(|k| self.own.get(k)).copied().unwrap_or(f64::NAN)
+    }
+
     /// The initial value of one of the machine's algebraic variables (`vt`, `Pe`, `XadIfd`); NaN if
     /// it has none (a machine without a field winding has no exciter either).
     fn initial(&self, name: &str) -> f64 {
@@ -70,8 +83,12 @@ impl Build<'_> {
         let ratio = generator.rating_mva / self.grid.system.base_mva;
         let (v0, s0) = (flow.v[bus], Complex64::new(flow.gen_p[g], flow.gen_q[g]) / ratio);
         let block = generator.machine.as_ref().ok_or_else(|| no_machine(generator))?;
-        let m = self.machine(generator, block, ratio, v0, s0)?;
+        let m = self.machine(generator, block, ratio, (v0, s0))?;
         let (vt0, ifd0, pe0) = (m.initial("vt"), m.initial("XadIfd"), m.initial("Pe"));
+        let converter = ConverterStart {
+            at: [vt0, pe0, m.initial("Qe"), m.own_value("Ip"), m.own_value("Iq")],
+            inputs: m.device.inputs(),
+        };
         let reads_frequency = m.device.inputs().iter().position(|i| *i == "df");
         let machine = self.b.add(&generator.name, block.span, m.device);
         self.init.push((machine, m.own));
@@ -91,6 +108,7 @@ impl Build<'_> {
         let governor = self.governor(generator, machine, (start, held), case, &mut note)?;
         let pm = self.b.var(governor, "Pm").map_err(|e| wiring(&e))?;
         self.b.connect(machine, 2, pm).map_err(|e| wiring(&e))?;
+        self.controls(generator, (machine, block), (converter, bus, flow), &mut note)?;
         if generator.stabiliser.is_some() && generator.exciter.is_none() {
             return Err(stabiliser_without_exciter(generator));
         }
@@ -123,8 +141,7 @@ impl Build<'_> {
         generator: &ir::Generator,
         block: &ir::ModelBlock,
         ratio: f64,
-        v0: Complex64,
-        s0: Complex64,
+        (v0, s0): (Complex64, Complex64),
     ) -> Result<Machine, Diag> {
         let model = declaration(block)?;
         let spec::Build::Machine(build) = model.build else {
@@ -137,6 +154,7 @@ impl Build<'_> {
             base_ratio: ratio,
             wb: self.wb,
             conventions: conventions(self.conventions),
+            controlled: generator.electrical.is_some(),
         };
         let m = with_values(block, |values| build(values, at)).map_err(|e| machine_init_error(e, block))?;
         let note = m.started.note;
@@ -250,6 +268,101 @@ impl Build<'_> {
         Ok(Some(id))
     }
 
+    /// A converter's electrical control and plant controller, if the generator has them: the
+    /// electrical control reads the converter's `vt`, `Pe`, `Qe` and the plant controller's
+    /// `Pref`, `Qext`, and drives the converter's current commands `Ipcmd`, `Iqcmd`; the plant
+    /// controller reads the converter's variables and its bus's frequency meter (`df`).
+    fn controls(
+        &mut self,
+        generator: &ir::Generator,
+        (machine, machine_block): (DeviceId, &ir::ModelBlock),
+        (converter, bus, flow): (ConverterStart, usize, &Flow),
+        note: &mut String,
+    ) -> Result<(), Diag> {
+        let Some(block) = &generator.electrical else {
+            return match &generator.plant {
+                Some(plant) => Err(plant_without_electrical(generator, plant)),
+                None => Ok(()),
+            };
+        };
+        if !COMMANDS.iter().all(|c| converter.inputs.contains(c)) {
+            return Err(electrical_without_converter(generator, block, machine_block));
+        }
+        let model = declaration(block)?;
+        let spec::Build::Electrical(build) = model.build else {
+            return Err(internal(&format!("{} is not an electrical control", model.name)));
+        };
+        let [vt0, pe0, qe0, ip0, iq0] = converter.at;
+        let at = ElectricalStart { vt0, pe0, qe0, ip0, iq0, plant: generator.plant.is_some() };
+        let started = with_values(block, |values| build(values, at)).map_err(|e| control_init_error(e, block))?;
+        let (pref0, qext0) = (started.pref0, started.qext0);
+        let extra = started.started.note;
+        let (device, own) = own_values(started.started.device, started.started.own, model.name)?;
+        let inputs = device.inputs();
+        let id = self.b.add(&generator.name, block.span, device);
+        self.init.push((id, own));
+        note.push_str(&format!(", {}", block.params.model));
+        if !extra.is_empty() {
+            note.push_str(&format!(" ({extra})"));
+        }
+        let plant = match &generator.plant {
+            Some(plant) => Some(self.plant(
+                generator,
+                plant,
+                machine,
+                (PlantStart { vt0, pe0, qe0, pref0, qext0 }, bus, flow),
+                note,
+            )?),
+            None => None,
+        };
+        for (k, input) in inputs.iter().enumerate() {
+            let var = match (*input, plant) {
+                ("Pref" | "Qext", Some(p)) => self.b.var(p, input),
+                (other, _) => self.b.var(machine, other),
+            }
+            .map_err(|e| wiring(&e))?;
+            self.b.connect(id, k, var).map_err(|e| wiring(&e))?;
+        }
+        for (k, input) in converter.inputs.iter().enumerate().filter(|(_, i)| COMMANDS.contains(i)) {
+            let var = self.b.var(id, input).map_err(|e| wiring(&e))?;
+            self.b.connect(machine, k, var).map_err(|e| wiring(&e))?;
+        }
+        Ok(())
+    }
+
+    /// The plant controller, reading the converter's variables it names and its bus's
+    /// frequency meter for `df`.
+    fn plant(
+        &mut self,
+        generator: &ir::Generator,
+        block: &ir::ModelBlock,
+        machine: DeviceId,
+        (at, bus, flow): (PlantStart, usize, &Flow),
+        note: &mut String,
+    ) -> Result<DeviceId, Diag> {
+        let model = declaration(block)?;
+        let spec::Build::Plant(build) = model.build else {
+            return Err(internal(&format!("{} is not a plant controller", model.name)));
+        };
+        let started = with_values(block, |values| build(values, at)).map_err(|e| control_init_error(e, block))?;
+        let (device, own) = own_values(started.device, started.own, model.name)?;
+        let inputs = device.inputs();
+        let id = self.b.add(&generator.name, block.span, device);
+        self.init.push((id, own));
+        for (k, input) in inputs.iter().enumerate() {
+            let var = if *input == "df" {
+                let meter = self.meter(bus, flow)?;
+                self.b.var(meter, "df")
+            } else {
+                self.b.var(machine, input)
+            }
+            .map_err(|e| wiring(&e))?;
+            self.b.connect(id, k, var).map_err(|e| wiring(&e))?;
+        }
+        note.push_str(&format!(", {}", block.params.model));
+        Ok(id)
+    }
+
     /// The exciter (or a constant field voltage) feeding the machine's `Efd`, reading the
     /// machine's variables it names as inputs, and the stabiliser's `Vs` as `vs`. `start` is
     /// the machine's `[Efd0, vt0, XadIfd0]` and the stabiliser, if any.
@@ -346,6 +459,52 @@ fn no_machine(generator: &ir::Generator) -> Diag {
     Diag::error("freqstudy::missing_parameter", format!("generator `{}` has no machine model", generator.name))
         .label(generator.span, "a generator of the network needs a machine")
         .help(machine_help())
+}
+
+/// What a converter's controls start from: the converter's `[vt0, Pe0, Qe0, Ip0, Iq0]` (NaN
+/// for a machine without them) and its input names.
+#[derive(Clone, Copy)]
+struct ConverterStart {
+    at: [f64; 5],
+    inputs: &'static [&'static str],
+}
+
+/// A converter control that cannot start at the converter's operating point.
+fn control_init_error(e: InitError, block: &ir::ModelBlock) -> Diag {
+    let InitError::OutsideLimits { param, reason } = e else { return parameter_error(e, block) };
+    let model = block.params.model.to_uppercase();
+    let mut d = Diag::error(
+        "freqstudy::init_outside_limits",
+        format!("the initial operating point is outside the {model} limits"),
+    )
+    .label(block.span, reason);
+    if let Some(v) = block.params.get(param) {
+        d = d.label(v.span, format!("{param} here"));
+    }
+    d.help("change this generator's dispatch or the control's limits")
+}
+
+fn electrical_without_converter(generator: &ir::Generator, block: &ir::ModelBlock, machine: &ir::ModelBlock) -> Diag {
+    let converters: Vec<&str> = catalog::models()
+        .filter(|m| m.kind == catalog::Kind::Machine && m.variables.contains(&"Ip") && m.variables.contains(&"Iq"))
+        .map(|m| m.name)
+        .collect();
+    Diag::error(
+        "freqstudy::conflicting_parameters",
+        format!("generator `{}`: {} has no current commands", generator.name, machine.params.model.to_uppercase()),
+    )
+    .label(block.span, "an electrical control drives a converter's current commands")
+    .label(machine.span, "this machine has none")
+    .help(format!("use a converter machine ({}) with an electrical control, or remove it", converters.join(", ")))
+}
+
+fn plant_without_electrical(generator: &ir::Generator, plant: &ir::ModelBlock) -> Diag {
+    Diag::error(
+        "freqstudy::conflicting_parameters",
+        format!("generator `{}` has a plant controller but no electrical control", generator.name),
+    )
+    .label(plant.span, "a plant controller's outputs are the electrical control's references")
+    .help("add an `electrical` block to the generator, or remove the plant controller")
 }
 
 fn stabiliser_without_exciter(generator: &ir::Generator) -> Diag {

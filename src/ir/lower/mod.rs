@@ -233,13 +233,15 @@ impl Lowerer {
             Some(b) => Some(self.find_bus(b, buses)?),
             None => None,
         };
-        let mut blocks: [Option<ModelBlock>; 4] = [None, None, None, None];
+        let mut blocks: [Option<ModelBlock>; 6] = [None, None, None, None, None, None];
         for c in &g.components {
             let slot = match c.kind.node {
                 ComponentKind::Machine => 0,
                 ComponentKind::Exciter => 1,
                 ComponentKind::Governor => 2,
                 ComponentKind::Stabiliser => 3,
+                ComponentKind::Electrical => 4,
+                ComponentKind::Plant => 5,
             };
             if blocks[slot].is_some() {
                 self.err(
@@ -256,8 +258,8 @@ impl Lowerer {
                 blocks[slot] = Some(ModelBlock { params, formulas, span: c.span });
             }
         }
-        let [machine, exciter, governor, stabiliser] = blocks;
-        for block in [&machine, &exciter, &governor, &stabiliser].into_iter().flatten() {
+        let [machine, exciter, governor, stabiliser, electrical, plant] = blocks;
+        for block in [&machine, &exciter, &governor, &stabiliser, &electrical, &plant].into_iter().flatten() {
             self.check_block(block, "");
         }
         if let (Some(m), Some(xs)) = (&machine, vals[2]) {
@@ -274,6 +276,8 @@ impl Lowerer {
             exciter,
             governor,
             stabiliser,
+            electrical,
+            plant,
             span: g.span,
         })
     }
@@ -1249,7 +1253,7 @@ impl Lowerer {
         if let Some(kind) = ChannelKind::ISOLATED.iter().find(|c| c.keyword() == k.node) {
             return Some(*kind);
         }
-        let network = ["frequency", "voltage", "angle", "pe", "efd", "shed"];
+        let network = ["frequency", "voltage", "angle", "pe", "qe", "efd", "shed"];
         if network.contains(&k.node.as_str()) {
             self.err(
                 Diag::error("freqstudy::not_implemented", format!("channel `{}` needs a network", k.node))

@@ -680,7 +680,7 @@ impl Lowerer {
         match rest {
             [part, param] if part.node == "governor" => self.set_governor(param, value, generator),
             [part, param] if part.node == "exciter" => self.set_exciter(param, value, generator),
-            [part, _] if matches!(part.node.as_str(), "machine" | "stabiliser") => {
+            [part, _] if matches!(part.node.as_str(), "machine" | "stabiliser" | "electrical" | "plant") => {
                 self.err(
                     Diag::error(
                         "freqstudy::not_implemented",
@@ -1000,6 +1000,8 @@ impl Lowerer {
                 "machine" => &mut g.machine,
                 "exciter" => &mut g.exciter,
                 "stabiliser" => &mut g.stabiliser,
+                "electrical" => &mut g.electrical,
+                "plant" => &mut g.plant,
                 _ => &mut g.governor,
             };
             let Some(block) = block else { continue };
@@ -1021,7 +1023,8 @@ impl Lowerer {
         for (g, b) in config.generators.iter().zip(&base.generators) {
             self.recheck_source_reactance(g, b, &at);
             let pairs = [(&g.machine, &b.machine), (&g.exciter, &b.exciter), (&g.governor, &b.governor)];
-            for (block, was) in pairs.into_iter().chain([(&g.stabiliser, &b.stabiliser)]) {
+            let controls = [(&g.stabiliser, &b.stabiliser), (&g.electrical, &b.electrical), (&g.plant, &b.plant)];
+            for (block, was) in pairs.into_iter().chain(controls) {
                 if let (Some(x), true) = (block, block != was) {
                     self.check_block(x, &at);
                 }

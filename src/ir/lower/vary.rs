@@ -183,11 +183,18 @@ impl Lowerer {
             return self.vary_relay(r, rest, net);
         }
         match rest {
-            [part, param] if matches!(part.node.as_str(), "governor" | "machine" | "exciter" | "stabiliser") => {
+            [part, param]
+                if matches!(
+                    part.node.as_str(),
+                    "governor" | "machine" | "exciter" | "stabiliser" | "electrical" | "plant"
+                ) =>
+            {
                 let slot = match part.node.as_str() {
                     "machine" => ModelSlot::Machine,
                     "exciter" => ModelSlot::Exciter,
                     "stabiliser" => ModelSlot::Stabiliser,
+                    "electrical" => ModelSlot::Electrical,
+                    "plant" => ModelSlot::Plant,
                     _ => ModelSlot::Governor,
                 };
                 self.vary_model(first, slot, param, net)
@@ -501,7 +508,7 @@ fn to_check(vars: &[&VarySpan]) -> ToCheck {
 }
 
 /// The paths a network study's sweep varies, for help lines.
-const NETWORK_PATHS: &str = "a network study varies `G.governor.PARAM`, `G.machine.PARAM`, `G.exciter.PARAM` or `G.stabiliser.PARAM` \
+const NETWORK_PATHS: &str = "a network study varies `G.governor.PARAM`, `G.machine.PARAM`, `G.exciter.PARAM`, `G.stabiliser.PARAM`, `G.electrical.PARAM` or `G.plant.PARAM` \
      (G a generator or a pattern such as `CHRF_*`), `loads.kpf`, `loads.kqf`, or a relay's `R.breaker`, \
      `R.stageK.threshold`, `R.stageK.pickup`, `R.stageK.fraction`";
 
