@@ -34,7 +34,8 @@ fn col(reference: usize, channel: &'static str, tol: f64) -> Column {
 fn reference(path: &str) -> Vec<(f64, Vec<f64>)> {
     let text = std::fs::read_to_string(Path::new("tests/reference/psse").join(path)).expect("reference trace");
     let mut rows: Vec<(f64, Vec<f64>)> = Vec::new();
-    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+    // A header row (RENA's angle trace has one) starts with a letter.
+    for line in text.lines().filter(|l| !l.trim().is_empty() && !l.starts_with(|c: char| c.is_ascii_alphabetic())) {
         let v: Vec<f64> = line.split(',').map(|x| x.trim().parse().expect("number")).collect();
         if rows.last().is_some_and(|(t, _)| (v[0] - t).abs() < 1e-9) {
             continue;
@@ -389,4 +390,139 @@ fn stab1_on_a_genrou_with_sexs_after_a_voltage_reference_step() {
     // frequency for this trace (the RAW file's 50 Hz misses V1 by 1e-2; docs/validation.md).
     let columns = [col(1, "voltage(B1)", PU), col(2, "speed(G1_1)", PU)];
     assert_within("psse_stab1.study", "base", "STAB1/results_PSSe.csv", &columns);
+}
+
+/// The accuracy the reference's README states for the RENA traces: the 2-norm of the error over
+/// the trace's samples (t⁻ kept at the event), 1e-2 pu on P, Q, V and 1e-2 rad on θ103 − θ102.
+const RENA_NORM: f64 = 1e-2;
+
+/// A simulated case: its channels' names, the times and one column per channel.
+struct Run {
+    names: Vec<String>,
+    t: Vec<f64>,
+    columns: Vec<Vec<f64>>,
+}
+
+impl Run {
+    fn of(ir: &freqstudy::ir::Ir, case: &str) -> Run {
+        let st = &ir.studies[0];
+        let k = st.cases.iter().position(|c| c.name == case).expect("case");
+        let compiled = compile::compile(st, &st.cases[k]).expect("compiles");
+        let mut dae = compiled.dae;
+        let out = solver::simulate(&mut dae, &compiled.z0, &compiled.schedule, &compiled.channels, compiled.options)
+            .unwrap_or_else(|f| panic!("{case}: {:?} at t = {}", f.kind, f.t));
+        let columns = (0..st.channels.len()).map(|j| out.trace.column(j)).collect();
+        Run { names: st.channels.iter().map(|c| c.name.clone()).collect(), t: out.trace.t.clone(), columns }
+    }
+
+    /// `Σ weight·channel` at time `t`.
+    fn at(&self, combination: &[(&str, f64)], t: f64) -> f64 {
+        combination
+            .iter()
+            .map(|(name, w)| {
+                let j = self.names.iter().position(|n| n == name).expect("channel recorded");
+                w * at(&self.t, &self.columns[j], t)
+            })
+            .sum()
+    }
+
+    /// The errors `scale·(ours − reference column)` at the reference's times.
+    fn errors(&self, reference: &[(f64, Vec<f64>)], column: usize, ours: &[(&str, f64)], scale: f64) -> Vec<f64> {
+        reference.iter().map(|(t, row)| scale * (self.at(ours, *t) - row[column - 1])).collect()
+    }
+}
+
+fn two_norm(e: &[f64]) -> f64 {
+    e.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+fn checked(file: &str, text: Option<&str>) -> freqstudy::ir::Ir {
+    let c = match text {
+        Some(text) => study::check_str(file, text, Path::new("scenarios/validation")),
+        None => study::check(Path::new("scenarios/validation").join(file).as_path()),
+    };
+    c.ir.unwrap_or_else(|| panic!("{file} does not check:\n{}", render_all(&c.diags, &c.sources)))
+}
+
+/// RENA's compared columns: name, reference column, our channels (a combination), scale to
+/// the tolerance's unit.
+type Compared = (&'static str, usize, &'static [(&'static str, f64)], f64);
+
+const RENA_PQV: [Compared; 3] = [
+    ("P103", 1, &[("pe(G103_1)", 1.0)], 1.0),
+    ("Q103", 2, &[("qe(G103_1)", 1.0)], 1.0),
+    ("V103", 3, &[("voltage(B103)", 1.0)], 1.0),
+];
+const DEG: f64 = std::f64::consts::PI / 180.0;
+const RENA_ANGLE_V: [Compared; 2] = [
+    ("θ103 − θ102", 1, &[("angle(B103)", 1.0), ("angle(B102)", -1.0)], DEG),
+    ("V103", 2, &[("voltage(B103)", 1.0)], 1.0),
+];
+
+/// The 2-norm of each compared column's error, printed with the largest error.
+fn rena_norms(ir: &freqstudy::ir::Ir, label: &str, case: &str, trace: &str, compared: &[Compared]) -> Vec<f64> {
+    let run = Run::of(ir, case);
+    let reference = reference(trace);
+    compared
+        .iter()
+        .map(|(name, column, ours, scale)| {
+            let e = run.errors(&reference, *column, ours, *scale);
+            let worst = e.iter().fold(0.0f64, |w, x| w.max(x.abs()));
+            let norm = two_norm(&e);
+            eprintln!("{label} {case} {name}: 2-norm {norm:.3e} (tolerance {RENA_NORM:.0e}), worst {worst:.3e}");
+            norm
+        })
+        .collect()
+}
+
+fn assert_rena(file: &str, case: &str, trace: &str, compared: &[Compared]) -> Vec<f64> {
+    let norms = rena_norms(&checked(file, None), file, case, trace, compared);
+    for ((name, ..), n) in compared.iter().zip(&norms) {
+        assert!(*n <= RENA_NORM, "{file} {case} {name}: 2-norm {n:.4e} > {RENA_NORM:.0e}");
+    }
+    norms
+}
+
+#[test]
+fn rena_default_and_frequency_flags_on_an_ideal_source() {
+    let default = assert_rena("psse_rena.study", "default", "RENA/TEST_RENA_DEFAULT_FLAGS.csv", &RENA_PQV);
+    assert_rena("psse_rena.study", "freq", "RENA/TEST_RENA_FREQ_FLAG.csv", &RENA_PQV);
+    // REPCA1's active power loop (FFLAG 1) pulls P back to its reference after the trip where
+    // the default flags let it follow Pord/Vf: the difference of the two cases is the trace's.
+    let ir = checked("psse_rena.study", None);
+    let (with, without) = (Run::of(&ir, "freq"), Run::of(&ir, "default"));
+    let (rf, rd) = (reference("RENA/TEST_RENA_FREQ_FLAG.csv"), reference("RENA/TEST_RENA_DEFAULT_FLAGS.csv"));
+    let p = [("pe(G103_1)", 1.0)];
+    let theirs: Vec<f64> = rf.iter().zip(&rd).map(|((_, f), (_, d))| f[0] - d[0]).collect();
+    let mismatch: Vec<f64> =
+        rf.iter().zip(&theirs).map(|((t, _), d)| with.at(&p, *t) - without.at(&p, *t) - d).collect();
+    let (effect, miss) = (two_norm(&theirs), two_norm(&mismatch));
+    eprintln!("RENA FFLAG effect on P: trace 2-norm {effect:.3e}, ours misses it by {miss:.3e}");
+    assert!(effect > 1e-3 && miss < 0.25 * effect, "{effect:.3e} / {miss:.3e}");
+    // The controls are what matches: without them (the converter's commands held) P misses by
+    // far more than the models do.
+    let text = std::fs::read_to_string("scenarios/validation/psse/rena.study").expect("module");
+    let start = text.find("    electrical reecb1").expect("an electrical block");
+    let end = text[start..].find("\n}").map(|k| start + k).expect("the generator's end");
+    let held = format!("{}{}", &text[..start], &text[end + 1..]);
+    let study = std::fs::read_to_string("scenarios/validation/psse_rena.study").expect("study");
+    let study = study.replace("use \"psse/rena.study\"", "").replace(" { plant G103_1 { FFLAG 1 } }", "");
+    let off = checked("psse_rena.study", Some(&format!("{held}\n{study}")));
+    let off = rena_norms(&off, "held commands", "default", "RENA/TEST_RENA_DEFAULT_FLAGS.csv", &RENA_PQV);
+    assert!(off[0] > 10.0 * default[0], "P: {:.3e} / {:.3e}", default[0], off[0]);
+}
+
+#[test]
+fn rena_voltage_control_with_and_without_reecb1_vflag() {
+    let mut with = Vec::new();
+    for case in ["vflag1", "vflag0"] {
+        with = assert_rena("psse_rena_ref.study", case, "RENA/TEST_RENA_NOFREQ_REF_FLAG.csv", &RENA_ANGLE_V);
+    }
+    // REPCA1's voltage control brings V103 back to 1.015 pu; in reactive power control
+    // (REFFLAG 0) it stays up after the trip and misses the trace by far more.
+    let text = std::fs::read_to_string("scenarios/validation/psse_rena_ref.study").expect("study");
+    let text = text.replace("case vflag1 \"REECB1 VFLAG 1\"", "case vflag1 { plant G103_1 { REFFLAG 0 } }");
+    let ir = checked("psse_rena_ref.study", Some(&text));
+    let off = rena_norms(&ir, "REFFLAG 0", "vflag1", "RENA/TEST_RENA_NOFREQ_REF_FLAG.csv", &RENA_ANGLE_V);
+    assert!(off[1] > 10.0 * with[1], "V: {:.3e} / {:.3e}", with[1], off[1]);
 }

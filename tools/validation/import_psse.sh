@@ -28,5 +28,13 @@ $fs import psse "$ref/IEEEST/ThreeBusMulti.raw" "$ref/IEEEST/ThreeBus_IEEEST.dyr
 # 60 Hz (docs/validation.md, STAB1): the module runs at 60 Hz as PSS/E did.
 $fs import psse "$ref/STAB1/OMIB_SSS.raw" "$ref/STAB1/OMIB_SSS.dyr" -o "$out/stab1.study"
 sed -i 's/^system "OMIB_SSS.raw" { frequency 50 Hz /system "OMIB_SSS.raw" { frequency 60 Hz /' "$out/stab1.study"
+# RENA (REGCA1 + REECB1 + REPCA1 at bus 103, GENCLS H 0 at 102). The REF_FLAG trace ran on the
+# RAW/DYR network (102 behind ZSORCE 1e-4 pu); its no-VFLAG twin differs only in REECB1's VFLAG,
+# a case of the study. The default- and frequency-flag traces ran on the same network with an
+# ideal source at 102 behind X = 5e-6 pu and REPCA1's Ki = 50 set in code (docs/validation.md,
+# RENA): the module is the default-flag DYR's with those two values.
+$fs import psse "$ref/RENA/ThreeBusRenewable.raw" "$ref/RENA/ThreeBus_REN_A_NOFREQFLAG_with_REF_FLAG.dyr" -o "$out/rena_ref.study"
+$fs import psse "$ref/RENA/ThreeBusRenewable.raw" "$ref/RENA/ThreeBus_REN_A_DEFAULT_FLAG.dyr" -o "$out/rena.study"
+sed -i 's/xs \( *\)0.0001 pu/xs \10.000005 pu/; s/Kp 18  Ki 5 /Kp 18  Ki 50 /' "$out/rena.study"
 # The canonical layout, as every shipped scenario (tests/fmt.rs checks it).
 $fs fmt "$out"/*.study
