@@ -271,6 +271,9 @@ fn not_implemented_claims() -> Vec<(&'static str, Vec<(String, &'static str)>)> 
     let set_stabiliser =
         with("study s { simulate 5 s step 10 ms  at 1 s set G1.stabiliser.KS = 5  record frequency(B2) }");
     let set_machine = with("study s { simulate 5 s step 10 ms  at 1 s set G1.machine.H = 5 s  record frequency(B2) }");
+    let set_electrical =
+        with("study s { simulate 5 s step 10 ms  at 1 s set G1.electrical.Kqv = 2  record frequency(B2) }");
+    let set_plant = with("study s { simulate 5 s step 10 ms  at 1 s set G1.plant.Kp = 2  record frequency(B2) }");
     let network_tune =
         with("tune t { study net  vary G1.governor.R from 0.03 to 0.08  minimize nadir(frequency(B2)) }");
     let motor_sweep = with("sweep w { study net  vary M1.FT in [49 Hz, 49.5 Hz]  compute nadir(frequency(B2)) }");
@@ -295,8 +298,13 @@ fn not_implemented_claims() -> Vec<(&'static str, Vec<(String, &'static str)>)> 
             .concat(),
         ),
         (
-            "A generator's machine and stabiliser parameters cannot be set",
-            vec![(set_stabiliser, "freqstudy::not_implemented"), (set_machine, "freqstudy::not_implemented")],
+            "A generator's machine, stabiliser, electrical control and plant controller parameters cannot be set",
+            vec![
+                (set_stabiliser, "freqstudy::not_implemented"),
+                (set_machine, "freqstudy::not_implemented"),
+                (set_electrical, "freqstudy::not_implemented"),
+                (set_plant, "freqstudy::not_implemented"),
+            ],
         ),
         ("CIM5's second cage (`R2`, `X2`) and saturation", cim5()),
         ("CIM5's second cage (`R2`, `X2`, reference", cim5()),

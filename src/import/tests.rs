@@ -1025,3 +1025,22 @@ fn import_refuses_what_check_would_refuse_on_the_record_it_came_from() {
     // The unedited case passes the same check.
     assert!(v33_with(None, None).1.is_ok());
 }
+
+#[test]
+fn renewable_records_become_the_machine_electrical_and_plant_blocks() {
+    // PSS/E's RENA benchmark: REGCA1, REECB1 and REPCA1 records of one generator; REPCA1's
+    // monitored branch circuit id is written quoted ('0 ').
+    let imported = golden("rena", true, ImportOptions::default());
+    for block in ["    machine regca1 {", "    electrical reecb1 {", "    plant repca1 {"] {
+        assert!(imported.study.contains(block), "{block}");
+    }
+    assert!(imported.study.contains("CKT 0  VCFLAG 0  REFFLAG 1  FFLAG 0"), "{}", imported.study);
+    assert!(imported.summary.contains("4 dynamic blocks"), "{}", imported.summary);
+    // A circuit id that is not a number is refused, naming the field.
+    let raw = read("rena.raw");
+    let dyr = read("rena.dyr").replace("'0 '", "'A '");
+    let (sources, result) = run_texts("rena.raw", &raw, Some(("rena.dyr", &dyr)), ImportOptions::default());
+    let diags = result.expect_err("a letter circuit id");
+    assert_eq!(codes(&diags), ["freqstudy::import_bad_number"], "{}", render_all(&diags, &sources));
+    assert!(diags[0].message.contains("CKT of a REPCA1 record"), "{}", diags[0].message);
+}

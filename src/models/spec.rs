@@ -572,7 +572,7 @@ pub const fn check(spec: &ModelSpec) {
             );
         }
         Kind::Plant => {
-            assert!(has_var(spec.variables, "Pref") && has_var(spec.variables, "Qext"), "a plant owns Pref, Qext")
+            assert!(has_var(spec.variables, "Pref") && has_var(spec.variables, "Qext"), "a plant owns Pref, Qext");
         }
     }
     assert!(!spec.grid_following || matches!(spec.kind, Kind::Machine), "only a machine follows the grid");
