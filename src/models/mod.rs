@@ -102,6 +102,8 @@ registry! { $
     Exdc2(exdc2::Exdc2): SPEC,
     /// PSS/E IEEEX1 IEEE type 1 / DC1 exciter.
     Ieeex1(ieeex1::Ieeex1): SPEC,
+    /// PSS/E EXST1 IEEE type ST1 static exciter.
+    Exst1(exst1::Exst1): SPEC,
     /// PSS/E IEEEST IEEE standard power system stabiliser.
     Ieeest(ieeest::Ieeest): SPEC,
     /// PSS/E STAB1 speed-input power system stabiliser.

@@ -1,6 +1,7 @@
 //! The non-windup limit on a state (reference models.md §0.3, IEEE 421.5): the state itself is
 //! held in `[lo, hi]`; at a bound its derivative is zero until the free derivative points back
-//! inwards. A hybrid mode with two guards, shared by the models that have one.
+//! inwards. A hybrid mode with two guards, shared by the models that have one. The same modes
+//! describe a static (windup) clamp of a signal that is not a state ([`clamped`]).
 
 use super::{Scalar, c};
 
@@ -50,6 +51,38 @@ impl Limit {
     }
 }
 
+/// Value of a static (windup) clamp `clamp(x, lo, hi)` in mode `m` (models.md §0.3): the
+/// active branch, so the Jacobian is the branch's (§11.2). The bounds may be expressions of
+/// the inputs (a ceiling that moves with the terminal voltage).
+#[inline]
+pub fn clamped<T: Scalar>(m: Limit, x: T, lo: T, hi: T) -> T {
+    match m {
+        Limit::Free => x,
+        Limit::AtMax => hi,
+        Limit::AtMin => lo,
+    }
+}
+
+/// Guards of a static clamp of `x`: Free: `hi − x`, `x − lo`; AtMax: `x − hi`; AtMin: `lo − x`.
+pub fn clamp_guards(m: Limit, x: f64, lo: f64, hi: f64) -> [f64; 2] {
+    match m {
+        Limit::Free => [hi - x, x - lo],
+        Limit::AtMax => [x - hi, f64::INFINITY],
+        Limit::AtMin => [lo - x, f64::INFINITY],
+    }
+}
+
+/// A static clamp's mode after its guard `k` (0 or 1) crossed; nothing to snap (the clamped
+/// value is not a state).
+#[must_use]
+pub fn clamp_cross(m: Limit, k: usize) -> Limit {
+    match (m, k) {
+        (Limit::Free, 0) => Limit::AtMax,
+        (Limit::Free, _) => Limit::AtMin,
+        _ => Limit::Free,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -66,5 +99,15 @@ mod tests {
         let mut x = 0.0999;
         assert_eq!(Limit::Free.cross(1, &mut x, lo, hi), Limit::AtMin);
         assert_eq!((x, Limit::AtMin.rate(-2.0f64), Limit::Free.rate(-2.0f64)), (lo, 0.0, -2.0));
+    }
+
+    #[test]
+    fn a_static_clamp_switches_without_snapping() {
+        assert_eq!(clamped(Limit::AtMax, 3.0f64, -1.0, 2.0), 2.0);
+        assert_eq!(clamped(Limit::Free, 1.5f64, -1.0, 2.0), 1.5);
+        assert_eq!(clamp_guards(Limit::Free, 1.5, -1.0, 2.0), [0.5, 2.5]);
+        assert_eq!(clamp_guards(Limit::AtMin, -1.5, -1.0, 2.0)[0], 0.5);
+        assert_eq!((clamp_cross(Limit::Free, 0), clamp_cross(Limit::Free, 1)), (Limit::AtMax, Limit::AtMin));
+        assert_eq!(clamp_cross(Limit::AtMax, 0), Limit::Free);
     }
 }
