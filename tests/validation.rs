@@ -390,3 +390,28 @@ fn stab1_on_a_genrou_with_sexs_after_a_voltage_reference_step() {
     let columns = [col(1, "voltage(B1)", PU), col(2, "speed(G1_1)", PU)];
     assert_within("psse_stab1.study", "base", "STAB1/results_PSSe.csv", &columns);
 }
+
+#[test]
+fn exst1_on_a_gensal_with_hygov_after_a_line_trip() {
+    // The reference's tolerance: 1e-3 pu on V2, V3 and Δω. EFD carries no tolerance in the
+    // source test of this trace; 5e-2 pu is its tolerance for the same system with ESST1A.
+    let columns = [
+        col(2, "voltage(B2)", PU),
+        col(3, "voltage(B3)", PU),
+        col(5, "speed(G2_1)", PU),
+        col(6, "efd(G2_1)", 5e-2),
+    ];
+    assert_within("psse_exst1.study", "base", "EXST1/results_PSSe.csv", &columns);
+    // The exciter is what matches: the same data without its lead–lag (TC = TB = 0, the full
+    // gain KA at once) misses the voltages and the speed by far more.
+    let own = worst_errors("psse_exst1.study", "base", "EXST1/results_PSSe.csv", &columns[..3]);
+    let text = std::fs::read_to_string("scenarios/validation/psse_exst1.study").expect("study");
+    let text = text.replace("study exst1 {", "study exst1 {\n    case twin { exciter G2_1 { TC 0 s  TB 0 s } }");
+    let c = study::check_str("psse_exst1.study", &text, Path::new("scenarios/validation"));
+    let ir = c.ir.unwrap_or_else(|| panic!("{}", render_all(&c.diags, &c.sources)));
+    let twin = worst_errors_of(&ir, "without lead–lag", "twin", "EXST1/results_PSSe.csv", &columns[..3]);
+    for ((c, own), twin) in columns.iter().zip(&own).zip(&twin) {
+        eprintln!("EXST1 {}: error {own:.3e}, without its lead–lag {twin:.3e}", c.channel);
+    }
+    assert!(twin[0] > 10.0 * own[0] && twin[2] > 10.0 * own[2], "{own:?} / {twin:?}");
+}

@@ -28,5 +28,7 @@ $fs import psse "$ref/IEEEST/ThreeBusMulti.raw" "$ref/IEEEST/ThreeBus_IEEEST.dyr
 # 60 Hz (docs/validation.md, STAB1): the module runs at 60 Hz as PSS/E did.
 $fs import psse "$ref/STAB1/OMIB_SSS.raw" "$ref/STAB1/OMIB_SSS.dyr" -o "$out/stab1.study"
 sed -i 's/^system "OMIB_SSS.raw" { frequency 50 Hz /system "OMIB_SSS.raw" { frequency 60 Hz /' "$out/stab1.study"
+# EXST1: GENSAL + EXST1 + HYGOV on the four-bus TVC system.
+$fs import psse "$ref/EXST1/TVC_System_32.raw" "$ref/EXST1/TVC_System.dyr" -o "$out/exst1.study"
 # The canonical layout, as every shipped scenario (tests/fmt.rs checks it).
 $fs fmt "$out"/*.study
