@@ -102,10 +102,16 @@ registry! { $
     Exdc2(exdc2::Exdc2): SPEC,
     /// PSS/E IEEEX1 IEEE type 1 / DC1 exciter.
     Ieeex1(ieeex1::Ieeex1): SPEC,
+    /// PSS/E ESDC2A IEEE type DC2A exciter (bus-fed regulator).
+    Esdc2a(esdc2a::Esdc2a): SPEC,
+    /// PSS/E ESST3A IEEE type ST3A compound-source static exciter.
+    Esst3a(esst3a::Esst3a): SPEC,
     /// PSS/E EXST1 IEEE type ST1 static exciter.
     Exst1(exst1::Exst1): SPEC,
     /// PSS/E IEEEST IEEE standard power system stabiliser.
     Ieeest(ieeest::Ieeest): SPEC,
+    /// PSS/E ST2CUT dual-input power system stabiliser with a voltage cutoff.
+    St2cut(st2cut::St2cut): SPEC,
     /// PSS/E STAB1 speed-input power system stabiliser.
     Stab1(stab1::Stab1): SPEC,
 }

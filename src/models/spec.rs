@@ -219,6 +219,11 @@ pub struct ExciterStart {
     pub vt0: f64,
     /// Field current `XadIfd`.
     pub ifd0: f64,
+    /// Terminal active power, pu on the machine's rating (an exciter fed from the terminal
+    /// current reads it with `Qe`).
+    pub pe0: f64,
+    /// Terminal reactive power, pu on the machine's rating.
+    pub qe0: f64,
     /// The study's conventions.
     pub conventions: Conventions,
     /// True when the generator has a stabiliser: the exciter then reads its output `Vs` as

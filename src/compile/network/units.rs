@@ -71,7 +71,7 @@ impl Build<'_> {
         let (v0, s0) = (flow.v[bus], Complex64::new(flow.gen_p[g], flow.gen_q[g]) / ratio);
         let block = generator.machine.as_ref().ok_or_else(|| no_machine(generator))?;
         let m = self.machine(generator, block, ratio, v0, s0)?;
-        let (vt0, ifd0, pe0) = (m.initial("vt"), m.initial("XadIfd"), m.initial("Pe"));
+        let (vt0, ifd0, pe0, qe0) = (m.initial("vt"), m.initial("XadIfd"), m.initial("Pe"), m.initial("Qe"));
         let reads_frequency = m.device.inputs().iter().position(|i| *i == "df");
         let machine = self.b.add(&generator.name, block.span, m.device);
         self.init.push((machine, m.own));
@@ -102,7 +102,9 @@ impl Build<'_> {
             None => None,
         };
         let field = match m.efd0 {
-            Some(efd0) => Some(self.field(generator, machine, ([efd0, vt0, ifd0], stabiliser), &mut note)?),
+            Some(efd0) => {
+                Some(self.field(generator, machine, ([efd0, vt0, ifd0, pe0, qe0], stabiliser), &mut note)?)
+            }
             None if generator.exciter.is_some() => return Err(exciter_without_field(generator, block)),
             None => None,
         };
@@ -252,12 +254,12 @@ impl Build<'_> {
 
     /// The exciter (or a constant field voltage) feeding the machine's `Efd`, reading the
     /// machine's variables it names as inputs, and the stabiliser's `Vs` as `vs`. `start` is
-    /// the machine's `[Efd0, vt0, XadIfd0]` and the stabiliser, if any.
+    /// the machine's `[Efd0, vt0, XadIfd0, Pe0, Qe0]` and the stabiliser, if any.
     fn field(
         &mut self,
         generator: &ir::Generator,
         machine: DeviceId,
-        (start, stabiliser): ([f64; 3], Option<DeviceId>),
+        (start, stabiliser): ([f64; 5], Option<DeviceId>),
         note: &mut String,
     ) -> Result<DeviceId, Diag> {
         let Some(block) = &generator.exciter else {
@@ -291,12 +293,12 @@ impl Build<'_> {
     }
 }
 
-/// Builds and initialises an exciter for the machine's `[Efd0, vt0, XadIfd0]` (models.md §5,
+/// Builds and initialises an exciter for the machine's `[Efd0, vt0, XadIfd0, Pe0, Qe0]` (models.md §5,
 /// §0.4 step 3), reading a stabiliser's output if `stabiliser`: the device and its own
 /// initial values.
 fn exciter(
     block: &ir::ModelBlock,
-    [efd0, vt0, ifd0]: [f64; 3],
+    [efd0, vt0, ifd0, pe0, qe0]: [f64; 5],
     stabiliser: bool,
     conventions: ir::Conventions,
 ) -> Result<(Device, Vec<f64>), Diag> {
@@ -304,7 +306,8 @@ fn exciter(
     let spec::Build::Exciter(build) = model.build else {
         return Err(internal(&format!("{} is not an exciter", model.name)));
     };
-    let at = ExciterStart { efd0, vt0, ifd0, conventions: crate::compile::conventions(conventions), stabiliser };
+    let conventions = crate::compile::conventions(conventions);
+    let at = ExciterStart { efd0, vt0, ifd0, pe0, qe0, conventions, stabiliser };
     let started = with_values(block, |values| build(values, at)).map_err(|e| match e {
         InitError::OutsideLimits { param, reason } => exciter_init_error(&reason, param, efd0, block),
         other => parameter_error(other, block),

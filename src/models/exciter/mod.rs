@@ -15,6 +15,7 @@
 //! list, and so the DAE, is that of an exciter that never had one).
 
 pub mod dc;
+pub mod rectifier;
 
 use super::Scalar;
 use super::machine::Saturation;
