@@ -415,3 +415,68 @@ fn exst1_on_a_gensal_with_hygov_after_a_line_trip() {
     }
     assert!(twin[0] > 10.0 * own[0] && twin[2] > 10.0 * own[2], "{own:?} / {twin:?}");
 }
+
+/// `(t, row)` of an ANDES trace of validation/andes/exciters.py (a header, then t and the
+/// channels), without the rows inside ANDES's event step (t⁻ at 0.9999 s, the event at 1 s and
+/// its 0.1 ms step after it: our trace has the event's two rows at 1 s instead).
+fn andes_reference(path: &str) -> Vec<(f64, Vec<f64>)> {
+    let text = std::fs::read_to_string(Path::new("tests/reference/andes").join(path)).expect("reference trace");
+    text.lines()
+        .skip(1)
+        .map(|line| line.split(',').map(|x| x.trim().parse().expect("number")).collect::<Vec<f64>>())
+        .filter(|v| !(0.9999 - 1e-9..1.001).contains(&v[0]))
+        .map(|v| (v[0], v[1..].to_vec()))
+        .collect()
+}
+
+/// The worst error of each of Δω, Efd and V102 of case `ir` against an ANDES trace.
+fn andes_errors(ir: &freqstudy::ir::Ir, trace: &str) -> [f64; 3] {
+    let st = &ir.studies[0];
+    let compiled = compile::compile(st, &st.cases[0]).expect("compiles");
+    let mut dae = compiled.dae;
+    let out = solver::simulate(&mut dae, &compiled.z0, &compiled.schedule, &compiled.channels, compiled.options)
+        .unwrap_or_else(|f| panic!("{trace}: {:?} at t = {}", f.kind, f.t));
+    let reference = andes_reference(trace);
+    ["speed(G102_1)", "efd(G102_1)", "voltage(B102)"].map(|name| {
+        let j = st.channels.iter().position(|ch| ch.name == name).expect("channel recorded");
+        let k = ["speed(G102_1)", "efd(G102_1)", "voltage(B102)"].iter().position(|n| *n == name).expect("column");
+        let ys = out.trace.column(j);
+        reference.iter().map(|(t, row)| (at(&out.trace.t, &ys, *t) - row[k]).abs()).fold(0.0, f64::max)
+    })
+}
+
+fn checked(file: &str, text: Option<&str>) -> freqstudy::ir::Ir {
+    let dir = Path::new("scenarios/validation");
+    let c = match text {
+        Some(text) => study::check_str(file, text, dir),
+        None => study::check(dir.join(file).as_path()),
+    };
+    c.ir.unwrap_or_else(|| panic!("{file}:\n{}", render_all(&c.diags, &c.sources)))
+}
+
+#[test]
+fn esst3a_with_st2cut_and_esdc2a_against_andes_after_a_line_trip() {
+    // No PSS/E trace of these models is at hand: ANDES 2.0 is the peer (docs/validation.md).
+    // Tolerances: the reference README's 1e-3 pu on speed and voltage, 1e-2 pu on EFD.
+    let tol = [PU, EFD, PU];
+    let mut errors = Vec::new();
+    for (file, trace) in [
+        ("andes_esst3a_st2cut.study", "exciters_esst3a_st2cut.csv"),
+        ("andes_esdc2a.study", "exciters_esdc2a.csv"),
+    ] {
+        let e = andes_errors(&checked(file, None), trace);
+        eprintln!("{file}: Δω {:.3e}, Efd {:.3e}, V102 {:.3e} pu against ANDES", e[0], e[1], e[2]);
+        for k in 0..3 {
+            assert!(e[k] <= tol[k], "{file}: column {k} error {:.4e} > {:.1e}", e[k], tol[k]);
+        }
+        errors.push(e);
+    }
+    // The stabiliser is what matches: with its gain near zero the field voltage misses by more.
+    let text = std::fs::read_to_string("scenarios/validation/andes_esst3a_st2cut.study").expect("study");
+    let inline = std::fs::read_to_string("scenarios/validation/andes/esst3a_st2cut.study").expect("module");
+    let text = text.replace("use \"andes/esst3a_st2cut.study\"", &inline.replace("K1 10\n", "K1 0.00001\n"));
+    assert!(text.contains("K1 0.00001\n"), "the module's ST2CUT gain");
+    let without = andes_errors(&checked("andes_esst3a_st2cut.study", Some(&text)), "exciters_esst3a_st2cut.csv");
+    eprintln!("ESST3A with ST2CUT's K1 ≈ 0: Efd {:.3e}, Δω {:.3e}", without[1], without[0]);
+    assert!(without[1] > 10.0 * errors[0][1], "{:?} / {without:?}", errors[0]);
+}

@@ -30,5 +30,11 @@ $fs import psse "$ref/STAB1/OMIB_SSS.raw" "$ref/STAB1/OMIB_SSS.dyr" -o "$out/sta
 sed -i 's/^system "OMIB_SSS.raw" { frequency 50 Hz /system "OMIB_SSS.raw" { frequency 60 Hz /' "$out/stab1.study"
 # EXST1: GENSAL + EXST1 + HYGOV on the four-bus TVC system.
 $fs import psse "$ref/EXST1/TVC_System_32.raw" "$ref/EXST1/TVC_System.dyr" -o "$out/exst1.study"
+# The ANDES cross-checks (validation/andes/exciters.py): our DYR files on the same three-bus RAW.
+for c in ESST3A_ST2CUT ESDC2A; do
+    lower=$(echo "$c" | tr "A-Z" "a-z")
+    $fs import psse "$ref/SEXS/ThreeBusMulti.raw" "tests/reference/andes/exciters/ThreeBus_$c.dyr" -o "scenarios/validation/andes/$lower.study"
+done
+$fs fmt scenarios/validation/andes/*.study
 # The canonical layout, as every shipped scenario (tests/fmt.rs checks it).
 $fs fmt "$out"/*.study
