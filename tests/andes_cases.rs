@@ -15,11 +15,8 @@ fn andes_cases() -> Result<PathBuf, String> {
     }
     let lib = Path::new(env!("CARGO_MANIFEST_DIR")).join("../andes-venv/lib");
     let entries = std::fs::read_dir(&lib).map_err(|e| format!("no ANDES venv at {}: {e}", lib.display()))?;
-    let mut found: Vec<PathBuf> = entries
-        .flatten()
-        .map(|e| e.path().join("site-packages/andes/cases"))
-        .filter(|p| p.is_dir())
-        .collect();
+    let mut found: Vec<PathBuf> =
+        entries.flatten().map(|e| e.path().join("site-packages/andes/cases")).filter(|p| p.is_dir()).collect();
     found.sort();
     found.pop().ok_or_else(|| format!("no andes/cases under {}", lib.display()))
 }

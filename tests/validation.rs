@@ -395,12 +395,8 @@ fn stab1_on_a_genrou_with_sexs_after_a_voltage_reference_step() {
 fn exst1_on_a_gensal_with_hygov_after_a_line_trip() {
     // The reference's tolerance: 1e-3 pu on V2, V3 and Δω. EFD carries no tolerance in the
     // source test of this trace; 5e-2 pu is its tolerance for the same system with ESST1A.
-    let columns = [
-        col(2, "voltage(B2)", PU),
-        col(3, "voltage(B3)", PU),
-        col(5, "speed(G2_1)", PU),
-        col(6, "efd(G2_1)", 5e-2),
-    ];
+    let columns =
+        [col(2, "voltage(B2)", PU), col(3, "voltage(B3)", PU), col(5, "speed(G2_1)", PU), col(6, "efd(G2_1)", 5e-2)];
     assert_within("psse_exst1.study", "base", "EXST1/results_PSSe.csv", &columns);
     // The exciter is what matches: the same data without its lead–lag (TC = TB = 0, the full
     // gain KA at once) misses the voltages and the speed by far more.
@@ -460,10 +456,9 @@ fn esst3a_with_st2cut_and_esdc2a_against_andes_after_a_line_trip() {
     // Tolerances: the reference README's 1e-3 pu on speed and voltage, 1e-2 pu on EFD.
     let tol = [PU, EFD, PU];
     let mut errors = Vec::new();
-    for (file, trace) in [
-        ("andes_esst3a_st2cut.study", "exciters_esst3a_st2cut.csv"),
-        ("andes_esdc2a.study", "exciters_esdc2a.csv"),
-    ] {
+    for (file, trace) in
+        [("andes_esst3a_st2cut.study", "exciters_esst3a_st2cut.csv"), ("andes_esdc2a.study", "exciters_esdc2a.csv")]
+    {
         let e = andes_errors(&checked(file, None), trace);
         eprintln!("{file}: Δω {:.3e}, Efd {:.3e}, V102 {:.3e} pu against ANDES", e[0], e[1], e[2]);
         for k in 0..3 {

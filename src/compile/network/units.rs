@@ -102,9 +102,7 @@ impl Build<'_> {
             None => None,
         };
         let field = match m.efd0 {
-            Some(efd0) => {
-                Some(self.field(generator, machine, ([efd0, vt0, ifd0, pe0, qe0], stabiliser), &mut note)?)
-            }
+            Some(efd0) => Some(self.field(generator, machine, ([efd0, vt0, ifd0, pe0, qe0], stabiliser), &mut note)?),
             None if generator.exciter.is_some() => return Err(exciter_without_field(generator, block)),
             None => None,
         };

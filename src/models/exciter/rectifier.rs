@@ -28,6 +28,7 @@ impl Fex {
     }
 
     /// The branch one step down (guard 6) or up (guard 7) in `I_N`.
+    #[must_use]
     pub fn step(self, up: bool) -> Fex {
         let i = self.index();
         let j = if up { (i + 1).min(4) } else { i.saturating_sub(1) };
