@@ -525,6 +525,8 @@ fn rena_voltage_control_with_and_without_reecb1_vflag() {
     let ir = checked("psse_rena_ref.study", Some(&text));
     let off = rena_norms(&ir, "REFFLAG 0", "vflag1", "RENA/TEST_RENA_NOFREQ_REF_FLAG.csv", &RENA_ANGLE_V);
     assert!(off[1] > 10.0 * with[1], "V: {:.3e} / {:.3e}", with[1], off[1]);
+}
+
 #[test]
 fn exst1_on_a_gensal_with_hygov_after_a_line_trip() {
     // The reference's tolerance: 1e-3 pu on V2, V3 and Δω. EFD carries no tolerance in the
@@ -573,15 +575,6 @@ fn andes_errors(ir: &freqstudy::ir::Ir, trace: &str) -> [f64; 3] {
         let ys = out.trace.column(j);
         reference.iter().map(|(t, row)| (at(&out.trace.t, &ys, *t) - row[k]).abs()).fold(0.0, f64::max)
     })
-}
-
-fn checked(file: &str, text: Option<&str>) -> freqstudy::ir::Ir {
-    let dir = Path::new("scenarios/validation");
-    let c = match text {
-        Some(text) => study::check_str(file, text, dir),
-        None => study::check(dir.join(file).as_path()),
-    };
-    c.ir.unwrap_or_else(|| panic!("{file}:\n{}", render_all(&c.diags, &c.sources)))
 }
 
 #[test]

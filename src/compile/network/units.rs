@@ -85,10 +85,8 @@ impl Build<'_> {
         let block = generator.machine.as_ref().ok_or_else(|| no_machine(generator))?;
         let m = self.machine(generator, block, ratio, (v0, s0))?;
         let (vt0, ifd0, pe0, qe0) = (m.initial("vt"), m.initial("XadIfd"), m.initial("Pe"), m.initial("Qe"));
-        let converter = ConverterStart {
-            at: [vt0, pe0, qe0, m.own_value("Ip"), m.own_value("Iq")],
-            inputs: m.device.inputs(),
-        };
+        let converter =
+            ConverterStart { at: [vt0, pe0, qe0, m.own_value("Ip"), m.own_value("Iq")], inputs: m.device.inputs() };
         let reads_frequency = m.device.inputs().iter().position(|i| *i == "df");
         let machine = self.b.add(&generator.name, block.span, m.device);
         self.init.push((machine, m.own));
