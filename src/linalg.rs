@@ -79,6 +79,12 @@ impl SparseLu {
         Ok(SparseLu { n, matrix, slots, symbolic, numeric, factor_buf, solve_buf, factored: false })
     }
 
+    /// Whether the solves run over the flat copy of faer's simplicial factors.
+    #[cfg(test)]
+    fn is_flat(&self) -> bool {
+        matches!(self.numeric, Numeric::Simplicial(_))
+    }
+
     /// Dimension.
     pub fn n(&self) -> usize {
         self.n
@@ -224,36 +230,51 @@ impl Flat {
     /// `b ← A⁻¹·b`.
     fn solve(&mut self, b: &mut [f64]) {
         let n = self.work.len();
-        assert!(b.len() == n && self.row_perm.len() == n && self.col_inv.len() == n, "solve of a different size");
+        let sizes = [
+            self.row_perm.len(),
+            self.col_inv.len(),
+            self.u_inv_diag.len(),
+            self.l_ptr.len() - 1,
+            self.u_ptr.len() - 1,
+        ];
+        assert!(b.len() == n && sizes.iter().all(|&k| k == n), "solve of a different size");
         let x = &mut self.work;
         for (xi, &k) in x.iter_mut().zip(&self.row_perm) {
             *xi = b[k as usize];
         }
         for j in 0..n {
             let xj = x[j];
-            if xj == 0.0 {
-                continue;
-            }
-            let (start, end) = (self.l_ptr[j] as usize, self.l_ptr[j + 1] as usize);
-            for (&i, &v) in self.l_row[start..end].iter().zip(&self.l_val[start..end]) {
-                // SAFETY: `copy` stored only row indices below n = x.len().
-                unsafe { *x.get_unchecked_mut(i as usize) -= v * xj };
+            if xj != 0.0 {
+                // SAFETY: `copy` built the column pointers increasing up to the entries' count
+                // and stored only row indices below n = x.len().
+                unsafe { eliminate(x, (&self.l_ptr, &self.l_row, &self.l_val), j, xj) };
             }
         }
         for j in (0..n).rev() {
             let xj = x[j] * self.u_inv_diag[j];
             x[j] = xj;
-            if xj == 0.0 {
-                continue;
-            }
-            let (start, end) = (self.u_ptr[j] as usize, self.u_ptr[j + 1] as usize);
-            for (&i, &v) in self.u_row[start..end].iter().zip(&self.u_val[start..end]) {
+            if xj != 0.0 {
                 // SAFETY: as above.
-                unsafe { *x.get_unchecked_mut(i as usize) -= v * xj };
+                unsafe { eliminate(x, (&self.u_ptr, &self.u_row, &self.u_val), j, xj) };
             }
         }
         for (bi, &k) in b.iter_mut().zip(&self.col_inv) {
             *bi = x[k as usize];
+        }
+    }
+}
+
+/// `x[i] −= v·xj` over the entries `(i, v)` of column `j`.
+///
+/// # Safety
+/// `ptr[j] ≤ ptr[j + 1] ≤ row.len() = val.len()`, and every row index is below `x.len()`.
+#[inline]
+unsafe fn eliminate(x: &mut [f64], (ptr, row, val): (&[u32], &[u32], &[f64]), j: usize, xj: f64) {
+    // SAFETY: the caller's bounds.
+    unsafe {
+        let (start, end) = (*ptr.get_unchecked(j) as usize, *ptr.get_unchecked(j + 1) as usize);
+        for p in start..end {
+            *x.get_unchecked_mut(*row.get_unchecked(p) as usize) -= *val.get_unchecked(p) * xj;
         }
     }
 }
@@ -390,6 +411,49 @@ mod tests {
         }
         let worst = ax.iter().zip(&b).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(worst < 1e-10, "residual {worst}");
+    }
+
+    #[test]
+    fn the_flat_solves_of_a_grid_like_pattern_match_the_matrix() {
+        // A 20 × 20 mesh (each unknown coupled to its four neighbours, unsymmetric values,
+        // tiny diagonals on every fifth row): sparse enough for faer's simplicial LU, whose
+        // factors the flat solves read. Refactored with new values, solved, checked by residual.
+        let (side, n) = (20, 400);
+        let mut pattern = Vec::new();
+        for i in 0..n {
+            pattern.push((i, i));
+            let (r, c) = (i / side, i % side);
+            for (dr, dc) in [(0, 1), (1, 0)] {
+                let (r2, c2) = (r + dr, c + dc);
+                if r2 < side && c2 < side {
+                    pattern.push((i, r2 * side + c2));
+                    pattern.push((r2 * side + c2, i));
+                }
+            }
+        }
+        let mut lu = SparseLu::new(n, &pattern).expect("valid pattern");
+        assert!(lu.is_flat(), "a mesh this size takes faer's simplicial LU");
+        for round in 0..2 {
+            let vals: Vec<f64> = pattern
+                .iter()
+                .enumerate()
+                .map(|(k, &(r, c))| match (r == c, r % 5 == 0) {
+                    (true, true) => 1e-9,
+                    (true, false) => 4.0 + f64::from(round),
+                    _ => ((k * 7 + round as usize) % 11) as f64 / 11.0 - 0.4,
+                })
+                .collect();
+            lu.factor(&vals).expect("nonsingular");
+            let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+            let mut x = b.clone();
+            lu.solve(&mut x).expect("finite");
+            let mut ax = vec![0.0; n];
+            for (&(r, c), &v) in pattern.iter().zip(&vals) {
+                ax[r] += v * x[c];
+            }
+            let worst = ax.iter().zip(&b).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(worst < 1e-9, "round {round}: residual {worst}");
+        }
     }
 
     #[test]

@@ -42,7 +42,8 @@ pub fn extrapolate(z: &mut [f64], points: [&[f64]; 3], w: [f64; 3], phasors: &[(
 fn polar(points: [&[f64]; 3], w: [f64; 3], re: usize, im: usize) -> Option<(f64, f64)> {
     const SMALLEST: f64 = 1e-6;
     let (r0, i0) = (points[0][re], points[0][im]);
-    let m0 = r0.hypot(i0);
+    // Magnitudes are of order 1 pu: no overflow to guard against as `hypot` does.
+    let m0 = (r0 * r0 + i0 * i0).sqrt();
     if m0 < SMALLEST {
         return None;
     }
@@ -52,21 +53,46 @@ fn polar(points: [&[f64]; 3], w: [f64; 3], re: usize, im: usize) -> Option<(f64,
             continue;
         }
         let (rk, ik) = (points[k][re], points[k][im]);
-        let mk = rk.hypot(ik);
+        let mk = (rk * rk + ik * ik).sqrt();
         if mk < SMALLEST {
             return None;
         }
         // Angle of p_k relative to p_0: arg(p_k · conj(p_0)), in (−π, π].
-        let relative = (ik * r0 - rk * i0).atan2(rk * r0 + ik * i0);
+        let relative = small_atan2(ik * r0 - rk * i0, rk * r0 + ik * i0);
         magnitude += w[k] * (mk - m0);
         angle += w[k] * relative;
     }
     if angle == 0.0 && magnitude == m0 {
         return Some((r0, i0)); // a phasor that has not moved stays where it is, exactly
     }
-    let (sin, cos) = angle.sin_cos();
+    let (sin, cos) = small_sin_cos(angle);
     let scale = magnitude / m0;
     Some((scale * (r0 * cos - i0 * sin), scale * (r0 * sin + i0 * cos)))
+}
+
+/// `atan2(y, x)`, by its series when the angle is below 0.1 rad (a step turns a phasor by a
+/// few hundredths of a radian; the series' error there is below 1e-11 rad, well inside what
+/// Newton removes from a prediction), by the library function otherwise.
+fn small_atan2(y: f64, x: f64) -> f64 {
+    if x > 0.0 && y.abs() < 0.1 * x {
+        let t = y / x;
+        let t2 = t * t;
+        t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0 - t2 / 9.0))))
+    } else {
+        y.atan2(x)
+    }
+}
+
+/// `(sin a, cos a)`, by their series below 0.1 rad (error below 1e-12), else the library's.
+fn small_sin_cos(a: f64) -> (f64, f64) {
+    if a.abs() < 0.1 {
+        let a2 = a * a;
+        let sin = a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0)));
+        let cos = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0)));
+        (sin, cos)
+    } else {
+        a.sin_cos()
+    }
 }
 
 #[cfg(test)]
@@ -104,6 +130,18 @@ mod tests {
         let cartesian_error = (z[0] - exact[0]).hypot(z[1] - exact[1]);
         assert!(polar_error < 1e-15, "{polar_error:e}");
         assert!(cartesian_error > 1e-9, "{cartesian_error:e}");
+    }
+
+    #[test]
+    fn the_small_angle_series_agree_with_the_library() {
+        for k in -200..=200 {
+            let a = f64::from(k) * 1e-3;
+            let (sin, cos) = small_sin_cos(a);
+            assert!((sin - a.sin()).abs() < 1e-14 && (cos - a.cos()).abs() < 1e-14, "{a}");
+            let (y, x) = (1.7 * a.sin(), 1.7 * a.cos());
+            assert!((small_atan2(y, x) - y.atan2(x)).abs() < 2e-11, "{a}");
+        }
+        assert_eq!(small_atan2(1.0, -1.0), 1.0f64.atan2(-1.0));
     }
 
     #[test]

@@ -870,19 +870,34 @@ impl<'a> Run<'a> {
         let (fx, fy) = self.fz.split_at(nx);
         let mut norm: f64 = 0.0;
         let mut nan = false;
+        // Rows within `state_tol` are within the tolerance whatever the round-off floor: the
+        // floor is computed only for the others.
+        let inverse_state_tol = if state_tol > 0.0 { 1.0 / state_tol } else { f64::INFINITY };
         for ((((r, &z), &zn), &f), &f_n) in res_x.iter_mut().zip(&self.z).zip(&self.zn).zip(fx).zip(&self.fn_) {
             *r = z - zn - half * (f + f_n);
+            nan |= r.is_nan();
+            let size = r.abs();
+            if size <= state_tol {
+                // Not `f64::max`: its NaN handling costs more than the row (NaN is caught above).
+                let q = size * inverse_state_tol;
+                if q > norm {
+                    norm = q;
+                }
+                continue;
+            }
             // Never below what round-off allows in `x − x_n − h/2·(f + f_n)` (and with h = 0
             // the row is x = x_n, met exactly after one update).
             let floor = 1e-14 * (1.0 + z.abs() + half * (f.abs() + f_n.abs()));
-            nan |= r.is_nan();
-            norm = norm.max(r.abs() / state_tol.max(floor));
+            norm = norm.max(size / state_tol.max(floor));
         }
         let inverse_tol = 1.0 / self.opts.tol;
         for (r, &g) in res_y.iter_mut().zip(fy) {
             *r = g;
             nan |= g.is_nan();
-            norm = norm.max(g.abs() * inverse_tol);
+            let q = g.abs() * inverse_tol;
+            if q > norm {
+                norm = q;
+            }
         }
         if nan { f64::NAN } else { norm }
     }
