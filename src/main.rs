@@ -479,8 +479,7 @@ fn test(dir: &Path, golden: &Path, bless: bool, shard: Option<Shard>) -> ExitCod
         err(&format!("error: no .study file under {}\n", dir.display()));
         return ExitCode::from(EXIT_INPUT);
     }
-    let outcomes: Vec<_> =
-        files.iter().map(|f| study::golden::test_file(f, &study::golden::golden_dir(golden, dir, f), bless)).collect();
+    let outcomes = study::golden::test_files(&files, |f| study::golden::golden_dir(golden, dir, f), bless);
     let mut failed = 0;
     for o in outcomes.iter().filter(|o| o.cases > 0 || !o.problems.is_empty()) {
         if o.problems.is_empty() {

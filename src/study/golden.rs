@@ -47,6 +47,14 @@ pub fn golden_dir(golden_root: &Path, dir: &Path, file: &Path) -> PathBuf {
     golden_root.join(rel.with_extension(""))
 }
 
+/// [`test_file`] of every file, the files side by side (each also runs its cases side by side),
+/// in the order given: a directory of small studies keeps both cores busy instead of one
+/// file's few cases.
+pub fn test_files(files: &[PathBuf], golden_of: impl Fn(&Path) -> PathBuf + Sync, bless: bool) -> Vec<FileOutcome> {
+    use rayon::prelude::*;
+    files.par_iter().map(|f| test_file(f, &golden_of(f), bless)).collect()
+}
+
 /// Runs every study declared in `file` and compares each case with `golden/<study>/<case>.csv`
 /// (or writes it, with `bless`). `expect` failures count as problems too.
 pub fn test_file(file: &Path, golden: &Path, bless: bool) -> FileOutcome {
