@@ -260,6 +260,14 @@ fn ieeeg2_with(from: &str, to: &str) -> String {
     PROBE_BASE.replace(BLOCK, &BLOCK.replace(from, to))
 }
 
+/// The isolated unit `U` of [`PROBE_BASE`] with a PIDGOV governor, one parameter changed.
+fn pidgov_with(from: &str, to: &str) -> String {
+    const BLOCK: &str = "pidgov { FLAG 0  Rperm 0.05  Treg 0.01 s  Kp 5  Ki 1 /s  Kd 0.1 s  Ta 0.5 s  Tb 0.99 s  \
+        Dturb 0  G0 0.1  G1 0.7  P1 0.3  G2 0.9  P2 0.5  P3 0.9  Gmax 1  Gmin 0.05  Atw 1  Tw 0.6 s  \
+        Velmax 0.04 pu/s  Velmin -0.04 pu/s }";
+    PROBE_BASE.replace("ieeeg2 { K 5  T1 0.5 s  T2 0 s  T3 0.5 s  PMAX 1  PMIN 0  T4 0.5 s }", &BLOCK.replace(from, to))
+}
+
 /// Each claim of docs/*.md and README.md that something is not implemented (a sentence, or a
 /// table row, with a [`NOT_IMPLEMENTED_MARKERS`] phrase), by a fragment of its text, and the
 /// studies that show it: each is [`PROBE_BASE`] changed to use the thing, and must be refused
@@ -315,6 +323,13 @@ fn not_implemented_claims() -> Vec<(&'static str, Vec<(String, &'static str)>)> 
             vec![
                 (ieeeg2_with("T1 0.5 s", "T1 0 s"), "freqstudy::out_of_range"),
                 (ieeeg2_with("T4 0.5 s", "T4 0 s"), "freqstudy::out_of_range"),
+            ],
+        ),
+        (
+            "`Treg`, `Ta`, `Tb`, `Atw`, `Tw` must be positive (PSS/E's bypass",
+            vec![
+                (pidgov_with("Ta 0.5 s", "Ta 0 s"), "freqstudy::out_of_range"),
+                (pidgov_with("Treg 0.01 s", "Treg 0 s"), "freqstudy::out_of_range"),
             ],
         ),
     ]

@@ -362,6 +362,129 @@ fn degov1_case_returns_to_its_operating_point_after_the_trip() {
     assert!(apart > 1e-4, "the feedbacks give different responses ({apart:e})");
 }
 
+/// PowerSimulationsDynamics' eigenvalues of the PIDGOV benchmark case (its
+/// `test/results/results_eigenvalues.jl`, `test58_eigvals_PowerFlag` and `…_GateFlag`): GENROU's
+/// six modes, SEXS's two and the governor's seven, without the infinite bus.
+#[allow(clippy::unreadable_literal)]
+const PSID_PIDGOV_FLAG0: [(f64, f64); 15] = [
+    (-99.99999037034084, 0.0),
+    (-41.17481961789709, 0.0),
+    (-38.789855128930164, 0.0),
+    (-5.647427439841257, 0.0),
+    (-3.8982943228132214, -1.5754284098308229),
+    (-3.8982943228132214, 1.5754284098308229),
+    (-2.000000000000001, 0.0),
+    (-0.9492553729947647, 0.0),
+    (-0.8686675700247483, -8.496111510550772),
+    (-0.8686675700247483, 8.496111510550772),
+    (-0.28282148961179976, -1.1097759323927108),
+    (-0.28282148961179976, 1.1097759323927108),
+    (-0.1975067616652887, -0.17956822187766),
+    (-0.1975067616652887, 0.17956822187766),
+    (-0.11697960134622151, 0.0),
+];
+#[allow(clippy::unreadable_literal)]
+const PSID_PIDGOV_FLAG1: [(f64, f64); 15] = [
+    (-100.00010646060846, 0.0),
+    (-41.17482850153586, 0.0),
+    (-38.789870976223455, 0.0),
+    (-5.718238174509167, 0.0),
+    (-3.7935658880265133, 0.0),
+    (-2.0454156913133885, 0.0),
+    (-1.9999999999999976, 0.0),
+    (-1.2228555790477964, -0.7200047656459937),
+    (-1.2228555790477964, 0.7200047656459937),
+    (-0.9655206559688869, 0.0),
+    (-0.9001334037955144, -8.447836359367825),
+    (-0.9001334037955144, 8.447836359367825),
+    (-0.19849913626541832, -0.17939599481963514),
+    (-0.19849913626541832, 0.17939599481963514),
+    (-0.04238523317744444, 0.0),
+];
+
+/// A validation study, its text changed by `edit`.
+fn edited(file: &str, edit: impl Fn(String) -> String) -> freqstudy::ir::Ir {
+    let text = edit(std::fs::read_to_string(Path::new("scenarios/validation").join(file)).expect("study"));
+    let c = study::check_str(file, &text, Path::new("scenarios/validation"));
+    c.ir.unwrap_or_else(|| panic!("{}", render_all(&c.diags, &c.sources)))
+}
+
+/// Case `k` of the study starts at rest: the largest residual at the initial point, and the
+/// initial values of the channels named.
+fn at_rest(ir: &freqstudy::ir::Ir, k: usize, channels: &[&str]) -> (f64, Vec<f64>) {
+    let st = &ir.studies[0];
+    let c = compile::compile(st, &st.cases[k]).expect("compiles");
+    let mut dae = c.dae.clone();
+    let mut f = vec![f64::NAN; dae.len()];
+    dae.residual(&c.z0, &mut f);
+    let rest = f.iter().fold(0.0f64, |w, v| w.max(v.abs()));
+    let value = |name: &str| c.z0[c.channels[st.channels.iter().position(|ch| ch.name == name).expect("recorded")]];
+    (rest, channels.iter().map(|n| value(n)).collect())
+}
+
+/// The largest distance from a mode of `want` to the nearest of case `k`'s modes (zero modes,
+/// the infinite bus's, left out), after checking that there are as many.
+fn modes_against(ir: &freqstudy::ir::Ir, k: usize, want: &[(f64, f64)]) -> f64 {
+    let st = &ir.studies[0];
+    let e = study::eig_case(st, k).expect("linearises");
+    let modes: Vec<(f64, f64)> = e.modes.iter().filter(|m| m.re.hypot(m.im) > 1e-9).map(|m| (m.re, m.im)).collect();
+    assert_eq!(modes.len(), want.len(), "{}: {modes:?}", st.cases[k].name);
+    want.iter()
+        .map(|w| modes.iter().map(|m| (m.0 - w.0).hypot(m.1 - w.1)).fold(f64::INFINITY, f64::min))
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn pidgov_case_starts_at_rest_with_the_modes_of_another_tool() {
+    // No trace is published (PowerSimulationsDynamics' test has its comparison commented
+    // out): the imported case must start where that tool starts it (δ0 = 0.9158416 rad, gate
+    // 0.95, Pm0 = 0.7) and linearise to its eigenvalues, for both feedbacks. Its realisation
+    // of the blocks is the same (a PI and a high-pass filter through Ta lags, a rate-limited
+    // integrating gate servo), so the modes agree to the eigen solvers' round-off.
+    let ir = edited("psse_pidgov.study", |t| t);
+    for (k, want) in [&PSID_PIDGOV_FLAG0[..], &PSID_PIDGOV_FLAG1[..]].into_iter().enumerate() {
+        let (rest, v) = at_rest(&ir, k, &["angle(G102_1)", "gate(G102_1)", "pm(G102_1)"]);
+        let name = &ir.studies[0].cases[k].name;
+        eprintln!("PIDGOV {name}: residual {rest:.1e}, δ0 {:.10} rad, gate {}, Pm {}", v[0].to_radians(), v[1], v[2]);
+        assert!(rest < 1e-8 && (v[0].to_radians() - 0.915_841_602_073_749_4).abs() < 1e-6, "{name}: {rest:e}, {v:?}");
+        assert!((v[1] - 0.95).abs() < 1e-9 && (v[2] - 0.7).abs() < 1e-9, "{name}: {v:?}");
+        let worst = modes_against(&ir, k, want);
+        // The governor is what matches: without its derivative gain the modes move by far more.
+        let twin = edited("psse_pidgov.study", |t| {
+            t.replace("feedback\"\n", "feedback\" { governor G102_1 { Kd 0 s } }\n")
+                .replace("{ FLAG 1 }", "{ FLAG 1  Kd 0 s }")
+        });
+        let off = modes_against(&twin, k, want);
+        eprintln!("PIDGOV {name}: max |λ − λ_PSID| {worst:.2e}, with Kd = 0 {off:.2e}");
+        assert!(worst < 1e-8, "{name}: {worst:e}");
+        assert!(off > 1e-2 && off > 1e6 * worst, "{name}: {worst:e} / {off:e}");
+    }
+}
+
+#[test]
+fn pidgov_case_returns_to_its_operating_point_after_the_trip() {
+    // Against the infinite bus the speed returns to nominal, so the droop asks for the initial
+    // feedback again: FLAG 0 the electrical power Pe0 = 0.7, FLAG 1 the gate 0.95 (and with
+    // it Pm0 = 0.7). On the way the governor acts and the two feedbacks differ.
+    let ir = edited("psse_pidgov.study", |t| t.replace("simulate 20 s", "simulate 200 s"));
+    let st = &ir.studies[0];
+    let mut pms = Vec::new();
+    for case in &st.cases {
+        let out = study::run_case(st, case).expect("runs");
+        let col = |name: &str| out.trace.column(st.channels.iter().position(|ch| ch.name == name).expect("recorded"));
+        let (dw, pm, pe, gate) = (col("speed(G102_1)"), col("pm(G102_1)"), col("pe(G102_1)"), col("gate(G102_1)"));
+        let last = |v: &[f64]| v[v.len() - 1];
+        eprintln!("PIDGOV {}: Δω {:.2e}, Pm {:.8}, Pe {:.8}, gate {:.8} at 200 s", case.name, last(&dw), last(&pm), last(&pe), last(&gate));
+        assert!(last(&dw).abs() < 1e-7, "{}: Δω {}", case.name, last(&dw));
+        assert!((last(&pm) - 0.7).abs() < 1e-5 && (last(&gate) - 0.95).abs() < 1e-5, "{}", case.name);
+        let moved = pm.iter().fold(0.0f64, |w, p| w.max((p - 0.7).abs()));
+        assert!(moved > 5e-4, "{}: the governor acts ({moved:e})", case.name);
+        pms.push(pm);
+    }
+    let apart = pms[0].iter().zip(&pms[1]).fold(0.0f64, |w, (a, b)| w.max((a - b).abs()));
+    assert!(apart > 1e-4, "the feedbacks give different responses ({apart:e})");
+}
+
 #[test]
 fn ieeest_on_a_genrou_with_sexs_without_and_with_its_filter() {
     // The reference's own tolerance for these traces is 1e-2 on EFD and V102.

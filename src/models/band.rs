@@ -89,6 +89,20 @@ impl Side {
         }
     }
 
+    /// The polyline through four points `(x0, y0) … (x3, y3)` whose corners `x1`, `x2` are the
+    /// band's breakpoints: the line through the first two points below `x1` (extended past
+    /// `x0`), the middle line between, the line through the last two above `x2` (extended). A
+    /// turbine's gate-to-power table of three segments.
+    #[inline]
+    pub fn polyline<T: Scalar>(self, x: T, pts: &[(f64, f64); 4]) -> T {
+        let (a, b) = match self {
+            Side::Below => (pts[0], pts[1]),
+            Side::Inside => (pts[1], pts[2]),
+            Side::Above => (pts[2], pts[3]),
+        };
+        (x - a.0) * ((b.1 - a.1) / (b.0 - a.0)) + a.1
+    }
+
     /// True between the breakpoints.
     pub fn inside(self) -> bool {
         self == Side::Inside
@@ -108,6 +122,29 @@ impl Side {
 /// has no corners.
 pub fn deadband_points(lo: f64, hi: f64) -> (f64, f64) {
     if lo == hi { (f64::NEG_INFINITY, f64::INFINITY) } else { (lo, hi) }
+}
+
+/// The `x` at which the polyline of [`Side::polyline`] takes the value `y`, with the side it lies
+/// on; `None` unless the abscissae and the ordinates both rise strictly (then the curve has one
+/// inverse).
+pub fn polyline_inverse(y: f64, pts: &[(f64, f64); 4]) -> Option<(f64, Side)> {
+    let rising = pts.windows(2).all(|w| w[1].0 > w[0].0 && w[1].1 > w[0].1);
+    if !rising || !y.is_finite() {
+        return None;
+    }
+    let side = if y < pts[1].1 {
+        Side::Below
+    } else if y > pts[2].1 {
+        Side::Above
+    } else {
+        Side::Inside
+    };
+    let (a, b) = match side {
+        Side::Below => (pts[0], pts[1]),
+        Side::Inside => (pts[1], pts[2]),
+        Side::Above => (pts[2], pts[3]),
+    };
+    Some(((y - a.1) * ((b.0 - a.0) / (b.1 - a.1)) + a.0, side))
 }
 
 /// A signal's value and its breakpoints, as the guards read them.
@@ -158,5 +195,17 @@ mod tests {
         assert!(out[3] < 0.0);
         assert_eq!(cross(&mut sides, 3, &["a", "b"]), "b between → above");
         assert_eq!(sides[1], Side::Above);
+    }
+
+    #[test]
+    fn a_polyline_and_its_inverse_agree_on_every_segment() {
+        let pts = [(0.1, 0.0), (0.7, 0.3), (0.9, 0.5), (1.0, 0.9)];
+        for y in [-0.05, 0.1, 0.3, 0.4, 0.7, 0.95] {
+            let (x, side) = polyline_inverse(y, &pts).expect("rising");
+            assert_eq!(side, Side::of(x, 0.7, 0.9));
+            assert!((side.polyline(x, &pts) - y).abs() < 1e-15, "{y}");
+        }
+        assert!((polyline_inverse(0.7, &pts).expect("rising").0 - 0.95).abs() < 1e-15);
+        assert!(polyline_inverse(0.2, &[(0.1, 0.0), (0.1, 0.3), (0.9, 0.5), (1.0, 0.9)]).is_none());
     }
 }

@@ -73,6 +73,8 @@ registry! { $
     Ieeeg1(ieeeg1::Ieeeg1): SPEC,
     /// PSS/E IEEEG2 IEEE type 2 hydro governor.
     Ieeeg2(ieeeg2::Ieeeg2): SPEC,
+    /// PSS/E PIDGOV hydro turbine and PID governor.
+    Pidgov(pidgov::Pidgov): SPEC,
     /// PSS/E GAST gas turbine–governor.
     Gast(gast::Gast): SPEC,
     /// PSS/E IEESGO IEEE standard steam turbine–governor.

@@ -21,6 +21,8 @@ $fs import psse "$ref/DEGOV/ThreeBusMulti.raw" "$ref/DEGOV/ThreeBus_DEGOV_nodela
 $fs import psse "$ref/DEGOV/ThreeBusMulti.raw" "$ref/DEGOV/ThreeBus_DEGOV_delay.dyr" -o "$out/degov_delay.study"
 # DEGOV1's two files differ only in M; the study takes the other as a case.
 $fs import psse "$ref/DEGOV1/ThreeBusMulti.raw" "$ref/DEGOV1/ThreeBus_DEGOV1_nodelay_flag0.dyr" -o "$out/degov1.study"
+# PIDGOV's two files differ only in the feedback flag; the study takes the other as a case.
+$fs import psse "$ref/PIDGOV/ThreeBusMulti.raw" "$ref/PIDGOV/ThreeBus_PIDGOV_PowerFlag.dyr" -o "$out/pidgov.study"
 $fs import psse "$ref/LOAD/ThreeBusMulti.raw" "$ref/LOAD/ThreeBus_GENROU.dyr" -o "$out/load.study"
 # IEEEST's two files differ only in the IEEEST record; the study takes the filter as a case.
 $fs import psse "$ref/IEEEST/ThreeBusMulti.raw" "$ref/IEEEST/ThreeBus_IEEEST.dyr" -o "$out/ieeest.study"
