@@ -486,6 +486,21 @@ fn pidgov_case_returns_to_its_operating_point_after_the_trip() {
 }
 
 #[test]
+fn wpidhy_case_starts_where_another_tool_starts_it() {
+    // No trace is published. The case must start at rest where PowerSimulationsDynamics
+    // starts it: δ0 = 0.9158416 rad, the gate 0.74174419 its table gives for Pm0 = 0.7
+    // (its `x_g6`), the water column's state 3·Pm0 = 2.1 (its `x_g7`). Its modes are not
+    // compared: that tool integrates the output of the gate servo's lag (its gate is the
+    // integral of the filtered PID output), where PSS/E's drawing differentiates it, limits
+    // the rate and integrates (docs/models.md, WPIDHY), a different linear model.
+    let ir = edited("psse_wpidhy.study", |t| t);
+    let (rest, v) = at_rest(&ir, 0, &["angle(G102_1)", "gate(G102_1)", "pm(G102_1)"]);
+    eprintln!("WPIDHY: residual {rest:.1e}, δ0 {:.10} rad, gate {:.12}, Pm {}", v[0].to_radians(), v[1], v[2]);
+    assert!(rest < 1e-8 && (v[0].to_radians() - 0.915_841_602_073_749_4).abs() < 1e-6, "{rest:e}, {v:?}");
+    assert!((v[1] - 0.741_744_186_046_511_5).abs() < 1e-9 && (v[2] - 0.7).abs() < 1e-9, "{v:?}");
+}
+
+#[test]
 fn ieeest_on_a_genrou_with_sexs_without_and_with_its_filter() {
     // The reference's own tolerance for these traces is 1e-2 on EFD and V102.
     for (case, trace) in

@@ -75,6 +75,8 @@ registry! { $
     Ieeeg2(ieeeg2::Ieeeg2): SPEC,
     /// PSS/E PIDGOV hydro turbine and PID governor.
     Pidgov(pidgov::Pidgov): SPEC,
+    /// PSS/E WPIDHY Woodward PID hydro governor.
+    Wpidhy(wpidhy::Wpidhy): SPEC,
     /// PSS/E GAST gas turbine–governor.
     Gast(gast::Gast): SPEC,
     /// PSS/E IEESGO IEEE standard steam turbine–governor.

@@ -23,6 +23,7 @@ $fs import psse "$ref/DEGOV/ThreeBusMulti.raw" "$ref/DEGOV/ThreeBus_DEGOV_delay.
 $fs import psse "$ref/DEGOV1/ThreeBusMulti.raw" "$ref/DEGOV1/ThreeBus_DEGOV1_nodelay_flag0.dyr" -o "$out/degov1.study"
 # PIDGOV's two files differ only in the feedback flag; the study takes the other as a case.
 $fs import psse "$ref/PIDGOV/ThreeBusMulti.raw" "$ref/PIDGOV/ThreeBus_PIDGOV_PowerFlag.dyr" -o "$out/pidgov.study"
+$fs import psse "$ref/WPIDHY/ThreeBusMulti.raw" "$ref/WPIDHY/ThreeBus_WPIDHY.dyr" -o "$out/wpidhy.study"
 $fs import psse "$ref/LOAD/ThreeBusMulti.raw" "$ref/LOAD/ThreeBus_GENROU.dyr" -o "$out/load.study"
 # IEEEST's two files differ only in the IEEEST record; the study takes the filter as a case.
 $fs import psse "$ref/IEEEST/ThreeBusMulti.raw" "$ref/IEEEST/ThreeBus_IEEEST.dyr" -o "$out/ieeest.study"
