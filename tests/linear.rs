@@ -62,6 +62,56 @@ fn char_loop(tw: f64, tm: f64, kd: f64, ks: f64, rp: f64, rt: f64, tr: f64) -> V
     add(&lhs, &mul(&[ks], &mul(&[1.0, tr], &[1.0, -tw])))
 }
 
+/// Characteristic polynomial of form §2.1 with the elastic water column, lumped n = 1
+/// (docs/models.md, "hydro_linear"): the turbine's (1 − TW s)/(1 + TW s/2) becomes
+/// (D − TW s N)/(D + TW s N/2), N = 1 + a s², D = 1 + 4a s², a = (Te/π)², so
+/// (TM s + KD)(RP + (RP + RT)TR s)(1 + TG s)(D + TW s N/2) + (1 + TR s)(D − TW s N), degree 6.
+#[allow(clippy::too_many_arguments)]
+fn char_pi_elastic(tw: f64, te: f64, tm: f64, kd: f64, tg: f64, rp: f64, rt: f64, tr: f64) -> Vec<f64> {
+    let a = (te / std::f64::consts::PI).powi(2);
+    let (n, d) = ([1.0, 0.0, a], [1.0, 0.0, 4.0 * a]);
+    let lhs = mul(&mul(&mul(&[kd, tm], &[rp, (rp + rt) * tr]), &[1.0, tg]), &add(&d, &mul(&[0.0, 0.5 * tw], &n)));
+    add(&lhs, &mul(&[1.0, tr], &add(&d, &mul(&[0.0, -tw], &n))))
+}
+
+#[test]
+fn elastic_column_eigenvalues_are_the_roots_of_its_characteristic_polynomial() {
+    for (te, rt, tr) in [(0.1, 0.38, 5.0), (0.5, 0.7167, 9.0), (1.0, 1.0, 5.0), (2.0, 0.5, 3.0)] {
+        let gov = format!("TW 2 s  TG 0.2 s  RP 0.05  RT {rt}  TR {tr} s  Te {te} s");
+        let ev = eigen_of(&linear_unit(6.0, 1.0, &gov));
+        assert_eq!(ev.len(), 6);
+        let p = char_pi_elastic(2.0, te, 6.0, 1.0, 0.2, 0.05, rt, tr);
+        let worst = ev.iter().map(|l| relative_residual(&p, *l)).fold(0.0, f64::max);
+        eprintln!("Te {te} s, RT {rt}, TR {tr} s: worst relative residual {worst:.1e}, modes {ev:?}");
+        assert!(worst < 1e-12, "Te {te}: {worst:e}");
+    }
+}
+
+#[test]
+fn elastic_column_tends_to_the_rigid_one_as_the_wave_time_vanishes() {
+    // The four modes of the rigid unit are the limit of four of the elastic unit's six (the
+    // other two, the column's own, run off to ±j·π/Te); the gap falls as Te².
+    let gov = "TW 2 s  TG 0.2 s  RP 0.05  RT 0.38  TR 5 s";
+    let rigid = eigen_of(&linear_unit(6.0, 1.0, gov));
+    let mut last = f64::INFINITY;
+    for te in [0.2, 0.1, 0.05, 0.025, 0.0125] {
+        let ev = eigen_of(&linear_unit(6.0, 1.0, &format!("{gov}  Te {te} s")));
+        let gap = rigid
+            .iter()
+            .map(|r| ev.iter().map(|e| (e.0 - r.0).hypot(e.1 - r.1)).fold(f64::INFINITY, f64::min))
+            .fold(0.0, f64::max);
+        let fastest = ev.iter().map(|e| e.1.abs()).fold(0.0, f64::max);
+        eprintln!(
+            "Te {te} s: max |λ − λ_rigid| {gap:.3e}, column mode |Im| {fastest:.2} (π/Te {:.2})",
+            std::f64::consts::PI / te
+        );
+        assert!(gap < 0.3 * last, "Te {te}: {gap:e} after {last:e}");
+        assert!(fastest > 0.5 * std::f64::consts::PI / te);
+        last = gap;
+    }
+    assert!(last < 1e-3, "{last:e}");
+}
+
 #[test]
 fn pi_form_eigenvalues_are_the_roots_of_its_characteristic_polynomial() {
     for (rt, tr) in [(0.38, 5.0), (0.7167, 9.0), (1.0, 5.0), (0.2, 1.0), (1.5, 10.0)] {

@@ -474,7 +474,14 @@ fn pidgov_case_returns_to_its_operating_point_after_the_trip() {
         let col = |name: &str| out.trace.column(st.channels.iter().position(|ch| ch.name == name).expect("recorded"));
         let (dw, pm, pe, gate) = (col("speed(G102_1)"), col("pm(G102_1)"), col("pe(G102_1)"), col("gate(G102_1)"));
         let last = |v: &[f64]| v[v.len() - 1];
-        eprintln!("PIDGOV {}: Δω {:.2e}, Pm {:.8}, Pe {:.8}, gate {:.8} at 200 s", case.name, last(&dw), last(&pm), last(&pe), last(&gate));
+        eprintln!(
+            "PIDGOV {}: Δω {:.2e}, Pm {:.8}, Pe {:.8}, gate {:.8} at 200 s",
+            case.name,
+            last(&dw),
+            last(&pm),
+            last(&pe),
+            last(&gate)
+        );
         assert!(last(&dw).abs() < 1e-7, "{}: Δω {}", case.name, last(&dw));
         assert!((last(&pm) - 0.7).abs() < 1e-5 && (last(&gate) - 0.95).abs() < 1e-5, "{}", case.name);
         let moved = pm.iter().fold(0.0f64, |w, p| w.max((p - 0.7).abs()));
