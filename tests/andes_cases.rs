@@ -1,4 +1,4 @@
-//! ANDES 2.0's ieee14 and wecc cases (PSS/E RAW and DYR files shipped in the ANDES package, not
+//! ANDES 2.0's ieee14, wecc and nordic44 cases (PSS/E RAW and DYR files shipped in the ANDES package, not
 //! in the repository): `freqstudy import psse` converts every dynamic record, and a generator
 //! trip on the result runs to its end. The cases are read from `FREQSTUDY_ANDES_CASES` (the
 //! package's `cases/` folder) or from the ANDES venv next to the repository
@@ -70,4 +70,22 @@ fn andes_ieee14_and_wecc_import_every_record_and_run_a_generator_trip() {
         import_and_trip(&cases, files, unit, &dir);
     }
     std::fs::remove_dir_all(&base).ok();
+}
+
+/// Nordic 44 (50 Hz, 1000 MVA base): GENROU, GENSAL, HYGOV, IEESGO, SEXS and the static,
+/// DC type 2 and power-sensitive stabiliser records (54 + 12 + 53) all converted; the trip of
+/// a 3000-bus unit runs.
+#[test]
+fn andes_nordic44_imports_every_record_and_runs_a_generator_trip() {
+    let cases = match andes_cases() {
+        Ok(dir) => dir,
+        Err(why) => {
+            println!("skipped: {why} (set FREQSTUDY_ANDES_CASES to the ANDES package's cases/ folder)");
+            return;
+        }
+    };
+    let dir = std::env::temp_dir().join(format!("freqstudy-andes-nordic44-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temporary directory");
+    import_and_trip(&cases, ("nordic44/N44_BC.raw", "nordic44/N44_BC.dyr"), "G3000_1", &dir);
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -105,6 +105,10 @@ registry! { $
     Ieeex1(ieeex1::Ieeex1): SPEC,
     /// PSS/E ESDC2A IEEE type DC2A exciter (bus-fed regulator).
     Esdc2a(esdc2a::Esdc2a): SPEC,
+    /// PSS/E IEEET2 IEEE type 2 DC exciter (rate feedback from the regulator).
+    Ieeet2(ieeet2::Ieeet2): SPEC,
+    /// PSS/E SCRX bus-fed or solid-fed static exciter.
+    Scrx(scrx::Scrx): SPEC,
     /// PSS/E ESST3A IEEE type ST3A compound-source static exciter.
     Esst3a(esst3a::Esst3a): SPEC,
     /// PSS/E EXST1 IEEE type ST1 static exciter.
@@ -115,6 +119,8 @@ registry! { $
     St2cut(st2cut::St2cut): SPEC,
     /// PSS/E STAB1 speed-input power system stabiliser.
     Stab1(stab1::Stab1): SPEC,
+    /// PSS/E STAB2A power-sensitive stabiliser.
+    Stab2a(stab2a::Stab2a): SPEC,
     /// PSS/E REGCA1 renewable generator/converter interface (WECC REGC_A).
     Regca1(regca1::Regca1): SPEC,
     /// PSS/E REECB1 renewable electrical control (WECC REEC_B).

@@ -1120,6 +1120,15 @@ mod tests {
     }
 
     #[test]
+    fn a_word_that_goes_on_with_an_underscore_is_the_next_name_not_a_unit() {
+        // `CSWITCH 0  RC_RFD 0`: `RC` is no unit of the 0 before it.
+        assert!(parses_as(Rule::quantity, "0"));
+        assert!(!parses_as(Rule::quantity, "0  RC_RFD"));
+        assert!(parses_as(Rule::quantity, "0 RC"), "alone after the number, RC is a unit word");
+        assert!(parses_as(Rule::quantity, "0.5 s"));
+    }
+
+    #[test]
     fn the_keyword_list_is_the_grammars_keyword_rule() {
         let keywords: BTreeSet<&str> = KEYWORDS.iter().copied().collect();
         assert_eq!(keywords.len(), KEYWORDS.len(), "a keyword is listed twice: {:?}", *KEYWORDS);

@@ -496,8 +496,9 @@ fn validate(p: &DcParams, lead_lag: bool) -> Result<(), ExciterInitError> {
 }
 
 /// PSS/E's special values (models.md §5.2; OpenIPSL's order): `VRMAX = 0` first, from the
-/// entered `KE`; then `KE = 0` from the resulting `VRMAX`, so that `VR0 = VRMAX/10`.
-fn special_values(p: &mut DcParams, sat: &Saturation, efd0: f64) -> Result<(), ExciterInitError> {
+/// entered `KE`; then `KE = 0` from the resulting `VRMAX`, so that `VR0 = VRMAX/10`. Also used by
+/// the DC exciter whose rate feedback reads the regulator (two lags), which shares the rule.
+pub(crate) fn special_values(p: &mut DcParams, sat: &Saturation, efd0: f64) -> Result<(), ExciterInitError> {
     let ke_entered = p.ke;
     if p.vrmax == 0.0 {
         let se2 = sat.of(p.e2);
