@@ -602,3 +602,24 @@ fn esst3a_with_st2cut_and_esdc2a_against_andes_after_a_line_trip() {
     eprintln!("ESST3A with ST2CUT's K1 ≈ 0: Efd {:.3e}, Δω {:.3e}", without[1], without[0]);
     assert!(without[1] > 10.0 * errors[0][1], "{:?} / {without:?}", errors[0]);
 }
+
+#[test]
+fn scrx_solid_fed_against_andes_after_a_line_trip() {
+    // ANDES reads SCRX as its SEXS, which is SCRX solid fed (CSWITCH 1) without the discharge
+    // resistor (rc/rfd 0), the benchmark's ThreeBus_SCRX.dyr data (docs/validation.md, SCRX).
+    let tol = [PU, EFD, PU];
+    let e = andes_errors(&checked("andes_scrx.study", None), "exciters_scrx.csv");
+    eprintln!("andes_scrx.study: Δω {:.3e}, Efd {:.3e}, V102 {:.3e} pu against ANDES", e[0], e[1], e[2]);
+    for k in 0..3 {
+        assert!(e[k] <= tol[k], "column {k} error {:.4e} > {:.1e}", e[k], tol[k]);
+    }
+    // The supply is what matches: the same exciter bus fed (its output times vt) misses by more.
+    let text = std::fs::read_to_string("scenarios/validation/andes_scrx.study").expect("study");
+    let inline = std::fs::read_to_string("scenarios/validation/andes/scrx.study").expect("module");
+    let twin = inline.replace("CSWITCH 1 ", "CSWITCH 0 ");
+    assert_ne!(twin, inline, "the module's CSWITCH");
+    let text = text.replace("use \"andes/scrx.study\"", &twin);
+    let wrong = andes_errors(&checked("andes_scrx.study", Some(&text)), "exciters_scrx.csv");
+    eprintln!("SCRX bus fed instead: Δω {:.3e}, Efd {:.3e}, V102 {:.3e}", wrong[0], wrong[1], wrong[2]);
+    assert!(wrong[1] > 10.0 * e[1], "{e:?} / {wrong:?}");
+}

@@ -321,7 +321,7 @@ fn mode_name(m: Limit) -> &'static str {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::testing::{model_jacobian_mismatch, own_residual};
+    use crate::models::testing::{model_jacobian_mismatch, own_residual, transfer_at};
 
     /// The nordic44 data (ANDES's N44_BC.dyr, bus 3000).
     fn nordic() -> Ieeet2Params {
@@ -396,6 +396,24 @@ mod tests {
         let r = own_residual(&m, &v);
         assert!((r[l.at[XF1]] - 1.0 / p.tf1).abs() < 1e-12);
         assert!((r[l.at[VF]] - p.kf / p.tf1 / p.tf2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_linearised_exciter_is_its_closed_form_transfer_function() {
+        // Below the saturation knee, Efd/vt = −1/(1 + sTR) · G/(1 + G·F) · 1/(KE + sTE) with
+        // G = KA/(1 + sTA) and F = sKF/((1 + sTF1)(1 + sTF2)): its poles are −1/TR, −KE/TE and
+        // the roots of (1 + sTA)(1 + sTF1)(1 + sTF2) + KA·KF·s.
+        for p in [Ieeet2Params { tr: 0.02, ..nordic() }, nordic(), Ieeet2Params { ta: 0.0, ..nordic() }] {
+            let (m, own) = Ieeet2::init(p, 2.0, 1.0).expect("init");
+            let v = local(&m, &own, 1.0);
+            for s in [0.0, 0.3, 1.0, 4.0, 25.0] {
+                let g = p.ka / (1.0 + s * p.ta);
+                let f = s * p.kf / ((1.0 + s * p.tf1) * (1.0 + s * p.tf2));
+                let want = -1.0 / (1.0 + s * p.tr) * g / (1.0 + g * f) / (p.ke + s * p.te);
+                let got = transfer_at(&m, &v, L, m.layout().at[EFD], s);
+                assert!((got - want).abs() < 1e-9 * (1.0 + want.abs()), "{p:?} s {s}: {got} vs {want}");
+            }
+        }
     }
 
     #[test]

@@ -332,6 +332,50 @@ pub(crate) mod testing {
         out
     }
 
+    /// The linearised model's transfer function at a real `s`, from input `input` (local index)
+    /// to own variable `output` (local index), around `v`: `s·x = f_x x + f_y y + f_u u`,
+    /// `0 = g_x x + g_y y + g_u u`, solved for `(x, y)` per unit `u` (the Jacobian by dual numbers,
+    /// dense elimination with partial pivoting). For checks against closed-form transfer
+    /// functions.
+    pub fn transfer_at<M: Model>(d: &M, v: &[f64], input: usize, output: usize, s: f64) -> f64 {
+        let ns = d.states().len();
+        let own = ns + d.algebraics().len();
+        let m = own + d.n_injections();
+        let n = own + d.n_inputs();
+        let column = |k: usize| {
+            let vd: Vec<Dual64> = (0..n).map(|j| Dual64::new(v[j], if j == k { 1.0 } else { 0.0 })).collect();
+            let mut outd = vec![Dual64::from(0.0); m];
+            d.residual(&vd, &mut outd);
+            outd[..own].iter().map(|o| o.eps).collect::<Vec<f64>>()
+        };
+        // Rows: s·x_i − f_i(x, y) = f_u·u for states, g_i = −g_u·u for algebraics.
+        let cols: Vec<Vec<f64>> = (0..own).map(column).collect();
+        let b = column(input);
+        let mut a: Vec<Vec<f64>> = (0..own)
+            .map(|i| {
+                let mut row: Vec<f64> = cols
+                    .iter()
+                    .enumerate()
+                    .map(|(k, col)| if i < ns { f64::from(u8::from(i == k)) * s - col[i] } else { col[i] })
+                    .collect();
+                row.push(if i < ns { b[i] } else { -b[i] });
+                row
+            })
+            .collect();
+        for c in 0..own {
+            let p = (c..own).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs())).unwrap_or(c);
+            a.swap(c, p);
+            let pivot = a[c].clone();
+            for (r, row) in a.iter_mut().enumerate() {
+                if r != c {
+                    let f = row[c] / pivot[c];
+                    row[c..].iter_mut().zip(&pivot[c..]).for_each(|(x, p)| *x -= f * p);
+                }
+            }
+        }
+        a[output][own] / a[output][output]
+    }
+
     /// [`model_jacobian_mismatch`] for a device.
     pub fn jacobian_mismatch(d: &Device, v: &[f64]) -> f64 {
         dispatch!(d, m => model_jacobian_mismatch(m, v))

@@ -328,7 +328,7 @@ fn mode_name(m: Modes) -> &'static str {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::testing::{model_jacobian_mismatch, own_residual};
+    use crate::models::testing::{model_jacobian_mismatch, own_residual, transfer_at};
 
     const LIMITS: [Limit; 3] = [Limit::Free, Limit::AtMax, Limit::AtMin];
 
@@ -391,6 +391,22 @@ mod tests {
                     let e = model_jacobian_mismatch(&m, &v);
                     assert!(e < 1e-6, "{p:?} {:?}: {e}", m.mode);
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn the_linearised_exciter_is_its_closed_form_transfer_function() {
+        // Efd/vt = −(1 + sTA)/(1 + sTB) · K/(1 + sTE) · supply + VE0 (bus fed: Efd = vt·VE).
+        for p in variants() {
+            let (m, own) = Scrx::init(p, 2.0, 1.02, 1.5).expect("init");
+            let v = local(&m, &own, 1.02, 1.5, 0.0);
+            let (ta, supply, ve0) = (p.ta_tb * p.tb, if p.cswitch == 0.0 { 1.02 } else { 1.0 }, own[m.layout().at[VE]]);
+            for s in [0.0, 0.1, 1.0, 7.0] {
+                let direct = if p.cswitch == 0.0 { ve0 } else { 0.0 };
+                let want = -(1.0 + s * ta) / (1.0 + s * p.tb) * p.k / (1.0 + s * p.te) * supply + direct;
+                let got = transfer_at(&m, &v, IN_VT, m.layout().n_states, s);
+                assert!((got - want).abs() < 1e-9 * (1.0 + want.abs()), "{p:?} s {s}: {got} vs {want}");
             }
         }
     }

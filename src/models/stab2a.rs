@@ -241,7 +241,7 @@ fn mode_name(m: Limit) -> &'static str {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::testing::{model_jacobian_mismatch, own_residual};
+    use crate::models::testing::{model_jacobian_mismatch, own_residual, transfer_at};
 
     /// The nordic44 data (ANDES's N44_BC.dyr, bus 3115): K2 1, T2 4.5, K3 0.87, T3 2,
     /// K4 0.087, K5 1, T5 0.01, HLIM 0.04.
@@ -308,6 +308,21 @@ mod tests {
         assert!(r[m.layout().n_states..].iter().all(|x| x.abs() < 1e-15), "{r:?}");
         let want = p.k5 * p.k5 * (p.k3 + p.k4) * y3;
         assert!((own[m.layout().n_states] - want).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_linearised_stabiliser_is_its_closed_form_transfer_function() {
+        // Vs/Pe = −(MBASE/SBASE)·(K2·sT2/(1 + sT2))³·(K3/(1 + sT3) + K4)·(K5/(1 + sT5))².
+        for p in variants() {
+            let (m, own) = Stab2a::init(p, 0.8, 2.5);
+            let v = local(&own, 0.8);
+            for s in [0.0, 0.2, 1.0, 3.0, 40.0] {
+                let w = p.k2 * s * p.t2 / (1.0 + s * p.t2);
+                let want = -2.5 * w.powi(3) * (p.k3 / (1.0 + s * p.t3) + p.k4) * (p.k5 / (1.0 + s * p.t5)).powi(2);
+                let got = transfer_at(&m, &v, L, m.layout().n_states, s);
+                assert!((got - want).abs() < 1e-12 * (1.0 + want.abs()), "{p:?} s {s}: {got} vs {want}");
+            }
+        }
     }
 
     #[test]

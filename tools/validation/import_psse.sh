@@ -39,7 +39,7 @@ sed -i 's/xs \( *\)0.0001 pu/xs \10.000005 pu/; s/Kp 18  Ki 5 /Kp 18  Ki 50 /' "
 # EXST1: GENSAL + EXST1 + HYGOV on the four-bus TVC system.
 $fs import psse "$ref/EXST1/TVC_System_32.raw" "$ref/EXST1/TVC_System.dyr" -o "$out/exst1.study"
 # The ANDES cross-checks (validation/andes/exciters.py): our DYR files on the same three-bus RAW.
-for c in ESST3A_ST2CUT ESDC2A; do
+for c in ESST3A_ST2CUT ESDC2A SCRX; do
     lower=$(echo "$c" | tr "A-Z" "a-z")
     $fs import psse "$ref/SEXS/ThreeBusMulti.raw" "tests/reference/andes/exciters/ThreeBus_$c.dyr" -o "scenarios/validation/andes/$lower.study"
 done

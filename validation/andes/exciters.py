@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The reference numbers of freqstudy's ESST3A, ST2CUT and ESDC2A checks against ANDES 2.0
+"""The reference numbers of freqstudy's ESST3A, ST2CUT, ESDC2A and SCRX checks against ANDES 2.0
 (not run by CI; no PSS/E trace of these models is at hand).
 
 The case: the three-bus system of the PSS/E benchmarks (`tests/reference/psse/SEXS/
@@ -13,6 +13,9 @@ ThreeBusMulti.raw`: bus 101 a stiff GENCLS, H 100 s, bus 102 the GENROU under te
 * `ThreeBus_ESDC2A.dyr`: ESDC2A with WECC unit 42's data, but TR 0 (ANDES's ESDC2A reads the
   bus voltage directly, its transducer lag is not in the loop), VRMAX 4, VRMIN −4, KE 1 (ANDES
   does not apply PSS/E's special values for zeros).
+* `ThreeBus_SCRX.dyr`: SCRX with the PowerSimulationsDynamics benchmark's data
+  (`psse/SCRX/ThreeBus_SCRX.dyr`: solid fed, CSWITCH 1, rc/rfd 0). ANDES reads an SCRX record
+  as its SEXS (dropping CSWITCH and rc/rfd), which is SCRX exactly in this form.
 
 Event: line 101–102 circuit 1 (ANDES `Line_1`) trips at 1 s; 10 s at 5 ms, fixed step, Newton
 tolerance 1e-10. Output `tests/reference/andes/exciters_<case>.csv`: a header, then t, Δω pu,
@@ -30,7 +33,11 @@ from common import ROOT, ensure_venv  # noqa: E402
 
 RAW = ROOT / "tests" / "reference" / "psse" / "SEXS" / "ThreeBusMulti.raw"
 DYRS = ROOT / "tests" / "reference" / "andes" / "exciters"
-CASES = {"esst3a_st2cut": "ThreeBus_ESST3A_ST2CUT.dyr", "esdc2a": "ThreeBus_ESDC2A.dyr"}
+CASES = {
+    "esst3a_st2cut": "ThreeBus_ESST3A_ST2CUT.dyr",
+    "esdc2a": "ThreeBus_ESDC2A.dyr",
+    "scrx": "ThreeBus_SCRX.dyr",
+}
 END, STEP, TRIP = 10.0, 0.005, 1.0
 
 
