@@ -13,6 +13,7 @@
 
 pub mod band;
 pub mod bypass;
+pub mod cutoff;
 pub mod exciter;
 pub mod machine;
 pub mod nonwindup;

@@ -28,6 +28,7 @@
 //! codes 2, 5, 6) are read and not used.
 
 use super::bypass::{self, lag};
+pub use super::cutoff::Band;
 use super::exciter::lead_lag;
 use super::nonwindup::Limit;
 use super::spec::{self, Build, InitError, Kind, Limits, ModelSpec, StabiliserStart, Started, Values};
@@ -164,16 +165,6 @@ const BLOCKS: bypass::Spec<N> = bypass::Spec {
 type Layout = bypass::Layout<N, L>;
 static LAYOUTS: [Layout; 1 << N] = bypass::all::<N, L, { 1 << N }>(&BLOCKS);
 
-/// Where the terminal voltage is against the cutoff band (eq. S9).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Band {
-    /// Inside (or no cutoff): `Vs = Vss`.
-    In,
-    /// At or above `VCU`: `Vs = 0`.
-    Above,
-    /// At or below `VCL`: `Vs = 0`.
-    Below,
-}
 
 /// An ST2CUT instance.
 #[derive(Debug, Clone)]
@@ -240,14 +231,7 @@ impl St2cut {
     }
 
     fn band_at(&self, vt: f64) -> Band {
-        let p = &self.p;
-        if p.vcu != 0.0 && vt >= p.vcu {
-            Band::Above
-        } else if p.vcl != 0.0 && vt <= p.vcl {
-            Band::Below
-        } else {
-            Band::In
-        }
+        Band::at(vt, self.p.vcu, self.p.vcl)
     }
 
     /// Input signal `i` (eq. S1).
@@ -334,12 +318,7 @@ impl Model for St2cut {
             Limit::AtMin => [p.lsmin - y3, f64::INFINITY],
         };
         let vt = v[IN_VT];
-        let used = |bound: f64, g: f64| if bound == 0.0 { f64::INFINITY } else { g };
-        let band = match self.band {
-            Band::In => [used(p.vcu, p.vcu - vt), used(p.vcl, vt - p.vcl)],
-            Band::Above => [vt - p.vcu, f64::INFINITY],
-            Band::Below => [f64::INFINITY, p.vcl - vt],
-        };
+        let band = self.band.guards(vt, p.vcu, p.vcl);
         out[..4].copy_from_slice(&[clamp[0], clamp[1], band[0], band[1]]);
     }
 
@@ -349,19 +328,15 @@ impl Model for St2cut {
             self.mode = from.cross(k, &mut v[self.layout().n_states], self.p.lsmin, self.p.lsmax);
             return format!("Vss {} → {}", mode_name(from), mode_name(self.mode));
         }
-        let from = self.band;
-        self.band = match (from, k) {
-            (Band::In, 2) => Band::Above,
-            (Band::In, _) => Band::Below,
-            _ => Band::In,
-        };
-        format!("cutoff {} → {}", band_name(from), band_name(self.band))
+        let text;
+        (self.band, text) = self.band.cross(k - 2);
+        text
     }
 
     fn mode(&self) -> &'static str {
         match self.band {
             Band::In => mode_name(self.mode),
-            other => band_name(other),
+            other => other.name(),
         }
     }
 
@@ -399,13 +374,6 @@ fn mode_name(m: Limit) -> &'static str {
     }
 }
 
-fn band_name(b: Band) -> &'static str {
-    match b {
-        Band::In => "inside",
-        Band::Above => "cut off above VCU",
-        Band::Below => "cut off below VCL",
-    }
-}
 
 #[cfg(test)]
 mod tests {
