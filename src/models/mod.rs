@@ -11,7 +11,7 @@
 //! The residual writes one equation per own variable: `dx/dt` for a state, `0 = g` for an
 //! algebraic.
 
-pub mod band;
+pub mod breakpoints;
 pub mod bypass;
 pub mod cutoff;
 pub mod exciter;

@@ -22,9 +22,9 @@
 //!
 //! A PI's integrator is frozen while its output is clamped (the non-windup PI). Vref0 = 0 is
 //! the initial voltage, as in PSS/E. Refused: a remote regulated bus (IREG ≠ 0), the power
-//! factor control PFFLAG = 1. Every clamp and the deadband are sides of bands (models/band.rs).
+//! factor control PFFLAG = 1. Every clamp and the deadband are sides of bands (models/breakpoints.rs).
 
-use super::band::{self, Probe, Side};
+use super::breakpoints::{self, Probe, Side};
 use super::nonwindup::Limit;
 use super::spec::{self, Build, ElectricalStart, InitError, Kind, Limits, ModelSpec, Started, StartedElectrical, Values};
 use super::{Device, Model, Scalar, c};
@@ -302,7 +302,7 @@ impl Reecb1 {
             (p.qmin, p.qmax),
             (p.vmin, p.vmax),
             (-s.iqmax, s.iqmax),
-            band::deadband_points(p.dbd1, p.dbd2),
+            breakpoints::deadband_points(p.dbd1, p.dbd2),
             (p.iql1, p.iqh1),
             (p.dpmin, p.dpmax),
             (0.0, s.ipmax),
@@ -369,7 +369,7 @@ impl Model for Reecb1 {
     }
 
     fn guards(&self, v: &[f64], out: &mut [f64]) {
-        band::guards(&self.sides, &self.probes(v), out);
+        breakpoints::guards(&self.sides, &self.probes(v), out);
         let pord = self.at()[2];
         let free = self.signals(v).free_pord;
         let g = self.pord.guards(v[pord], free, self.p.pmin, self.p.pmax);
@@ -378,7 +378,7 @@ impl Model for Reecb1 {
 
     fn cross(&mut self, k: usize, v: &mut [f64]) -> String {
         if k < 2 * BANDS {
-            return band::cross(&mut self.sides, k, &BAND_NAMES);
+            return breakpoints::cross(&mut self.sides, k, &BAND_NAMES);
         }
         let pord = self.at()[2];
         let from = self.pord;

@@ -20,9 +20,9 @@
 //! `Δf` is the frequency deviation (pu) of the plant's bus meter; `Qref`, `Vref` and
 //! `Plant_pref` are set from the operating point. Refused: a remote regulated bus (IREG not
 //! 0), a monitored branch (BUSFROM, BUSTO not 0), the line-drop compensation VCFLAG 1.
-//! Every clamp and deadband is a side of a band (models/band.rs).
+//! Every clamp and deadband is a side of a band (models/breakpoints.rs).
 
-use super::band::{self, Probe, Side};
+use super::breakpoints::{self, Probe, Side};
 use super::spec::{self, Build, InitError, Kind, Limits, ModelSpec, PlantStart, Started, Values};
 use super::{Device, Model, Scalar, c};
 
@@ -255,13 +255,13 @@ impl Repca1 {
         let f = self.fflag();
         let lim = [
             (p.vfrz, inf),
-            band::deadband_points(p.dbd1, p.dbd2),
+            breakpoints::deadband_points(p.dbd1, p.dbd2),
             (p.emin, p.emax),
             (p.qmin, p.qmax),
             // A zero-width deadband keeps its corner when the two droops differ.
             match (f, p.ddn == p.dup) {
                 (false, _) => (ninf, inf),
-                (true, true) => band::deadband_points(p.fdbd1, p.fdbd2),
+                (true, true) => breakpoints::deadband_points(p.fdbd1, p.fdbd2),
                 (true, false) => (p.fdbd1, p.fdbd2),
             },
             if f { (p.femin, p.femax) } else { (ninf, inf) },
@@ -327,11 +327,11 @@ impl Model for Repca1 {
     }
 
     fn guards(&self, v: &[f64], out: &mut [f64]) {
-        band::guards(&self.sides, &self.probes(v), out);
+        breakpoints::guards(&self.sides, &self.probes(v), out);
     }
 
     fn cross(&mut self, k: usize, _v: &mut [f64]) -> String {
-        band::cross(&mut self.sides, k, &BAND_NAMES)
+        breakpoints::cross(&mut self.sides, k, &BAND_NAMES)
     }
 
     fn mode(&self) -> &'static str {

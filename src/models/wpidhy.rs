@@ -22,9 +22,9 @@
 //! not act `gi − xb` stays constant (a mode at the origin of the linearisation), and every
 //! second at the limit changes it, as in PSS/E's drawing (a derivative lag, the velocity
 //! limit, an integrator). The clamps of eq. 6 and 9 and the polyline's corners are bands
-//! (`band.rs`), switched where the solver locates their breakpoints.
+//! (`breakpoints.rs`), switched where the solver locates their breakpoints.
 
-use super::band::{self, Side};
+use super::breakpoints::{self, Side};
 use super::spec::{self, Build, GovernorStart, InitError, Kind, Limits, ModelSpec, Started, Values};
 use super::{Device, Model, Scalar, c};
 
@@ -138,7 +138,7 @@ impl Wpidhy {
             });
         };
         let pts = points(&p);
-        let Some((gate, _)) = band::polyline_inverse(pm0, &pts) else {
+        let Some((gate, _)) = breakpoints::polyline_inverse(pm0, &pts) else {
             return Err(InitError::Parameters {
                 param: "G1",
                 message: "the gate-to-power table must rise strictly: G0 < G1 < G2 < 1 and 0 < P1 < P2 < P3",
@@ -240,18 +240,18 @@ impl Model for Wpidhy {
         8
     }
 
-    /// Two guards per band ([`BANDS`] order, band.rs): the rate `w` against the velocity
+    /// Two guards per band ([`BANDS`] order, breakpoints.rs): the rate `w` against the velocity
     /// limits, `gi` against the gate limits, `g` against `G1`, `G2`, `xw − 2p` against the power
     /// limits.
     fn guards(&self, v: &[f64], out: &mut [f64]) {
         let p = &self.p;
         let probes =
             [(self.rate(v), p.velmn, p.velmx), (v[GI], p.gatmn, p.gatmx), (v[G], p.g1, p.g2), (self.turbine(v), p.pmin, p.pmax)];
-        band::guards(&self.sides, &probes, out);
+        breakpoints::guards(&self.sides, &probes, out);
     }
 
     fn cross(&mut self, k: usize, _v: &mut [f64]) -> String {
-        band::cross(&mut self.sides, k, &BANDS)
+        breakpoints::cross(&mut self.sides, k, &BANDS)
     }
 
     fn mode(&self) -> &'static str {
