@@ -393,25 +393,20 @@ impl Reader<'_> {
                 .label(b.span, "a stabiliser's output is its exciter's VOTHSG input")
                 .help("give the generator a converted exciter record to keep the stabiliser"),
             );
-            let src = &self.text[b.span.start as usize..b.span.end as usize];
-            dynamics.unconverted.push(Unconverted {
-                generator: Some(b.generator),
-                model,
-                text: src.lines().map(|l| l.trim().to_string()).filter(|l| !l.is_empty()).collect(),
-                line: b.line,
-            });
+            let text = self.lines_of(b.span);
+            dynamics.unconverted.push(Unconverted { generator: Some(b.generator), model, text, line: b.line });
         }
     }
 
     /// The record as written, one trimmed line each, for its comment.
     fn unconverted(&self, rec: &Record<'_>, head: Head<'_>) -> Unconverted {
-        let src = &self.text[rec.span.start as usize..rec.span.end as usize];
-        Unconverted {
-            generator: head.generator,
-            model: head.model,
-            text: src.lines().map(|l| l.trim().to_string()).filter(|l| !l.is_empty()).collect(),
-            line: head.line,
-        }
+        Unconverted { generator: head.generator, model: head.model, text: self.lines_of(rec.span), line: head.line }
+    }
+
+    /// A record's lines as written, trimmed, without blank ones.
+    fn lines_of(&self, span: Span) -> Vec<String> {
+        let src = &self.text[span.start as usize..span.end as usize];
+        src.lines().map(|l| l.trim().to_string()).filter(|l| !l.is_empty()).collect()
     }
 
     /// The block of a supported model, checked in this order: a machine id, the catalogue's
