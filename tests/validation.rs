@@ -218,6 +218,20 @@ fn tgov1_and_gast_on_a_genrou_with_esac1a() {
     }
 }
 
+#[test]
+fn esac1a_on_a_genrou_without_and_with_exciter_saturation() {
+    // The reference's tolerances for these traces: 1e-2 rad on δ and 1e-2 pu on V102.
+    let columns = [col(1, "angle(G102_1)", ANGLE_GOVERNOR), col(2, "voltage(B102)", 1e-2)];
+    for (case, trace) in [("nosat", "AC1A/TEST_ESAC1A.csv"), ("sat", "AC1A/TEST_ESAC1A_SAT.csv")] {
+        assert_within("psse_esac1a.study", case, trace, &columns);
+    }
+    // The saturation is what matches: the case without it misses the saturated trace by more.
+    let with = worst_errors("psse_esac1a.study", "sat", "AC1A/TEST_ESAC1A_SAT.csv", &columns[..1])[0];
+    let without = worst_errors("psse_esac1a.study", "nosat", "AC1A/TEST_ESAC1A_SAT.csv", &columns[..1])[0];
+    eprintln!("ESAC1A saturated trace: δ error {with:.3e}°, without saturation {without:.3e}°");
+    assert!(without > 10.0 * with, "{with:.3e} / {without:.3e}");
+}
+
 /// DEGOV's reference is a speed trace of another tool (tests/reference/README.md), 5 s long,
 /// ω in pu. The governor moves the speed by only about 2e-4 pu in that time (the swing
 /// against the infinite bus dominates), so the usual 1e-3 pu would not test it: the bound here

@@ -39,6 +39,8 @@ sed -i 's/^system "OMIB_SSS.raw" { frequency 50 Hz /system "OMIB_SSS.raw" { freq
 $fs import psse "$ref/RENA/ThreeBusRenewable.raw" "$ref/RENA/ThreeBus_REN_A_NOFREQFLAG_with_REF_FLAG.dyr" -o "$out/rena_ref.study"
 $fs import psse "$ref/RENA/ThreeBusRenewable.raw" "$ref/RENA/ThreeBus_REN_A_DEFAULT_FLAG.dyr" -o "$out/rena.study"
 sed -i 's/xs \( *\)0.0001 pu/xs \10.000005 pu/; s/Kp 18  Ki 5 /Kp 18  Ki 50 /' "$out/rena.study"
+# AC1A: GENROU + ESAC1A; the saturated file differs only in E1, SE1, E2, SE2 (a case of the study).
+$fs import psse "$ref/AC1A/ThreeBusMulti.raw" "$ref/AC1A/ThreeBus_ESAC1A.dyr" -o "$out/esac1a.study"
 # EXST1: GENSAL + EXST1 + HYGOV on the four-bus TVC system.
 $fs import psse "$ref/EXST1/TVC_System_32.raw" "$ref/EXST1/TVC_System.dyr" -o "$out/exst1.study"
 # The ANDES cross-checks (validation/andes/exciters.py): our DYR files on the same three-bus RAW.
