@@ -707,6 +707,26 @@ fn exst1_on_a_gensal_with_hygov_after_a_line_trip() {
     assert!(twin[0] > 10.0 * own[0] && twin[2] > 10.0 * own[2], "{own:?} / {twin:?}");
 }
 
+#[test]
+fn esst1a_on_a_gensal_with_hygov_after_a_line_trip() {
+    // The reference's tolerances: 1e-3 pu on V2, V3 and ω (1 + Δω), 5e-2 pu on EFD.
+    let speed = Column { reference: 3, channel: "speed(G2_1)", tol: PU, offset: 1.0 };
+    let columns = [col(1, "voltage(B2)", PU), col(2, "voltage(B3)", PU), speed, col(4, "efd(G2_1)", 5e-2)];
+    assert_within("psse_esst1a.study", "base", "ESST1A/results_PSSe.csv", &columns);
+    // The exciter is what matches: the same data without its second lead–lag (TC1 = TB1 = 0)
+    // misses the voltages by far more.
+    let own = worst_errors("psse_esst1a.study", "base", "ESST1A/results_PSSe.csv", &columns);
+    let text = std::fs::read_to_string("scenarios/validation/psse_esst1a.study").expect("study");
+    let text = text.replace("study esst1a {", "study esst1a {\n    case twin { exciter G2_1 { TC1 0 s  TB1 0 s } }");
+    let c = study::check_str("psse_esst1a.study", &text, Path::new("scenarios/validation"));
+    let ir = c.ir.unwrap_or_else(|| panic!("{}", render_all(&c.diags, &c.sources)));
+    let twin = worst_errors_of(&ir, "one lead–lag", "twin", "ESST1A/results_PSSe.csv", &columns);
+    for ((c, own), twin) in columns.iter().zip(&own).zip(&twin) {
+        eprintln!("ESST1A {}: error {own:.3e}, without its second lead–lag {twin:.3e}", c.channel);
+    }
+    assert!(twin[0] > 10.0 * own[0] && twin[3] > 10.0 * own[3], "{own:?} / {twin:?}");
+}
+
 /// `(t, row)` of an ANDES trace of validation/andes/exciters.py (a header, then t and the
 /// channels), without the rows inside ANDES's event step (t⁻ at 0.9999 s, the event at 1 s and
 /// its 0.1 ms step after it: our trace has the event's two rows at 1 s instead).
@@ -780,5 +800,26 @@ fn scrx_solid_fed_against_andes_after_a_line_trip() {
     let text = text.replace("use \"andes/scrx.study\"", &twin);
     let wrong = andes_errors(&checked("andes_scrx.study", Some(&text)), "exciters_scrx.csv");
     eprintln!("SCRX bus fed instead: Δω {:.3e}, Efd {:.3e}, V102 {:.3e}", wrong[0], wrong[1], wrong[2]);
+    assert!(wrong[1] > 10.0 * e[1], "{e:?} / {wrong:?}");
+}
+
+#[test]
+fn exac1_against_andes_after_a_line_trip() {
+    // The PSS/E benchmark folder of EXAC1 has case data but no trace: ANDES 2.0 is the peer, on
+    // the three-bus system with the benchmark's EXAC1 data (docs/validation.md).
+    let tol = [PU, EFD, PU];
+    let e = andes_errors(&checked("andes_exac1.study", None), "exciters_exac1.csv");
+    eprintln!("andes_exac1.study: Δω {:.3e}, Efd {:.3e}, V102 {:.3e} pu against ANDES", e[0], e[1], e[2]);
+    for k in 0..3 {
+        assert!(e[k] <= tol[k], "column {k} error {:.4e} > {:.1e}", e[k], tol[k]);
+    }
+    // The rectifier is what matches: the same exciter without its commutation (KC 0) misses.
+    let text = std::fs::read_to_string("scenarios/validation/andes_exac1.study").expect("study");
+    let inline = std::fs::read_to_string("scenarios/validation/andes/exac1.study").expect("module");
+    let twin = inline.replace("KC 1\n", "KC 0\n");
+    assert_ne!(twin, inline, "the module's KC");
+    let text = text.replace("use \"andes/exac1.study\"", &twin);
+    let wrong = andes_errors(&checked("andes_exac1.study", Some(&text)), "exciters_exac1.csv");
+    eprintln!("EXAC1 with KC 0: Δω {:.3e}, Efd {:.3e}, V102 {:.3e}", wrong[0], wrong[1], wrong[2]);
     assert!(wrong[1] > 10.0 * e[1], "{e:?} / {wrong:?}");
 }

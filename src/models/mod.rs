@@ -102,6 +102,8 @@ registry! { $
     Sexs(sexs::Sexs): SPEC,
     /// PSS/E ESAC1A IEEE type AC1A alternator–rectifier exciter.
     Esac1a(esac1a::Esac1a): SPEC,
+    /// PSS/E EXAC1 IEEE type AC1 alternator–rectifier exciter.
+    Exac1(exac1::Exac1): SPEC,
     /// PSS/E IEEET1 IEEE type 1 DC exciter.
     Ieeet1(ieeet1::Ieeet1): SPEC,
     /// PSS/E EXDC2 IEEE type DC2 exciter (bus-fed regulator).
@@ -118,6 +120,8 @@ registry! { $
     Esst3a(esst3a::Esst3a): SPEC,
     /// PSS/E EXST1 IEEE type ST1 static exciter.
     Exst1(exst1::Exst1): SPEC,
+    /// PSS/E ESST1A IEEE type ST1A static exciter with a field current limiter.
+    Esst1a(esst1a::Esst1a): SPEC,
     /// PSS/E IEEEST IEEE standard power system stabiliser.
     Ieeest(ieeest::Ieeest): SPEC,
     /// PSS/E ST2CUT dual-input power system stabiliser with a voltage cutoff.

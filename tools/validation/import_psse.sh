@@ -43,8 +43,16 @@ sed -i 's/xs \( *\)0.0001 pu/xs \10.000005 pu/; s/Kp 18  Ki 5 /Kp 18  Ki 50 /' "
 $fs import psse "$ref/AC1A/ThreeBusMulti.raw" "$ref/AC1A/ThreeBus_ESAC1A.dyr" -o "$out/esac1a.study"
 # EXST1: GENSAL + EXST1 + HYGOV on the four-bus TVC system.
 $fs import psse "$ref/EXST1/TVC_System_32.raw" "$ref/EXST1/TVC_System.dyr" -o "$out/exst1.study"
+# ESST1A: the EXST1 case with its EXST1 record replaced by an ESST1A (UEL 1, VOS 1), the data
+# the reference's README gives for the PSS/E trace (the folder's DYR file holds the EXST1).
+tmp=$(mktemp -d)
+sed "s|^2 'EXST1' .*|2 'ESST1A' 1 1 1 0.01 5 -5 14.1421356237310 20 14.1421356237310 20 200 0.1 6.3 2.1 6 0 0.5 0.01 0.01 0.01 2.8 /|" \
+    "$ref/ESST1A/TVC_System.dyr" > "$tmp/TVC_System_ESST1A.dyr"
+grep -q "'ESST1A'" "$tmp/TVC_System_ESST1A.dyr"
+$fs import psse "$ref/ESST1A/TVC_System_32.raw" "$tmp/TVC_System_ESST1A.dyr" -o "$out/esst1a.study"
+rm -r "$tmp"
 # The ANDES cross-checks (validation/andes/exciters.py): our DYR files on the same three-bus RAW.
-for c in ESST3A_ST2CUT ESDC2A SCRX; do
+for c in ESST3A_ST2CUT ESDC2A SCRX EXAC1; do
     lower=$(echo "$c" | tr "A-Z" "a-z")
     $fs import psse "$ref/SEXS/ThreeBusMulti.raw" "tests/reference/andes/exciters/ThreeBus_$c.dyr" -o "scenarios/validation/andes/$lower.study"
 done

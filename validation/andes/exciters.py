@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The reference numbers of freqstudy's ESST3A, ST2CUT, ESDC2A and SCRX checks against ANDES 2.0
+"""The reference numbers of freqstudy's ESST3A, ST2CUT, ESDC2A, SCRX and EXAC1 checks against ANDES 2.0
 (not run by CI; no PSS/E trace of these models is at hand).
 
 The case: the three-bus system of the PSS/E benchmarks (`tests/reference/psse/SEXS/
@@ -16,6 +16,10 @@ ThreeBusMulti.raw`: bus 101 a stiff GENCLS, H 100 s, bus 102 the GENROU under te
 * `ThreeBus_SCRX.dyr`: SCRX with the PowerSimulationsDynamics benchmark's data
   (`psse/SCRX/ThreeBus_SCRX.dyr`: solid fed, CSWITCH 1, rc/rfd 0). ANDES reads an SCRX record
   as its SEXS (dropping CSWITCH and rc/rfd), which is SCRX exactly in this form.
+* `ThreeBus_EXAC1.dyr`: EXAC1 with the PowerSimulationsDynamics benchmark's data
+  (`psse/EXAC1/TVC_System.dyr`: KC 1, KD 1, KE 1, no saturation), but TR 0: ANDES's EXAC1
+  computes the transducer lag but feeds the bus voltage itself to the error. That benchmark's
+  own system has a GENSAL, which ANDES reads as a GENROU, so the exciter is checked on this one.
 
 Event: line 101–102 circuit 1 (ANDES `Line_1`) trips at 1 s; 10 s at 5 ms, fixed step, Newton
 tolerance 1e-10. Output `tests/reference/andes/exciters_<case>.csv`: a header, then t, Δω pu,
@@ -37,6 +41,7 @@ CASES = {
     "esst3a_st2cut": "ThreeBus_ESST3A_ST2CUT.dyr",
     "esdc2a": "ThreeBus_ESDC2A.dyr",
     "scrx": "ThreeBus_SCRX.dyr",
+    "exac1": "ThreeBus_EXAC1.dyr",
 }
 END, STEP, TRIP = 10.0, 0.005, 1.0
 
