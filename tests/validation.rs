@@ -768,3 +768,29 @@ fn scrx_solid_fed_against_andes_after_a_line_trip() {
     eprintln!("SCRX bus fed instead: Δω {:.3e}, Efd {:.3e}, V102 {:.3e}", wrong[0], wrong[1], wrong[2]);
     assert!(wrong[1] > 10.0 * e[1], "{e:?} / {wrong:?}");
 }
+
+#[test]
+fn csvgn1_holds_its_bus_voltage_after_a_load_step() {
+    // The reference's tolerance: 1e-3 pu on V1, V2 and V3.
+    let columns = [col(1, "voltage(B1)", PU), col(2, "voltage(B2)", PU), col(3, "voltage(B3)", PU)];
+    assert_within("psse_csvgn1.study", "base", "CSVGN1/results_PSSe.csv", &columns);
+    // The regulator is what matches: with a gain of 0.01 instead of 20 the susceptance hardly
+    // moves, and V3 misses the trace by far more.
+    let own = worst_errors("psse_csvgn1.study", "base", "CSVGN1/results_PSSe.csv", &columns);
+    let module = std::fs::read_to_string("scenarios/validation/psse/csvgn1.study").expect("module");
+    let study = std::fs::read_to_string("scenarios/validation/psse_csvgn1.study").expect("study");
+    let text = format!(
+        "{}\n{}",
+        module.replacen("        K 20\n", "        K 0.01\n", 1),
+        study.replace("use \"psse/csvgn1.study\"", "")
+    );
+    let held = worst_errors_of(
+        &checked("psse_csvgn1.study", Some(&text)),
+        "held",
+        "base",
+        "CSVGN1/results_PSSe.csv",
+        &columns,
+    );
+    eprintln!("CSVGN1 V3: error {:.3e}, with K 0.01 {:.3e}", own[2], held[2]);
+    assert!(held[2] > 10.0 * own[2], "{own:?} / {held:?}");
+}

@@ -1049,6 +1049,17 @@ fn import_refuses_what_check_would_refuse_on_the_record_it_came_from() {
 }
 
 #[test]
+fn a_csvgn1_record_becomes_the_machine_of_its_generator() {
+    // PSS/E holds a static var compensator as a generator record at P = 0 whose MBASE is the
+    // reactor's rating; its CSVGN1 record becomes that generator's machine, RMIN and CBASE in
+    // Mvar (docs/models.md, CSVGN1).
+    let imported = golden("csvgn1", true, ImportOptions::default());
+    assert!(imported.study.contains("    machine csvgn1 {"), "{}", imported.study);
+    assert!(imported.study.contains("RMIN 0 Mvar  VMAX 1  VMIN 0  CBASE 60 Mvar"), "{}", imported.study);
+    assert!(imported.summary.contains("2 dynamic blocks"), "{}", imported.summary);
+}
+
+#[test]
 fn renewable_records_become_the_machine_electrical_and_plant_blocks() {
     // PSS/E's RENA benchmark: REGCA1, REECB1 and REPCA1 records of one generator; REPCA1's
     // monitored branch circuit id is written quoted ('0 ').

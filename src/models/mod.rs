@@ -132,6 +132,8 @@ registry! { $
     Reecb1(reecb1::Reecb1): SPEC,
     /// PSS/E REPCA1 renewable plant controller (WECC REPC_A).
     Repca1(repca1::Repca1): SPEC,
+    /// PSS/E CSVGN1 static var compensator.
+    Csvgn1(csvgn1::Csvgn1): SPEC,
 }
 
 /// A dynamic model.

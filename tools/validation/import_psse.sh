@@ -41,6 +41,10 @@ $fs import psse "$ref/RENA/ThreeBusRenewable.raw" "$ref/RENA/ThreeBus_REN_A_DEFA
 sed -i 's/xs \( *\)0.0001 pu/xs \10.000005 pu/; s/Kp 18  Ki 5 /Kp 18  Ki 50 /' "$out/rena.study"
 # EXST1: GENSAL + EXST1 + HYGOV on the four-bus TVC system.
 $fs import psse "$ref/EXST1/TVC_System_32.raw" "$ref/EXST1/TVC_System.dyr" -o "$out/exst1.study"
+# CSVGN1: the benchmark RAW has a PV bus 3 and no generator there; tests/import/csvgn1.raw is
+# that RAW with the SVC as PSS/E holds one (a generator record, P = 0, MBASE 500 MVA, ZSORCE
+# 9999) and csvgn1.dyr adds the CSVGN1 record with the benchmark's parameters.
+$fs import psse tests/import/csvgn1.raw tests/import/csvgn1.dyr -o "$out/csvgn1.study"
 # The ANDES cross-checks (validation/andes/exciters.py): our DYR files on the same three-bus RAW.
 for c in ESST3A_ST2CUT ESDC2A SCRX; do
     lower=$(echo "$c" | tr "A-Z" "a-z")
