@@ -51,6 +51,10 @@ sed "s|^2 'EXST1' .*|2 'ESST1A' 1 1 1 0.01 5 -5 14.1421356237310 20 14.142135623
 grep -q "'ESST1A'" "$tmp/TVC_System_ESST1A.dyr"
 $fs import psse "$ref/ESST1A/TVC_System_32.raw" "$tmp/TVC_System_ESST1A.dyr" -o "$out/esst1a.study"
 rm -r "$tmp"
+# CSVGN1: the benchmark RAW has a PV bus 3 and no generator there; tests/import/csvgn1.raw is
+# that RAW with the SVC as PSS/E holds one (a generator record, P = 0, MBASE 500 MVA, ZSORCE
+# 9999) and csvgn1.dyr adds the CSVGN1 record with the benchmark's parameters.
+$fs import psse tests/import/csvgn1.raw tests/import/csvgn1.dyr -o "$out/csvgn1.study"
 # The ANDES cross-checks (validation/andes/exciters.py): our DYR files on the same three-bus RAW.
 for c in ESST3A_ST2CUT ESDC2A SCRX EXAC1; do
     lower=$(echo "$c" | tr "A-Z" "a-z")
