@@ -537,6 +537,28 @@ fn stab1_on_a_genrou_with_sexs_after_a_voltage_reference_step() {
     assert_within("psse_stab1.study", "base", "STAB1/results_PSSe.csv", &columns);
 }
 
+/// The PSS2A/PSS2B/PSS2C traces' accuracy (reference README): P gen 5e-3 pu, V1 2e-3 pu and
+/// ω 1e-4 pu (the trace's ω is 1 + Δω).
+fn pss2_columns() -> [Column; 3] {
+    [
+        col(1, "pe(G1_1)", 5e-3),
+        col(2, "voltage(B1)", 2e-3),
+        Column { reference: 3, channel: "speed(G1_1)", tol: 1e-4, offset: 1.0 },
+    ]
+}
+
+#[test]
+fn pss2a_on_a_genrou_with_sexs_after_a_voltage_reference_step() {
+    assert_within("psse_pss2a.study", "base", "PSS2A/results_PSSe.csv", &pss2_columns());
+}
+
+#[test]
+fn pss2b_with_its_input_limits_after_a_voltage_reference_step() {
+    // The limits on both inputs act (the power's band is 0.895 to 0.915 pu around 0.9): the
+    // same run misses the PSS2A trace by 1.7e-2 pu on P (docs/validation.md).
+    assert_within("psse_pss2b.study", "base", "PSS2B/results_PSSe.csv", &pss2_columns());
+}
+
 /// The accuracy the reference's README states for the RENA traces: the 2-norm of the error over
 /// the trace's samples (t⁻ kept at the event), 1e-2 pu on P, Q, V and 1e-2 rad on θ103 − θ102.
 const RENA_NORM: f64 = 1e-2;

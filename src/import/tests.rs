@@ -245,7 +245,7 @@ fn malformed_dyr_records_are_errors_naming_the_line() {
     assert!(diags.iter().any(|d| d.code == "freqstudy::import_bad_number" && d.message.contains("K of a SEXS")));
     assert!(diags.iter().any(|d| d.code == "freqstudy::import_dyr_not_a_record" && !d.is_error()));
     assert!(diags.iter().any(|d| d.code == "freqstudy::import_dyr_duplicate_block" && d.message.contains("line 6")));
-    assert!(diags.iter().any(|d| d.code == "freqstudy::import_dyr_unsupported_model" && d.message.contains("PSS2A")));
+    assert!(diags.iter().any(|d| d.code == "freqstudy::import_dyr_unsupported_model" && d.message.contains("WT3G1")));
 }
 
 /// The transformer arithmetic of v33_case.raw, by hand.

@@ -84,6 +84,34 @@ pub const fn all<const N: usize, const L: usize, const M: usize>(spec: &Spec<N>)
     t
 }
 
+/// The layouts of a model with too many bypassable blocks to tabulate all `2^N` masks at
+/// compile time (a dual-input stabiliser has 16 and more): each layout is built the first time
+/// its mask is asked for and kept for the program's life, so an instance holds a `&'static`
+/// layout as the tabulated models do. At most one per distinct mask is ever made.
+pub struct Interned<const N: usize, const L: usize> {
+    spec: &'static Spec<N>,
+    made: std::sync::Mutex<Vec<(usize, &'static Layout<N, L>)>>,
+}
+
+impl<const N: usize, const L: usize> Interned<N, L> {
+    /// No layout made yet.
+    pub const fn new(spec: &'static Spec<N>) -> Self {
+        Interned { spec, made: std::sync::Mutex::new(Vec::new()) }
+    }
+
+    /// The layout for `mask` (bit `k` set: variable `k` bypassed).
+    pub fn get(&self, mask: usize) -> &'static Layout<N, L> {
+        // A panic elsewhere while holding the lock leaves the list whole (only pushes happen).
+        let mut made = self.made.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some((_, l)) = made.iter().find(|(m, _)| *m == mask) {
+            return l;
+        }
+        let l: &'static Layout<N, L> = Box::leak(Box::new(layout(self.spec, mask)));
+        made.push((mask, l));
+        l
+    }
+}
+
 /// The [`Model`](super::Model) methods of a governor whose own variables follow a bypass
 /// layout (its `layout()` method): `kind`, `states`, `algebraics`, `inputs`, `equations`. Its
 /// one input is `Δω`, or those its method named after `inputs:` gives.
@@ -150,5 +178,16 @@ mod tests {
         assert_eq!((l.n_states, l.at), (1, [2, 0, 3]));
         assert_eq!(lag(true, 2.0, 1.0f64, 3.0), 2.0);
         assert_eq!(lag(false, 2.0, 1.0f64, 3.0), -1.0);
+    }
+
+    #[test]
+    fn an_interned_layout_is_the_tabulated_one_made_once() {
+        static MADE: Interned<3, 4> = Interned::new(&SPEC);
+        let all = all::<3, 4, 8>(&SPEC);
+        for (mask, want) in all.iter().enumerate() {
+            let l = MADE.get(mask);
+            assert_eq!((l.names, l.equations, l.n_states, l.at), (want.names, want.equations, want.n_states, want.at));
+            assert!(std::ptr::eq(l, MADE.get(mask)), "made once");
+        }
     }
 }

@@ -15,9 +15,11 @@ pub mod breakpoints;
 pub mod bypass;
 pub mod cutoff;
 pub mod exciter;
+pub mod input_code;
 pub mod machine;
 pub mod nonwindup;
 pub mod pickup;
+pub mod ramp_tracking;
 #[macro_use]
 pub mod registry;
 pub mod spec;
@@ -122,6 +124,10 @@ registry! { $
     Ieeest(ieeest::Ieeest): SPEC,
     /// PSS/E ST2CUT dual-input power system stabiliser with a voltage cutoff.
     St2cut(st2cut::St2cut): SPEC,
+    /// PSS/E PSS2A IEEE dual-input power system stabiliser type 2A.
+    Pss2a(pss2a::Pss2a): SPEC,
+    /// PSS/E PSS2B IEEE dual-input power system stabiliser type 2B.
+    Pss2b(pss2b::Pss2b): SPEC,
     /// PSS/E STAB1 speed-input power system stabiliser.
     Stab1(stab1::Stab1): SPEC,
     /// PSS/E STAB2A power-sensitive stabiliser.

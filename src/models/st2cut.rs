@@ -29,6 +29,8 @@
 
 use super::bypass::{self, lag};
 pub use super::cutoff::Band;
+pub use super::input_code::Signal;
+use super::input_code::signal;
 use super::exciter::lead_lag;
 use super::nonwindup::Limit;
 use super::spec::{self, Build, InitError, Kind, Limits, ModelSpec, StabiliserStart, Started, Values};
@@ -86,46 +88,6 @@ fn build(values: Values<'_>, at: StabiliserStart) -> Result<Started, InitError> 
     let (m, own) = St2cut::init(p, at)?;
     let note = format!("inputs: {}, {}", m.signals[0].name(), m.signals[1].name());
     Ok(Started { device: Device::St2cut(m), own, note })
-}
-
-/// An input signal (eq. S1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Signal {
-    /// Code 0: no signal.
-    None,
-    /// Code 1: rotor speed deviation, pu.
-    Speed,
-    /// Code 3: electrical power, pu on the machine's rating.
-    Power,
-}
-
-impl Signal {
-    fn name(self) -> &'static str {
-        match self {
-            Signal::None => "none",
-            Signal::Speed => "speed deviation",
-            Signal::Power => "electrical power",
-        }
-    }
-}
-
-/// The input code `code` of parameter `param`, or why it is refused.
-fn signal(param: &'static str, code: f64) -> Result<Signal, InitError> {
-    let refuse = |message: &'static str| InitError::Parameters {
-        param,
-        message,
-        help: "the dual-input stabiliser runs with input codes 0 (none), 1 (rotor speed deviation) or 3 (electrical power)",
-    };
-    match code {
-        0.0 => Ok(Signal::None),
-        1.0 => Ok(Signal::Speed),
-        3.0 => Ok(Signal::Power),
-        2.0 => Err(refuse("input signal code 2 (bus frequency deviation) is not supported")),
-        4.0 => Err(refuse("input signal code 4 (accelerating power) is not supported")),
-        5.0 => Err(refuse("input signal code 5 (bus voltage) is not supported")),
-        6.0 => Err(refuse("input signal code 6 (derivative of bus voltage) is not supported")),
-        _ => Err(refuse("the input signal code is not a PSS/E code (0 to 6)")),
-    }
 }
 
 const XI1: usize = 0;

@@ -31,6 +31,12 @@ $fs import psse "$ref/IEEEST/ThreeBusMulti.raw" "$ref/IEEEST/ThreeBus_IEEEST.dyr
 # 60 Hz (docs/validation.md, STAB1): the module runs at 60 Hz as PSS/E did.
 $fs import psse "$ref/STAB1/OMIB_SSS.raw" "$ref/STAB1/OMIB_SSS.dyr" -o "$out/stab1.study"
 sed -i 's/^system "OMIB_SSS.raw" { frequency 50 Hz /system "OMIB_SSS.raw" { frequency 60 Hz /' "$out/stab1.study"
+# PSS2A, PSS2B, PSS2C: the source sets bus 1's GENROU + SEXS + stabiliser in code (reference
+# README); OMIB_PSS2x.dyr write those parameters as DYR records on the same RAW file.
+for c in PSS2A PSS2B; do
+    lower=$(echo "$c" | tr 'A-Z' 'a-z')
+    $fs import psse "$ref/PSS2A/OMIB.raw" "$ref/PSS2A/OMIB_$c.dyr" -o "$out/$lower.study"
+done
 # RENA (REGCA1 + REECB1 + REPCA1 at bus 103, GENCLS H 0 at 102). The REF_FLAG trace ran on the
 # RAW/DYR network (102 behind ZSORCE 1e-4 pu); its no-VFLAG twin differs only in REECB1's VFLAG,
 # a case of the study. The default- and frequency-flag traces ran on the same network with an
