@@ -10,6 +10,7 @@
 pub mod compile;
 pub mod dae;
 pub mod diagnostic;
+pub mod export;
 pub mod generate;
 pub mod import;
 pub mod ir;

@@ -109,6 +109,9 @@ enum Command {
     /// Convert another tool's case files into a study module.
     #[command(subcommand)]
     Import(ImportFormat),
+    /// Write a study's data in another tool's format.
+    #[command(subcommand)]
+    Export(ExportFormat),
     /// Write a synthetic study module (for scale tests and benchmarks).
     #[command(subcommand)]
     Generate(GenerateWhat),
@@ -232,6 +235,20 @@ enum ImportFormat {
     },
 }
 
+/// Formats `export` writes.
+#[derive(Subcommand)]
+enum ExportFormat {
+    /// PSS/E DYR: a record for each machine, exciter, stabiliser, governor and converter
+    /// control of the network's generators, CONs in PSS/E's order (what `import psse` reads).
+    Dyr {
+        /// The study file (or module).
+        file: PathBuf,
+        /// The DYR file to write.
+        #[arg(short, long)]
+        out: PathBuf,
+    },
+}
+
 /// What `generate` writes.
 #[derive(Subcommand)]
 enum GenerateWhat {
@@ -352,6 +369,7 @@ fn main() -> ExitCode {
             import_psse(&raw, dyr.as_deref(), &out, ImportOptions { skip_unsupported, loads }, lim)
         }
         Command::Generate(GenerateWhat::Grid { buses, seed, out }) => generate_grid(buses, seed, out.as_deref()),
+        Command::Export(ExportFormat::Dyr { file, out }) => export_dyr(&file, &out, lim),
         Command::Import(ImportFormat::Matpower { case, out, frequency }) => {
             import_matpower(&case, &out, MatpowerOptions { frequency }, lim)
         }
@@ -410,6 +428,36 @@ fn import_psse(raw: &Path, dyr: Option<&Path>, out_path: &Path, opts: ImportOpti
         Err(code) => return code,
     };
     write_imported(freqstudy::import::import_psse(&sources, raw_id, dyr_id, &opts), &sources, out_path)
+}
+
+fn export_dyr(file: &Path, out_path: &Path, limits: &Limits) -> ExitCode {
+    if let Some(code) = output_is_input(out_path, &[file]) {
+        return code;
+    }
+    let Some((ir, sources)) = load(file, limits) else {
+        return ExitCode::from(EXIT_INPUT);
+    };
+    let exported = freqstudy::export::dyr(&ir);
+    print_diags(&exported.warnings, &sources);
+    if exported.records == 0 {
+        let d = Diag::error(
+            "freqstudy::export_dyr_empty",
+            format!("`{}` has no PSS/E model to export", file.display()),
+        )
+        .help(
+            "a DYR file holds the models of a network's generators: `generator NAME at BUS { machine genrou { … } … }`",
+        );
+        print_diags(&[d], &sources);
+        return ExitCode::from(EXIT_INPUT);
+    }
+    let summary = format!(
+        "{} DYR record{}, {} block{} left out",
+        exported.records,
+        plural(exported.records),
+        exported.left_out,
+        plural(exported.left_out)
+    );
+    write_module(out_path, &exported.text, &summary)
 }
 
 fn import_matpower(case: &Path, out_path: &Path, opts: MatpowerOptions, limits: &Limits) -> ExitCode {

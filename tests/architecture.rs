@@ -34,6 +34,7 @@ const LAYERS: &[(&str, u32)] = &[
     ("solver", 5),
     ("linear", 5),
     ("import", 5),
+    ("export", 5),
     // IR → DAE.
     ("compile", 6),
     // Synthetic grids: drawn, written by the importers' writer, their power flow solved.

@@ -1,0 +1,82 @@
+//! DYR export (`freqstudy export dyr`): the inverse of the DYR half of `import psse`. Every
+//! RAW/DYR pair of the PSS/E reference folders, imported, exported and imported again with the
+//! exported DYR, gives the same study text but for the header line that names the DYR file.
+
+mod common;
+
+use common::freqstudy;
+use freqstudy::import::{ImportOptions, LoadConversion, import_psse};
+use freqstudy::source::SourceMap;
+use std::path::{Path, PathBuf};
+
+fn imported(raw: &Path, dyr_name: &str, dyr_text: &str) -> Result<String, String> {
+    let mut sources = SourceMap::new();
+    let raw_text = String::from_utf8_lossy(&std::fs::read(raw).map_err(|e| e.to_string())?).into_owned();
+    let raw_id = sources.add(raw.display().to_string(), raw, raw_text);
+    let dyr_id = sources.add(dyr_name.to_string(), Path::new(dyr_name), dyr_text.to_string());
+    let opts = ImportOptions { skip_unsupported: false, loads: LoadConversion::AsWritten };
+    import_psse(&sources, raw_id, Some(dyr_id), &opts)
+        .map(|i| i.study)
+        .map_err(|d| freqstudy::diagnostic::render_all(&d, &sources))
+}
+
+/// The study text without its header line naming the DYR file.
+fn without_dyr_name(study: &str) -> String {
+    study.lines().filter(|l| !l.starts_with("# DYR file:")).collect::<Vec<_>>().join("\n")
+}
+
+fn pairs() -> Vec<(PathBuf, PathBuf)> {
+    let mut out = Vec::new();
+    let mut dirs: Vec<PathBuf> =
+        std::fs::read_dir("tests/reference/psse").expect("reference folders").flatten().map(|e| e.path()).collect();
+    dirs.sort();
+    for dir in dirs {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(&dir).expect("folder").flatten().map(|e| e.path()).collect();
+        files.sort();
+        let ext = |p: &PathBuf, e: &str| p.extension().is_some_and(|x| x.eq_ignore_ascii_case(e));
+        let raws: Vec<&PathBuf> = files.iter().filter(|p| ext(p, "raw")).collect();
+        if let [raw] = raws[..] {
+            out.extend(files.iter().filter(|p| ext(p, "dyr")).map(|d| (raw.clone(), d.clone())));
+        }
+    }
+    out
+}
+
+#[test]
+fn every_reference_case_survives_import_export_import() {
+    let mut round_trips = 0;
+    for (raw, dyr) in pairs() {
+        let text = String::from_utf8_lossy(&std::fs::read(&dyr).expect("dyr")).into_owned();
+        // A DYR file with a model freqstudy does not convert is the importer's business.
+        let Ok(first) = imported(&raw, &dyr.display().to_string(), &text) else { continue };
+        let checked = freqstudy::study::check_str("imported.study", &first, Path::new("."));
+        let ir = checked.ir.unwrap_or_else(|| {
+            panic!("{}: {}", dyr.display(), freqstudy::diagnostic::render_all(&checked.diags, &checked.sources))
+        });
+        let exported = freqstudy::export::dyr(&ir);
+        assert!(exported.warnings.is_empty(), "{}: every imported block is a PSS/E model", dyr.display());
+        let second = imported(&raw, "exported.dyr", &exported.text)
+            .unwrap_or_else(|e| panic!("{}: the exported DYR does not import:\n{e}\n{}", dyr.display(), exported.text));
+        assert_eq!(without_dyr_name(&first), without_dyr_name(&second), "{}", dyr.display());
+        round_trips += 1;
+    }
+    eprintln!("{round_trips} DYR files round-tripped");
+    assert!(round_trips >= 25, "only {round_trips} reference DYR files imported");
+}
+
+#[test]
+fn a_block_with_no_psse_model_is_left_out_with_a_warning_and_an_empty_export_is_refused() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("x.dyr");
+    let out = out.to_string_lossy();
+    // The island example's units are PSS/E models but its loads' relays and motors are not
+    // generator blocks; a study with hydro_linear is not a PSS/E model at all.
+    let r = freqstudy(&["export", "dyr", "scenarios/examples/island_4bus.study", "-o", &out]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let text = std::fs::read_to_string(&*out).expect("written");
+    assert!(text.contains("'HYGOV'") && text.contains("'DEGOV1'"), "{text}");
+    let r = freqstudy(&["export", "dyr", "scenarios/linear/fig9.study", "-o", &out]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("export_dyr_empty"), "{stderr}");
+}
