@@ -1,6 +1,7 @@
 //! ANDES 2.0's ieee14, wecc and nordic44 cases (PSS/E RAW and DYR files shipped in the ANDES package, not
 //! in the repository): `freqstudy import psse` converts every dynamic record, and a generator
-//! trip on the result runs to its end. The cases are read from `FREQSTUDY_ANDES_CASES` (the
+//! trip on the result runs to its end, and `export dyr` of the result imports back to the
+//! same module. The cases are read from `FREQSTUDY_ANDES_CASES` (the
 //! package's `cases/` folder) or from the ANDES venv next to the repository
 //! (`../andes-venv/lib/python3*/site-packages/andes/cases`); without either the test prints
 //! why it did nothing and passes.
@@ -41,6 +42,23 @@ fn import_and_trip(cases: &Path, (raw, dyr): (&str, &str), unit: &str, dir: &Pat
     for code in ["import_dyr_unsupported_model", "import_dyr_param_count", "import_dyr_unknown_generator"] {
         assert!(!stderr.contains(code), "{}: {code}\n{stderr}", dyr.display());
     }
+    // Exported and imported again with the same RAW file, the DYR gives the same module.
+    let exported = dir.join("exported.dyr");
+    let (ok, stderr) =
+        freqstudy(&["export", "dyr", module.to_str().expect("path"), "-o", exported.to_str().expect("path")]);
+    assert!(
+        ok,
+        "{}: export failed:
+{stderr}",
+        dyr.display()
+    );
+    let again = dir.join("again.study");
+    let args = ["import", "psse", raw.to_str().expect("path"), exported.to_str().expect("path"), "-o"];
+    let (ok, stderr) = freqstudy(&[&args[..], &[again.to_str().expect("path")]].concat());
+    assert!(ok, "{}: the exported DYR does not import:\n{stderr}", dyr.display());
+    let body = |t: &str| t.lines().filter(|l| !l.starts_with("# DYR file:")).collect::<Vec<_>>().join("\n");
+    let again = std::fs::read_to_string(&again).expect("module written");
+    assert!(body(&text) == body(&again), "{}: import → export → import changed the module", dyr.display());
     let study = dir.join("trip.study");
     let body = format!(
         "use \"case.study\"\nstudy gen_trip {{\n    simulate 10 s step 5 ms\n    at 1 s trip generator {unit}\n    record speed({unit})\n}}\n"
