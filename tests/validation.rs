@@ -847,6 +847,28 @@ fn exac1_against_andes_after_a_line_trip() {
 }
 
 #[test]
+fn esst4b_against_andes_after_a_line_trip() {
+    // No PSS/E trace of ESST4B is at hand: ANDES 2.0 is the peer, on the three-bus system with
+    // the PSS/E manual's example data (docs/validation.md).
+    let tol = [PU, EFD, PU];
+    let e = andes_errors(&checked("andes_esst4b.study", None), "exciters_esst4b.csv");
+    eprintln!("andes_esst4b.study: Δω {:.3e}, Efd {:.3e}, V102 {:.3e} pu against ANDES", e[0], e[1], e[2]);
+    for k in 0..3 {
+        assert!(e[k] <= tol[k], "column {k} error {:.4e} > {:.1e}", e[k], tol[k]);
+    }
+    // The inner field-current regulator is what matches: the same exciter with its integral
+    // gain ten times smaller misses.
+    let text = std::fs::read_to_string("scenarios/validation/andes_esst4b.study").expect("study");
+    let inline = std::fs::read_to_string("scenarios/validation/andes/esst4b.study").expect("module");
+    let twin = inline.replace("KIM 0.2\n", "KIM 0.02\n");
+    assert_ne!(twin, inline, "the module's KIM");
+    let text = text.replace("use \"andes/esst4b.study\"", &twin);
+    let wrong = andes_errors(&checked("andes_esst4b.study", Some(&text)), "exciters_esst4b.csv");
+    eprintln!("ESST4B with KIM 0.02: Δω {:.3e}, Efd {:.3e}, V102 {:.3e}", wrong[0], wrong[1], wrong[2]);
+    assert!(wrong[1] > 10.0 * e[1], "{e:?} / {wrong:?}");
+}
+
+#[test]
 fn csvgn1_holds_its_bus_voltage_after_a_load_step() {
     // The reference's tolerance: 1e-3 pu on V1, V2 and V3.
     let columns = [col(1, "voltage(B1)", PU), col(2, "voltage(B2)", PU), col(3, "voltage(B3)", PU)];

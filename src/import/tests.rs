@@ -751,13 +751,13 @@ fn import_zsorce_adjusted_when_zx_is_not_xdpp() {
 #[test]
 fn import_dyr_orphan_stabiliser_when_its_exciter_is_skipped() {
     let dyr = "1 'GENROU' 1   6.5 0.05 0.6 0.05 4.0 0.0 1.8 1.7 0.3 0.55 0.25 0.2 0.1 0.3 /\n\
-               1 'ESST4B' 1   0.02 1.0 0.0 1.0 -0.87 1.0 0.0 1.0 -0.87 1.0 0.0 0.0 1.0 0.0 1.0 /\n\
+               1 'EXPIC1' 1   0.02 1.0 0.0 1.0 -0.87 1.0 0.0 1.0 -0.87 1.0 0.0 0.0 1.0 0.0 1.0 /\n\
                1 'STAB1' 1   10.0 2.0 1.0 0.05 1.0 0.05 0.1 /\n";
     let opts = ImportOptions { skip_unsupported: true, ..Default::default() };
     let (sources, result) = run_texts("t.raw", SMALL, Some(("t.dyr", dyr)), opts);
     let imported = result.expect("imports with the records skipped");
     let d = the(&imported.warnings, "freqstudy::import_dyr_orphan_stabiliser", Severity::Warning, &sources);
-    assert!(d.message.contains("line 3") && d.message.contains("ESST4B at line 2"), "{}", d.message);
+    assert!(d.message.contains("line 3") && d.message.contains("EXPIC1 at line 2"), "{}", d.message);
     assert_eq!(at(d, 0, &sources).0, 3, "the stabiliser's record");
     assert!(!imported.study.contains("stabiliser stab1"), "{}", imported.study);
     assert!(imported.study.contains("# STAB1 (DYR line 3), not converted:"), "kept as a comment: {}", imported.study);

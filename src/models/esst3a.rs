@@ -26,10 +26,10 @@
 
 use super::bypass::{self, lag};
 use super::exciter::rectifier::Fex;
-use super::exciter::{ExciterInitError, Vothsg, lead_lag};
+use super::exciter::{ExciterInitError, Vothsg, compound_source, lead_lag};
 use super::nonwindup::{Limit, clamp_cross, clamp_guards, clamped};
 use super::spec::{self, Build, ExciterStart, InitError, Kind, Limits, ModelSpec, Started, Values};
-use super::{Device, Model, Scalar, c, magnitude};
+use super::{Device, Model, Scalar, c};
 
 crate::params! {
     /// ESST3A parameters, PSS/E DYR order.
@@ -76,12 +76,6 @@ impl Esst3aParams {
             }
         }
         Ok(())
-    }
-
-    /// `K̄P = KP∠THETAP` as `(re, im)`.
-    fn kp_bar(&self) -> (f64, f64) {
-        let th = self.thetap.to_radians();
-        (self.kp * th.cos(), self.kp * th.sin())
     }
 }
 
@@ -188,25 +182,12 @@ pub struct Esst3a {
 /// `VE` from the terminal voltage magnitude and powers (eq. 7).
 #[inline]
 fn source_voltage<T: Scalar>(p: &Esst3aParams, vt: T, pe: T, qe: T) -> T {
-    let (kr, ki) = p.kp_bar();
-    // I = (Pe − jQe)/vt; w = KI + K̄P·XL; VE = |K̄P·vt + j·w·I|.
-    let (ir, ii) = (pe / vt, -qe / vt);
-    let (wr, wi) = (p.ki + kr * p.xl, ki * p.xl);
-    let (jwr, jwi) = (-(ir * wi + ii * wr), ir * wr - ii * wi);
-    magnitude(vt * kr + jwr, vt * ki + jwi)
+    compound_source(p.kp, p.thetap, p.ki, p.xl, vt, pe, qe)
 }
 
 /// The `FEX` branch at `I_N = q/VE` (initialisation only: the run follows the guards).
 fn branch(ve: f64, q: f64) -> Fex {
-    if q <= 0.0 {
-        return Fex::NoLoad;
-    }
-    match q / ve {
-        i if i <= 0.433 => Fex::Mode1,
-        i if i < 0.75 => Fex::Mode2,
-        i if i <= 1.0 => Fex::Mode3,
-        _ => Fex::Blocked,
-    }
+    Fex::at(ve, q)
 }
 
 impl Esst3a {

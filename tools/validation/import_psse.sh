@@ -62,7 +62,7 @@ rm -r "$tmp"
 # 9999) and csvgn1.dyr adds the CSVGN1 record with the benchmark's parameters.
 $fs import psse tests/import/csvgn1.raw tests/import/csvgn1.dyr -o "$out/csvgn1.study"
 # The ANDES cross-checks (validation/andes/exciters.py): our DYR files on the same three-bus RAW.
-for c in ESST3A_ST2CUT ESDC2A SCRX EXAC1; do
+for c in ESST3A_ST2CUT ESDC2A SCRX EXAC1 ESST4B; do
     lower=$(echo "$c" | tr "A-Z" "a-z")
     $fs import psse "$ref/SEXS/ThreeBusMulti.raw" "tests/reference/andes/exciters/ThreeBus_$c.dyr" -o "scenarios/validation/andes/$lower.study"
 done

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The reference numbers of freqstudy's ESST3A, ST2CUT, ESDC2A, SCRX and EXAC1 checks against ANDES 2.0
+"""The reference numbers of freqstudy's ESST3A, ST2CUT, ESDC2A, SCRX, EXAC1 and ESST4B checks against ANDES 2.0
 (not run by CI; no PSS/E trace of these models is at hand).
 
 The case: the three-bus system of the PSS/E benchmarks (`tests/reference/psse/SEXS/
@@ -20,6 +20,13 @@ ThreeBusMulti.raw`: bus 101 a stiff GENCLS, H 100 s, bus 102 the GENROU under te
   (`psse/EXAC1/TVC_System.dyr`: KC 1, KD 1, KE 1, no saturation), but TR 0: ANDES's EXAC1
   computes the transducer lag but feeds the bus voltage itself to the error. That benchmark's
   own system has a GENSAL, which ANDES reads as a GENROU, so the exciter is checked on this one.
+* `ThreeBus_ESST4B.dyr`: ESST4B with the PSS/E manual's example data as OpenIPSL carries it
+  (KPR = KIR 2.97, KPM 1, KIM 0.2, KG 0.1, KP 6.73, KI 0.1, KC 0.1), TR 0.02 (ANDES's ESST4B
+  feeds its transducer's output to the error, as PSS/E) and XL 0.05 so that the source reactance
+  is in play. Both integral gains are non-zero: ANDES starts its PIs' integrators at the
+  steady-state outputs and sets V_ref = vt0, which is PSS/E's initial point only with integral
+  action. Neither PI reaches its limits in the run (ANDES's limits track with a gain, PSS/E's
+  are non-windup); ANDES's extra VGMAX (20) is not reached.
 
 Event: line 101–102 circuit 1 (ANDES `Line_1`) trips at 1 s; 10 s at 5 ms, fixed step, Newton
 tolerance 1e-10. Output `tests/reference/andes/exciters_<case>.csv`: a header, then t, Δω pu,
@@ -42,6 +49,7 @@ CASES = {
     "esdc2a": "ThreeBus_ESDC2A.dyr",
     "scrx": "ThreeBus_SCRX.dyr",
     "exac1": "ThreeBus_EXAC1.dyr",
+    "esst4b": "ThreeBus_ESST4B.dyr",
 }
 END, STEP, TRIP = 10.0, 0.005, 1.0
 

@@ -17,8 +17,8 @@
 pub mod dc;
 pub mod rectifier;
 
-use super::Scalar;
 use super::machine::Saturation;
+use super::{Scalar, magnitude};
 
 /// Why an exciter cannot start at the machine's field voltage (models.md §0.4 step 4).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -87,6 +87,21 @@ pub fn saturation_through(e1: f64, s1: f64, e2: f64, s2: f64) -> Result<Saturati
 #[inline]
 pub fn lead_lag<T: Scalar>(bypassed: bool, tc: f64, tb: f64, u: T, x: T) -> T {
     if bypassed { x } else { x + (u - x) * (tc / tb) }
+}
+
+/// The compound source voltage `VE = |K̄P·V + j(KI + K̄P·XL)·I|` of ST3A and ST4B exciters, with
+/// `K̄P = KP∠THETAP` (THETAP in degrees, as PSS/E enters it). `VE` depends on the magnitudes of
+/// the terminal phasors and the angle between them only, so it is computed in a frame where
+/// `V = vt`: `I = (Pe − jQe)/vt`.
+#[inline]
+pub fn compound_source<T: Scalar>(kp: f64, thetap: f64, ki: f64, xl: f64, vt: T, pe: T, qe: T) -> T {
+    let th = thetap.to_radians();
+    let (kr, kim) = (kp * th.cos(), kp * th.sin());
+    // w = KI + K̄P·XL; VE = |K̄P·vt + j·w·I|.
+    let (ir, ii) = (pe / vt, -qe / vt);
+    let (wr, wi) = (ki + kr * xl, kim * xl);
+    let (jwr, jwi) = (-(ir * wi + ii * wr), ir * wr - ii * wi);
+    magnitude(vt * kr + jwr, vt * kim + jwi)
 }
 
 /// Where an exciter reads the stabiliser output VOTHSG, if it has a stabiliser (module docs).

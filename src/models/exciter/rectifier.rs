@@ -66,6 +66,19 @@ impl Fex {
         }
     }
 
+    /// The branch at `I_N = q/VE` (an initialisation: a run follows the guards).
+    pub fn at(ve: f64, q: f64) -> Fex {
+        if q <= 0.0 {
+            return Fex::NoLoad;
+        }
+        match q / ve {
+            i if i <= 0.433 => Fex::Mode1,
+            i if i < 0.75 => Fex::Mode2,
+            i if i <= 1.0 => Fex::Mode3,
+            _ => Fex::Blocked,
+        }
+    }
+
     /// The `I_N` range of the branch, for logs.
     pub fn name(self) -> &'static str {
         FEX_NAMES[self.index()]
