@@ -109,6 +109,20 @@ def filtered_dyr(src: Path, out: Path, drop_lines=(), drop_models=()) -> tuple[P
     return out, [rec for rec, _ in dropped]
 
 
+def zero_first_con(dyr: Path, out: Path, models) -> tuple[Path, int]:
+    """A copy of the DYR (PSS/E records only) with the first CON of every record of `models`
+    set to 0 (their voltage transducer's TR); returns it and how many records changed."""
+    texts, changed = [], 0
+    for rec, lines in dyr_records(dyr.read_text()):
+        if rec.model in models:
+            body = " ".join(lines).partition("/")[0].split()
+            body[3] = "0"
+            lines, changed = [" ".join(body) + " /"], changed + 1
+        texts.append("\n".join(lines) + "\n")
+    out.write_text("".join(texts))
+    return out, changed
+
+
 def pssse_only(dyr: Path, out: Path) -> Path:
     """A copy of the DYR without ANDES's own records (`Line 'Toggle' …`), so that both tools
     read exactly the PSS/E data and no hidden event."""

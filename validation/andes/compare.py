@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """freqstudy against ANDES 2.0 on the same PSS/E RAW/DYR files (not run by CI).
 
-For the `kundur` (GENROU, EXDC2, TGOV1) and `npcc` (GENROU, GENCLS, IEEEX1, TGOV1) cases shipped
-inside the ANDES package, both tools read the same RAW and DYR files, trip one generator at
+For the `kundur` (GENROU, EXDC2, TGOV1), `npcc` (GENROU, GENCLS, IEEEX1, TGOV1), `ieee14` and
+`wecc` cases (every DYR record; the last two also with the TR of ESST3A/ESDC2A/EXAC1 set to 0,
+a definition difference of ANDES) shipped inside the ANDES package, both tools read the same RAW and DYR files, trip one generator at
 1 s and integrate 20 s at 10 ms with loads as constant impedance (ANDES converts PQ loads so in
 time-domain runs; the study says `loads constant impedance`) and ANDES's model conventions
 (`conventions andes`, docs/models.md). The script writes:
@@ -39,11 +40,17 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import (  # noqa: E402  (the helpers shared with bench.py and motor.py)
     ANDES_VERSION, CASES, END, HERE, STEP, TIGHT_TOL, TRIP_AT, andes_case, andes_speeds, andes_system,
     ensure_venv, freqstudy_bin, freqstudy_flow, freqstudy_speeds, import_psse, pssse_only, speed_differences,
-    time_andes, time_freqstudy, write_study,
+    time_andes, time_freqstudy, write_study, zero_first_con,
 )
 
 # The cases compared (both tools in full, no record left out).
-COMPARED = ("kundur", "npcc")
+COMPARED = ("kundur", "npcc", "ieee14", "wecc")
+
+# Exciters whose ANDES form computes the voltage transducer's lag but feeds the bus voltage
+# itself to the error (docs/validation.md, "Exciters against ANDES"): a definition difference.
+# ieee14 and wecc are compared as written and again with those exciters' TR set to 0 in both.
+RAW_VOLTAGE_IN_ANDES = ("ESST3A", "ESDC2A", "EXAC1")
+WITH_TR_ZERO = ("ieee14", "wecc")
 
 
 def run_freqstudy(exe, raw, dyr, work: Path, trip: str, repeat: int):
@@ -69,17 +76,25 @@ def run_andes(raw, dyr, trip_gen: int, repeat: int, tol=None):
     return flow, t, speeds, min(walls), ss
 
 
-def compare(name, exe, repeat):
+def compare(name, exe, repeat, tr_zero=False):
     case = CASES[name]
     raw = andes_case(case.raw)
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         dyr = pssse_only(andes_case(case.dyr), work / Path(case.dyr).name)
+        changed = 0
+        if tr_zero:
+            dyr, changed = zero_first_con(dyr, work / ("tr0_" + Path(case.dyr).name), RAW_VOLTAGE_IN_ANDES)
         fs_flow, slack, fs_t, fs_speed, fs_wall = run_freqstudy(exe, raw, dyr, work, case.trip, repeat)
         names = list(fs_speed)
         an_flow, an_t, an_speed, an_wall, ss = run_andes(raw, dyr, names.index(case.trip) + 1, repeat)
         andes_tol = ss.TDS.config.tol
-        tight = run_andes(raw, dyr, names.index(case.trip) + 1, 1, tol=TIGHT_TOL)[3]
+        try:
+            tight = run_andes(raw, dyr, names.index(case.trip) + 1, 1, tol=TIGHT_TOL)[3]
+        except RuntimeError as e:
+            # ANDES's own failure at the tight tolerance, reported rather than hidden.
+            print(f"{name}: ANDES at tol {TIGHT_TOL:g}: {e}", file=sys.stderr)
+            tight = math.nan
     dv = max(abs(fs_flow[b][0] - an_flow[b][0]) for b in an_flow)
     # Angles relative to the slack bus: freqstudy puts the slack at 0, ANDES (as PSS/E) at the
     # RAW file's angle.
@@ -89,7 +104,7 @@ def compare(name, exe, repeat):
     except RuntimeError as e:
         sys.exit(f"{name}: {e}")
     return {
-        "case": name,
+        "case": name + (f" (TR 0 in {changed} {'/'.join(RAW_VOLTAGE_IN_ANDES)})" if tr_zero else ""),
         "raw": case.raw,
         "dyr": case.dyr,
         "trip": case.trip,
@@ -110,7 +125,7 @@ def compare(name, exe, repeat):
 
 
 # Import acceptance (issue "Networks"): case -> whether `--skip-unsupported` is needed
-IMPORTS = {"kundur": False, "npcc": False, "nordic44": True, "wecc": True}
+IMPORTS = {"kundur": False, "npcc": False, "ieee14": False, "nordic44": False, "wecc": False}
 
 
 def check_import(name, exe):
@@ -144,6 +159,11 @@ def check_import(name, exe):
     }
 
 
+def tight_text(v, fmt, unit=""):
+    """A figure of the tight-tolerance run, or why there is none."""
+    return "ANDES stops" if math.isnan(v) else f"{v:{fmt}}{unit}"
+
+
 def write_results(results, imports):
     meta = {
         "andes": ANDES_VERSION,
@@ -170,8 +190,8 @@ def write_results(results, imports):
         lines.append(
             f"| {r['case']} | {r['buses']} | {r['generators']} | {r['flow_worst_dv_pu']:.2e} | "
             f"{r['flow_worst_dangle_deg']:.2e} | {r['speed_worst_pu']:.2e} | {r['andes_tds_wall_s']:.3f} | "
-            f"{r['andes_tds_wall_tight_s']:.3f} | {r['freqstudy_run_wall_s']:.3f} | {r['speed_ratio']:.0f}× | "
-            f"{r['andes_tds_wall_tight_s'] / r['freqstudy_run_wall_s']:.0f}× |"
+            f"{tight_text(r['andes_tds_wall_tight_s'], '.3f')} | {r['freqstudy_run_wall_s']:.3f} | {r['speed_ratio']:.0f}× | "
+            f"{tight_text(r['andes_tds_wall_tight_s'] / r['freqstudy_run_wall_s'], '.0f', '×')} |"
         )
     for r in results:
         lines += ["", f"## {r['case']}: worst speed difference per generator", "", "| generator | model | worst pu | at s |", "|---|---|---|---|"]
@@ -199,7 +219,9 @@ def main():
     args = ap.parse_args()
     ensure_venv(__file__)
     exe = freqstudy_bin()
-    results = [compare(c, exe, args.repeat) for c in (args.case or COMPARED)]
+    chosen = args.case or COMPARED
+    results = [compare(c, exe, args.repeat) for c in chosen]
+    results += [compare(c, exe, args.repeat, tr_zero=True) for c in chosen if c in WITH_TR_ZERO]
     imports = [check_import(c, exe) for c in IMPORTS]
     write_results(results, imports)
     print((HERE / "results.md").read_text())
