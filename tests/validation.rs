@@ -709,6 +709,34 @@ fn rena_voltage_control_with_and_without_reecb1_vflag() {
 }
 
 #[test]
+fn dera1_on_an_ideal_source_with_frequency_flags_0_and_1() {
+    // The reference's tolerances: 1e-1 pu on V102, 1e-1 rad on θ102. The two traces are the same
+    // sample for sample: the ideal source holds the frequency inside the droop's deadband. The
+    // whole response is 5e-3 pu and 0.05 rad, inside those tolerances, so the errors are also
+    // held to 1e-3 pu and 1e-2 rad, the accuracy the reference's own tool reaches.
+    let columns = [col(1, "voltage(B102)", 1e-1), col(2, "angle(B102)", ANGLE_MACHINE)];
+    let mut own = Vec::new();
+    for (case, trace) in [("flag0", "DERA/dera_freqflag0.csv"), ("flag1", "DERA/dera_freqflag1.csv")] {
+        assert_within("psse_dera1.study", case, trace, &columns);
+        let w = worst_errors("psse_dera1.study", case, trace, &columns);
+        assert!(w[0] < 1e-3 && w[1] < 1e-2 / DEG, "{case}: {w:?}");
+        own.push(w);
+    }
+    // The reactive path is what matches: with the voltage error's deadband closed (dbd1 = dbd2
+    // = 0), the Kqv injection acts after the trip and V102 misses the trace by far more.
+    let text = std::fs::read_to_string("scenarios/validation/psse_dera1.study").expect("study");
+    let text = text.replace(
+        "case flag1 \"FREQFLAG 1\" { machine G102_1 { FREQFLAG 1 } }",
+        "case twin { machine G102_1 { dbd1 0  dbd2 0 } }",
+    );
+    let c = study::check_str("psse_dera1.study", &text, Path::new("scenarios/validation"));
+    let ir = c.ir.unwrap_or_else(|| panic!("{}", render_all(&c.diags, &c.sources)));
+    let twin = worst_errors_of(&ir, "Kqv active", "twin", "DERA/dera_freqflag0.csv", &columns);
+    eprintln!("DERA1 V102: error {:.3e}, with the Kqv injection active {:.3e}", own[0][0], twin[0]);
+    assert!(twin[0] > 10.0 * own[0][0], "{own:?} / {twin:?}");
+}
+
+#[test]
 fn exst1_on_a_gensal_with_hygov_after_a_line_trip() {
     // The reference's tolerance: 1e-3 pu on V2, V3 and Δω. EFD carries no tolerance in the
     // source test of this trace; 5e-2 pu is its tolerance for the same system with ESST1A.

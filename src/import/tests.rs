@@ -1060,6 +1060,21 @@ fn a_csvgn1_record_becomes_the_machine_of_its_generator() {
 }
 
 #[test]
+fn a_dera1_record_becomes_the_machine_of_its_generator() {
+    // WECC DER_A as PSS/E's DERA1: six ICONs, then 41 CONs, all on the generator (docs/models.md,
+    // DERA1). The trips it does not model are refused when the study runs, not at import.
+    let imported = golden("dera1", true, ImportOptions::default());
+    assert!(imported.study.contains("    machine dera1 {"), "{}", imported.study);
+    assert!(
+        imported.study.contains("PFFLAG 1  FREQFLAG 0  PQFLAG 0  GENFLAG 1  VTRIPFLAG 0  FTRIPFLAG 0"),
+        "{}",
+        imported.study
+    );
+    assert!(imported.study.contains("Vpr 0.8  Iqh1 1  Iql1 -1"), "{}", imported.study);
+    assert!(imported.summary.contains("2 dynamic blocks"), "{}", imported.summary);
+}
+
+#[test]
 fn renewable_records_become_the_machine_electrical_and_plant_blocks() {
     // PSS/E's RENA benchmark: REGCA1, REECB1 and REPCA1 records of one generator; REPCA1's
     // monitored branch circuit id is written quoted ('0 ').

@@ -144,6 +144,8 @@ registry! { $
     Repca1(repca1::Repca1): SPEC,
     /// PSS/E CSVGN1 static var compensator.
     Csvgn1(csvgn1::Csvgn1): SPEC,
+    /// WECC DER_A (PSS/E DERA1) aggregate distributed energy resource.
+    Dera1(dera1::Dera1): SPEC,
 }
 
 /// A dynamic model.

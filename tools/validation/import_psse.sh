@@ -61,6 +61,11 @@ rm -r "$tmp"
 # that RAW with the SVC as PSS/E holds one (a generator record, P = 0, MBASE 500 MVA, ZSORCE
 # 9999) and csvgn1.dyr adds the CSVGN1 record with the benchmark's parameters.
 $fs import psse tests/import/csvgn1.raw tests/import/csvgn1.dyr -o "$out/csvgn1.study"
+# DERA: DER_A (DERA1) at bus 102, bus 101 an ideal source behind X = 5e-6 pu (GENCLS H 0). The
+# source sets the DER_A data in code; tests/import/dera1.dyr writes them as a DERA1 record with
+# the trips off (docs/validation.md, DERA1), and the folder's DYR (GENCLS only) is not read.
+$fs import psse "$ref/DERA/ThreeBusMulti.raw" tests/import/dera1.dyr -o "$out/dera1.study"
+sed -i 's/xs \( *\)0.00001 pu/xs \10.000005 pu/' "$out/dera1.study"
 # The ANDES cross-checks (validation/andes/exciters.py): our DYR files on the same three-bus RAW.
 for c in ESST3A_ST2CUT ESDC2A SCRX EXAC1; do
     lower=$(echo "$c" | tr "A-Z" "a-z")

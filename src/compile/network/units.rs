@@ -485,7 +485,13 @@ fn control_init_error(e: InitError, block: &ir::ModelBlock) -> Diag {
 
 fn electrical_without_converter(generator: &ir::Generator, block: &ir::ModelBlock, machine: &ir::ModelBlock) -> Diag {
     let converters: Vec<&str> = catalog::models()
-        .filter(|m| m.kind == catalog::Kind::Machine && m.variables.contains(&"Ip") && m.variables.contains(&"Iq"))
+        // A converter that owns its current commands holds its own control and takes none.
+        .filter(|m| {
+            m.kind == catalog::Kind::Machine
+                && m.variables.contains(&"Ip")
+                && m.variables.contains(&"Iq")
+                && !m.variables.contains(&"Ipcmd")
+        })
         .map(|m| m.name)
         .collect();
     Diag::error(
