@@ -334,27 +334,14 @@ impl Model for Pss2b {
         }
     }
 
-    /// The codes, buses and the filter's order (0 to 5) are fixed (they decide the inputs and
-    /// the layout); a time constant whose zero bypasses a block cannot cross zero, nor a lead
-    /// become non-zero without its lag; `Tw1`, `Tw3` and a live filter's `T9` stay positive.
+    /// The shared parameters as [`rt::Settable`] allows; the third lead–lag's lead not
+    /// without its lag and its lag not across zero; the limits freely.
     fn set(&mut self, param: usize, value: f64) -> bool {
         let p = &self.p;
-        let same_zero = |old: f64| (value == 0.0) == (old == 0.0);
         let ok = match param {
-            0..=5 => false,
-            6 | 9 => value > 0.0,
-            7 => same_zero(p.tw2),
-            8 => same_zero(p.t6),
-            10 => same_zero(p.tw4),
-            11 => same_zero(p.t7),
-            15 => self.path.filter.order() == 0 || value > 0.0,
-            17 => p.t2 != 0.0 || value == 0.0,
-            18 => same_zero(p.t2),
-            19 => p.t4 != 0.0 || value == 0.0,
-            20 => same_zero(p.t4),
             21 => p.t11 != 0.0 || value == 0.0,
-            22 => same_zero(p.t11),
-            _ => true,
+            22 => (value == 0.0) == (p.t11 == 0.0),
+            _ => settable(p, &self.path).allows(param, value).unwrap_or(true),
         };
         if !(ok && self.p.set(param, value)) {
             return false;
@@ -366,6 +353,11 @@ impl Model for Pss2b {
     fn get(&self, param: usize) -> Option<f64> {
         self.p.get(param)
     }
+}
+
+/// The old values a change of a shared parameter is checked against.
+fn settable(p: &Pss2bParams, path: &Path) -> rt::Settable {
+    rt::Settable { tw2: p.tw2, t6: p.t6, tw4: p.tw4, t7: p.t7, t2: p.t2, t4: p.t4, order: path.filter.order() }
 }
 
 /// The shared path's data from the parameters (the filter's order from `filter`).

@@ -263,6 +263,44 @@ impl Path {
     }
 }
 
+/// What a change of one of the parameters PSS2A and PSS2B share (0 to 20 in their DYR order)
+/// is checked against: the old values of the time constants whose zero bypasses a block, and
+/// the filter's order.
+pub struct Settable {
+    pub tw2: f64,
+    pub t6: f64,
+    pub tw4: f64,
+    pub t7: f64,
+    pub t2: f64,
+    pub t4: f64,
+    pub order: usize,
+}
+
+impl Settable {
+    /// Whether shared parameter `param` may become `value` (`None` past the shared ones): the
+    /// codes, buses and the filter's order are fixed (they decide the inputs and the layout);
+    /// a time constant whose zero bypasses a block cannot cross zero, nor a lead become
+    /// non-zero without its lag; `Tw1`, `Tw3` and a live filter's `T9` stay positive.
+    pub fn allows(&self, param: usize, value: f64) -> Option<bool> {
+        let same_zero = |old: f64| (value == 0.0) == (old == 0.0);
+        Some(match param {
+            0..=5 => false,
+            6 | 9 => value > 0.0,
+            7 => same_zero(self.tw2),
+            8 => same_zero(self.t6),
+            10 => same_zero(self.tw4),
+            11 => same_zero(self.t7),
+            15 => self.order == 0 || value > 0.0,
+            17 => self.t2 != 0.0 || value == 0.0,
+            18 => same_zero(self.t2),
+            19 => self.t4 != 0.0 || value == 0.0,
+            20 => same_zero(self.t4),
+            12..=14 | 16 => true,
+            _ => return None,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
