@@ -27,12 +27,12 @@
 //! `Δf` is the frequency deviation of the bus meter (pu). Left out: the voltage and frequency
 //! trips and their partial recovery (Vrfrac, the multiplier held at 1): VTRIPFLAG or FTRIPFLAG 1
 //! is refused, so their points, times, Vrfrac, Tv and Vpr are read but unused. Every clamp,
-//! deadband and rate limit is a side of a band (models/breakpoints.rs), the power order's
+//! deadband and rate limit is a side of a band (models/blocks/breakpoints.rs), the power order's
 //! limit a non-windup mode (models/nonwindup.rs). Own variables: states `Vm`, `Pm`, `Fm`,
 //! `Qv`, `xi` (FREQFLAG 1), `Pord`, `Ip`, `Iq`; algebraics `Ipcmd`, `Iqcmd`, `dw` (0: no
 //! rotor), `Pe`, `vt`, `Qe`; inputs `Vr`, `Vi`, `Pm` (unused), `df`.
 
-use super::breakpoints::{self, Probe, Side};
+use super::blocks::breakpoints::{self, Probe, Side};
 use super::nonwindup::Limit;
 use super::spec::{self, Build, InitError, Kind, Limits, MachineStart, ModelSpec, Started, StartedMachine, Values};
 use super::{Device, Model, Scalar, c, magnitude};

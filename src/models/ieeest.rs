@@ -28,7 +28,7 @@
 //! read and not used.
 
 use super::bypass::{self, lag};
-pub use super::cutoff::Band;
+pub use super::blocks::cutoff::Band;
 use super::exciter::lead_lag;
 use super::nonwindup::Limit;
 use super::spec::{self, Build, InitError, Kind, Limits, ModelSpec, StabiliserStart, Started, Values};

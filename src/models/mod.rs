@@ -11,15 +11,12 @@
 //! The residual writes one equation per own variable: `dx/dt` for a state, `0 = g` for an
 //! algebraic.
 
-pub mod breakpoints;
+pub mod blocks;
 pub mod bypass;
-pub mod cutoff;
 pub mod exciter;
-pub mod input_code;
 pub mod machine;
 pub mod nonwindup;
 pub mod pickup;
-pub mod ramp_tracking;
 #[macro_use]
 pub mod registry;
 pub mod spec;

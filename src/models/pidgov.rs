@@ -21,11 +21,11 @@
 //! the gate. The rate and position limits of the gate are hybrid modes as HYGOV's
 //! (models.md §0.3): rate-limited `dg/dt = Velmax` or `Velmin` exactly, at a position limit
 //! `dg/dt = 0` with `g` on the bound. The polyline's corners at `G1` and `G2` are a band
-//! (`breakpoints.rs`): the residual evaluates the segment the gate is on, and the solver locates the
+//! (`blocks/breakpoints.rs`): the residual evaluates the segment the gate is on, and the solver locates the
 //! corner. Below `G0` and above `G2` the end segments are extended (a gate below its
 //! speed-no-load opening gives negative power).
 
-use super::breakpoints::{self, Side};
+use super::blocks::breakpoints::{self, Side};
 use super::spec::{self, Build, GovernorStart, InitError, Kind, Limits, ModelSpec, Started, Values};
 use super::{Device, Model, Scalar, c};
 
@@ -246,7 +246,7 @@ impl Model for Pidgov {
     /// Guards 0–3 the gate's (positive while the mode holds), with `w` the free velocity:
     /// Free: `Velmax − w`, `w − Velmin`, `Gmax − g`, `g − Gmin`; RateUp: `w − Velmax`,
     /// `Gmax − g`; RateDown: `Velmin − w`, `g − Gmin`; AtMax: `w`; AtMin: `−w`. Guards 4–5 the
-    /// polyline segment's (breakpoints.rs).
+    /// polyline segment's (models/blocks/breakpoints.rs).
     fn guards(&self, v: &[f64], out: &mut [f64]) {
         let p = &self.p;
         let (w, g) = (self.velocity(v), v[G]);

@@ -1,7 +1,7 @@
 //! PSS/E PSS2A: IEEE dual-input power system stabiliser type 2A (reference models.md, PSS2A).
 //!
 //! Canonical variables: the ramp-tracking path's `xw1 xw2 x6 xw3 xw4 x7 xr1…xr8`
-//! (models/ramp_tracking.rs), then `xl1`, `xl2` (lags of the lead–lags); algebraic `Vs`
+//! (models/blocks/ramp_tracking.rs), then `xl1`, `xl2` (lags of the lead–lags); algebraic `Vs`
 //! (PSS/E's VOTHSG, read by the exciter); inputs `dw`, `Pe` (the machine's; the input codes
 //! select which each signal reads).
 //!
@@ -24,10 +24,10 @@
 use super::bypass::{self, lag};
 use super::exciter::lead_lag;
 use super::nonwindup::Limit;
-use super::ramp_tracking::{self as rt, PATH, Path, RampTracking};
+use super::blocks::ramp_tracking::{self as rt, PATH, Path, RampTracking};
 use super::spec::{self, Build, InitError, Kind, Limits, ModelSpec, StabiliserStart, Started, Values};
-pub use super::input_code::Signal;
-use super::input_code::signal;
+pub use super::blocks::input_code::Signal;
+use super::blocks::input_code::signal;
 use super::{Device, Model, Scalar, c};
 
 crate::params! {

@@ -2,7 +2,7 @@
 //!
 //! PSS2A (models/pss2a.rs) with limits on both inputs and a third lead–lag. Canonical
 //! variables: the ramp-tracking path's `xw1 xw2 x6 xw3 xw4 x7 xr1…xr8`
-//! (models/ramp_tracking.rs), then `xl1`, `xl2`, `xl3` (lags of the lead–lags); algebraic `Vs`
+//! (models/blocks/ramp_tracking.rs), then `xl1`, `xl2`, `xl3` (lags of the lead–lags); algebraic `Vs`
 //! (PSS/E's VOTHSG, read by the exciter); inputs `dw`, `Pe`.
 //!
 //! ```text
@@ -23,10 +23,10 @@
 use super::bypass::{self, lag};
 use super::exciter::lead_lag;
 use super::nonwindup::{Limit, clamp_cross, clamp_guards, clamped};
-use super::ramp_tracking::{self as rt, PATH, Path, RampTracking};
+use super::blocks::ramp_tracking::{self as rt, PATH, Path, RampTracking};
 use super::spec::{self, Build, InitError, Kind, Limits, ModelSpec, StabiliserStart, Started, Values};
-pub use super::input_code::Signal;
-use super::input_code::signal;
+pub use super::blocks::input_code::Signal;
+use super::blocks::input_code::signal;
 use super::{Device, Model, Scalar, c};
 
 crate::params! {

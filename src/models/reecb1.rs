@@ -22,9 +22,9 @@
 //!
 //! A PI's integrator is frozen while its output is clamped (the non-windup PI). Vref0 = 0 is
 //! the initial voltage, as in PSS/E. Refused: a remote regulated bus (IREG ≠ 0), the power
-//! factor control PFFLAG = 1. Every clamp and the deadband are sides of bands (models/breakpoints.rs).
+//! factor control PFFLAG = 1. Every clamp and the deadband are sides of bands (models/blocks/breakpoints.rs).
 
-use super::breakpoints::{self, Probe, Side};
+use super::blocks::breakpoints::{self, Probe, Side};
 use super::nonwindup::Limit;
 use super::spec::{self, Build, ElectricalStart, InitError, Kind, Limits, ModelSpec, Started, StartedElectrical, Values};
 use super::{Device, Model, Scalar, c};

@@ -15,12 +15,12 @@
 //! ```
 //!
 //! `Iq` is positive when the converter injects reactive power (it delivers `Q = |V|·Iq`).
-//! Every piecewise part (eqs. 1–3, 5–7) is a side of a band (models/breakpoints.rs), a hybrid mode.
+//! Every piecewise part (eqs. 1–3, 5–7) is a side of a band (models/blocks/breakpoints.rs), a hybrid mode.
 //! Own variables: states `Ip`, `Iq`, `Vf`; algebraics `dw` (0: no rotor), `Pe`, `vt`, `Qe`;
 //! inputs `Vr`, `Vi`, `Pm` (unused: a converter has no turbine), and the commands `Ipcmd`,
 //! `Iqcmd` when the generator has an electrical control.
 
-use super::breakpoints::{self, Probe, Side};
+use super::blocks::breakpoints::{self, Probe, Side};
 use super::spec::{self, Build, InitError, Kind, Limits, MachineStart, ModelSpec, Started, StartedMachine, Values};
 use super::{Device, Model, Scalar, c, magnitude};
 

@@ -20,9 +20,9 @@
 //! `Δf` is the frequency deviation (pu) of the plant's bus meter; `Qref`, `Vref` and
 //! `Plant_pref` are set from the operating point. Refused: a remote regulated bus (IREG not
 //! 0), a monitored branch (BUSFROM, BUSTO not 0), the line-drop compensation VCFLAG 1.
-//! Every clamp and deadband is a side of a band (models/breakpoints.rs).
+//! Every clamp and deadband is a side of a band (models/blocks/breakpoints.rs).
 
-use super::breakpoints::{self, Probe, Side};
+use super::blocks::breakpoints::{self, Probe, Side};
 use super::spec::{self, Build, InitError, Kind, Limits, ModelSpec, PlantStart, Started, Values};
 use super::{Device, Model, Scalar, c};
 

@@ -28,9 +28,9 @@
 //! codes 2, 5, 6) are read and not used.
 
 use super::bypass::{self, lag};
-pub use super::cutoff::Band;
-pub use super::input_code::Signal;
-use super::input_code::signal;
+pub use super::blocks::cutoff::Band;
+pub use super::blocks::input_code::Signal;
+use super::blocks::input_code::signal;
 use super::exciter::lead_lag;
 use super::nonwindup::Limit;
 use super::spec::{self, Build, InitError, Kind, Limits, ModelSpec, StabiliserStart, Started, Values};

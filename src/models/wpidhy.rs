@@ -22,9 +22,9 @@
 //! not act `gi − xb` stays constant (a mode at the origin of the linearisation), and every
 //! second at the limit changes it, as in PSS/E's drawing (a derivative lag, the velocity
 //! limit, an integrator). The clamps of eq. 6 and 9 and the polyline's corners are bands
-//! (`breakpoints.rs`), switched where the solver locates their breakpoints.
+//! (`blocks/breakpoints.rs`), switched where the solver locates their breakpoints.
 
-use super::breakpoints::{self, Side};
+use super::blocks::breakpoints::{self, Side};
 use super::spec::{self, Build, GovernorStart, InitError, Kind, Limits, ModelSpec, Started, Values};
 use super::{Device, Model, Scalar, c};
 
@@ -240,7 +240,7 @@ impl Model for Wpidhy {
         8
     }
 
-    /// Two guards per band ([`BANDS`] order, breakpoints.rs): the rate `w` against the velocity
+    /// Two guards per band ([`BANDS`] order, models/blocks/breakpoints.rs): the rate `w` against the velocity
     /// limits, `gi` against the gate limits, `g` against `G1`, `G2`, `xw − 2p` against the power
     /// limits.
     fn guards(&self, v: &[f64], out: &mut [f64]) {

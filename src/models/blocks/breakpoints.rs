@@ -8,7 +8,7 @@
 //! The signal of a band is computed by the model from its local vector; a band whose breakpoint
 //! is `±∞` never leaves that side.
 
-use super::{Scalar, c};
+use super::super::{Scalar, c};
 
 /// A signal's side of its breakpoints.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

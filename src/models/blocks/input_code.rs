@@ -3,7 +3,7 @@
 //! machine's rating; codes 2, 4, 5, 6 (bus frequency, accelerating power, bus voltage and its
 //! derivative) are refused naming the code.
 
-use super::spec::InitError;
+use super::super::spec::InitError;
 
 /// An input signal.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

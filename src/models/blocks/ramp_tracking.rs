@@ -22,9 +22,9 @@
 //! `xr1…xr8`, first in each model; reserved stages beyond `M·N` are algebraic zeros
 //! (`0 = xr_k`). At rest the washouts hold their inputs and everything else is 0.
 
-use super::bypass;
-use super::spec::InitError;
-use super::{Scalar, c};
+use super::super::bypass;
+use super::super::spec::InitError;
+use super::super::{Scalar, c};
 
 /// Most stages (PSS/E: `M·N ≤ 8`).
 pub const STAGES: usize = 8;
