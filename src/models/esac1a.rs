@@ -478,12 +478,8 @@ impl Model for Esac1a {
             self.vref = value;
             return true;
         }
-        let mut a = self.p.to_array();
-        let Some(old) = a.get(param).copied() else { return false };
-        a[param] = value;
-        let Some(p) = Esac1aParams::from_slice(&a) else { return false };
-        let layout_changes = matches!(param, 0 | 1 | 4) && (old == 0.0) != (value == 0.0);
-        if layout_changes || p.validate().is_err() {
+        let Some(p) = self.p.with(param, value, &[0, 1, 4]) else { return false };
+        if p.validate().is_err() {
             return false;
         }
         let Ok(sat) = saturation_through(p.e1, p.se1, p.e2, p.se2) else { return false };
@@ -492,7 +488,7 @@ impl Model for Esac1a {
     }
 
     fn get(&self, param: usize) -> Option<f64> {
-        if param == VREF { Some(self.vref) } else { self.p.to_array().get(param).copied() }
+        self.p.get_or_reference(param, self.vref)
     }
 }
 

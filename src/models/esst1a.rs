@@ -372,7 +372,7 @@ impl Model for Esst1a {
             }
             _ => return String::new(),
         };
-        format!("{what} {} → {}", side(a), side(b))
+        format!("{what} {} → {}", a.side(), b.side())
     }
 
     /// The first limit held, in the order `Efd`, `VA`, `VI`, then the field current limiter
@@ -401,12 +401,8 @@ impl Model for Esst1a {
             self.vref = value;
             return true;
         }
-        let mut a = self.p.to_array();
-        let Some(old) = a.get(param).copied() else { return false };
-        a[param] = value;
-        let Some(p) = Esst1aParams::from_slice(&a) else { return false };
-        let layout_changes = matches!(param, 2 | 6 | 8 | 10) && (old == 0.0) != (value == 0.0);
-        if layout_changes || p.validate().is_err() {
+        let Some(p) = self.p.with(param, value, &[2, 6, 8, 10]) else { return false };
+        if p.validate().is_err() {
             return false;
         }
         self.p = p;
@@ -414,15 +410,7 @@ impl Model for Esst1a {
     }
 
     fn get(&self, param: usize) -> Option<f64> {
-        if param == VREF { Some(self.vref) } else { self.p.to_array().get(param).copied() }
-    }
-}
-
-fn side(m: Limit) -> &'static str {
-    match m {
-        Limit::Free => "free",
-        Limit::AtMax => "at its maximum",
-        Limit::AtMin => "at its minimum",
+        self.p.get_or_reference(param, self.vref)
     }
 }
 

@@ -353,7 +353,7 @@ impl Model for Esst4b {
             }
             _ => return String::new(),
         };
-        format!("{what} {} → {}", side(a), side(b))
+        format!("{what} {} → {}", a.side(), b.side())
     }
 
     /// The first limit held, in the order `VB`, `VM`, `VR` (the log of crossings names every
@@ -382,12 +382,8 @@ impl Model for Esst4b {
             self.vref = value;
             return true;
         }
-        let mut a = self.p.to_array();
-        let Some(old) = a.get(param).copied() else { return false };
-        a[param] = value;
-        let Some(p) = Esst4bParams::from_slice(&a) else { return false };
-        let layout_changes = matches!(param, 0 | 2 | 5 | 7) && (old == 0.0) != (value == 0.0);
-        if layout_changes || p.validate().is_err() {
+        let Some(p) = self.p.with(param, value, &[0, 2, 5, 7]) else { return false };
+        if p.validate().is_err() {
             return false;
         }
         self.p = p;
@@ -395,15 +391,7 @@ impl Model for Esst4b {
     }
 
     fn get(&self, param: usize) -> Option<f64> {
-        if param == VREF { Some(self.vref) } else { self.p.to_array().get(param).copied() }
-    }
-}
-
-fn side(m: Limit) -> &'static str {
-    match m {
-        Limit::Free => "free",
-        Limit::AtMax => "at its maximum",
-        Limit::AtMin => "at its minimum",
+        self.p.get_or_reference(param, self.vref)
     }
 }
 

@@ -286,12 +286,8 @@ impl Model for Exst1 {
             self.vref = value;
             return true;
         }
-        let mut a = self.p.to_array();
-        let Some(old) = a.get(param).copied() else { return false };
-        a[param] = value;
-        let Some(p) = Exst1Params::from_slice(&a) else { return false };
-        let layout_changes = matches!(param, 0 | 4 | 6) && (old == 0.0) != (value == 0.0);
-        if layout_changes || p.validate().is_err() {
+        let Some(p) = self.p.with(param, value, &[0, 4, 6]) else { return false };
+        if p.validate().is_err() {
             return false;
         }
         self.p = p;
@@ -299,7 +295,7 @@ impl Model for Exst1 {
     }
 
     fn get(&self, param: usize) -> Option<f64> {
-        if param == VREF { Some(self.vref) } else { self.p.to_array().get(param).copied() }
+        self.p.get_or_reference(param, self.vref)
     }
 }
 

@@ -292,12 +292,8 @@ impl Model for Ieeet2 {
             self.vref = value;
             return true;
         }
-        let mut a = self.p.to_array();
-        let Some(old) = a.get(param).copied() else { return false };
-        a[param] = value;
-        let Some(p) = Ieeet2Params::from_slice(&a) else { return false };
-        let layout_changes = matches!(param, 0 | 2) && (old == 0.0) != (value == 0.0);
-        if layout_changes || p.validate().is_err() {
+        let Some(p) = self.p.with(param, value, &[0, 2]) else { return false };
+        if p.validate().is_err() {
             return false;
         }
         let Ok(sat) = p.saturation() else { return false };
@@ -306,7 +302,7 @@ impl Model for Ieeet2 {
     }
 
     fn get(&self, param: usize) -> Option<f64> {
-        if param == VREF { Some(self.vref) } else { self.p.to_array().get(param).copied() }
+        self.p.get_or_reference(param, self.vref)
     }
 }
 

@@ -17,6 +17,15 @@ pub enum Limit {
 }
 
 impl Limit {
+    /// The mode in words, for the log of crossings ("VR free → at its maximum").
+    pub fn side(self) -> &'static str {
+        match self {
+            Limit::Free => "free",
+            Limit::AtMax => "at its maximum",
+            Limit::AtMin => "at its minimum",
+        }
+    }
+
     /// The state's derivative in this mode, from its free derivative.
     #[inline]
     pub fn rate<T: Scalar>(self, free: T) -> T {

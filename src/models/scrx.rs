@@ -296,12 +296,8 @@ impl Model for Scrx {
             self.vref = value;
             return true;
         }
-        let mut a = self.p.to_array();
-        let Some(old) = a.get(param).copied() else { return false };
-        a[param] = value;
-        let Some(p) = ScrxParams::from_slice(&a) else { return false };
-        let layout_changes = matches!(param, 1 | 3 | 7) && (old == 0.0) != (value == 0.0);
-        if layout_changes || (param == 6 && old != value) || p.validate().is_err() {
+        let Some(p) = self.p.with(param, value, &[1, 3, 7]) else { return false };
+        if (param == 6 && self.p.get(6) != Some(value)) || p.validate().is_err() {
             return false;
         }
         self.p = p;
@@ -309,7 +305,7 @@ impl Model for Scrx {
     }
 
     fn get(&self, param: usize) -> Option<f64> {
-        if param == VREF { Some(self.vref) } else { self.p.to_array().get(param).copied() }
+        self.p.get_or_reference(param, self.vref)
     }
 }
 

@@ -663,6 +663,17 @@ macro_rules! params {
                 self.set(i, value)
             }
 
+            /// A copy with parameter `i` set to `value`; `None` when there is none, or when it
+            /// is one of `layout` (those whose zero bypasses a block) and would cross zero.
+            pub fn with(&self, i: usize, value: f64, layout: &[usize]) -> Option<Self> {
+                let old = self.get(i)?;
+                if layout.contains(&i) && (old == 0.0) != (value == 0.0) {
+                    return None;
+                }
+                let mut p = *self;
+                p.set(i, value).then_some(p)
+            }
+
             /// Sets parameter `i`; false when there is none.
             pub fn set(&mut self, i: usize, value: f64) -> bool {
                 let slots: [&mut f64; Self::COUNT] = [$(&mut self.$field),*];
