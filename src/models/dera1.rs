@@ -190,10 +190,6 @@ const NO_POWER_FACTOR: InitError = InitError::Parameters {
     help: "set PFFLAG 0 (constant reactive power) for a unit dispatched at 0 MW",
 };
 
-fn outside(param: &'static str, what: &str, x: f64, lo: f64, hi: f64) -> InitError {
-    InitError::OutsideLimits { param, reason: format!("the initial {what} {x:.4} pu is outside [{lo}, {hi}]") }
-}
-
 fn build(values: Values<'_>, at: MachineStart) -> Result<StartedMachine, InitError> {
     let p = spec::params(values, SPEC.name, Dera1Params::from_slice)?;
     let (m, own) = Dera1::init(p, at)?;
@@ -243,12 +239,12 @@ impl Dera1 {
         let vt0 = at.v0.norm();
         let (p0, q0) = (at.s0.re, at.s0.im);
         let vd = vt0.max(VFLOOR_PU);
-        let pord0 = spec::in_band(p0, p.pmin, p.pmax).ok_or_else(|| outside("Pmax", "power order", p0, p.pmin, p.pmax))?;
+        let pord0 = spec::in_band(p0, p.pmin, p.pmax).ok_or_else(|| InitError::outside("Pmax", "power order", p0, p.pmin, p.pmax))?;
         let (ip0, iq0) = (pord0 / vd, q0 / vt0);
         let (ipmax, iqmax) = current_limits(&p, ip0, iq0);
         let ipmin = if p.genflag == 1.0 { 0.0 } else { -ipmax };
-        let ip0 = spec::in_band(ip0, ipmin, ipmax).ok_or_else(|| outside("Imax", "active current", ip0, ipmin, ipmax))?;
-        let iq0 = spec::in_band(iq0, -iqmax, iqmax).ok_or_else(|| outside("Imax", "reactive current", iq0, -iqmax, iqmax))?;
+        let ip0 = spec::in_band(ip0, ipmin, ipmax).ok_or_else(|| InitError::outside("Imax", "active current", ip0, ipmin, ipmax))?;
+        let iq0 = spec::in_band(iq0, -iqmax, iqmax).ok_or_else(|| InitError::outside("Imax", "reactive current", iq0, -iqmax, iqmax))?;
         let vref = if p.vref0 == 0.0 { vt0 } else { p.vref0 };
         let sides = [Side::Inside; BANDS];
         let mut m =
@@ -284,7 +280,7 @@ impl Dera1 {
             *s = Side::of(x, lo, hi);
         }
         if m.freq() && m.sides[PI] != Side::Inside {
-            return Err(outside("Pmax", "power PI output", pord0, p.pmin, p.pmax));
+            return Err(InitError::outside("Pmax", "power PI output", pord0, p.pmin, p.pmax));
         }
         Ok((m, own))
     }

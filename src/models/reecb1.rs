@@ -150,10 +150,6 @@ const NO_KVI: InitError = InitError::Parameters {
     help: "give Kvi a positive value, or set QFLAG 0",
 };
 
-fn outside(param: &'static str, what: &str, x: f64, lo: f64, hi: f64) -> InitError {
-    InitError::OutsideLimits { param, reason: format!("the initial {what} {x:.4} pu is outside [{lo}, {hi}]") }
-}
-
 fn build(values: Values<'_>, at: ElectricalStart) -> Result<StartedElectrical, InitError> {
     let p = spec::params(values, SPEC.name, Reecb1Params::from_slice)?;
     if p.ireg != 0.0 {
@@ -171,10 +167,10 @@ fn build(values: Values<'_>, at: ElectricalStart) -> Result<StartedElectrical, I
     let vt0 = at.vt0;
     let vref0 = if p.vref0 == 0.0 { vt0 } else { p.vref0 };
     if Side::of(vt0, p.vdip, p.vup) != Side::Inside {
-        return Err(outside("Vdip", "terminal voltage", vt0, p.vdip, p.vup));
+        return Err(InitError::outside("Vdip", "terminal voltage", vt0, p.vdip, p.vup));
     }
     // At rest (eqs. 1–9 with zero derivatives and no dip): Vf = vt, Pord = Ipcmd·Vf.
-    let pord0 = spec::in_band(at.ip0 * vt0, p.pmin, p.pmax).ok_or_else(|| outside("Pmax", "power order", at.ip0 * vt0, p.pmin, p.pmax))?;
+    let pord0 = spec::in_band(at.ip0 * vt0, p.pmin, p.pmax).ok_or_else(|| InitError::outside("Pmax", "power order", at.ip0 * vt0, p.pmin, p.pmax))?;
     let (ipmax, iqmax) = current_limits(&p, at.ip0, at.iq0);
     if at.ip0 > ipmax * (1.0 + 1e-9) || at.iq0.abs() > iqmax * (1.0 + 1e-9) {
         let reason = format!("the initial currents Ip {:.4}, Iq {:.4} pu exceed Imax = {}", at.ip0, at.iq0, p.imax);
@@ -188,10 +184,10 @@ fn build(values: Values<'_>, at: ElectricalStart) -> Result<StartedElectrical, I
     };
     let limited = p.vflag == 1.0 || p.qflag == 0.0;
     if limited && Side::of(qlim0, p.qmin, p.qmax) != Side::Inside {
-        return Err(outside("Qmax", "reactive power command", qlim0, p.qmin, p.qmax));
+        return Err(InitError::outside("Qmax", "reactive power command", qlim0, p.qmin, p.qmax));
     }
     if p.qflag == 1.0 && Side::of(vcmd0, p.vmin, p.vmax) != Side::Inside {
-        return Err(outside("Vmax", "voltage command", vcmd0, p.vmin, p.vmax));
+        return Err(InitError::outside("Vmax", "voltage command", vcmd0, p.vmin, p.vmax));
     }
     let mut m = Reecb1 {
         p,

@@ -208,6 +208,13 @@ pub enum InitError {
     Internal(String),
 }
 
+impl InitError {
+    /// The initial value of `what` (`x`, pu) lies outside `[lo, hi]`, the limit `param`.
+    pub fn outside(param: &'static str, what: &str, x: f64, lo: f64, hi: f64) -> Self {
+        InitError::OutsideLimits { param, reason: format!("the initial {what} {x:.4} pu is outside [{lo}, {hi}]") }
+    }
+}
+
 /// The operating point a governor starts from.
 #[derive(Debug, Clone, Copy)]
 pub struct GovernorStart {
