@@ -11,32 +11,123 @@ use crate::diagnostic::{Diag, unknown_help};
 use crate::source::{FileId, Span, Spanned};
 use pest::Parser as _;
 use pest::iterators::Pair;
+use rayon::prelude::*;
 use std::sync::LazyLock;
 
 #[derive(pest_derive::Parser)]
 #[grammar = "../grammar/study.pest"]
 struct StudyParser;
 
-/// Parses one file's text.
+/// Parses one file's text. A large file is cut at top-level statements and its pieces parsed
+/// side by side; if any piece fails, the whole text is parsed again in one piece, so that a
+/// diagnostic is the one the whole file gives.
 pub fn parse(file: FileId, text: &str) -> Result<File, Diag> {
+    let pieces = statement_pieces(text, PIECE_BYTES);
+    if pieces.len() > 1 && !may_leave_float_range(text) {
+        let parsed: Option<Vec<Vec<Item>>> =
+            pieces.par_iter().map(|&(start, end)| parse_piece(file, &text[start..end], start).ok()).collect();
+        if let Some(parsed) = parsed {
+            return Ok(File { items: parsed.into_iter().flatten().collect() });
+        }
+    }
+    let items = parse_piece(file, text, 0)?;
+    Ok(File { items })
+}
+
+/// The smallest piece a large file is cut into (the parser's cost is about 100 ns a byte).
+const PIECE_BYTES: usize = 256 * 1024;
+
+/// The items of `text`, which starts at byte `offset` of the file.
+fn parse_piece(file: FileId, text: &str, offset: usize) -> Result<Vec<Item>, Diag> {
     let mut pairs = StudyParser::parse(Rule::file, text).map_err(|e| syntax_error(file, text, e))?;
     let root = pairs.next().ok_or_else(|| Diag::error("freqstudy::syntax", "empty parse"))?;
-    if let Some(d) = root.clone().into_inner().flatten().find_map(|p| out_of_float_range(file, &p)) {
+    if may_leave_float_range(text)
+        && let Some(d) = root.clone().into_inner().flatten().find_map(|p| out_of_float_range(file, &p))
+    {
         return Err(d);
     }
-    let cx = Cx { file };
-    let items = root.into_inner().filter(|p| p.as_rule() != Rule::EOI).map(|p| cx.item(p)).collect();
-    Ok(File { items })
+    let cx = Cx { file, offset };
+    Ok(root.into_inner().filter(|p| p.as_rule() != Rule::EOI).map(|p| cx.item(p)).collect())
+}
+
+/// The keywords a top-level statement starts with (the grammar's `item`).
+const STATEMENTS: [&str; 14] = [
+    "bus",
+    "line",
+    "load",
+    "transformer",
+    "generator",
+    "shunt",
+    "relay",
+    "motor",
+    "use",
+    "system",
+    "dispatch",
+    "study",
+    "sweep",
+    "tune",
+];
+
+/// Byte ranges that cover `text`, each at least `min` long but the last, cut at the start of a
+/// line that begins a top-level statement: outside every `{ }` (braces in strings and comments
+/// not counted). A statement never reaches past such a line's start, since only a bus's
+/// optional unit follows its last token and a keyword is never a unit; a cut anywhere else
+/// makes a piece fail and the file is parsed whole. One range if the braces do not balance.
+fn statement_pieces(text: &str, min: usize) -> Vec<(usize, usize)> {
+    let b = text.as_bytes();
+    if b.len() < 2 * min {
+        return vec![(0, b.len())];
+    }
+    let (mut cuts, mut depth, mut last) = (vec![0], 0usize, 0);
+    let (mut in_string, mut in_comment, mut i) = (false, false, 0);
+    while i < b.len() {
+        let c = b[i];
+        i += 1;
+        if c == b'\n' {
+            (in_string, in_comment) = (false, false);
+            if depth == 0 && i - last >= min && b.len() - i >= min && starts_statement(&b[i..]) {
+                cuts.push(i);
+                last = i;
+            }
+        } else if in_comment {
+        } else if in_string {
+            match c {
+                b'\\' => i += 1,
+                b'"' => in_string = false,
+                _ => {}
+            }
+        } else {
+            match c {
+                b'#' => in_comment = true,
+                b'"' => in_string = true,
+                b'{' => depth += 1,
+                b'}' if depth == 0 => return vec![(0, b.len())],
+                b'}' => depth -= 1,
+                _ => {}
+            }
+        }
+    }
+    cuts.push(b.len());
+    cuts.windows(2).map(|w| (w[0], w[1])).collect()
+}
+
+/// Whether a line starts (after blanks) with a statement keyword as a whole word.
+fn starts_statement(line: &[u8]) -> bool {
+    let line = line.trim_ascii_start();
+    let word = line.iter().position(|c| !(c.is_ascii_alphanumeric() || *c == b'_')).map_or(line, |n| &line[..n]);
+    STATEMENTS.iter().any(|k| k.as_bytes() == word)
 }
 
 struct Cx {
     file: FileId,
+    /// Where the parsed text starts in the file, in bytes.
+    offset: usize,
 }
 
 impl Cx {
     fn span(&self, p: &Pair<Rule>) -> Span {
         let s = p.as_span();
-        Span::new(self.file, s.start(), s.end())
+        Span::new(self.file, self.offset + s.start(), self.offset + s.end())
     }
 
     fn ident(&self, p: &Pair<Rule>) -> Ident {
@@ -742,6 +833,34 @@ fn empty_quantity(span: Span) -> Quantity {
 /// Maps a pest error to a diagnostic, with grammar rules named as a reader would name them.
 /// A number literal that a 64-bit float cannot hold: past ±1.8e308 it would read as ±∞ (and
 /// then be refused as "must be > 0" or the like), below 2.2e-308 as 0. Said as what it is.
+/// Whether the text may hold a number outside a 64-bit float's range, by a scan of its bytes
+/// (walking every parsed pair costs a tenth of the parse). Conservative: a number whose
+/// digits and point run under 20 characters lies in [1e-19, 1e19] or is 0, and an exponent of
+/// at most two digits moves it by at most 1e±99, so only a long run or a three-digit exponent
+/// can leave the range.
+fn may_leave_float_range(text: &str) -> bool {
+    let b = text.as_bytes();
+    let mut run = 0;
+    for (i, &c) in b.iter().enumerate() {
+        if c.is_ascii_digit() || c == b'.' {
+            run += 1;
+            if run >= 20 {
+                return true;
+            }
+            continue;
+        }
+        run = 0;
+        if c == b'e' || c == b'E' {
+            let rest = &b[i + 1..];
+            let rest = rest.strip_prefix(b"+").or_else(|| rest.strip_prefix(b"-")).unwrap_or(rest);
+            if rest.get(..3).is_some_and(|d| d.iter().all(u8::is_ascii_digit)) {
+                return true;
+            }
+        }
+    }
+    false
+}
+
 fn out_of_float_range(file: FileId, p: &Pair<Rule>) -> Option<Diag> {
     if p.as_rule() != Rule::number {
         return None;
@@ -1052,7 +1171,7 @@ fn rule_phrase(r: Rule) -> &'static str {
         Rule::string | Rule::string_inner => "a quoted string",
         Rule::name => "a name",
         Rule::word => "a parameter name",
-        Rule::keyword => "a keyword",
+        Rule::keyword | Rule::keyword_fast => "a keyword",
         Rule::kw_use => "`use`",
         Rule::kw_system => "`system`",
         Rule::kw_generator => "`generator`",
@@ -1156,6 +1275,67 @@ mod tests {
         let kw_rules: BTreeSet<&str> =
             GRAMMAR.lines().filter(|l| l.starts_with("kw_")).filter_map(|l| l.split('"').nth(1)).collect();
         assert_eq!(kw_rules, keywords, "the `kw_` rules and the `keyword` rule list different words");
+    }
+
+    #[test]
+    fn the_fast_keyword_rule_accepts_exactly_the_keywords() {
+        // `keyword_fast` spells the list letter by letter for speed; `keyword` is the list.
+        let mut words: BTreeSet<String> = literals(GRAMMAR).into_iter().map(str::to_string).collect();
+        for k in KEYWORDS.iter() {
+            for end in 1..=k.len() {
+                words.insert(k[..end].to_string());
+            }
+            for tail in ["s", "_", "1", "x", "ing", "'"] {
+                words.insert(format!("{k}{tail}"));
+            }
+        }
+        for w in &words {
+            assert_eq!(parses_as(Rule::keyword_fast, w), parses_as(Rule::keyword, w), "`{w}`");
+            // As a name's guard: `keyword_fast` must refuse a keyword followed by more text.
+            let glued = format!("{w} x");
+            assert_eq!(
+                StudyParser::parse(Rule::keyword_fast, &glued).is_ok(),
+                StudyParser::parse(Rule::keyword, &glued).is_ok(),
+                "`{glued}`"
+            );
+        }
+    }
+
+    #[test]
+    fn a_large_file_parsed_in_pieces_is_the_file_parsed_whole() {
+        let mut text = String::from("system \"pieces\" { frequency 50 Hz  base 100 MVA }\n# a { brace in a comment\n");
+        for i in 0..3000 {
+            text.push_str(&format!("bus B{i} 230 kV\nline L{i} B{i} -- B{} {{ r 0.002 pu  x 0.02 pu }}\n", i + 1));
+            if i % 7 == 0 {
+                text.push_str(&format!("load D{i} at B{i} {{ p 0.5 MW  q 0.15 Mvar }}  # }} {{\n"));
+            }
+            if i % 500 == 0 {
+                text.push_str("study S { simulate 1 s step 5 ms\n  plot p \"a } { \\\" b\" speed(G1)\n}\n");
+            }
+        }
+        text.push_str("bus LAST\n 230\n kV\n");
+        let pieces = statement_pieces(&text, 4096);
+        assert!(pieces.len() > 20, "{} pieces", pieces.len());
+        assert_eq!(pieces.first().map(|p| p.0), Some(0));
+        assert_eq!(pieces.last().map(|p| p.1), Some(text.len()));
+        assert!(pieces.windows(2).all(|w| w[0].1 == w[1].0), "the pieces cover the text");
+        let whole = parse_piece(FileId(3), &text, 0).expect("the file parses");
+        let mut pieced = Vec::new();
+        for &(a, b) in &pieces {
+            pieced.extend(parse_piece(FileId(3), &text[a..b], a).expect("each piece parses"));
+        }
+        assert_eq!(pieced, whole, "the same items with the same spans");
+        // A brace that does not close leaves the file in one piece; a piece that fails sends
+        // the file to the whole parse, whose diagnostic is the one reported.
+        assert_eq!(statement_pieces(&format!("}}{text}"), 4096).len(), 1);
+        let broken = text.replacen("line L2000 B2000 -- B2001", "line L2000 B2000 B2001", 1);
+        let whole_error = parse_piece(FileId(3), &broken, 0).expect_err("broken");
+        let (small, large) = (statement_pieces(&broken, 4096).len(), statement_pieces(&broken, PIECE_BYTES).len());
+        assert!(small > 1 && large == 1, "{small} {large}");
+        let reported = parse(FileId(3), &broken.repeat(40)).expect_err("broken, in pieces");
+        let alone = parse_piece(FileId(3), &broken.repeat(40), 0).expect_err("broken, whole");
+        assert_eq!(format!("{reported:?}"), format!("{alone:?}"));
+        assert!(format!("{whole_error:?}").contains("--"), "{whole_error:?}");
     }
 
     #[test]

@@ -20,7 +20,7 @@ use crate::syntax::Module;
 use crate::syntax::ast::{self, ComponentKind};
 use expect::MW_BASE;
 use metric::channel_dim;
-use std::collections::HashMap;
+use rustc_hash::{FxHashMap, FxHashSet};
 
 mod contingency;
 mod expect;
@@ -64,7 +64,7 @@ struct Lowerer {
 #[derive(Default)]
 struct NameIndex {
     of: (usize, usize),
-    at: HashMap<String, usize>,
+    at: FxHashMap<String, usize>,
 }
 
 impl NameIndex {
@@ -182,7 +182,7 @@ impl Lowerer {
     }
 
     fn unique_names<'a>(&mut self, names: impl Iterator<Item = &'a ast::Ident>, what: &str) {
-        let mut seen: HashMap<&str, &ast::Ident> = HashMap::new();
+        let mut seen: FxHashMap<&str, &ast::Ident> = FxHashMap::default();
         for n in names {
             if let Some(first) = seen.get(n.node.as_str()) {
                 self.err(
@@ -200,7 +200,7 @@ impl Lowerer {
     fn generators(&mut self, decls: &[&ast::GeneratorDecl], system: &System, buses: &[Bus]) -> Vec<Generator> {
         self.unique_names(decls.iter().map(|g| &g.name), "generator");
         let mut out: Vec<Generator> = Vec::new();
-        let mut lowered_names = std::collections::HashSet::new();
+        let mut lowered_names = FxHashSet::default();
         for g in decls {
             if lowered_names.contains(g.name.node.as_str()) {
                 continue;

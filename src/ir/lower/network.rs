@@ -9,11 +9,11 @@ use super::{
     System, ast, catalog, glob_match, is_pattern, names_list, sorted, unknown_help,
 };
 use crate::ir::COI;
-use std::collections::{HashMap, HashSet};
+use rustc_hash::{FxHashMap, FxHashSet};
 
 /// The first position of each name.
-fn first_positions<'a>(names: impl Iterator<Item = &'a str>) -> HashMap<&'a str, usize> {
-    let mut at = HashMap::new();
+fn first_positions<'a>(names: impl Iterator<Item = &'a str>) -> FxHashMap<&'a str, usize> {
+    let mut at = FxHashMap::default();
     for (i, n) in names.enumerate() {
         at.entry(n).or_insert(i);
     }
@@ -56,7 +56,7 @@ impl Lowerer {
         self.unique_names(items.buses.iter().map(|b| &b.name), "bus");
         let mut net = Network::default();
         // Names already lowered (a duplicate is reported once, by `unique_names`, and skipped).
-        let mut taken: HashSet<(u8, &str)> = HashSet::new();
+        let mut taken: FxHashSet<(u8, &str)> = FxHashSet::default();
         for b in &items.buses {
             if taken.contains(&(0, b.name.node.as_str())) {
                 continue;
