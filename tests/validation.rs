@@ -1066,6 +1066,77 @@ fn st6b_case_starts_at_rest_and_its_integral_action_restores_the_voltage() {
     assert!((vt - v[0] - want).abs() < 1e-6 && (vt - v[0]).abs() > 1e-3, "{} vs {want}", vt - v[0]);
 }
 
+/// PowerSimulationsDynamics' eigenvalues of the ST8C benchmark case (its
+/// `test/results/results_eigenvalues.jl`, `test61_eigvals`): GENROU's six modes and the
+/// exciter's five, without the infinite bus.
+#[allow(clippy::unreadable_literal)]
+const PSID_ST8C: [(f64, f64); 11] = [
+    (-351.6684302703973, 0.0),
+    (-163.4858530295313, 0.0),
+    (-98.32270507099068, 0.0),
+    (-49.907783868123786, 0.0),
+    (-39.63477584570041, 0.0),
+    (-10.878948461924733, 0.0),
+    (-2.752172823341148, -8.057381046225618),
+    (-2.752172823341148, 8.057381046225618),
+    (-1.5898057550991769, 0.0),
+    (-0.3644442941887857, 0.0),
+    (-0.025119358661025975, 0.0),
+];
+
+#[test]
+fn st8c_case_starts_where_another_tool_does_and_its_integral_action_restores_the_voltage() {
+    // No trace is published. The case starts at rest at the power flow's 1.02 pu, where
+    // PowerSimulationsDynamics starts it: δ0 = 0.8631405314 rad, Efd0 = ifd0 = x_a4/KF =
+    // 1.5882529455 (its test61_x0_init; models.md ST8C checks the exciter's states).
+    let ir = edited("psse_st8c.study", |t| t.replace("simulate 20 s step 5 ms", "simulate 400 s step 10 ms"));
+    let (rest, v) = at_rest(&ir, 0, &["voltage(B102)", "efd(G102_1)", "angle(G102_1)"]);
+    eprintln!("ST8C: residual {rest:.1e}, V102 {:.10}, Efd0 {:.10}, δ0 {:.10} rad", v[0], v[1], v[2].to_radians());
+    assert!(rest < 1e-8 && (v[0] - 1.02).abs() < 1e-9, "{rest:e}, {v:?}");
+    assert!(
+        (v[1] - 1.588_252_945_527_362_2).abs() < 1e-6 && (v[2].to_radians() - 0.863_140_531_416_056_5).abs() < 1e-6
+    );
+    // The modes: the two the exciter's own states carry (the bridge VR, the field current
+    // integrator xA) agree with that tool's to round-off; the nine coupled to the machine
+    // through ifd and vt differ by up to a few 10⁻² (docs/validation.md, ST8C).
+    let st = &ir.studies[0];
+    let e = study::eig_case(st, 0).expect("linearises");
+    let modes: Vec<(f64, f64)> = e.modes.iter().filter(|m| m.re.hypot(m.im) > 1e-9).map(|m| (m.re, m.im)).collect();
+    assert_eq!(modes.len(), PSID_ST8C.len(), "{modes:?}");
+    let nearest = |w: &(f64, f64)| modes.iter().map(|m| (m.0 - w.0).hypot(m.1 - w.1)).fold(f64::INFINITY, f64::min);
+    let worst = PSID_ST8C.iter().map(nearest).fold(0.0, f64::max);
+    let (bridge, field) = (nearest(&PSID_ST8C[0]), nearest(&PSID_ST8C[10]));
+    eprintln!("ST8C: |λ − λ_PSID| bridge {bridge:.1e}, field current integrator {field:.1e}, worst {worst:.2e}");
+    assert!(bridge < 1e-6 && field < 1e-8, "{bridge:e}, {field:e}");
+    // After the trip the voltage regulator's integrator removes the error: at rest again e =
+    // V_ref − vt = 0, so V102 returns to 1.02 pu (the slowest mode, xA's, has τ = 40 s).
+    let (vt0, efd0) = (v[0], v[1]);
+    let run = Run::of(&ir, "base");
+    let end = *run.t.last().expect("a trace");
+    let (vt, efd) = (run.at(&[("voltage(B102)", 1.0)], end), run.at(&[("efd(G102_1)", 1.0)], end));
+    // Without it (KIR = 0) the field current regulator still holds IFDREF = KF·ifd, and
+    // IFDREF = KPR·e: the error left is KF·ifd/KPR, so vt − vt0 = −KF(ifd − ifd0)/KPR, with
+    // ifd = Efd at rest (GENROU).
+    let offset = -0.5 * (efd - efd0) / 5.0;
+    eprintln!(
+        "ST8C at {end} s: V102 − V_ref {:.3e}, Efd {efd:.6} (from {efd0:.6}); KPR alone would leave {offset:.3e}",
+        vt - vt0
+    );
+    assert!(offset.abs() > 1e-2, "the trip moves the field: {offset:e}");
+    assert!((vt - vt0).abs() < 1e-6, "{:e}", vt - vt0);
+    // The proportional twin keeps exactly that offset.
+    let ir = edited("psse_st8c.study", |t| {
+        t.replace("simulate 20 s step 5 ms", "simulate 400 s step 10 ms")
+            .replace("case base \"the benchmark record\"", "case twin { exciter G102_1 { KIR 0 } }")
+    });
+    let (_, v) = at_rest(&ir, 0, &["voltage(B102)", "efd(G102_1)"]);
+    let run = Run::of(&ir, "twin");
+    let (vt, efd) = (run.at(&[("voltage(B102)", 1.0)], end), run.at(&[("efd(G102_1)", 1.0)], end));
+    let want = -0.5 * (efd - v[1]) / 5.0;
+    eprintln!("ST8C KIR = 0 at {end} s: V102 − vt0 {:.6e}, −KF·Δifd/KPR {want:.6e}", vt - v[0]);
+    assert!((vt - v[0] - want).abs() < 1e-6 && (vt - v[0]).abs() > 1e-2, "{} vs {want}", vt - v[0]);
+}
+
 #[test]
 fn st6b_regulates_a_compensators_voltage_when_it_has_one() {
     // With `compensator ieeevc { RC 0  XC 0.06 }` the transducer reads VC = |vt + j·XC·I|,

@@ -123,6 +123,8 @@ registry! { $
     Esst4b(esst4b::Esst4b): SPEC,
     /// PSS/E ESST6B (ST6B) IEEE type ST6B static exciter with a PID and a field current limiter.
     St6b(st6b::St6b): SPEC,
+    /// PSS/E ST8C IEEE 421.5-2016 type ST8C static exciter with a field current regulator.
+    St8c(st8c::St8c): SPEC,
     /// PSS/E EXST1 IEEE type ST1 static exciter.
     Exst1(exst1::Exst1): SPEC,
     /// PSS/E ESST1A IEEE type ST1A static exciter with a field current limiter.

@@ -28,6 +28,8 @@ $fs import psse "$ref/WPIDHY/ThreeBusMulti.raw" "$ref/WPIDHY/ThreeBus_WPIDHY.dyr
 $fs import psse "$ref/GAST/ThreeBusMulti.raw" tests/import/ggov1/ThreeBus_GGOV1.dyr -o "$out/ggov1.study"
 # ST6B: GENROU + ST6B (OEL 0); case data only, no trace is published.
 $fs import psse "$ref/ST6B/ThreeBusMulti.raw" "$ref/ST6B/ThreeBus_ST6B.dyr" -o "$out/st6b.study"
+# ST8C: GENROU + ST8C (ICONs 0: no limiter inputs, SW1 0); case data only, no trace is published.
+$fs import psse "$ref/ST8C/ThreeBusMulti.raw" "$ref/ST8C/ThreeBus_ST8C.dyr" -o "$out/st8c.study"
 $fs import psse "$ref/LOAD/ThreeBusMulti.raw" "$ref/LOAD/ThreeBus_GENROU.dyr" -o "$out/load.study"
 # IEEEST's two files differ only in the IEEEST record; the study takes the filter as a case.
 $fs import psse "$ref/IEEEST/ThreeBusMulti.raw" "$ref/IEEEST/ThreeBus_IEEEST.dyr" -o "$out/ieeest.study"
