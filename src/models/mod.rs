@@ -65,6 +65,8 @@ registry! { $
     Probe(probe::Probe),
     /// PSS/E HYGOV.
     Hygov(hygov::Hygov): SPEC,
+    /// PSS/E HYGOV2 hydro turbine and governor (speed PI, governor integrator, linear turbine).
+    Hygov2(hygov2::Hygov2): SPEC,
     /// Kundur's linear hydro governor and turbine.
     HydroLinear(hydro_linear::HydroLinear): SPEC,
     /// PSS/E TGOV1 steam turbine–governor.
