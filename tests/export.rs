@@ -41,6 +41,8 @@ fn pairs() -> Vec<(PathBuf, PathBuf)> {
     }
     // GGOV1 has no benchmark: the GAST case with its governor record replaced (docs/validation.md).
     out.push(("tests/reference/psse/GAST/ThreeBusMulti.raw".into(), "tests/import/ggov1/ThreeBus_GGOV1.dyr".into()));
+    // Nor has HYGOV2: the HYGOV case with its governor record replaced.
+    out.push(("tests/reference/psse/HYGOV/ThreeBusMulti.raw".into(), "tests/import/hygov2/ThreeBus_HYGOV2.dyr".into()));
     out
 }
 
@@ -113,4 +115,22 @@ fn an_elastic_hygov_is_exported_as_the_rigid_one_with_a_warning() {
     let r = freqstudy(&["import", "psse", raw, &o, "-o", &dir.path().join("bad.study").to_string_lossy()]);
     let stderr = String::from_utf8_lossy(&r.stderr);
     assert!(!r.status.success() && stderr.contains("HYGOV record") && stderr.contains("has 13 values"), "{stderr}");
+}
+
+#[test]
+fn a_hygov2_record_round_trips_and_a_hygov2d_record_is_refused() {
+    // HYGOV2's sixteen CONs come back in their order; HYGOV2D (HYGOV2 with a speed deadband
+    // DBH, DBL and a turbine rating TRATE, nineteen values) is not converted.
+    let raw = Path::new("tests/reference/psse/HYGOV/ThreeBusMulti.raw");
+    let text = std::fs::read_to_string("tests/import/hygov2/ThreeBus_HYGOV2.dyr").expect("dyr");
+    let study = imported(raw, "ThreeBus_HYGOV2.dyr", &text).expect("imports");
+    let ir = freqstudy::study::check_str("imported.study", &study, Path::new(".")).ir.expect("checks");
+    let exported = freqstudy::export::dyr(&ir).text;
+    let record = &exported[exported.find("'HYGOV2'").expect("a HYGOV2 record")..];
+    let record = &record[..record.find('/').expect("record end")];
+    let cons: Vec<f64> = record.split_whitespace().skip(2).map(|v| v.parse().expect("a number")).collect();
+    assert_eq!(cons, [1.0, 0.1, 1.0, 0.1, 0.05, 1.0, 0.1, 1.0, 0.5, 5.0, 0.3, 0.05, 0.2, 1.0, 0.0, 1.25], "{record}");
+    let d = text.replace("'HYGOV2' 1", "'HYGOV2D' 1").replace("1.25   /", "1.25   0.0   0.0   0.0   /");
+    let err = imported(raw, "ThreeBus_HYGOV2D.dyr", &d).expect_err("HYGOV2D is not converted");
+    assert!(err.contains("import_dyr_unsupported_model") && err.contains("HYGOV2D"), "{err}");
 }

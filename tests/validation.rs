@@ -419,6 +419,58 @@ fn ggov1_imports_starts_at_rest_and_returns_to_its_droop_point_after_the_trip() 
     }
 }
 
+#[test]
+fn hygov2_imports_starts_at_rest_and_settles_where_its_speed_pi_leaves_it_after_the_trip() {
+    // No trace exists (neither PSS/E's nor ANDES 2.0's, which has no HYGOV2): the HYGOV case
+    // with a HYGOV2 record of typical data, gate g0 = Pm0/PMAX = 0.8. Against the infinite bus
+    // the speed returns to nominal and the governor's integrator rests at ε = 0:
+    // Pref − xi − R·g = 0 with Pref = R·g0. Without KI (xi = 0) that is the initial gate again;
+    // with KI, xi = KI·∫Δω dt = KI·(δ − δ0)/ωb (dδ/dt = ωb·Δω), so the gate settles at
+    // g = g0 − KI·(δ − δ0)/(ωb·R): where the rotor angle the tripped network asks for leaves it.
+    // At rest the shaft balances (Pm = Pe, no stator resistance) and Pm = PMAX·g. The slowest
+    // mode (the washout's, τ ≈ 34 s) has decayed to below 1e-10 pu by 600 s.
+    let module = std::fs::read_to_string("scenarios/validation/psse/hygov2.study").expect("module");
+    assert!(module.contains("(4 records converted, 0 not converted)"), "{}", module.lines().nth(2).unwrap_or(""));
+    let ir = edited("psse_hygov2.study", |t| t.replace("simulate 20 s", "simulate 600 s"));
+    let st = &ir.studies[0];
+    let (r, pmax, ki) = (0.05, 1.25, [0.1, 0.0]);
+    let wb = 2.0 * std::f64::consts::PI * 60.0;
+    for (k, case) in st.cases.iter().enumerate() {
+        let (rest, v) = at_rest(&ir, k, &["gate(G102_1)", "pm(G102_1)", "angle(G102_1)"]);
+        assert!(
+            rest < 1e-8 && (v[0] - 0.8).abs() < 1e-9 && (v[1] - 1.0).abs() < 1e-9,
+            "{}: {rest:e}, {v:?}",
+            case.name
+        );
+        let out = study::run_case(st, case).expect("runs");
+        let col = |name: &str| out.trace.column(st.channels.iter().position(|ch| ch.name == name).expect("recorded"));
+        let (dw, pm, pe, delta, gate) =
+            (col("speed(G102_1)"), col("pm(G102_1)"), col("pe(G102_1)"), col("angle(G102_1)"), col("gate(G102_1)"));
+        let last = |v: &[f64]| v[v.len() - 1];
+        let moved = pm.iter().fold(0.0f64, |w, p| w.max((p - 1.0).abs()));
+        let nadir = dw.iter().fold(0.0f64, |w, v| w.min(*v));
+        let shift = (last(&delta) - v[2]).to_radians();
+        let want = 0.8 - ki[k] * shift / (wb * r);
+        eprintln!(
+            "HYGOV2 {}: residual {rest:.1e} at t = 0, nadir {nadir:.4e} pu, Pm moved {moved:.4e}; at 600 s Δω {:.2e}, \
+             δ − δ0 {shift:.6} rad, gate {:.9} (− want {:.1e}), Pm − PMAX·g {:.1e}, Pm − Pe {:.1e}",
+            case.name,
+            last(&dw),
+            last(&gate),
+            last(&gate) - want,
+            last(&pm) - pmax * last(&gate),
+            last(&pm) - last(&pe)
+        );
+        assert!(last(&dw).abs() < 1e-8, "{}: Δω {}", case.name, last(&dw));
+        assert!(moved > 1e-4, "{}: the governor acts ({moved:e})", case.name);
+        assert!((last(&gate) - want).abs() < 1e-9, "{}: gate {} against {want}", case.name, last(&gate));
+        assert!((last(&pm) - pmax * last(&gate)).abs() < 1e-9 && (last(&pm) - last(&pe)).abs() < 1e-9, "{}", case.name);
+        if k == 0 {
+            assert!(last(&gate) - 0.8 > 5e-4, "the speed PI's integral moves the gate ({})", last(&gate));
+        }
+    }
+}
+
 /// PowerSimulationsDynamics' eigenvalues of the PIDGOV benchmark case (its
 /// `test/results/results_eigenvalues.jl`, `test58_eigvals_PowerFlag` and `…_GateFlag`): GENROU's
 /// six modes, SEXS's two and the governor's seven, without the infinite bus.

@@ -26,6 +26,8 @@ $fs import psse "$ref/PIDGOV/ThreeBusMulti.raw" "$ref/PIDGOV/ThreeBus_PIDGOV_Pow
 $fs import psse "$ref/WPIDHY/ThreeBusMulti.raw" "$ref/WPIDHY/ThreeBus_WPIDHY.dyr" -o "$out/wpidhy.study"
 # GGOV1: no benchmark exists; the GAST case with its governor record replaced by a GGOV1 one.
 $fs import psse "$ref/GAST/ThreeBusMulti.raw" tests/import/ggov1/ThreeBus_GGOV1.dyr -o "$out/ggov1.study"
+# HYGOV2: no benchmark exists; the HYGOV case with its governor record replaced by a HYGOV2 one.
+$fs import psse "$ref/HYGOV/ThreeBusMulti.raw" tests/import/hygov2/ThreeBus_HYGOV2.dyr -o "$out/hygov2.study"
 # ST6B: GENROU + ST6B (OEL 0); case data only, no trace is published.
 $fs import psse "$ref/ST6B/ThreeBusMulti.raw" "$ref/ST6B/ThreeBus_ST6B.dyr" -o "$out/st6b.study"
 $fs import psse "$ref/LOAD/ThreeBusMulti.raw" "$ref/LOAD/ThreeBus_GENROU.dyr" -o "$out/load.study"
