@@ -649,6 +649,39 @@ fn ggov1_settles_on_its_droop_line_with_the_load_damping() {
     }
 }
 
+fn hygov2_study(ki: f64, end: f64, events: &str) -> String {
+    let hygov2 = format!(
+        "hygov2 {{ KP 1  KI {ki} /s  KA 10  T1 0.5 s  T2 0.05 s  T3 1 s  T4 0.1 s  T5 1 s  T6 0.5 s  TR 6 s  RTEMP 0.4  \
+         R 0.05  VELM 0.2 pu/s  GMAX 1  GMIN 0  PMAX 1.25 }}"
+    );
+    diesel_study(end, 10.0, events)
+        .replace("degov { T1 0 s  T2 0 s  T3 0 s  K 3  T4 3 s  T5 1 s  T6 0.1 s  TD 0 s  TMAX 2  TMIN -0.1 }", &hygov2)
+}
+
+#[test]
+fn hygov2_settles_on_its_droop_line_or_isochronous() {
+    // ε = 0 at rest: with KI = 0, KP·Δω = R·(g0 − g) and Pm = PMAX·g, a droop D = R/(KP·PMAX)
+    // in power; on the isolated unit Pm = PL + KD·Δω(1 + Δω), DEGOV1's quadratic with that
+    // droop. With KI > 0 the speed PI's integral brings the speed back to nominal and the unit
+    // carries the new load, Pm = 0.8. KA 10, T1 0.5 s: with the validation case's KA 1,
+    // T1 0.1 s the gate's inner loop T3·s² + KA(R + RTEMP)(1 + sT1) is barely damped (ζ ≈ 0.04)
+    // and the isolated unit does not settle.
+    for ki in [0.0, 0.1] {
+        let c = assert_at_rest(&hygov2_study(ki, 20.0, ""));
+        let mut dae = c.dae;
+        let z: Vec<f64> = c.z0.iter().enumerate().map(|(i, v)| v + 0.001 * ((i % 5) as f64 - 2.0)).collect();
+        assert_jacobian_matches(&mut dae, &z, 1e-6);
+        let ir = ir_of(&hygov2_study(ki, 300.0, "at 1 s load step +0.1 pu"));
+        let (out, names) = run_all_vars(&ir.studies[0], 0);
+        let last = |n: &str| *var(&out.trace, &names, n).last().expect("rows");
+        let want = if ki == 0.0 { droop_speed(1, 0.05 / 1.25, 1.0, 0.7, 0.1) } else { 0.0 };
+        let (dw, pm, g) = (last("DIESEL.rotor.dw"), last("DIESEL.hygov2.Pm"), last("DIESEL.hygov2.g"));
+        eprintln!("HYGOV2 KI {ki}: Δω {dw:.10} against {want:.10}, Pm {pm:.10}, gate {g:.10}");
+        assert!((dw - want).abs() < 1e-8, "KI {ki}: Δω {dw} against {want}");
+        assert!((pm - (0.8 + dw * (1.0 + dw))).abs() < 1e-8 && (pm - 1.25 * g).abs() < 1e-9, "KI {ki}: Pm {pm}");
+    }
+}
+
 #[test]
 fn ggov1_load_limiter_caps_the_power_at_ldref() {
     // A step beyond the load limit: 0.7 + 0.35 pu against Ldref = 1. The temperature lag
