@@ -263,7 +263,6 @@ fn mode_name(m: GateMode) -> &'static str {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::linear::{self, StateMatrix};
     use crate::models::testing::{model_jacobian_mismatch, own_residual, transfer_at};
     use num_complex::Complex64;
     use num_dual::Dual64;
@@ -389,7 +388,7 @@ mod tests {
 
     /// The governor's state matrix (`Pm` eliminated) with a rotor `2H·dΔω/dt = Pm − Pm0 −
     /// D·Δω` appended as the seventh state.
-    fn loop_matrix(gov: &Hygov2, v: &[f64], h: f64, d: f64) -> StateMatrix {
+    fn loop_matrix(gov: &Hygov2, v: &[f64], h: f64, d: f64) -> faer::Mat<f64> {
         let n = v.len();
         let jac: Vec<Vec<f64>> = (0..n)
             .map(|k| {
@@ -411,7 +410,7 @@ mod tests {
             a[42 + k] = pm_of(col) / (2.0 * h);
         }
         a[48] -= d / (2.0 * h);
-        StateMatrix { a, states: (0..7).map(|i| format!("x{i}")).collect() }
+        faer::Mat::from_fn(7, 7, |i, j| a[i * 7 + j])
     }
 
     #[test]
@@ -422,7 +421,13 @@ mod tests {
         for p in [typical(), with_ki(0.0), Hygov2Params { rtemp: 0.0, t1: 0.3, t2: 0.0, ..typical() }] {
             let (gov, own) = Hygov2::init(p, 0.6).expect("inside limits");
             let v: Vec<f64> = own.iter().copied().chain([0.0]).collect();
-            let ev = linear::eigenvalues(&loop_matrix(&gov, &v, h, d)).expect("eigenvalues");
+            // faer directly: the models layer does not reach up to `linear`.
+            let ev: Vec<(f64, f64)> = loop_matrix(&gov, &v, h, d)
+                .eigenvalues()
+                .expect("eigenvalues")
+                .iter()
+                .map(|c| (c.re, c.im))
+                .collect();
             assert_eq!(ev.len(), 7);
             let char = |s: Complex64| {
                 let (num, den) = closed_form(&p, s);
