@@ -484,6 +484,11 @@ fn jacobian_lu(p: &Problem, vm: &[f64], va: &[f64], map: &Map) -> Result<Option<
     SparseLu::new(map.len, &pattern).map(Some).map_err(|_| FlowError::Singular)
 }
 
+/// The fall of the largest mismatch a step must reach for the next step to keep its factors:
+/// Newton's own steps fall far below it once quadratic, and a chord step near the solution
+/// falls by the Jacobian's relative change since the factors were built.
+const CHORD_CONTRACTION: f64 = 0.1;
+
 fn newton(
     p: &Problem,
     map: &Map,
@@ -493,6 +498,8 @@ fn newton(
     opts: &FlowOptions,
 ) -> Result<usize, FlowError> {
     let Some(lu) = lu else { return Ok(0) };
+    // Each call starts with fresh factors: the bus types may have changed since the last.
+    let (mut factored, mut last) = (false, f64::INFINITY);
     for it in 0..opts.max_iter {
         let f = p.mismatch(vm, va, map);
         let (worst, m) =
@@ -503,9 +510,15 @@ fn newton(
         if m <= opts.tol {
             return Ok(it);
         }
-        let jac = p.jacobian(vm, va, map);
-        let values: Vec<f64> = jac.iter().map(|t| t.2).collect();
-        lu.factor(&values).map_err(|_| FlowError::Singular)?;
+        // Near the solution an earlier point's factors still contract the mismatch (a chord
+        // step); they are rebuilt as soon as a step falls short of CHORD_CONTRACTION.
+        if !factored || m > CHORD_CONTRACTION * last {
+            let jac = p.jacobian(vm, va, map);
+            let values: Vec<f64> = jac.iter().map(|t| t.2).collect();
+            lu.factor(&values).map_err(|_| FlowError::Singular)?;
+            factored = true;
+        }
+        last = m;
         let mut dx = f;
         lu.solve(&mut dx).map_err(|_| FlowError::Singular)?;
         for i in 0..p.n() {
