@@ -1077,6 +1077,114 @@ fn multigen_imports_every_record_and_settles_on_the_droop_of_its_gas_turbines() 
     }
 }
 
+/// PowerSimulationsDynamics' eigenvalues of the ST6B benchmark case (its
+/// `test/results/results_eigenvalues.jl`, `test59_eigvals`): GENROU's six modes and the
+/// exciter's three (`Vm`, `xI`, `VG`; with `KDA = 0` the derivative channel is no state).
+#[allow(clippy::unreadable_literal)]
+const PSID_ST6B: [(f64, f64); 9] = [
+    (-99.69916689593907, 0.0),
+    (-84.05122388240402, 0.0),
+    (-39.79684261365684, 0.0),
+    (-38.3444969887499, 0.0),
+    (-8.550153616541023, 0.0),
+    (-0.6772738854081002, -8.637736379730404),
+    (-0.6772738854081002, 8.637736379730404),
+    (-0.36823401395037775, -0.5649228138733879),
+    (-0.36823401395037775, 0.5649228138733879),
+];
+
+/// The largest distance from one of `want` to the nearest of `modes`, each of `modes` used
+/// once at most (the conjugate pairs are matched pair by pair).
+fn worst_mode_distance(modes: &[(f64, f64)], want: &[(f64, f64)]) -> f64 {
+    let mut free: Vec<(f64, f64)> = modes.to_vec();
+    let mut worst = 0.0f64;
+    for w in want {
+        let Some((k, d)) =
+            free.iter().map(|m| (m.0 - w.0).hypot(m.1 - w.1)).enumerate().min_by(|a, b| a.1.total_cmp(&b.1))
+        else {
+            return f64::INFINITY;
+        };
+        free.swap_remove(k);
+        worst = worst.max(d);
+    }
+    worst
+}
+
+/// The modes of case 0 of `ir`'s first study (the infinite bus's two zero modes left out),
+/// optionally with the Jacobian edited first: `edit(names, row, column, value)` returns the
+/// column an entry moves to. The elimination is `linear::state_matrix`'s, `A = f_x −
+/// f_y·g_y⁻¹·g_x`.
+fn modes_of(ir: &freqstudy::ir::Ir, edit: impl Fn(&[String], usize, usize) -> usize) -> Vec<(f64, f64)> {
+    let st = &ir.studies[0];
+    let c = compile::compile(st, &st.cases[0]).expect("compiles");
+    let mut dae = c.dae.clone();
+    let (n, nx) = (dae.len(), dae.n_states);
+    let mut values = vec![0.0; dae.pattern.len()];
+    dae.jacobian(&c.z0, &mut values);
+    let mut j = faer::Mat::<f64>::zeros(n, n);
+    for (&(r, col), v) in dae.pattern.iter().zip(&values) {
+        j[(r, edit(&dae.names, r, col))] += v;
+    }
+    let ny = n - nx;
+    let gy = j.submatrix(nx, nx, ny, ny).to_owned();
+    let x = faer::linalg::solvers::Solve::solve(&gy.partial_piv_lu(), j.submatrix(nx, 0, ny, nx));
+    let a = &j.submatrix(0, 0, nx, nx).to_owned() - j.submatrix(0, nx, nx, ny) * &x;
+    let m = freqstudy::linear::StateMatrix {
+        a: (0..nx).flat_map(|r| (0..nx).map(move |k| (r, k))).map(|(r, k)| a[(r, k)]).collect(),
+        states: dae.names[..nx].to_vec(),
+    };
+    let eig = freqstudy::linear::eigenvalues(&m).expect("eigenvalues");
+    eig.into_iter().filter(|m| m.0.hypot(m.1) > 1e-9).collect()
+}
+
+/// The ST6B or ST8C benchmark study with its swing equation `2H·dΔω/dt = Pm − D·Δω − Te`
+/// (`conventions andes`): linearised, a constant mechanical torque, as PowerSimulationsDynamics'
+/// machine without a governor (`TGFixed`: `τm = P_ref`) has.
+fn with_constant_torque(file: &str) -> freqstudy::ir::Ir {
+    edited(file, |t| {
+        t.replace("    loads constant impedance\n", "    loads constant impedance\n    conventions andes\n")
+    })
+}
+
+#[test]
+fn st6b_modes_are_another_tools_with_its_two_definitions() {
+    // PowerSimulationsDynamics differs from PSS/E in two definitions here (docs/validation.md,
+    // ST6B): its machine without a governor holds the mechanical torque, not the power (PSS/E's
+    // swing equation (Pm − D·Δω)/(1 + Δω) − Te gives −Pm0·Δω more), and its bridge is fed
+    // from the transducer's Vm, not from vt (Efd = Vm·VR). With both taken as that tool's,
+    // the nine modes are its to round-off; with either alone they are not.
+    let own = |ir: &freqstudy::ir::Ir| modes_of(ir, |_, _, c| c);
+    // Efd = vt·VR linearised is VR0·Δvt + vt0·ΔVR; fed from Vm it is VR0·ΔVm + vt0·ΔVR (Vm0
+    // = vt0): the row's vt entry moves to Vm's column.
+    let from_vm = |ir: &freqstudy::ir::Ir| {
+        modes_of(ir, |names, r, c| {
+            if names[r] == "G102_1.st6b.Efd" && names[c] == "G102_1.genrou.vt" {
+                names.iter().position(|n| n == "G102_1.st6b.Vm").expect("the transducer")
+            } else {
+                c
+            }
+        })
+    };
+    let psse = edited("psse_st6b.study", |t| t);
+    let torque = with_constant_torque("psse_st6b.study");
+    let e = [
+        worst_mode_distance(&own(&psse), &PSID_ST6B),
+        worst_mode_distance(&own(&torque), &PSID_ST6B),
+        worst_mode_distance(&from_vm(&psse), &PSID_ST6B),
+        worst_mode_distance(&from_vm(&torque), &PSID_ST6B),
+    ];
+    eprintln!(
+        "ST6B |λ − λ_PSID| worst: as is {:.3e}, constant torque {:.3e}, bridge from Vm {:.3e}, both {:.3e}",
+        e[0], e[1], e[2], e[3]
+    );
+    let study = study::eig_case(&psse.studies[0], 0).expect("linearises");
+    let direct: Vec<(f64, f64)> =
+        study.modes.iter().filter(|m| m.re.hypot(m.im) > 1e-9).map(|m| (m.re, m.im)).collect();
+    assert!(worst_mode_distance(&direct, &own(&psse)) < 1e-9, "the elimination is the study's");
+    assert!(e[3] < 1e-9, "{e:?}");
+    assert!(e[0] > 1e-2 && e[1] > 1e-2 && e[2] > 1e-2, "each definition matters: {e:?}");
+}
+
 #[test]
 fn st6b_case_starts_at_rest_and_its_integral_action_restores_the_voltage() {
     // No trace is published. The case starts at rest at the power flow's 1.02 pu, with V_ref
@@ -1149,8 +1257,8 @@ fn st8c_case_starts_where_another_tool_does_and_its_integral_action_restores_the
         (v[1] - 1.588_252_945_527_362_2).abs() < 1e-6 && (v[2].to_radians() - 0.863_140_531_416_056_5).abs() < 1e-6
     );
     // The modes: the two the exciter's own states carry (the bridge VR, the field current
-    // integrator xA) agree with that tool's to round-off; the nine coupled to the machine
-    // through ifd and vt differ by up to a few 10⁻² (docs/validation.md, ST8C).
+    // integrator xA) agree with that tool's to round-off; the nine coupled to the machine's
+    // swing differ by up to a few 10⁻².
     let st = &ir.studies[0];
     let e = study::eig_case(st, 0).expect("linearises");
     let modes: Vec<(f64, f64)> = e.modes.iter().filter(|m| m.re.hypot(m.im) > 1e-9).map(|m| (m.re, m.im)).collect();
@@ -1160,6 +1268,12 @@ fn st8c_case_starts_where_another_tool_does_and_its_integral_action_restores_the
     let (bridge, field) = (nearest(&PSID_ST8C[0]), nearest(&PSID_ST8C[10]));
     eprintln!("ST8C: |λ − λ_PSID| bridge {bridge:.1e}, field current integrator {field:.1e}, worst {worst:.2e}");
     assert!(bridge < 1e-6 && field < 1e-8, "{bridge:e}, {field:e}");
+    // The nine others differ because that tool's machine without a governor holds the
+    // mechanical torque, not the power (docs/validation.md, ST8C): with that swing equation
+    // every mode is its to round-off.
+    let torque = worst_mode_distance(&modes_of(&with_constant_torque("psse_st8c.study"), |_, _, c| c), &PSID_ST8C);
+    eprintln!("ST8C: with a constant mechanical torque, worst |λ − λ_PSID| {torque:.2e}");
+    assert!(torque < 1e-9 && worst > 1e-2, "{torque:e}, {worst:e}");
     // After the trip the voltage regulator's integrator removes the error: at rest again e =
     // V_ref − vt = 0, so V102 returns to 1.02 pu (the slowest mode, xA's, has τ = 40 s).
     let (vt0, efd0) = (v[0], v[1]);
