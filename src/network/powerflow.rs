@@ -16,7 +16,8 @@ use num_complex::Complex64;
 pub struct FlowOptions {
     /// Largest mismatch accepted, pu.
     pub tol: f64,
-    /// Newton iterations per solve.
+    /// Jacobian factorisations per solve (Newton iterations; chord steps between them are
+    /// not counted).
     pub max_iter: usize,
     /// PV → PQ switchings allowed.
     pub max_switches: usize,
@@ -499,24 +500,34 @@ fn newton(
 ) -> Result<usize, FlowError> {
     let Some(lu) = lu else { return Ok(0) };
     // Each call starts with fresh factors: the bus types may have changed since the last.
-    let (mut factored, mut last) = (false, f64::INFINITY);
-    for it in 0..opts.max_iter {
+    let (mut factored, mut chord, mut last) = (false, false, f64::INFINITY);
+    let (mut it, mut factorisations) = (0, 0);
+    loop {
         let f = p.mismatch(vm, va, map);
         let (worst, m) =
             f.iter().enumerate().fold((0, 0.0f64), |(wi, w), (i, x)| if x.abs() > w { (i, x.abs()) } else { (wi, w) });
         if !m.is_finite() {
             return Err(diverged(p, map, it, worst, m));
         }
-        if m <= opts.tol {
+        // Near the solution an earlier point's factors still contract the mismatch (a chord
+        // step); they are rebuilt as soon as a step falls short of CHORD_CONTRACTION. A chord
+        // step that still contracts is followed by another even inside the tolerance, so the
+        // solution ends near round-off, where Newton's last step would have left it.
+        let contracting = m < CHORD_CONTRACTION * last;
+        if m <= opts.tol && !(chord && contracting) {
             return Ok(it);
         }
-        // Near the solution an earlier point's factors still contract the mismatch (a chord
-        // step); they are rebuilt as soon as a step falls short of CHORD_CONTRACTION.
-        if !factored || m > CHORD_CONTRACTION * last {
+        if !factored || !contracting {
+            if factorisations == opts.max_iter {
+                return Err(diverged(p, map, it, worst, m));
+            }
             let jac = p.jacobian(vm, va, map);
             let values: Vec<f64> = jac.iter().map(|t| t.2).collect();
             lu.factor(&values).map_err(|_| FlowError::Singular)?;
-            factored = true;
+            (factored, chord) = (true, false);
+            factorisations += 1;
+        } else {
+            chord = true;
         }
         last = m;
         let mut dx = f;
@@ -529,11 +540,8 @@ fn newton(
                 vm[i] -= dx[k];
             }
         }
+        it += 1;
     }
-    let f = p.mismatch(vm, va, map);
-    let (worst, m) =
-        f.iter().enumerate().fold((0, 0.0f64), |(wi, w), (i, x)| if x.abs() > w { (i, x.abs()) } else { (wi, w) });
-    Err(diverged(p, map, opts.max_iter, worst, m))
 }
 
 fn diverged(p: &Problem, map: &Map, iterations: usize, row: usize, mismatch: f64) -> FlowError {
