@@ -77,20 +77,8 @@ fn build(values: Values<'_>, at: GovernorStart) -> Result<Started, InitError> {
 /// Index of the reference `Pref` in [`Model::set`]: right after the parameters.
 pub const PREF: usize = Hygov2Params::COUNT;
 
-/// Where the gate is (rate limit plus non-windup position limit, models.md §0.3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum GateMode {
-    /// `dg/dt = w`.
-    Free,
-    /// `dg/dt = +VELM`.
-    RateUp,
-    /// `dg/dt = −VELM`.
-    RateDown,
-    /// `g = GMAX`, `dg/dt = 0`.
-    AtMax,
-    /// `g = GMIN`, `dg/dt = 0`.
-    AtMin,
-}
+pub use super::blocks::gate::GateMode;
+use super::blocks::gate::GateLimits;
 
 /// A HYGOV2 instance.
 #[derive(Debug, Clone)]
@@ -146,6 +134,11 @@ impl Hygov2 {
         let u = v[XA] + self.error(v) * (p.ka * p.t1 / p.t3);
         v[XB] + (u - v[XB]) * (p.t2 / p.t4)
     }
+
+    /// The gate's limits: ±VELM, GMAX, GMIN.
+    fn limits(&self) -> GateLimits {
+        GateLimits { up: self.p.velm, down: -self.p.velm, gmax: self.p.gmax, gmin: self.p.gmin }
+    }
 }
 
 impl Model for Hygov2 {
@@ -185,12 +178,7 @@ impl Model for Hygov2 {
         let u = v[XA] + e * (p.ka * p.t1 / p.t3);
         out[XB] = (u - v[XB]) / p.t4;
         out[XR] = (v[G] - v[XR]) / p.tr;
-        out[G] = match self.mode {
-            GateMode::Free => self.velocity(v),
-            GateMode::RateUp => c(p.velm),
-            GateMode::RateDown => c(-p.velm),
-            GateMode::AtMax | GateMode::AtMin => c(0.0),
-        };
+        out[G] = self.mode.rate(|| self.velocity(v), &self.limits());
         out[XT] = (v[G] - v[XT]) / p.t6;
         out[PM] = v[PM] - (v[XT] + (v[XT] - v[G]) * (p.t5 / p.t6)) * p.pmax;
     }
@@ -203,36 +191,12 @@ impl Model for Hygov2 {
     /// `w + VELM`, `GMAX − g`, `g − GMIN`; RateUp: `w − VELM`, `GMAX − g`; RateDown:
     /// `−VELM − w`, `g − GMIN`; AtMax: `w`; AtMin: `−w`.
     fn guards(&self, v: &[f64], out: &mut [f64]) {
-        let p = &self.p;
-        let (w, g) = (self.velocity(v), v[G]);
-        let inf = f64::INFINITY;
-        let guards = match self.mode {
-            GateMode::Free => [p.velm - w, w + p.velm, p.gmax - g, g - p.gmin],
-            GateMode::RateUp => [w - p.velm, p.gmax - g, inf, inf],
-            GateMode::RateDown => [-p.velm - w, g - p.gmin, inf, inf],
-            GateMode::AtMax => [w, inf, inf, inf],
-            GateMode::AtMin => [-w, inf, inf, inf],
-        };
-        out[..4].copy_from_slice(&guards);
+        out[..4].copy_from_slice(&self.mode.guards(self.velocity(v), v[G], &self.limits()));
     }
 
     fn cross(&mut self, k: usize, v: &mut [f64]) -> String {
-        use GateMode::{AtMax, AtMin, Free, RateDown, RateUp};
         let from = self.mode;
-        let to = match (from, k) {
-            (Free, 0) => RateUp,
-            (Free, 1) => RateDown,
-            (Free, 2) | (RateUp, 1) => AtMax,
-            (Free, 3) | (RateDown, 1) => AtMin,
-            _ => Free,
-        };
-        // On a position limit the gate is put exactly on it (the crossing is located to the
-        // solver's time tolerance).
-        match to {
-            AtMax => v[G] = self.p.gmax,
-            AtMin => v[G] = self.p.gmin,
-            _ => {}
-        }
+        let to = from.cross(k, &mut v[G], &self.limits());
         self.mode = to;
         format!("gate {} → {}", mode_name(from), mode_name(to))
     }
