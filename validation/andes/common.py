@@ -353,3 +353,44 @@ def speed_differences(names, fs_t, fs_speed, an_t, an_speed) -> dict:
                 worst, at = e, t
         per_gen[ours] = {"model": model, "worst": worst, "at_s": at}
     return per_gen
+
+
+def raw_bases(raw: Path) -> tuple[float, dict]:
+    """The system base and every generator's MBASE (by bus; wecc has one unit a bus)."""
+    lines = raw.read_text().splitlines()
+    sbase = float(lines[0].split(",")[1])
+    start = next(i for i, l in enumerate(lines) if "Begin Generator data" in l)
+    mbase = {}
+    for line in lines[start + 1:]:
+        if line.strip().startswith("0 /") or line.strip() == "0":
+            break
+        f = line.split(",")
+        mbase[int(f[0])] = float(f[8])
+    return sbase, mbase
+
+
+def andes_rates(dyr: Path, out: Path, raw: Path, pss_base=False) -> Path:
+    """A copy of the DYR for freqstudy that reads IEEEG1's valve rates `UO`, `UC` as ANDES 2.0
+    does: ANDES converts IEEEG1's K, PMAX, PMIN from the unit's rating to the system base
+    (`power=True`) but not UO, UC, so its rates are pu/s of the system base, UO·SBASE/MBASE of
+    the unit's; with `pss_base` also IEEEST's `ICS 3` power input on the unit's rating (ANDES's
+    `te/SnSb`) by KS·SBASE/MBASE. docs/validation.md, "Bisection of the wecc gap"."""
+    sbase, mbase = raw_bases(raw)
+    texts = []
+    for rec, lines in dyr_records(dyr.read_text()):
+        if rec.model == "IEEEG1":
+            body = " ".join(lines).partition("/")[0].split()
+            scale = sbase / mbase[int(body[0])]
+            body[3 + 2 + 4] = repr(float(body[3 + 2 + 4]) * scale)
+            body[3 + 2 + 5] = repr(float(body[3 + 2 + 5]) * scale)
+            lines = [" ".join(body) + " /"]
+        if rec.model == "IEEEST" and pss_base:
+            # ICS 3: ANDES feeds te on the unit's rating (te/SnSb), freqstudy PSS/E's PELEC on
+            # the system base; KS (CON 12, after the two ICONs) scaled by SBASE/MBASE in
+            # freqstudy's copy gives ANDES's loop gain.
+            body = " ".join(lines).partition("/")[0].split()
+            body[3 + 2 + 12] = repr(float(body[3 + 2 + 12]) * sbase / mbase[int(body[0])])
+            lines = [" ".join(body) + " /"]
+        texts.append("\n".join(lines) + "\n")
+    out.write_text("".join(texts))
+    return out

@@ -3,7 +3,8 @@
 
 For the `kundur` (GENROU, EXDC2, TGOV1), `npcc` (GENROU, GENCLS, IEEEX1, TGOV1), `ieee14` and
 `wecc` cases (every DYR record; the last two also with the TR of ESST3A/ESDC2A/EXAC1 set to 0,
-a definition difference of ANDES) shipped inside the ANDES package, both tools read the same RAW and DYR files, trip one generator at
+a definition difference of ANDES; with `--andes-bases` wecc also with freqstudy's copy reading
+IEEEG1's valve rates and IEEEST's power input on ANDES's bases) shipped inside the ANDES package, both tools read the same RAW and DYR files, trip one generator at
 1 s and integrate 20 s at 10 ms with loads as constant impedance (ANDES converts PQ loads so in
 time-domain runs; the study says `loads constant impedance`) and ANDES's model conventions
 (`conventions andes`, docs/models.md). The script writes:
@@ -39,7 +40,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import (  # noqa: E402  (the helpers shared with bench.py and motor.py)
     ANDES_VERSION, CASES, END, HERE, STEP, TIGHT_TOL, TRIP_AT, andes_case, andes_speeds, andes_system,
-    andes_voltages, ensure_venv, freqstudy_bin, freqstudy_flow, freqstudy_speeds, freqstudy_voltages, import_psse,
+    andes_rates, andes_voltages, ensure_venv, freqstudy_bin, freqstudy_flow, freqstudy_speeds, freqstudy_voltages, import_psse,
     pssse_only, set_con, speed_differences, time_andes, time_freqstudy, worst_difference, write_study,
     zero_first_con,
 )
@@ -83,7 +84,7 @@ def run_andes(raw, dyr, trip_gen: int, repeat: int, tol=None):
     return flow, t, speeds, min(walls), ss
 
 
-def compare(name, exe, repeat, tr_zero=False, xc_zero=False):
+def compare(name, exe, repeat, tr_zero=False, xc_zero=False, andes_bases=False):
     case = CASES[name]
     raw = andes_case(case.raw)
     voltages = name in WITH_COMPENSATOR
@@ -95,8 +96,11 @@ def compare(name, exe, repeat, tr_zero=False, xc_zero=False):
             dyr, changed = zero_first_con(dyr, work / ("tr0_" + Path(case.dyr).name), RAW_VOLTAGE_IN_ANDES)
         if xc_zero:
             dyr, uncompensated = set_con(dyr, work / ("xc0_" + Path(case.dyr).name), "IEEEVC", 1, "0")
+        # `--andes-bases`: freqstudy's copy alone reads IEEEG1's UO, UC and IEEEST's ICS 3 input
+        # on the bases ANDES 2.0 reads them on (common.andes_rates; docs/validation.md).
+        ours = andes_rates(dyr, work / ("bases_" + Path(case.dyr).name), raw, pss_base=True) if andes_bases else dyr
         fs_flow, slack, fs_t, fs_speed, fs_wall, fs_volts = run_freqstudy(
-            exe, raw, dyr, work, case.trip, repeat, voltages
+            exe, raw, ours, work, case.trip, repeat, voltages
         )
         names = list(fs_speed)
         an_flow, an_t, an_speed, an_wall, ss = run_andes(raw, dyr, names.index(case.trip) + 1, repeat)
@@ -126,6 +130,8 @@ def compare(name, exe, repeat, tr_zero=False, xc_zero=False):
         label += f" (TR 0 in {changed} {'/'.join(RAW_VOLTAGE_IN_ANDES)})"
     if xc_zero:
         label += f" (XC 0 in {uncompensated} IEEEVC)"
+    if andes_bases:
+        label += " (IEEEG1 UO/UC, IEEEST ICS 3 on ANDES's bases in freqstudy's copy)"
     return {
         "case": label,
         "raw": case.raw,
@@ -251,7 +257,7 @@ def merged(results, imports):
     rerun = {base(r) for r in results}
     order = {c: i for i, c in enumerate(COMPARED)}
     both = [r for r in old.get("cases", []) if base(r) not in rerun] + results
-    variant = lambda r: (" (TR 0" in r["case"]) + 2 * (" (XC 0" in r["case"])  # noqa: E731
+    variant = lambda r: (" (TR 0" in r["case"]) + 2 * (" (XC 0" in r["case"]) + 4 * ("ANDES's bases" in r["case"])  # noqa: E731
     both.sort(key=lambda r: (variant(r), order.get(base(r), len(order))))
     done = {r["case"] for r in imports}
     kept = [r for r in old.get("imports", []) if r["case"] not in done] + imports
@@ -263,6 +269,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--case", choices=sorted(COMPARED), action="append")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--andes-bases", action="store_true",
+                    help="also run wecc with freqstudy's copy reading IEEEG1 UO/UC and IEEEST ICS 3 as ANDES does")
     args = ap.parse_args()
     ensure_venv(__file__)
     exe = freqstudy_bin()
@@ -271,6 +279,8 @@ def main():
     results += [compare(c, exe, args.repeat, tr_zero=True) for c in chosen if c in WITH_TR_ZERO]
     results += [compare(c, exe, args.repeat, xc_zero=True) for c in chosen if c in WITH_COMPENSATOR]
     results += [compare(c, exe, args.repeat, tr_zero=True, xc_zero=True) for c in chosen if c in WITH_COMPENSATOR]
+    if args.andes_bases:
+        results += [compare(c, exe, args.repeat, andes_bases=True) for c in chosen if c == "wecc"]
     imports = [check_import(c, exe) for c in (args.case or IMPORTS) if c in IMPORTS]
     if args.case:
         # Only the cases asked for are run again: the others keep their figures.
