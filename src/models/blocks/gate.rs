@@ -55,6 +55,7 @@ impl GateMode {
 
     /// The mode after guard `k` of [`GateMode::guards`] crossed; on a position limit the gate is
     /// put exactly on it (`g`; the crossing is located to the solver's time tolerance).
+    #[must_use]
     pub fn cross(self, k: usize, g: &mut f64, l: &GateLimits) -> GateMode {
         use GateMode::{AtMax, AtMin, Free, RateDown, RateUp};
         let to = match (self, k) {
