@@ -91,20 +91,8 @@ pub const PREF: usize = PidgovParams::COUNT;
 /// Index of `FLAG` (a form, fixed at initialisation).
 const FLAG_AT: usize = 0;
 
-/// Where the gate is (rate limit plus non-windup position limit, models.md §0.3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum GateMode {
-    /// `dg/dt = (x5 − g)/Tb`.
-    Free,
-    /// `dg/dt = Velmax`.
-    RateUp,
-    /// `dg/dt = Velmin`.
-    RateDown,
-    /// `g = Gmax`, `dg/dt = 0`.
-    AtMax,
-    /// `g = Gmin`, `dg/dt = 0`.
-    AtMin,
-}
+pub use super::blocks::gate::GateMode;
+use super::blocks::gate::GateLimits;
 
 /// A PIDGOV instance.
 #[derive(Debug, Clone)]
@@ -177,6 +165,11 @@ impl Pidgov {
         (v[X5] - v[G]) / self.p.tb
     }
 
+    /// The gate's limits: Velmax, Velmin, Gmax, Gmin.
+    fn limits(&self) -> GateLimits {
+        GateLimits { up: self.p.velmax, down: self.p.velmin, gmax: self.p.gmax, gmin: self.p.gmin }
+    }
+
     fn gate_power<T: Scalar>(&self, g: T) -> T {
         self.segment.polyline(g, &points(&self.p))
     }
@@ -227,12 +220,7 @@ impl Model for Pidgov {
         out[XD] = (u - v[XD]) / p.ta;
         let yd = (u - v[XD]) * (p.kd / p.ta);
         out[X5] = (v[X3] + yd - v[X5]) / p.ta;
-        out[G] = match self.mode {
-            GateMode::Free => self.velocity(v),
-            GateMode::RateUp => c(p.velmax),
-            GateMode::RateDown => c(p.velmin),
-            GateMode::AtMax | GateMode::AtMin => c(0.0),
-        };
+        out[G] = self.mode.rate(|| self.velocity(v), &self.limits());
         let power = self.gate_power(v[G]);
         let tz = p.atw * p.tw;
         out[XW] = (power * 3.0 - v[XW]) / (0.5 * tz);
@@ -250,40 +238,18 @@ impl Model for Pidgov {
     fn guards(&self, v: &[f64], out: &mut [f64]) {
         let p = &self.p;
         let (w, g) = (self.velocity(v), v[G]);
-        let inf = f64::INFINITY;
-        let gate = match self.mode {
-            GateMode::Free => [p.velmax - w, w - p.velmin, p.gmax - g, g - p.gmin],
-            GateMode::RateUp => [w - p.velmax, p.gmax - g, inf, inf],
-            GateMode::RateDown => [p.velmin - w, g - p.gmin, inf, inf],
-            GateMode::AtMax => [w, inf, inf, inf],
-            GateMode::AtMin => [-w, inf, inf, inf],
-        };
-        out[..4].copy_from_slice(&gate);
+        out[..4].copy_from_slice(&self.mode.guards(w, g, &self.limits()));
         out[4..6].copy_from_slice(&self.segment.guards(g, p.g1, p.g2));
     }
 
     fn cross(&mut self, k: usize, v: &mut [f64]) -> String {
-        use GateMode::{AtMax, AtMin, Free, RateDown, RateUp};
         if k >= 4 {
             let from = self.segment;
             self.segment = from.cross(k - 4);
             return format!("gate-to-power segment {} → {}", from.name(), self.segment.name());
         }
         let from = self.mode;
-        let to = match (from, k) {
-            (Free, 0) => RateUp,
-            (Free, 1) => RateDown,
-            (Free, 2) | (RateUp, 1) => AtMax,
-            (Free, 3) | (RateDown, 1) => AtMin,
-            _ => Free,
-        };
-        // On a position limit the gate is put exactly on it (the crossing is located to the
-        // solver's time tolerance).
-        match to {
-            AtMax => v[G] = self.p.gmax,
-            AtMin => v[G] = self.p.gmin,
-            _ => {}
-        }
+        let to = from.cross(k, &mut v[G], &self.limits());
         self.mode = to;
         format!("gate {} → {}", mode_name(from), mode_name(to))
     }
