@@ -347,10 +347,11 @@ fn header(plan: &Plan, opts: &GridOptions, scale: f64) -> Vec<String> {
             write::num(BASE_MVA)
         ),
         format!(
-            "{}, one near the middle of each block of about {BUSES_PER_UNIT} consecutive buses (steam: GENROU, \
-             TGOV1; hydro: GENSAL, HYGOV; diesel: GENSAL, DEGOV1; all with SEXS; voltage set-point {} pu); loads \
-             of {}–{} MW at a power factor of 0.90–0.98 at the other buses, constant power as declared.",
+            "{}, one near the middle of each block of about {BUSES_PER_UNIT} consecutive buses ({}; voltage \
+             set-point {} pu); loads of {}–{} MW at a power factor of 0.90–0.98 at the other buses, constant power \
+             as declared.",
             plural(plan.units.len(), "unit", "units"),
+            units::UnitKind::ALL.map(units::UnitKind::describe).join("; "),
             write::num(layout::VOLTAGE),
             write::num(LOAD_MW.0),
             write::num(LOAD_MW.1)

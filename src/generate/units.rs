@@ -26,6 +26,9 @@ pub enum UnitKind {
 }
 
 impl UnitKind {
+    /// Every kind, in the table's order.
+    pub const ALL: [UnitKind; 3] = [UnitKind::Steam, UnitKind::Hydro, UnitKind::Diesel];
+
     /// A kind in the shares of the table above.
     pub fn draw(rng: &mut Rng) -> Self {
         let u = rng.unit();

@@ -147,10 +147,11 @@ fn v34_case_system_wide_data_names_and_switching_device() {
     assert!(imported.study.contains("'NORTH-SOUTH 1'"));
     assert!(imported.study.contains("shunt  SW2"));
     assert!(imported.study.contains("frequency  50 Hz"));
-    // DEGOV1's leading integer M selects its feedback: a parameter, not a comment.
-    let degov1 = imported.study.split("governor degov1 {").nth(1).expect("a DEGOV1 block");
-    assert!(degov1.trim_start().starts_with("M 1  T1 0.1905 s") && !degov1.contains("# M"), "{degov1}");
-    assert!(degov1.contains("DROOP 0.07") && degov1.contains("TE 0.05 s"), "{degov1}");
+    // The diesel governor's leading integer M selects its feedback: a parameter, not a comment.
+    let block = imported.study.split("governor ").find(|b| b.contains("DROOP 0.07")).expect("the diesel governor");
+    let body = block.split_once('{').map_or("", |(_, b)| b);
+    assert!(body.trim_start().starts_with("M 1  T1 0.1905 s") && !body.contains("# M"), "{block}");
+    assert!(body.contains("TE 0.05 s"), "{block}");
 }
 
 #[test]
