@@ -283,7 +283,8 @@ pub fn summary_table(study: &Study, run: &StudyRun) -> String {
 }
 
 /// What the solver did in each case (`run --stats`): steps, and per step the Newton
-/// iterations (one triangular solve each) and residual evaluations; factorisations, located
+/// iterations (one triangular solve each) and residual evaluations; factorisations, the LU's
+/// analyses for a wider pattern after the start (`solver/pattern.rs`), located
 /// crossings and the trial steps that located them, halvings; the wall time (docs/solver.md,
 /// "Per-step work").
 pub fn solver_table(study: &Study, run: &StudyRun) -> String {
@@ -294,6 +295,7 @@ pub fn solver_table(study: &Study, run: &StudyRun) -> String {
         ("iter/step", Right),
         ("resid/step", Right),
         ("factors", Right),
+        ("analyses", Right),
         ("crossings", Right),
         ("trials", Right),
         ("halvings", Right),
@@ -314,6 +316,7 @@ pub fn solver_table(study: &Study, run: &StudyRun) -> String {
             per_step(st.iterations),
             per_step(st.residuals),
             st.factorisations.to_string(),
+            st.analyses.to_string(),
             st.crossings.to_string(),
             st.location_trials.to_string(),
             st.halvings.to_string(),

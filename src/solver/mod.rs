@@ -2,6 +2,7 @@
 //! scheduled events, limit crossings located inside the step (docs/models.md §11).
 
 pub mod delay;
+pub mod pattern;
 pub mod predict;
 pub mod trapezoid;
 

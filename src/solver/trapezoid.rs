@@ -14,6 +14,7 @@
 //! good trace go back to the caller, which names the device and the source line.
 
 use super::delay::DelayLine;
+use super::pattern::{Learnt, nearby};
 use super::predict;
 use crate::dae::Dae;
 use crate::linalg::{LinalgError, SparseLu, singular_direction};
@@ -173,6 +174,9 @@ pub struct Stats {
     pub residuals: usize,
     /// Numeric LU factorisations.
     pub factorisations: usize,
+    /// Symbolic analyses of the LU after the start, each for a wider set of entries
+    /// (`pattern.rs`).
+    pub analyses: usize,
     /// Limit crossings handled.
     pub crossings: usize,
     /// Trial steps made to locate crossings.
@@ -313,6 +317,8 @@ struct Run<'a> {
     clock: u64,
     /// Pattern of the Newton matrix: the DAE's, then the diagonal.
     pattern: Vec<(usize, usize)>,
+    /// The entries of `pattern` the factors are analysed for.
+    learnt: Learnt,
     /// Jacobian values of the DAE, in its pattern order.
     jac: Vec<f64>,
     /// Newton matrix values: the DAE pattern, then one diagonal entry per row.
@@ -377,13 +383,20 @@ impl<'a> Run<'a> {
             })
         };
         let phasors = dae.phasors();
-        let analysed = || match SparseLu::new(n, &pattern) {
+        let np = dae.pattern.len();
+        // The entries nonzero at the start and near it (pattern.rs); others join when met.
+        let mut learnt = Learnt::new(np, n);
+        let mut jac = vec![0.0; np];
+        for z in [z0.to_vec(), nearby(z0)] {
+            dae.jacobian(&z, &mut jac);
+            learnt.see(&jac);
+        }
+        let analysed = || match SparseLu::new(n, &learnt.pattern(&pattern)) {
             Ok(lu) => Ok(Factors { lu, h: None, used: 0, anchor: vec![0.0; 2 * phasors.len()] }),
             Err(_) => Err(fail(FailureKind::Singular)),
         };
         let factors = (0..2 + OTHER_SETS).map(|_| analysed()).collect::<Result<Vec<_>, _>>()?;
         let ng = dae.n_guards;
-        let np = dae.pattern.len();
         let delays = DelayLine::all(dae, z0);
         let mut run = Run {
             dae,
@@ -394,7 +407,8 @@ impl<'a> Run<'a> {
             active: GRID,
             clock: 0,
             pattern,
-            jac: vec![0.0; np],
+            learnt,
+            jac,
             mat: vec![0.0; np + n],
             t: 0.0,
             zn: z0.to_vec(),
@@ -962,6 +976,20 @@ impl<'a> Run<'a> {
         }
     }
 
+    /// Analyses every set of factors again, for the entries `learnt` holds now (a Jacobian
+    /// entry never seen nonzero before has become so, as when a limit releases).
+    fn analyse(&mut self, h: f64) -> Result<(), Fault> {
+        let pattern = self.learnt.pattern(&self.pattern);
+        for f in &mut self.factors {
+            match SparseLu::new(self.n, &pattern) {
+                Ok(lu) => *f = Factors { lu, h: None, used: f.used, anchor: std::mem::take(&mut f.anchor) },
+                Err(_) => return Err(self.fault(h, FailureKind::Singular, None)),
+            }
+        }
+        self.stats.analyses += 1;
+        Ok(())
+    }
+
     /// Builds and factors the Newton matrix `[I − h/2 f_z ; g_z]` at `z`.
     fn factor(&mut self, h: f64) -> Result<(), Fault> {
         self.dae.jacobian(&self.z, &mut self.jac);
@@ -978,12 +1006,15 @@ impl<'a> Run<'a> {
         for i in 0..self.n {
             self.mat[np + i] = if i < self.nx { 1.0 } else { 0.0 };
         }
+        if self.learnt.see(&self.jac) {
+            self.analyse(h)?;
+        }
         self.stats.factorisations += 1;
         let slot = self.slot_for(h);
         self.active = slot;
         self.clock += 1;
         self.factors[slot].used = self.clock;
-        match self.factors[slot].lu.factor(&self.mat) {
+        match self.factors[slot].lu.factor(self.learnt.gather(&self.mat)) {
             Ok(()) => {
                 // The re-solve's are refreshed at every iterate (full Newton): never reused.
                 self.factors[slot].h = (h > 0.0 || !self.full_resolve).then_some(h);
