@@ -79,6 +79,26 @@ impl SparseLu {
         Ok(SparseLu { n, matrix, slots, symbolic, numeric, factor_buf, solve_buf, factored: false })
     }
 
+    /// Another set of factors for the same pattern: the analysis is shared, the numeric
+    /// factors and workspaces are new (unfactored).
+    pub fn another(&self) -> Result<Self, LinalgError> {
+        let par = Par::Seq;
+        let numeric = match &self.numeric {
+            Numeric::Simplicial(_) => Numeric::Simplicial(Box::new(Simplicial::new(self.n, &self.symbolic)?)),
+            Numeric::General(_) => Numeric::General(Box::new(NumericLu::new())),
+        };
+        Ok(SparseLu {
+            n: self.n,
+            matrix: self.matrix.clone(),
+            slots: self.slots.clone(),
+            symbolic: self.symbolic.clone(),
+            numeric,
+            factor_buf: MemBuffer::new(self.symbolic.factorize_numeric_lu_scratch::<f64>(par, Spec::default())),
+            solve_buf: MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(1, par)),
+            factored: false,
+        })
+    }
+
     /// Whether the solves run over the flat copy of faer's simplicial factors.
     #[cfg(test)]
     fn is_flat(&self) -> bool {

@@ -185,6 +185,9 @@ pub struct Dae {
     pub pattern: Vec<(usize, usize)>,
     /// For each variable: the device that owns it and its local index.
     pub owner: Vec<(usize, usize)>,
+    /// The slots with guards: the guards are evaluated at every step, and most devices have
+    /// none.
+    guarded: Vec<usize>,
     scratch: Scratch,
 }
 
@@ -218,7 +221,8 @@ impl Dae {
             vd: vec![Dual64::from(0.0); max_local],
             outd: vec![Dual64::from(0.0); max_local],
         };
-        Dae { slots, n_states, names, n_guards, pattern, owner, scratch }
+        let guarded = (0..slots.len()).filter(|&s| slots[s].device.n_guards() > 0).collect();
+        Dae { slots, n_states, names, n_guards, pattern, owner, guarded, scratch }
     }
 
     /// Number of variables.
@@ -289,11 +293,8 @@ impl Dae {
     /// All guards at `z`, device by device.
     pub fn guards(&mut self, z: &[f64], out: &mut [f64]) {
         let v = &mut self.scratch.v;
-        for slot in &self.slots {
+        for slot in self.guarded.iter().map(|&s| &self.slots[s]) {
             let ng = slot.device.n_guards();
-            if ng == 0 {
-                continue;
-            }
             for (k, &g) in slot.vars.iter().enumerate() {
                 v[k] = z[g];
             }

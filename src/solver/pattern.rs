@@ -10,33 +10,53 @@
 //! leaves that matrix exactly as it was: the factors are never an approximation for it.
 
 /// The entries of the full pattern (the DAE's, then one diagonal entry per row) that the
-/// factors are analysed for.
+/// factors are analysed for: every entry at a position `(row, column)` seen nonzero. Seen is
+/// by position, not by entry: two devices that write the same position (a bus row against its
+/// own voltage) make one entry of the matrix, and the second turning nonzero changes nothing
+/// the analysis depends on.
 pub struct Learnt {
-    /// Per entry of the full pattern: seen nonzero (every diagonal entry counts as seen).
+    /// The position of each entry of the full pattern.
+    position: Vec<usize>,
+    /// Per position: seen nonzero (every diagonal position counts as seen).
     seen: Vec<bool>,
-    /// The full-pattern positions of the analysed entries, in order.
+    /// The full-pattern indices of the analysed entries, in order.
     keep: Vec<usize>,
     /// The analysed entries' values for one factorisation ([`Learnt::gather`]).
     values: Vec<f64>,
 }
 
 impl Learnt {
-    /// Nothing seen yet but the `n` diagonal entries that follow the DAE's `n_dae` entries.
-    pub fn new(n_dae: usize, n: usize) -> Self {
-        let mut seen = vec![false; n_dae + n];
-        seen[n_dae..].fill(true);
-        let mut learnt = Learnt { seen, keep: Vec::new(), values: Vec::new() };
+    /// For the full pattern `full`, whose first `n_dae` entries are the DAE's and the rest the
+    /// diagonal: nothing seen yet but the diagonal.
+    pub fn new(full: &[(usize, usize)], n_dae: usize) -> Self {
+        let mut order: Vec<usize> = (0..full.len()).collect();
+        order.sort_unstable_by_key(|&k| full[k]);
+        let mut position = vec![0; full.len()];
+        let mut count = 0;
+        for (i, &k) in order.iter().enumerate() {
+            if i > 0 && full[order[i - 1]] != full[k] {
+                count += 1;
+            }
+            position[k] = count;
+        }
+        let mut seen = vec![false; if full.is_empty() { 0 } else { count + 1 }];
+        for &k in &order {
+            if k >= n_dae {
+                seen[position[k]] = true;
+            }
+        }
+        let mut learnt = Learnt { position, seen, keep: Vec::new(), values: Vec::new() };
         learnt.rebuild();
         learnt
     }
 
-    /// Marks the DAE entries whose Jacobian value `jac` is nonzero (or not finite) as seen;
-    /// true when one was not seen before (the factors must be analysed again).
+    /// Marks the positions of the DAE entries whose Jacobian value `jac` is nonzero (or not
+    /// finite) as seen; true when one was not seen before (the factors must be analysed again).
     pub fn see(&mut self, jac: &[f64]) -> bool {
         let mut widened = false;
-        for (seen, &v) in self.seen.iter_mut().zip(jac) {
-            if v != 0.0 && !*seen {
-                *seen = true;
+        for (&p, &v) in self.position.iter().zip(jac) {
+            if v != 0.0 && !self.seen[p] {
+                self.seen[p] = true;
                 widened = true;
             }
         }
@@ -47,7 +67,7 @@ impl Learnt {
     }
 
     fn rebuild(&mut self) {
-        self.keep = (0..self.seen.len()).filter(|&k| self.seen[k]).collect();
+        self.keep = (0..self.position.len()).filter(|&k| self.seen[self.position[k]]).collect();
         self.values = vec![0.0; self.keep.len()];
     }
 
@@ -69,7 +89,7 @@ impl Learnt {
         self.keep.len()
     }
 
-    /// Never: the diagonal is always analysed (kept for clippy's `len_without_is_empty`).
+    /// Whether none is (only for a DAE without unknowns).
     pub fn is_empty(&self) -> bool {
         self.keep.is_empty()
     }
@@ -100,7 +120,7 @@ mod tests {
     #[test]
     fn the_diagonal_is_always_analysed_and_new_nonzeros_widen_the_set() {
         let full = [(0, 1), (1, 0), (0, 0), (1, 1)];
-        let mut learnt = Learnt::new(2, 2);
+        let mut learnt = Learnt::new(&full, 2);
         assert_eq!(learnt.pattern(&full), vec![(0, 0), (1, 1)]);
         assert!(learnt.see(&[0.0, 2.5]), "a new nonzero widens");
         assert_eq!(learnt.pattern(&full), vec![(1, 0), (0, 0), (1, 1)]);
@@ -109,6 +129,18 @@ mod tests {
         assert_eq!(learnt.gather(&[9.0, 7.0, 1.0, 3.0]), &[7.0, 1.0, 3.0]);
         assert!(learnt.see(&[f64::NAN, 0.0]), "a value that is not finite counts as nonzero");
         assert_eq!(learnt.len(), 4);
+    }
+
+    #[test]
+    fn an_entry_at_a_seen_position_is_analysed_without_widening() {
+        // Two devices write (1, 0); a DAE entry on the diagonal shares the diagonal's position.
+        let full = [(1, 0), (1, 0), (0, 0), (0, 0), (1, 1)];
+        let mut learnt = Learnt::new(&full, 3);
+        assert_eq!(learnt.pattern(&full), vec![(0, 0), (0, 0), (1, 1)], "the diagonal's positions");
+        assert!(!learnt.see(&[0.0, 0.0, 4.0]), "the diagonal was seen");
+        assert!(learnt.see(&[0.0, 1.0, 0.0]));
+        assert_eq!(learnt.len(), 5, "both entries at (1, 0) are analysed");
+        assert!(!learnt.see(&[2.0, 0.0, 0.0]), "the other entry at (1, 0) changes nothing");
     }
 
     #[test]

@@ -281,6 +281,15 @@ struct Factors {
     anchor: Vec<f64>,
 }
 
+/// The sets of factors a run keeps (`2 + OTHER_SETS`), none built yet, all sharing one
+/// analysis of `pattern`; `None` when the pattern cannot be analysed.
+fn factor_sets(n: usize, pattern: &[(usize, usize)], anchors: usize) -> Option<Vec<Factors>> {
+    let first = SparseLu::new(n, pattern).ok()?;
+    let mut lus = (1..2 + OTHER_SETS).map(|_| first.another().ok()).collect::<Option<Vec<_>>>()?;
+    lus.insert(0, first);
+    Some(lus.into_iter().map(|lu| Factors { lu, h: None, used: 0, anchor: vec![0.0; anchors] }).collect())
+}
+
 /// What caused a discontinuity.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum After {
@@ -385,17 +394,14 @@ impl<'a> Run<'a> {
         let phasors = dae.phasors();
         let np = dae.pattern.len();
         // The entries nonzero at the start and near it (pattern.rs); others join when met.
-        let mut learnt = Learnt::new(np, n);
+        let mut learnt = Learnt::new(&pattern, np);
         let mut jac = vec![0.0; np];
         for z in [z0.to_vec(), nearby(z0)] {
             dae.jacobian(&z, &mut jac);
             learnt.see(&jac);
         }
-        let analysed = || match SparseLu::new(n, &learnt.pattern(&pattern)) {
-            Ok(lu) => Ok(Factors { lu, h: None, used: 0, anchor: vec![0.0; 2 * phasors.len()] }),
-            Err(_) => Err(fail(FailureKind::Singular)),
-        };
-        let factors = (0..2 + OTHER_SETS).map(|_| analysed()).collect::<Result<Vec<_>, _>>()?;
+        let factors =
+            factor_sets(n, &learnt.pattern(&pattern), 2 * phasors.len()).ok_or_else(|| fail(FailureKind::Singular))?;
         let ng = dae.n_guards;
         let delays = DelayLine::all(dae, z0);
         let mut run = Run {
@@ -980,11 +986,11 @@ impl<'a> Run<'a> {
     /// entry never seen nonzero before has become so, as when a limit releases).
     fn analyse(&mut self, h: f64) -> Result<(), Fault> {
         let pattern = self.learnt.pattern(&self.pattern);
-        for f in &mut self.factors {
-            match SparseLu::new(self.n, &pattern) {
-                Ok(lu) => *f = Factors { lu, h: None, used: f.used, anchor: std::mem::take(&mut f.anchor) },
-                Err(_) => return Err(self.fault(h, FailureKind::Singular, None)),
-            }
+        let Some(sets) = factor_sets(self.n, &pattern, 2 * self.phasors.len()) else {
+            return Err(self.fault(h, FailureKind::Singular, None));
+        };
+        for (f, new) in self.factors.iter_mut().zip(sets) {
+            *f = Factors { used: f.used, ..new };
         }
         self.stats.analyses += 1;
         Ok(())
