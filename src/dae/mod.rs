@@ -188,13 +188,52 @@ pub struct Dae {
     /// The slots with guards: the guards are evaluated at every step, and most devices have
     /// none.
     guarded: Vec<usize>,
+    /// Every slot's variables and rows, flat and checked: the residual's gather and scatter.
+    wiring: Wiring,
     scratch: Scratch,
+}
+
+/// The global indices of every slot's local variables (`var`) and output rows (`row`), slot
+/// after slot, each slot's share from `start[s]` to `start[s + 1]`. Private and checked when
+/// built (every index below the variable count, no slot wider than the scratch), so the
+/// residual can gather and scatter without a bounds check per entry: with them the gather cost
+/// three times the loads (docs/performance.md, "Per-step work").
+#[derive(Debug, Clone, Default)]
+struct Wiring {
+    var: Vec<u32>,
+    var_start: Vec<usize>,
+    row: Vec<u32>,
+    row_start: Vec<usize>,
+}
+
+impl Wiring {
+    /// `None` when an index or a slot's width is out of range (never, from `DaeBuilder`).
+    fn new(slots: &[Slot], n: usize, width: usize) -> Option<Self> {
+        let mut w = Wiring { var_start: vec![0], row_start: vec![0], ..Wiring::default() };
+        let index = |g: usize| (g < n).then(|| u32::try_from(g).ok()).flatten();
+        for slot in slots {
+            if slot.vars.len() > width || slot.rows.len() > width {
+                return None;
+            }
+            for &g in &slot.vars {
+                w.var.push(index(g)?);
+            }
+            for &g in &slot.rows {
+                w.row.push(index(g)?);
+            }
+            w.var_start.push(w.var.len());
+            w.row_start.push(w.row.len());
+        }
+        Some(w)
+    }
 }
 
 #[derive(Debug, Clone, Default)]
 struct Scratch {
     v: Vec<f64>,
-    out: Vec<f64>,
+    /// Every slot's local variables and outputs, in [`Wiring`]'s order.
+    all_v: Vec<f64>,
+    all_out: Vec<f64>,
     vd: Vec<Dual64>,
     outd: Vec<Dual64>,
 }
@@ -215,14 +254,16 @@ impl Dae {
                 owner[slot.vars[i]] = (s, i);
             }
         }
+        let wiring = Wiring::new(&slots, names.len(), max_local).expect("the builder's indices are in range");
         let scratch = Scratch {
             v: vec![0.0; max_local],
-            out: vec![0.0; max_local],
+            all_v: vec![0.0; wiring.var.len()],
+            all_out: vec![0.0; wiring.row.len()],
             vd: vec![Dual64::from(0.0); max_local],
             outd: vec![Dual64::from(0.0); max_local],
         };
         let guarded = (0..slots.len()).filter(|&s| slots[s].device.n_guards() > 0).collect();
-        Dae { slots, n_states, names, n_guards, pattern, owner, guarded, scratch }
+        Dae { slots, n_states, names, n_guards, pattern, owner, guarded, wiring, scratch }
     }
 
     /// Number of variables.
@@ -251,18 +292,25 @@ impl Dae {
     /// `out = [f(z); g(z)]`: every device's own equations, plus what it injects into other
     /// rows.
     pub fn residual(&mut self, z: &[f64], out: &mut [f64]) {
-        let Scratch { v, out: lo, .. } = &mut self.scratch;
+        let w = &self.wiring;
+        let Scratch { all_v, all_out, .. } = &mut self.scratch;
+        assert!(z.len() == self.names.len() && out.len() == z.len(), "residual of a different size");
+        // Every slot's variables in one pass, then every device, then every output in one
+        // pass: the passes are long loops, where per-slot loops of a few entries each spent
+        // more on their setup than on the entries.
+        for (v, &g) in all_v.iter_mut().zip(&w.var) {
+            // SAFETY: `Wiring::new` checked every index against the variable count, the
+            // length of `z` and `out` (asserted above).
+            *v = unsafe { *z.get_unchecked(g as usize) };
+        }
+        for (s, slot) in self.slots.iter().enumerate() {
+            let (vars, rows) = (w.var_start[s]..w.var_start[s + 1], w.row_start[s]..w.row_start[s + 1]);
+            slot.device.residual(&all_v[vars], &mut all_out[rows]);
+        }
         out.fill(0.0);
-        for slot in &self.slots {
-            let n = slot.vars.len();
-            let m = slot.rows.len();
-            for (k, &g) in slot.vars.iter().enumerate() {
-                v[k] = z[g];
-            }
-            slot.device.residual(&v[..n], &mut lo[..m]);
-            for (i, &row) in slot.rows.iter().enumerate() {
-                out[row] += lo[i];
-            }
+        for (&l, &row) in all_out.iter().zip(&w.row) {
+            // SAFETY: as above.
+            unsafe { *out.get_unchecked_mut(row as usize) += l };
         }
     }
 

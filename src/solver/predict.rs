@@ -28,8 +28,9 @@ pub fn extrapolate(z: &mut [f64], points: [&[f64]; 3], w: [f64; 3], phasors: &[(
     let [p0, p1, p2] = points;
     // In differences from `zn` (the weights sum to 1): a variable that has not moved is
     // predicted exactly, bit for bit (a held state, a flat run).
-    for (i, zi) in z.iter_mut().enumerate() {
-        *zi = p0[i] + w[1] * (p1[i] - p0[i]) + w[2] * (p2[i] - p0[i]);
+    let (p0, p1, p2) = (&p0[..z.len()], &p1[..z.len()], &p2[..z.len()]);
+    for (((zi, &a), &b), &c) in z.iter_mut().zip(p0).zip(p1).zip(p2) {
+        *zi = a + w[1] * (b - a) + w[2] * (c - a);
     }
     for &(re, im) in phasors {
         if let Some((r, i)) = polar(points, w, re, im) {
