@@ -113,15 +113,26 @@ impl LoadShedding {
 
     /// Stage `k`'s margin (eq. 4) from the local values.
     fn margin(&self, k: usize, v: &[f64]) -> f64 {
+        self.stage_margin(&self.stages[k], self.measured(v))
+    }
+
+    /// The frequency and, for a df/dt relay, the measured df/dt, read once for every stage.
+    fn measured(&self, v: &[f64]) -> (f64, f64) {
+        let f = v[self.input()];
+        match self.signal {
+            Signal::Frequency => (f, 0.0),
+            Signal::Rocof { .. } => (f, v[self.states().len()]),
+        }
+    }
+
+    fn stage_margin(&self, s: &StageSettings, (f, rocof): (f64, f64)) -> f64 {
         if self.blocked {
             // Above every threshold: nothing picks up, a pickup under way resets.
             return 1.0;
         }
-        let s = &self.stages[k];
-        let f = v[self.input()];
         match self.signal {
             Signal::Frequency => f - s.threshold,
-            Signal::Rocof { .. } => (v[self.states().len()] - s.threshold).max(f - s.supervision),
+            Signal::Rocof { .. } => (rocof - s.threshold).max(f - s.supervision),
         }
     }
 
@@ -193,9 +204,9 @@ impl Model for LoadShedding {
     }
 
     fn guards(&self, v: &[f64], out: &mut [f64]) {
-        let timing = self.timing();
-        for (k, s) in self.stages.iter().enumerate() {
-            out[k] = self.at[k].guard(self.margin(k, v), v[self.timer(k)], timing(s));
+        let (timing, measured, timers) = (self.timing(), self.measured(v), &v[self.timer(0)..]);
+        for (((s, at), &timer), o) in self.stages.iter().zip(&self.at).zip(timers).zip(out.iter_mut()) {
+            *o = at.guard(self.stage_margin(s, measured), timer, timing(s));
         }
     }
 
