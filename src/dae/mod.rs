@@ -303,9 +303,9 @@ impl Dae {
             // length of `z` and `out` (asserted above).
             *v = unsafe { *z.get_unchecked(g as usize) };
         }
-        for (s, slot) in self.slots.iter().enumerate() {
-            let (vars, rows) = (w.var_start[s]..w.var_start[s + 1], w.row_start[s]..w.row_start[s + 1]);
-            slot.device.residual(&all_v[vars], &mut all_out[rows]);
+        let spans = w.var_start.windows(2).zip(w.row_start.windows(2));
+        for (slot, (vars, rows)) in self.slots.iter().zip(spans) {
+            slot.device.residual(&all_v[vars[0]..vars[1]], &mut all_out[rows[0]..rows[1]]);
         }
         out.fill(0.0);
         for (&l, &row) in all_out.iter().zip(&w.row) {

@@ -685,31 +685,37 @@ impl<'a> Run<'a> {
             self.alternations.fill(0);
             return Ok(());
         }
-        for i in 0..self.n {
-            let (now, before) = (self.zn[i] - self.zprev[i], self.zprev[i] - self.zprev2[i]);
+        let ringing_steps = self.opts.ringing_steps;
+        let mut ringing = None;
+        let points = self.zn.iter().zip(&self.zprev).zip(&self.zprev2);
+        let counts = self.alternations.iter_mut().zip(self.first_swing.iter_mut());
+        for (i, (((&zn, &zprev), &zprev2), (count, first))) in points.zip(counts).enumerate() {
+            let (now, before) = (zn - zprev, zprev - zprev2);
             let swing = now.abs();
             // Well above Newton's tolerances, so that converged noise never counts.
-            let noise = 1e-6 * (1.0 + self.zn[i].abs());
+            let noise = 1e-6 * (1.0 + zn.abs());
             if now * before >= 0.0 || swing <= noise {
-                self.alternations[i] = 0;
+                *count = 0;
                 continue;
             }
-            if self.alternations[i] == 0 {
-                self.first_swing[i] = swing;
+            if *count == 0 {
+                *first = swing;
             }
-            self.alternations[i] += 1;
-            if self.alternations[i] < self.opts.ringing_steps {
+            *count += 1;
+            if *count < ringing_steps {
                 continue;
             }
-            if swing >= 0.5 * self.first_swing[i] {
-                let since = self.t - self.opts.ringing_steps as f64 * h;
-                let (low, high) = (self.zn[i].min(self.zprev[i]), self.zn[i].max(self.zprev[i]));
-                return Err(self.fault(h, FailureKind::Ringing { since, low, high }, Some(i)));
+            if swing >= 0.5 * *first {
+                ringing = Some(i);
+                break;
             }
             // Decaying: a stiff mode being damped, slowly; watch the next stretch afresh.
-            self.alternations[i] = 0;
+            *count = 0;
         }
-        Ok(())
+        let Some(i) = ringing else { return Ok(()) };
+        let since = self.t - ringing_steps as f64 * h;
+        let (low, high) = (self.zn[i].min(self.zprev[i]), self.zn[i].max(self.zprev[i]));
+        Err(self.fault(h, FailureKind::Ringing { since, low, high }, Some(i)))
     }
 
     /// A guard crossed zero inside a step of length `h` (`zfull`, `gtrial` hold the end
