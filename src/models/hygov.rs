@@ -110,20 +110,10 @@ fn build(values: Values<'_>, at: GovernorStart) -> Result<Started, InitError> {
     Ok(Started::new(Device::Hygov(gov), own))
 }
 
-/// Where the gate command `c` is (models.md §0.3: rate limit plus non-windup position limit).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum GateMode {
-    /// `dc/dt = v`.
-    Free,
-    /// `dc/dt = +VELM` (opening at the velocity limit).
-    RateUp,
-    /// `dc/dt = −VELM` (closing at the velocity limit).
-    RateDown,
-    /// `c = Gmax`, `dc/dt = 0`.
-    AtMax,
-    /// `c = Gmin`, `dc/dt = 0`.
-    AtMin,
-}
+/// Where the gate command `c` is (models.md §0.3: rate limit plus non-windup position limit):
+/// the shared gate block, opening and closing at ±VELM between Gmin and Gmax.
+pub use super::blocks::gate::GateMode;
+use super::blocks::gate::GateLimits;
 
 /// A HYGOV instance.
 #[derive(Debug, Clone)]
@@ -162,6 +152,11 @@ pub enum HygovInitError {
 pub const NREF: usize = HygovParams::COUNT + 1;
 
 impl Hygov {
+    /// The gate command's rates (±VELM) and positions (Gmax, Gmin) for the gate block.
+    fn gate_limits(&self) -> GateLimits {
+        GateLimits { up: self.p.velm, down: -self.p.velm, gmax: self.p.gmax, gmin: self.p.gmin }
+    }
+
     /// Initialises for mechanical power `pm0` (models.md §1.2, "Initialisation"):
     /// `q0 = Pm0/At + qNL; g0 = q0; c0 = g0; e0 = 0; nref = R·c0`.
     pub fn init(p: HygovParams, pm0: f64) -> Result<(Hygov, HygovInit), HygovInitError> {
@@ -247,12 +242,7 @@ impl Model for Hygov {
         let (e, cmd, g, q, pm, dw) = (v[0], v[1], v[2], v[3], v[k], v[k + 1]);
         let uf = c::<T>(self.nref) - dw - cmd * p.r_perm;
         let de = (uf - e) / p.tf;
-        let dc = match self.mode {
-            GateMode::Free => self.pi_rate(e, cmd, dw),
-            GateMode::RateUp => c(p.velm),
-            GateMode::RateDown => c(-p.velm),
-            GateMode::AtMax | GateMode::AtMin => c(0.0),
-        };
+        let dc = self.mode.rate(|| self.pi_rate(e, cmd, dw), &self.gate_limits());
         let g_safe = if g.re() < G_FLOOR { c(G_FLOOR) } else { g };
         let ratio = q / g_safe;
         let h = ratio * ratio;
@@ -279,37 +269,15 @@ impl Model for Hygov {
     /// Free: `VELM − v`, `v + VELM`, `Gmax − c`, `c − Gmin`; RateUp: `v − VELM`, `Gmax − c`;
     /// RateDown: `−VELM − v`, `c − Gmin`; AtMax: `v`; AtMin: `−v`.
     fn guards(&self, v: &[f64], out: &mut [f64]) {
-        let p = &self.p;
         let rate = self.pi_rate(v[0], v[1], v[self.pm_index() + 1]);
-        let cmd = v[1];
-        let inf = f64::INFINITY;
-        let g = match self.mode {
-            GateMode::Free => [p.velm - rate, rate + p.velm, p.gmax - cmd, cmd - p.gmin],
-            GateMode::RateUp => [rate - p.velm, p.gmax - cmd, inf, inf],
-            GateMode::RateDown => [-p.velm - rate, cmd - p.gmin, inf, inf],
-            GateMode::AtMax => [rate, inf, inf, inf],
-            GateMode::AtMin => [-rate, inf, inf, inf],
-        };
-        out[..4].copy_from_slice(&g);
+        out[..4].copy_from_slice(&self.mode.guards(rate, v[1], &self.gate_limits()));
     }
 
     fn cross(&mut self, k: usize, v: &mut [f64]) -> String {
-        use GateMode::{Free, RateUp, RateDown, AtMax, AtMin};
         let from = self.mode;
-        let to = match (from, k) {
-            (Free, 0) => RateUp,
-            (Free, 1) => RateDown,
-            (Free, 2) | (RateUp, 1) => AtMax,
-            (Free, 3) | (RateDown, 1) => AtMin,
-            _ => Free,
-        };
-        // On reaching a position limit, put c exactly on it: the crossing was located to the
+        // On reaching a position limit c is put exactly on it: the crossing was located to the
         // solver's time tolerance, so this moves c by at most VELM times that tolerance.
-        match to {
-            AtMax => v[1] = self.p.gmax,
-            AtMin => v[1] = self.p.gmin,
-            _ => {}
-        }
+        let to = from.cross(k, &mut v[1], &self.gate_limits());
         self.mode = to;
         format!("gate command {} → {}", mode_name(from), mode_name(to))
     }

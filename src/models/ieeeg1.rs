@@ -98,20 +98,10 @@ impl Ieeeg1Params {
     }
 }
 
-/// Where the valve `GV` is (models.md §0.3: rate limit plus non-windup position limit).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ServoMode {
-    /// `dGV/dt = (P_ref − y_w − GV)/T3`.
-    Free,
-    /// `dGV/dt = UO` (opening at the rate limit).
-    RateUp,
-    /// `dGV/dt = UC` (closing at the rate limit).
-    RateDown,
-    /// `GV = PMAX`, `dGV/dt = 0`.
-    AtMax,
-    /// `GV = PMIN`, `dGV/dt = 0`.
-    AtMin,
-}
+/// Where the valve `GV` is (models.md §0.3: rate limit plus non-windup position limit): the
+/// shared gate block, opening at UO and closing at UC between PMIN and PMAX.
+pub type ServoMode = super::blocks::gate::GateMode;
+use super::blocks::gate::GateLimits;
 
 /// Why an IEEEG1 cannot start at the requested power.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -242,6 +232,11 @@ impl Ieeeg1 {
     fn servo_rate<T: Scalar>(&self, v: &[T]) -> T {
         (c::<T>(self.pref) - self.speed_output(v) - v[self.layout().at[GV]]) / self.p.t3
     }
+
+    /// The valve's rates (UO, UC) and positions (PMAX, PMIN) for the gate block.
+    fn valve_limits(&self) -> GateLimits {
+        GateLimits { up: self.p.uo, down: self.p.uc, gmax: self.p.pmax, gmin: self.p.pmin }
+    }
 }
 
 /// Canonical index of the speed lead–lag state.
@@ -291,12 +286,7 @@ impl Model for Ieeeg1 {
         let x = |k: usize| v[l.at[k]];
         let dw = v[N + 1];
         out[l.at[X1]] = lag(self.is_bypassed(X1), p.t1, dw * p.k, x(X1));
-        out[l.at[GV]] = match self.mode {
-            ServoMode::Free => self.servo_rate(v),
-            ServoMode::RateUp => c(p.uo),
-            ServoMode::RateDown => c(p.uc),
-            ServoMode::AtMax | ServoMode::AtMin => c(0.0),
-        };
+        out[l.at[GV]] = self.mode.rate(|| self.servo_rate(v), &self.valve_limits());
         let t = p.time_constants();
         for k in X4..N {
             out[l.at[k]] = lag(self.is_bypassed(k), t[k], x(k - 1), x(k));
@@ -314,38 +304,17 @@ impl Model for Ieeeg1 {
     /// rate of eq. 2: Free: `UO − v`, `v − UC`, `PMAX − GV`, `GV − PMIN`; RateUp: `v − UO`,
     /// `PMAX − GV`; RateDown: `UC − v`, `GV − PMIN`; AtMax: `v`; AtMin: `−v`.
     fn guards(&self, v: &[f64], out: &mut [f64]) {
-        let p = &self.p;
         let rate = self.servo_rate(v);
         let gv = v[self.layout().at[GV]];
-        let inf = f64::INFINITY;
-        let g = match self.mode {
-            ServoMode::Free => [p.uo - rate, rate - p.uc, p.pmax - gv, gv - p.pmin],
-            ServoMode::RateUp => [rate - p.uo, p.pmax - gv, inf, inf],
-            ServoMode::RateDown => [p.uc - rate, gv - p.pmin, inf, inf],
-            ServoMode::AtMax => [rate, inf, inf, inf],
-            ServoMode::AtMin => [-rate, inf, inf, inf],
-        };
-        out[..4].copy_from_slice(&g);
+        out[..4].copy_from_slice(&self.mode.guards(rate, gv, &self.valve_limits()));
     }
 
     fn cross(&mut self, k: usize, v: &mut [f64]) -> String {
-        use ServoMode::{Free, RateUp, RateDown, AtMax, AtMin};
         let from = self.mode;
-        let to = match (from, k) {
-            (Free, 0) => RateUp,
-            (Free, 1) => RateDown,
-            (Free, 2) | (RateUp, 1) => AtMax,
-            (Free, 3) | (RateDown, 1) => AtMin,
-            _ => Free,
-        };
-        // On reaching a position limit, put GV exactly on it (the crossing was located to the
-        // solver's time tolerance).
+        // On reaching a position limit GV is put exactly on it (the crossing was located to
+        // the solver's time tolerance).
         let gv = self.layout().at[GV];
-        match to {
-            AtMax => v[gv] = self.p.pmax,
-            AtMin => v[gv] = self.p.pmin,
-            _ => {}
-        }
+        let to = from.cross(k, &mut v[gv], &self.valve_limits());
         self.mode = to;
         format!("valve {} → {}", mode_name(from), mode_name(to))
     }
