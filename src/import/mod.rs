@@ -27,9 +27,8 @@
 //! Case identification (SBASE, BASFRQ: PSS/E's 60 Hz when left out), buses, loads, fixed shunts, switched shunts (fixed at
 //! BINIT), generators, non-transformer branches (line shunts GI/BI, GJ/BJ become shunts at the
 //! line ends), v34/v35 system switching devices (as lines of their X), two- and
-//! three-winding transformers (three windings to a star bus), and the DYR records of
-//! GENCLS, GENROU, GENSAL, SEXS, IEEET1, ESAC1A, EXDC2, IEEEX1, TGOV1, IEEEG1, GAST, IEESGO and
-//! HYGOV. Areas, zones, owners, inter-area transfers, dc lines, FACTS and GNE devices,
+//! three-winding transformers (three windings to a star bus), and the DYR records of every
+//! model whose registry line (`models/mod.rs`) gives it a DYR form. Areas, zones, owners, inter-area transfers, dc lines, FACTS and GNE devices,
 //! induction machines, impedance correction tables, multi-section line groupings and
 //! substations are skipped with one warning per non-empty section. Revision 32 is read: its
 //! layout is that of 33 without the trailing fields 33 added (bus voltage limits, INTRPT,

@@ -5,7 +5,7 @@
 //! and IEEEX1 are variants of.
 //!
 //! Every exciter owns a variable `Efd` (the machine's field voltage on the `XadIfd` base) and
-//! reads the machine's terminal voltage magnitude `vt`; ESAC1A also reads the field current
+//! reads the machine's terminal voltage magnitude `vt`; the AC (rotating-rectifier) types also read the field current
 //! `ifd` (`XadIfd`) and the DC types may read the speed deviation `dw`. Its reference `V_ref`
 //! is set at initialisation and sits at parameter index "catalogue length" for [`super::Model::set`].
 //!
@@ -229,7 +229,7 @@ mod tests {
 
     #[test]
     fn saturation_passes_through_both_points() {
-        // NPCC IEEEX1 data (models.md §5.5) and the ESAC1A sample data (§5.3).
+        // NPCC IEEEX1 data (models.md §5.5) and the AC exciter's sample data (§5.3).
         for (e1, s1, e2, s2) in [(2.0, 0.0016, 3.0, 1.73), (5.25, 0.03, 7.0, 0.1), (2.47, 0.035, 4.5, 0.47)] {
             let s = saturation_through(e1, s1, e2, s2).expect("a curve");
             assert!((s.of(e1) - s1).abs() < 1e-12, "{e1}: {}", s.of(e1));

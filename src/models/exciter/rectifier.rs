@@ -36,7 +36,7 @@ impl Fex {
     }
 
     /// `Efd = VE·FEX(q/VE)` with `q = KC·ifd`, each branch multiplied out so that nothing
-    /// divides by `VE` (ESAC1A's eq. 9, ESST3A's VB). In `Mode2` the radicand is ≥ 0.1875·VE² inside the branch; a
+    /// divides by `VE` (models.md §5.3 eq. 9, and the compound-source VB of §5). In `Mode2` the radicand is ≥ 0.1875·VE² inside the branch; a
     /// negative one (only off the branch, in a Newton iterate) gives 0, continuous with the
     /// radicand's zero, instead of NaN.
     #[inline]
